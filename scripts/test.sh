@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# fertibond's test command (the README's second command): sets up a fresh
+# machine, runs the whole host test suite, builds the predictor for the
+# Cortex-M4F target and runs the firmware under QEMU.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+
+echo "== host test suite"
+cargo test --workspace --release
+
+echo "== predictor for thumbv7em-none-eabihf (no_std proof)"
+if rustup target list --installed 2>/dev/null | grep -q thumbv7em-none-eabihf; then
+    cargo build -p fertibond-predictor --no-default-features --target thumbv7em-none-eabihf --release
+else
+    echo "############ SKIPPED: thumbv7em-none-eabihf target not installed ############"
+fi
+
+if [ -x scripts/firmware.sh ]; then
+    echo "== firmware under QEMU"
+    bash scripts/firmware.sh
+fi

@@ -1,0 +1,56 @@
+//! The command-line interface: one file per subcommand.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod design;
+mod fit;
+mod predict;
+mod simulate;
+
+/// fertibond: moisture-aware bonded-DEM models of columnar organic-fertilizer pellets.
+#[derive(Debug, Parser)]
+#[command(name = "fertibond", version, about, propagate_version = true)]
+pub struct Opts {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Write a design (Plackett-Burman, Box-Behnken, central composite, steepest ascent) as CSV.
+    Design(design::DesignArgs),
+    /// Fit a response surface to a run table and print a Design-Expert-style ANOVA.
+    Fit(fit::FitArgs),
+    /// Run one bonded-DEM uniaxial compression simulation.
+    Simulate(simulate::SimulateArgs),
+    /// Print DEM engine speed figures (particle-steps/s, bond-steps/s).
+    Bench(simulate::BenchArgs),
+    /// Evaluate the predictor chain (moisture to load, parameters, spreader limit).
+    Predict(predict::PredictArgs),
+    /// Write a coefficient blob and a generated Rust module for the predictor.
+    Export(predict::ExportArgs),
+}
+
+/// Runs the parsed command line.
+pub fn run(opts: Opts) -> anyhow::Result<ExitCode> {
+    match opts.command {
+        Command::Design(a) => design::run(a),
+        Command::Fit(a) => fit::run(a),
+        Command::Simulate(a) => simulate::run(a),
+        Command::Bench(a) => simulate::bench(a),
+        Command::Predict(a) => predict::run(a),
+        Command::Export(a) => predict::export(a),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    #[test]
+    fn cli_definition_is_consistent() {
+        super::Opts::command().debug_assert();
+    }
+}

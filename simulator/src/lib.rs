@@ -1,0 +1,18 @@
+//! # fertibond
+//!
+//! The host crate of fertibond: a bonded-particle DEM engine (Hertz-Mindlin
+//! with Bonding) for columnar organic-fertilizer pellets, the design-of-
+//! experiments / response-surface / ANOVA engine that reproduces the paper's
+//! Design-Expert analysis, and the calibration chain between them.
+//!
+//! - [`doe`]: Plackett-Burman, Box-Behnken and central-composite designs,
+//!   factor coding, steepest ascent.
+//! - [`fit`]: least squares on coded units, Design-Expert-style ANOVA,
+//!   reduction, the target solver and diagnostic plots.
+//! - [`dem`]: the bonded-particle engine and the uniaxial compression test.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod dem;
+pub mod doe;
+pub mod fit;
