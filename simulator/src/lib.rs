@@ -10,9 +10,13 @@
 //! - [`fit`]: least squares on coded units, Design-Expert-style ANOVA,
 //!   reduction, the target solver and diagnostic plots.
 //! - [`dem`]: the bonded-particle engine and the uniaxial compression test.
+//! - [`plot`]: SVG/PNG figures (Pareto, residual diagnostics, curves).
+//! - [`export`]: the predictor's coefficient set, blob and generated module.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod dem;
 pub mod doe;
+pub mod export;
 pub mod fit;
+pub mod plot;

@@ -1,0 +1,1 @@
+//! (being built: SVG/PNG plots for fits and simulations)
