@@ -1,10 +1,260 @@
-//! `fertibond design`.
+//! `fertibond design`: write a run table (Plackett-Burman, Box-Behnken,
+//! central composite) or a steepest-ascent path as CSV.
+use std::io::Write;
+use std::path::PathBuf;
 use std::process::ExitCode;
+
+use anyhow::Context;
+use fertibond::doe::{self, steepest, CcdAlpha, Design, DesignFactor};
+use fertibond_predictor::FactorCoding;
 
 /// Arguments of `fertibond design`.
 #[derive(Debug, clap::Args)]
-pub struct DesignArgs {}
+pub struct DesignArgs {
+    #[command(subcommand)]
+    kind: DesignKind,
+}
 
-pub fn run(_a: DesignArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`fertibond design` is not built yet")
+/// Options shared by the run-table designs.
+#[derive(Debug, clap::Args)]
+struct Common {
+    /// A factor: `COLUMN=LOW,HIGH` (e.g. `A_N_per_m3=2.24e10,3.36e10`; the
+    /// factor's name is the column up to its first `_`), or a bare name for a
+    /// coded-only factor. Repeat per factor, in order.
+    #[arg(long = "factor", required = true)]
+    factors: Vec<String>,
+    /// Randomise the run order with this seed (recorded in the CSV);
+    /// without it the runs are in standard order.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Write here instead of standard output.
+    #[arg(long, short)]
+    output: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum DesignKind {
+    /// Plackett-Burman screening design; unused columns are dummies.
+    Pb {
+        /// Runs: 8, 12, 16, 20 or 24.
+        #[arg(long, default_value_t = 12)]
+        runs: usize,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Box-Behnken design (3 to 7 factors).
+    Bbd {
+        /// Centre points.
+        #[arg(long, default_value_t = 5)]
+        center_points: usize,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Central-composite design (2 to 7 factors).
+    Ccd {
+        /// `face` (α = 1), `rotatable` (α = (2^k)^(1/4)) or a number.
+        #[arg(long, default_value = "rotatable")]
+        alpha: String,
+        /// Centre points.
+        #[arg(long, default_value_t = 5)]
+        center_points: usize,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// A steepest-ascent path: textbook (from a first-order fit report) or
+    /// with a chosen step per factor (the paper's Table 6 style).
+    Steepest {
+        /// A `fertibond fit --json` report of a first-order fit: the path
+        /// follows its coded linear coefficients (textbook path).
+        #[arg(long, conflicts_with_all = ["start", "step"])]
+        from_fit: Option<PathBuf>,
+        /// Textbook path: the base factor's name (default: largest |coefficient|).
+        #[arg(long, requires = "from_fit")]
+        base: Option<String>,
+        /// Textbook path: the base factor's step in coded units.
+        #[arg(long, default_value_t = 1.0)]
+        base_step: f64,
+        /// Textbook path: follow the path of steepest descent instead.
+        #[arg(long)]
+        descent: bool,
+        /// Chosen steps: the start, actual units, one per `--factor`, comma separated.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            requires = "step"
+        )]
+        start: Option<Vec<f64>>,
+        /// Chosen steps: the step, actual units, one per `--factor`, comma separated.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            requires = "start"
+        )]
+        step: Option<Vec<f64>>,
+        /// Chosen steps: the factors and their coding (`COLUMN=LOW,HIGH`).
+        #[arg(long = "factor")]
+        factors: Vec<String>,
+        /// Steps after the start.
+        #[arg(long, default_value_t = 5)]
+        steps: usize,
+        /// Write here instead of standard output.
+        #[arg(long, short)]
+        output: Option<PathBuf>,
+    },
+}
+
+fn parse_factors(specs: &[String]) -> anyhow::Result<Vec<DesignFactor>> {
+    specs
+        .iter()
+        .map(|s| {
+            if s.contains('=') {
+                DesignFactor::parse(s).map_err(anyhow::Error::from)
+            } else {
+                DesignFactor::new(s.trim(), s.trim(), -1.0, 1.0).map_err(anyhow::Error::from)
+            }
+        })
+        .collect()
+}
+
+fn sink(output: &Option<PathBuf>) -> anyhow::Result<Box<dyn Write>> {
+    Ok(match output {
+        Some(p) => Box::new(std::io::BufWriter::new(
+            std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
+        )),
+        None => Box::new(std::io::stdout().lock()),
+    })
+}
+
+fn write_design(d: Design, common: &Common, factors: &[DesignFactor]) -> anyhow::Result<ExitCode> {
+    let d = match common.seed {
+        Some(s) => d.randomized(s),
+        None => d,
+    };
+    let mut w = sink(&common.output)?;
+    d.write_csv(&mut w, factors)?;
+    w.flush()?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn write_path(
+    p: &steepest::Path,
+    factors: &[DesignFactor],
+    output: &Option<PathBuf>,
+) -> anyhow::Result<ExitCode> {
+    let mut w = sink(output)?;
+    let mut head = vec!["step".to_string()];
+    head.extend(factors.iter().map(|f| format!("coded_{}", f.name)));
+    head.extend(factors.iter().map(|f| f.column.clone()));
+    writeln!(w, "{}", head.join(","))?;
+    for (k, (c, a)) in p.coded.iter().zip(&p.actual).enumerate() {
+        let mut row = vec![k.to_string()];
+        row.extend(c.iter().map(|v| format!("{v:.6}")));
+        row.extend(a.iter().map(|v| format!("{}", doe::tidy(*v))));
+        writeln!(w, "{}", row.join(","))?;
+    }
+    w.flush()?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Reads the factors and coded linear coefficients of a fit report.
+fn read_fit_report(path: &std::path::Path) -> anyhow::Result<(Vec<DesignFactor>, Vec<f64>)> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
+    let factors = v["factors"]
+        .as_array()
+        .with_context(|| format!("{}: no `factors` list", path.display()))?;
+    let mut out = Vec::new();
+    let mut coefs = Vec::new();
+    for f in factors {
+        let name = f["name"]
+            .as_str()
+            .with_context(|| format!("{}: factor without name", path.display()))?;
+        let column = f["column"].as_str().unwrap_or(name);
+        let c = f["center"]
+            .as_f64()
+            .with_context(|| format!("{}: factor `{name}` without center", path.display()))?;
+        let h = f["half_range"]
+            .as_f64()
+            .with_context(|| format!("{}: factor `{name}` without half_range", path.display()))?;
+        out.push(DesignFactor::new(name, column, c - h, c + h)?);
+        coefs.push(
+            v["coefficients_coded"][name].as_f64().with_context(|| {
+                format!("{}: no coded coefficient for `{name}`", path.display())
+            })?,
+        );
+    }
+    Ok((out, coefs))
+}
+
+/// Runs `fertibond design`.
+pub fn run(a: DesignArgs) -> anyhow::Result<ExitCode> {
+    match a.kind {
+        DesignKind::Pb { runs, common } => {
+            let f = parse_factors(&common.factors)?;
+            write_design(doe::plackett_burman(runs, f.len())?, &common, &f)
+        }
+        DesignKind::Bbd {
+            center_points,
+            common,
+        } => {
+            let f = parse_factors(&common.factors)?;
+            write_design(doe::box_behnken(f.len(), center_points)?, &common, &f)
+        }
+        DesignKind::Ccd {
+            alpha,
+            center_points,
+            common,
+        } => {
+            let f = parse_factors(&common.factors)?;
+            let al = match alpha.as_str() {
+                "face" | "face-centred" | "face-centered" => CcdAlpha::FaceCentred,
+                "rotatable" => CcdAlpha::Rotatable,
+                s => CcdAlpha::Custom(s.parse().with_context(|| {
+                    format!("--alpha `{s}`: expected face, rotatable or a number")
+                })?),
+            };
+            let (d, _) = doe::central_composite(f.len(), al, center_points)?;
+            write_design(d, &common, &f)
+        }
+        DesignKind::Steepest {
+            from_fit,
+            base,
+            base_step,
+            descent,
+            start,
+            step,
+            factors,
+            steps,
+            output,
+        } => {
+            if let Some(path) = from_fit {
+                let (f, coefs) = read_fit_report(&path)?;
+                let base_idx = match base {
+                    Some(b) => Some(f.iter().position(|x| x.name == b).with_context(|| {
+                        format!("--base `{b}` is not a factor of {}", path.display())
+                    })?),
+                    None => None,
+                };
+                let codings: Vec<FactorCoding> = f.iter().map(|x| x.coding).collect();
+                let p = steepest::textbook(
+                    &coefs, &codings, base_idx, base_step, None, steps, !descent,
+                )?;
+                write_path(&p, &f, &output)
+            } else {
+                let (Some(start), Some(step)) = (start, step) else {
+                    anyhow::bail!(
+                        "give either --from-fit REPORT.json, or --start, --step and --factor"
+                    );
+                };
+                let f = parse_factors(&factors)?;
+                let codings: Vec<FactorCoding> = f.iter().map(|x| x.coding).collect();
+                let p = steepest::chosen_steps(&start, &step, &codings, steps)?;
+                write_path(&p, &f, &output)
+            }
+        }
+    }
 }

@@ -1,10 +1,354 @@
-//! `fertibond fit`.
+//! `fertibond fit`: fit a response surface to a CSV run table and print a
+//! Design-Expert-style ANOVA; optionally reduce it, write the JSON report
+//! (schema: `simulator/src/fit/SCHEMA.md`), the diagnostic plots, and solve
+//! for a target response.
+use std::path::PathBuf;
 use std::process::ExitCode;
+
+use anyhow::Context;
+use fertibond::fit::{
+    self, parse_term, plots, read_coding_file, term_name, Coding, FitReport, FitSettings,
+    FittedModel, ModelKind, Removed, RunData, TargetOptions,
+};
+
+/// The model family on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModelArg {
+    /// Main effects.
+    Linear,
+    /// Main effects and two-factor interactions.
+    Interactions,
+    /// Full second order.
+    Quadratic,
+}
 
 /// Arguments of `fertibond fit`.
 #[derive(Debug, clap::Args)]
-pub struct FitArgs {}
+pub struct FitArgs {
+    /// The run table (CSV with a header row).
+    #[arg(long)]
+    input: PathBuf,
+    /// The response column (exact name or prefix before `_`, e.g. `Y2`).
+    #[arg(long)]
+    response: String,
+    /// The factors, comma separated (exact column names or prefixes, e.g. `A,B,D,E`).
+    #[arg(long, value_delimiter = ',', required = true)]
+    factors: Vec<String>,
+    /// The model.
+    #[arg(long, value_enum, default_value = "quadratic")]
+    model: ModelArg,
+    /// An explicit term list instead of `--model`, comma separated
+    /// (`A,B,A*B,A^2`; the intercept is always included).
+    #[arg(long, value_delimiter = ',')]
+    terms: Option<Vec<String>>,
+    /// `auto` (each factor's min..max maps to -1..+1) or a JSON coding file
+    /// (a list of {name, center, half_range}, or a previous fit report).
+    #[arg(long, default_value = "auto")]
+    coding: String,
+    /// With a coding file: the largest |coded| value allowed (α for a CCD).
+    #[arg(long, default_value_t = 1.0)]
+    coded_limit: f64,
+    /// Reduce the model by backward elimination with this alpha-out (e.g. 0.05).
+    #[arg(long)]
+    reduce: Option<f64>,
+    /// During reduction, allow dropping a term that a remaining term contains.
+    #[arg(long)]
+    no_hierarchy: bool,
+    /// Write the JSON report here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Write the diagnostic SVG plots into this directory.
+    #[arg(long)]
+    plots: Option<PathBuf>,
+    /// Solve for factor settings predicting this response value (closest to
+    /// the design centre inside the box).
+    #[arg(long, allow_negative_numbers = true)]
+    target: Option<f64>,
+}
 
-pub fn run(_a: FitArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`fertibond fit` is not built yet")
+/// The checked configuration.
+struct Config {
+    input: PathBuf,
+    response: String,
+    factors: Vec<String>,
+    model: ModelKind,
+    model_label: String,
+    settings_coding: Coding,
+    coded_limit: f64,
+    reduce: Option<(f64, bool)>,
+    json: Option<PathBuf>,
+    plots: Option<PathBuf>,
+    target: Option<f64>,
+}
+
+impl TryFrom<FitArgs> for Config {
+    type Error = anyhow::Error;
+    fn try_from(a: FitArgs) -> anyhow::Result<Self> {
+        let factors: Vec<String> = a.factors.iter().map(|s| s.trim().to_string()).collect();
+        let (model, model_label) = match &a.terms {
+            Some(list) => {
+                let terms = list
+                    .iter()
+                    .map(|t| parse_term(t, &factors))
+                    .collect::<Result<Vec<_>, _>>()
+                    .context("--terms")?;
+                (ModelKind::Terms(terms), "custom".to_string())
+            }
+            None => match a.model {
+                ModelArg::Linear => (ModelKind::Linear, "linear".into()),
+                ModelArg::Interactions => (ModelKind::Interactions, "2FI".into()),
+                ModelArg::Quadratic => (ModelKind::Quadratic, "quadratic".into()),
+            },
+        };
+        let settings_coding = if a.coding == "auto" {
+            Coding::Auto
+        } else {
+            Coding::Given(read_coding_file(std::path::Path::new(&a.coding)).context("--coding")?)
+        };
+        if let Some(p) = a.reduce {
+            anyhow::ensure!(
+                p > 0.0 && p < 1.0,
+                "--reduce {p}: alpha out must lie in (0, 1)"
+            );
+        }
+        Ok(Self {
+            input: a.input,
+            response: a.response,
+            factors,
+            model,
+            model_label,
+            settings_coding,
+            coded_limit: a.coded_limit,
+            reduce: a.reduce.map(|p| (p, !a.no_hierarchy)),
+            json: a.json,
+            plots: a.plots,
+            target: a.target,
+        })
+    }
+}
+
+fn fmt_p(p: Option<f64>) -> String {
+    match p {
+        None => String::new(),
+        Some(p) if p < 1e-4 => "< 0.0001".into(),
+        Some(p) => format!("{p:.4}"),
+    }
+}
+
+fn fmt_g(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || (1e-3..1e6).contains(&a) {
+        format!("{v:.4}")
+    } else {
+        format!("{v:.4e}")
+    }
+}
+
+/// The ANOVA table and fit statistics, laid out like Design-Expert's.
+fn anova_text(m: &FittedModel, label: &str) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Response: {} ({} runs, file {})",
+        m.response,
+        m.stats.runs,
+        m.source.display()
+    );
+    let _ = writeln!(
+        s,
+        "ANOVA for {label} model (Type III partial sums of squares)"
+    );
+    let _ = writeln!(
+        s,
+        "{:<14} {:>14} {:>4} {:>14} {:>10} {:>10}",
+        "Source", "Sum of Squares", "df", "Mean Square", "F-value", "p-value"
+    );
+    for r in &m.anova {
+        let (name, indent) = match r.term.as_str() {
+            "model" => ("Model".to_string(), ""),
+            "residual" => ("Residual".to_string(), ""),
+            "lack_of_fit" => ("Lack of Fit".to_string(), "  "),
+            "pure_error" => ("Pure Error".to_string(), "  "),
+            "total" => ("Cor Total".to_string(), ""),
+            t => (format!("{}-{t}", ""), "  "),
+        };
+        let name = format!("{indent}{}", name.trim_start_matches('-'));
+        let verdict = match (r.term.as_str(), r.p) {
+            ("model", Some(p)) => {
+                if p < 0.05 {
+                    "significant"
+                } else {
+                    "not significant"
+                }
+            }
+            ("lack_of_fit", Some(p)) => {
+                if p < 0.05 {
+                    "significant"
+                } else {
+                    "not significant"
+                }
+            }
+            _ => "",
+        };
+        let _ = writeln!(
+            s,
+            "{:<14} {:>14} {:>4} {:>14} {:>10} {:>10}  {}",
+            name,
+            fmt_g(r.ss),
+            r.df,
+            r.ms.map(fmt_g).unwrap_or_default(),
+            r.f.map(|f| format!("{f:.2}")).unwrap_or_default(),
+            fmt_p(r.p),
+            verdict
+        );
+    }
+    let st = &m.stats;
+    let opt = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.4}"));
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "{:<10} {:>12}   {:<15} {:>10}",
+        "Std. Dev.",
+        fmt_g(st.std_dev),
+        "R²",
+        format!("{:.4}", st.r2)
+    );
+    let _ = writeln!(
+        s,
+        "{:<10} {:>12}   {:<15} {:>10}",
+        "Mean",
+        fmt_g(st.mean),
+        "Adjusted R²",
+        format!("{:.4}", st.adj_r2)
+    );
+    let _ = writeln!(
+        s,
+        "{:<10} {:>12}   {:<15} {:>10}",
+        "C.V. %",
+        opt(st.cv_percent),
+        "Predicted R²",
+        opt(st.pred_r2)
+    );
+    let _ = writeln!(
+        s,
+        "{:<10} {:>12}   {:<15} {:>10}",
+        "PRESS",
+        opt(st.press),
+        "Adeq Precision",
+        opt(st.adeq_precision)
+    );
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "{:<12} {:>14} {:>14} {:>10} {:>10} {:>8}",
+        "Coefficient", "Estimate", "Std. Error", "t", "p", "VIF"
+    );
+    for c in &m.coefficients {
+        let _ = writeln!(
+            s,
+            "{:<12} {:>14} {:>14} {:>10} {:>10} {:>8}",
+            c.name,
+            fmt_g(c.estimate),
+            fmt_g(c.std_error),
+            c.t.map(|t| format!("{t:.3}")).unwrap_or_default(),
+            fmt_p(c.p),
+            c.vif.map(|v| format!("{v:.3}")).unwrap_or_default()
+        );
+    }
+    let names = m.factor_names();
+    let eq = |coefs: Vec<(fertibond_predictor::Term, f64)>| -> String {
+        coefs
+            .iter()
+            .map(|(t, v)| {
+                let n = term_name(*t, &names);
+                if n == "intercept" {
+                    format!("{v:+.6e}")
+                } else {
+                    format!("{v:+.6e} * {n}")
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n    ")
+    };
+    let _ = writeln!(
+        s,
+        "\nFinal equation in terms of coded factors:\n  {} =\n    {}",
+        m.response,
+        eq(m.coefficients
+            .iter()
+            .map(|c| (c.term, c.estimate))
+            .collect())
+    );
+    let _ = writeln!(
+        s,
+        "\nFinal equation in terms of actual factors:\n  {} =\n    {}",
+        m.response,
+        eq(m.actual_coefficients())
+    );
+    let _ = writeln!(s, "\nCoding (coded = (actual - center) / half_range):");
+    for f in &m.factors {
+        let _ = writeln!(
+            s,
+            "  {:<6} column {:<20} center {:<12} half_range {}",
+            f.name,
+            f.column,
+            fmt_g(f.coding.center),
+            fmt_g(f.coding.half_range)
+        );
+    }
+    s
+}
+
+/// Runs `fertibond fit`.
+pub fn run(a: FitArgs) -> anyhow::Result<ExitCode> {
+    let cfg = Config::try_from(a)?;
+    let factors: Vec<&str> = cfg.factors.iter().map(String::as_str).collect();
+    let data = RunData::read_csv(&cfg.input, &cfg.response, &factors)?;
+    let settings = FitSettings::new(cfg.model.clone())
+        .with_coding(cfg.settings_coding.clone())?
+        .with_coded_limit(cfg.coded_limit)?;
+    let (model, removed): (FittedModel, Vec<Removed>) = match cfg.reduce {
+        Some((alpha, hierarchy)) => fit::reduce(&settings, &data, alpha, hierarchy)?,
+        None => (settings.fit(&data)?, Vec::new()),
+    };
+    let label = if removed.is_empty() {
+        cfg.model_label.clone()
+    } else {
+        format!("reduced {}", cfg.model_label)
+    };
+    print!("{}", anova_text(&model, &label));
+    if !removed.is_empty() {
+        println!(
+            "\nRemoved by backward elimination (alpha out {}):",
+            cfg.reduce.map_or(0.0, |r| r.0)
+        );
+        for r in &removed {
+            println!("  {:<8} p = {:.4}", r.term, r.p);
+        }
+    }
+    if let Some(t) = cfg.target {
+        let sol = fit::solve_target(&model, t, &TargetOptions::default())?;
+        println!("\nTarget {t}: predicted {:.6} at (closest to the design centre, coded distance {:.4}):", sol.predicted, sol.distance);
+        for ((f, c), a) in model.factors.iter().zip(&sol.coded).zip(&sol.actual) {
+            println!("  {:<6} coded {:>9.5}  actual {}", f.name, c, fmt_g(*a));
+        }
+    }
+    if let Some(p) = &cfg.json {
+        let report = FitReport::new(&model, &removed);
+        if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        }
+        std::fs::write(p, report.to_json()).with_context(|| format!("writing {}", p.display()))?;
+        eprintln!("wrote {}", p.display());
+    }
+    if let Some(dir) = &cfg.plots {
+        let stem = model.response.clone();
+        let files = plots::write_all(&model, dir, &stem)
+            .with_context(|| format!("writing plots into {}", dir.display()))?;
+        for f in files {
+            eprintln!("wrote {}", f.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }

@@ -48,14 +48,17 @@
 //! running state, and [`FittedModel`] is the result. [`fit_csv`] is the
 //! one-call entry point that returns the predictor's [`CodedQuadratic`].
 //! [`reduce`] does backward elimination, [`solve_target`] the target solver,
-//! the JSON report and the diagnostic plots follow in `report` and `plots`.
+//! [`FitReport`] the JSON schema (documented in `SCHEMA.md` beside this
+//! file) and [`plots`] the diagnostic figures.
 //!
 //! [`CodedQuadratic`]: fertibond_predictor::CodedQuadratic
 
 mod error;
 mod model;
 mod ols;
+pub mod plots;
 mod reduce;
+mod report;
 mod solve;
 mod table;
 mod terms;
@@ -65,6 +68,7 @@ pub use model::{
     AnovaRow, Coding, Coefficient, Factor, FitSettings, FitStatistics, FittedModel, NamedCoding,
 };
 pub use reduce::{reduce, Removed};
+pub use report::{read_coding_file, CoefficientRow, FactorEntry, FitReport, SCHEMA_ID};
 pub use solve::{solve_target, TargetOptions, TargetSolution};
 pub use table::RunData;
 pub use terms::{is_parent, parse_term, sort_canonical, term_name, ModelKind};

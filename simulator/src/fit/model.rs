@@ -233,7 +233,6 @@ pub struct Factor {
     /// The factor's name (e.g. `A`).
     pub name: String,
     /// The column it was read from (e.g. `A_N_per_m3`).
-    #[serde(skip)]
     pub column: String,
     /// Its coding.
     #[serde(flatten)]

@@ -1,0 +1,203 @@
+//! The [`Design`] type: coded points, named factors, randomised run order and
+//! CSV output.
+
+use std::io::Write;
+
+use fertibond_predictor::FactorCoding;
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// Errors while building or writing a design.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum DesignError {
+    /// No generator exists for this size or factor count.
+    #[error("{kind}: {why}")]
+    Unsupported {
+        /// The design family.
+        kind: &'static str,
+        /// Why.
+        why: String,
+    },
+    /// A factor's range is unusable.
+    #[error("factor `{name}`: range [{low}, {high}] needs finite low < high")]
+    BadRange {
+        /// The factor.
+        name: String,
+        /// Its low level.
+        low: f64,
+        /// Its high level.
+        high: f64,
+    },
+    /// The factor list does not match the design.
+    #[error("{0}")]
+    Mismatch(String),
+    /// Writing the CSV failed.
+    #[error("writing the design: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// A factor of a design: its name, CSV column and actual range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignFactor {
+    /// Short name (e.g. `A`).
+    pub name: String,
+    /// The CSV column for actual values, with its unit (e.g. `A_N_per_m3`).
+    pub column: String,
+    /// The coding (actual value at −1 is `low`, at +1 is `high`).
+    pub coding: FactorCoding,
+}
+
+impl DesignFactor {
+    /// A factor named `name` with column `column` spanning `[low, high]`.
+    pub fn new(name: &str, column: &str, low: f64, high: f64) -> Result<Self, DesignError> {
+        if !(low.is_finite() && high.is_finite() && low < high) {
+            return Err(DesignError::BadRange {
+                name: name.into(),
+                low,
+                high,
+            });
+        }
+        let coding = FactorCoding::from_range(low, high).map_err(|_| DesignError::BadRange {
+            name: name.into(),
+            low,
+            high,
+        })?;
+        Ok(Self {
+            name: name.into(),
+            column: column.into(),
+            coding,
+        })
+    }
+
+    /// Parses `COLUMN=LOW,HIGH` (e.g. `A_N_per_m3=2.24e10,3.36e10`); the
+    /// factor name is the column up to its first `_`.
+    pub fn parse(spec: &str) -> Result<Self, DesignError> {
+        let bad =
+            || DesignError::Mismatch(format!("factor spec `{spec}`: expected COLUMN=LOW,HIGH"));
+        let (col, range) = spec.split_once('=').ok_or_else(bad)?;
+        let (lo, hi) = range.split_once(',').ok_or_else(bad)?;
+        let lo: f64 = lo.trim().parse().map_err(|_| bad())?;
+        let hi: f64 = hi.trim().parse().map_err(|_| bad())?;
+        let col = col.trim();
+        if col.is_empty() {
+            return Err(bad());
+        }
+        let name = col.split('_').next().unwrap_or(col);
+        Self::new(name, col, lo, hi)
+    }
+}
+
+/// A design: coded points in standard order and the order to run them in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Design {
+    /// The family, e.g. `plackett-burman-12`, `box-behnken`, `ccd-rotatable`.
+    pub kind: String,
+    /// Number of real factors (the first columns of each point).
+    pub factors: usize,
+    /// Number of dummy columns after them (Plackett-Burman only).
+    pub dummies: usize,
+    /// The coded points in standard order, `factors + dummies` values each.
+    pub points: Vec<Vec<f64>>,
+    /// `run_order[r]` is the standard-order index of the r-th run.
+    pub run_order: Vec<usize>,
+    /// The seed that produced `run_order` (None: standard order).
+    pub seed: Option<u64>,
+}
+
+impl Design {
+    /// Runs in standard order.
+    pub(crate) fn new(kind: String, factors: usize, dummies: usize, points: Vec<Vec<f64>>) -> Self {
+        let n = points.len();
+        Self {
+            kind,
+            factors,
+            dummies,
+            points,
+            run_order: (0..n).collect(),
+            seed: None,
+        }
+    }
+
+    /// The number of runs.
+    pub fn runs(&self) -> usize {
+        self.points.len()
+    }
+
+    /// The same design with its run order shuffled by `seed` (ChaCha8,
+    /// Fisher-Yates; the same seed always gives the same order).
+    pub fn randomized(mut self, seed: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut order: Vec<usize> = (0..self.points.len()).collect();
+        order.shuffle(&mut rng);
+        self.run_order = order;
+        self.seed = Some(seed);
+        self
+    }
+
+    /// The real factors' coded settings of the r-th run (in run order).
+    pub fn coded_run(&self, r: usize) -> &[f64] {
+        &self.points[self.run_order[r]][..self.factors]
+    }
+
+    /// Writes the design as CSV, in run order: `run`, `std_order`, then
+    /// `coded_<name>` per factor (and `coded_dummy<k>`), then the actual
+    /// value in each factor's column. The seed, if any, is written in a
+    /// leading `# seed = N` comment line (the fit's reader skips `#` lines).
+    pub fn write_csv<W: Write>(
+        &self,
+        mut w: W,
+        factors: &[DesignFactor],
+    ) -> Result<(), DesignError> {
+        if factors.len() != self.factors {
+            return Err(DesignError::Mismatch(format!(
+                "{} factors given for a {}-factor {} design",
+                factors.len(),
+                self.factors,
+                self.kind
+            )));
+        }
+        writeln!(
+            w,
+            "# design = {}, runs = {}, seed = {}",
+            self.kind,
+            self.runs(),
+            self.seed
+                .map_or("none (standard order)".to_string(), |s| s.to_string())
+        )?;
+        let mut head = vec!["run".to_string(), "std_order".to_string()];
+        head.extend(factors.iter().map(|f| format!("coded_{}", f.name)));
+        head.extend((1..=self.dummies).map(|k| format!("coded_dummy{k}")));
+        head.extend(factors.iter().map(|f| f.column.clone()));
+        writeln!(w, "{}", head.join(","))?;
+        for r in 0..self.runs() {
+            let s = self.run_order[r];
+            let p = &self.points[s];
+            let mut row = vec![(r + 1).to_string(), (s + 1).to_string()];
+            row.extend(p.iter().map(|v| fmt_coded(*v)));
+            row.extend(
+                factors
+                    .iter()
+                    .zip(p)
+                    .map(|(f, v)| format!("{}", f.coding.decode(*v))),
+            );
+            writeln!(w, "{}", row.join(","))?;
+        }
+        Ok(())
+    }
+}
+
+/// `v` rounded to 12 significant digits, so that decoded levels print as the
+/// decimals they stand for (0.33, not 0.32999999999999996).
+pub fn tidy(v: f64) -> f64 {
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
+fn fmt_coded(v: f64) -> String {
+    if v == v.round() {
+        format!("{}", v as i64)
+    } else {
+        format!("{v:.6}")
+    }
+}
