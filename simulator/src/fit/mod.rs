@@ -65,7 +65,8 @@ mod terms;
 
 pub use error::FitError;
 pub use model::{
-    AnovaRow, Coding, Coefficient, Factor, FitSettings, FitStatistics, FittedModel, NamedCoding,
+    f_test_p, AnovaRow, Coding, Coefficient, Factor, FitSettings, FitStatistics, FittedModel,
+    NamedCoding,
 };
 pub use reduce::{reduce, Removed};
 pub use report::{read_coding_file, CoefficientRow, FactorEntry, FitReport, SCHEMA_ID};

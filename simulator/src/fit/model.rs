@@ -332,6 +332,12 @@ pub struct FittedModel {
     pub leverage: Vec<f64>,
 }
 
+/// The upper-tail p value `P(F(d1, d2) > f)` (None for a non-finite `f`
+/// or a zero degree of freedom).
+pub fn f_test_p(f: f64, d1: usize, d2: usize) -> Option<f64> {
+    f_p(f, d1, d2)
+}
+
 fn f_p(f: f64, d1: usize, d2: usize) -> Option<f64> {
     if !f.is_finite() || d1 == 0 || d2 == 0 {
         return None;
