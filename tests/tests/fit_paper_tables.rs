@@ -310,11 +310,14 @@ fn significance_stars_follow_p_below_005_except_the_listed_ones() {
     assert_eq!(wrong, vec![format!("{T8} Y1 A")]);
 }
 
+/// A way of reading a printed load.
+type LoadReading = fn(f64) -> f64;
+
 /// Table 5's Y2 columns against simple readings of Table 4's loads.
 #[test]
 fn table5_y2_is_not_reproduced_by_any_reading_of_the_loads_tested() {
     let cells = printed_cells(&table(T5), "Y2");
-    let hypotheses: [(&str, fn(f64) -> f64); 5] = [
+    let hypotheses: [(&str, LoadReading); 5] = [
         ("as printed", |v| v),
         ("truncated to 0.1 N", truncated_to_tenth),
         ("rounded to 0.1 N", |v| (v * 10.0).round() / 10.0),
