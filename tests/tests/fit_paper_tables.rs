@@ -511,8 +511,12 @@ fn equation_11_is_equation_10_with_terms_struck_out_not_a_refit() {
     let at_centre = eq11(c[0], c[1], c[2], c[3]);
     let fitted_centre = full.predict_coded(&[0.0; 4]);
     assert!(
-        (at_centre - fitted_centre).abs() > 10.0,
-        "Eq. 11 at centre {at_centre} vs fit {fitted_centre}"
+        (at_centre - 21.37).abs() < 0.005,
+        "Eq. 11 at the centre: {at_centre}"
+    );
+    assert!(
+        (fitted_centre - 78.06).abs() < 0.005,
+        "fit at the centre: {fitted_centre}"
     );
     // The reduced model the paper describes (significant terms, p < 0.05)
     // keeps B² (p = 0.047) and drops E² (p = 0.21), unlike Eq. 11.
@@ -550,4 +554,22 @@ fn table5_y2_is_reproduced_from_loads_truncated_to_a_tenth_with_run_9_at_60_newt
     d.y[i] = 60.0;
     let half = fit_data(&d, ModelKind::Linear);
     assert!(mismatches(&half, &cells).len() > 10);
+}
+
+#[test]
+fn backward_elimination_of_the_truncated_y2_model_keeps_a_b_d_e_and_b_squared() {
+    let d = with_loads(data(BBD, "Y2", &BBD_FACTORS), truncated_to_tenth);
+    let (m, removed) =
+        fertibond::fit::reduce(&FitSettings::new(ModelKind::Quadratic), &d, 0.05, true).unwrap();
+    let kept: Vec<String> = m.coefficients.iter().map(|c| c.name.clone()).collect();
+    assert_eq!(kept, ["intercept", "A", "B", "D", "E", "B^2"]);
+    assert_eq!(removed.len(), 9);
+    // Each removal had p above alpha out, and every kept term is below it.
+    assert!(removed.iter().all(|r| r.p > 0.05));
+    assert!(m.coefficients.iter().skip(1).all(|c| c.p.unwrap() < 0.05));
+    // Numbers quoted in PAPER_ERRATA.md.
+    assert!((m.stats.r2 - 0.9751).abs() < 5e-5, "R² {}", m.stats.r2);
+    assert!((m.stats.adj_r2 - 0.9696).abs() < 5e-5);
+    assert!((m.stats.pred_r2.unwrap() - 0.9577).abs() < 5e-5);
+    assert!((m.coded(Term::Square(1)) - 0.9525).abs() < 5e-5);
 }
