@@ -199,6 +199,7 @@ impl FitSettings {
     pub fn fit(&self, data: &RunData) -> Result<FittedModel, FitError> {
         let k = data.factor_names.len();
         let terms = self.model.terms(k)?;
+        check_runs(data, terms.len())?;
         let factors = self.codings(data)?;
         fit_terms(
             data,
@@ -216,6 +217,10 @@ impl FitSettings {
         data: &RunData,
         terms: Vec<Term>,
     ) -> Result<FittedModel, FitError> {
+        check_runs(
+            data,
+            terms.len() + usize::from(!terms.contains(&Term::Intercept)),
+        )?;
         let factors = self.codings(data)?;
         fit_terms(
             data,
@@ -225,6 +230,20 @@ impl FitSettings {
             self.replicate_tolerance,
         )
     }
+}
+
+/// At least one residual degree of freedom: `runs >= terms + 1`.
+fn check_runs(data: &RunData, terms: usize) -> Result<(), FitError> {
+    let n = data.runs();
+    if n < terms + 1 {
+        return Err(FitError::TooFewRuns {
+            path: data.source.clone(),
+            runs: n,
+            terms,
+            needed: terms + 1,
+        });
+    }
+    Ok(())
 }
 
 /// A factor of a fitted model.
@@ -372,7 +391,14 @@ fn fit_terms(
     let mean = data.y.iter().sum::<f64>() / n as f64;
     let sst: f64 = data.y.iter().map(|v| (v - mean) * (v - mean)).sum();
     let scale: f64 = data.y.iter().map(|v| v * v).sum::<f64>();
-    if !sst.is_finite() || sst <= 1e-24 * scale.max(f64::MIN_POSITIVE) {
+    if !sst.is_finite() || !scale.is_finite() {
+        return Err(FitError::InvalidModel(format!(
+            "{}: response `{}` is too large in magnitude: its sum of squares overflows",
+            data.source.display(),
+            data.response_column
+        )));
+    }
+    if sst <= 1e-24 * scale.max(f64::MIN_POSITIVE) {
         return Err(FitError::ConstantResponse {
             path: data.source.clone(),
             column: data.response_column.clone(),
