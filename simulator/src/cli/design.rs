@@ -258,3 +258,106 @@ pub fn run(a: DesignArgs) -> anyhow::Result<ExitCode> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    fn run(args: &[&str]) -> anyhow::Result<std::process::ExitCode> {
+        let mut v = vec!["fertibond", "design"];
+        v.extend_from_slice(args);
+        crate::cli::run(crate::cli::Opts::try_parse_from(v)?)
+    }
+
+    #[test]
+    fn designs_are_written_and_fit_back() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("bbd.csv");
+        run(&[
+            "bbd",
+            "--center-points",
+            "5",
+            "--factor",
+            "A_N_per_m3=2.8e10,3.92e10",
+            "--factor",
+            "B_N_per_m3=1.76e10,2.72e10",
+            "--factor",
+            "D_Pa=3.0e6,4.2e6",
+            "--factor",
+            "E_mm=0.27,0.33",
+            "--seed",
+            "42",
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .unwrap();
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert!(text.starts_with("# design = box-behnken, runs = 29, seed = 42"));
+        assert_eq!(text.lines().count(), 31);
+        // The run table reads back (factor columns found by prefix), and
+        // auto-coding its actual values gives back its coded column.
+        let d = fertibond::fit::RunData::read_csv(&out, "coded_A", &["A", "B", "D", "E"]).unwrap();
+        let settings = fertibond::fit::FitSettings::new(fertibond::fit::ModelKind::Linear);
+        let codings = settings.codings(&d).unwrap();
+        for (row, coded_a) in d.x.iter().zip(&d.y) {
+            assert!((codings[0].coding.code(row[0]) - coded_a).abs() < 1e-9);
+        }
+        let pb = dir.path().join("pb.csv");
+        run(&[
+            "pb",
+            "--runs",
+            "12",
+            "--factor",
+            "A",
+            "--factor",
+            "B",
+            "-o",
+            pb.to_str().unwrap(),
+        ])
+        .unwrap();
+        assert!(std::fs::read_to_string(&pb)
+            .unwrap()
+            .contains("coded_dummy9"));
+        for alpha in ["face", "rotatable", "1.5"] {
+            run(&[
+                "ccd",
+                "--alpha",
+                alpha,
+                "--factor",
+                "x1",
+                "--factor",
+                "x2",
+                "-o",
+                dir.path().join("c.csv").to_str().unwrap(),
+            ])
+            .unwrap();
+        }
+        run(&[
+            "steepest",
+            "--start",
+            "2.24e10,3.2e10",
+            "--step",
+            "5.6e9,-4.8e9",
+            "--factor",
+            "A_N_per_m3=2.24e10,3.36e10",
+            "--factor",
+            "B_N_per_m3=1.28e10,3.2e10",
+            "--steps",
+            "5",
+            "-o",
+            dir.path().join("s.csv").to_str().unwrap(),
+        ])
+        .unwrap();
+        let s = std::fs::read_to_string(dir.path().join("s.csv")).unwrap();
+        assert!(s.contains("50400000000,8000000000"), "{s}");
+    }
+
+    #[test]
+    fn bad_designs_are_errors() {
+        assert!(run(&["pb", "--runs", "10", "--factor", "A"]).is_err());
+        assert!(run(&["bbd", "--factor", "A", "--factor", "B"]).is_err());
+        assert!(run(&["ccd", "--alpha", "wide", "--factor", "A", "--factor", "B"]).is_err());
+        assert!(run(&["pb", "--factor", "A_mm=3,1"]).is_err());
+        assert!(run(&["steepest", "--steps", "3"]).is_err());
+    }
+}

@@ -352,3 +352,126 @@ pub fn run(a: FitArgs) -> anyhow::Result<ExitCode> {
     }
     Ok(ExitCode::SUCCESS)
 }
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    fn table7() -> String {
+        format!(
+            "{}/../data/paper-simulation/table7_bbd_runs.csv",
+            env!("CARGO_MANIFEST_DIR")
+        )
+    }
+
+    fn run(args: &[&str]) -> anyhow::Result<std::process::ExitCode> {
+        let mut v = vec!["fertibond", "fit"];
+        v.extend_from_slice(args);
+        crate::cli::run(crate::cli::Opts::try_parse_from(v)?)
+    }
+
+    #[test]
+    fn fit_writes_json_and_plots_and_reduces() {
+        let dir = tempfile::tempdir().unwrap();
+        let json = dir.path().join("out/fit.json");
+        let plots = dir.path().join("plots");
+        let t = table7();
+        run(&[
+            "--input",
+            &t,
+            "--response",
+            "Y2",
+            "--factors",
+            "A,B,D,E",
+            "--model",
+            "quadratic",
+            "--reduce",
+            "0.05",
+            "--json",
+            json.to_str().unwrap(),
+            "--plots",
+            plots.to_str().unwrap(),
+            "--target",
+            "80.1",
+        ])
+        .unwrap();
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        assert!(!v["removed"].as_array().unwrap().is_empty());
+        assert_eq!(std::fs::read_dir(&plots).unwrap().count(), 4);
+        // The report works as a coding file for the next fit.
+        run(&[
+            "--input",
+            &t,
+            "--response",
+            "Y1",
+            "--factors",
+            "A,B,D,E",
+            "--coding",
+            json.to_str().unwrap(),
+        ])
+        .unwrap();
+        // An explicit term list.
+        run(&[
+            "--input",
+            &t,
+            "--response",
+            "Y1",
+            "--factors",
+            "A,B,D,E",
+            "--terms",
+            "A,B,D,E,D^2",
+        ])
+        .unwrap();
+    }
+
+    #[test]
+    fn bad_arguments_are_errors_not_panics() {
+        let t = table7();
+        assert!(run(&["--input", &t, "--response", "Y2", "--factors", "A,C"]).is_err());
+        assert!(run(&[
+            "--input",
+            &t,
+            "--response",
+            "Y2",
+            "--factors",
+            "A,B",
+            "--reduce",
+            "2"
+        ])
+        .is_err());
+        assert!(run(&[
+            "--input",
+            &t,
+            "--response",
+            "Y2",
+            "--factors",
+            "A,B",
+            "--terms",
+            "A*Q"
+        ])
+        .is_err());
+        assert!(run(&[
+            "--input",
+            &t,
+            "--response",
+            "Y2",
+            "--factors",
+            "A,B",
+            "--coding",
+            "/nonexistent.json"
+        ])
+        .is_err());
+        assert!(run(&[
+            "--input",
+            &t,
+            "--response",
+            "Y2",
+            "--factors",
+            "A,B",
+            "--target",
+            "1e6"
+        ])
+        .is_err());
+    }
+}
