@@ -127,3 +127,51 @@ pub fn write_all(model: &FittedModel, dir: &Path, stem: &str) -> std::io::Result
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fit::{FitSettings, ModelKind, RunData};
+
+    fn model() -> FittedModel {
+        let x: Vec<Vec<f64>> = (0..12)
+            .map(|i| vec![(i % 3) as f64 - 1.0, ((i / 3) % 4) as f64 - 1.5])
+            .collect();
+        let y = x
+            .iter()
+            .enumerate()
+            .map(|(i, p)| 3.0 + 2.0 * p[0] - 0.5 * p[1] + 0.1 * ((i * 7) % 5) as f64)
+            .collect();
+        let d = RunData::from_rows(&["A", "B"], "Y", x, y).unwrap();
+        FitSettings::new(ModelKind::Linear).fit(&d).unwrap()
+    }
+
+    #[test]
+    fn normal_scores_are_sorted_with_symmetric_quantiles() {
+        let s = normal_scores(&model());
+        assert_eq!(s.len(), 12);
+        assert!(s.windows(2).all(|w| w[0].0 <= w[1].0 && w[0].1 < w[1].1));
+        assert!(
+            (s[0].1 + s[11].1).abs() < 1e-12,
+            "Blom positions are symmetric"
+        );
+    }
+
+    #[test]
+    fn pareto_shows_effects_by_size_and_the_t_limit() {
+        let m = model();
+        let svg = pareto(&m, 0.05);
+        // t(0.025, 9) = 2.262 (tables).
+        assert!(svg.contains("t crit 2.262"), "{svg}");
+        let a = svg.find(">A<").unwrap();
+        let b = svg.find(">B<").unwrap();
+        assert!(a < b, "A (larger |t|) is drawn first");
+        for f in [
+            normal_probability(&m),
+            residuals_vs_predicted(&m),
+            predicted_vs_actual(&m),
+        ] {
+            assert!(f.starts_with("<svg") && f.ends_with("</svg>\n"));
+        }
+    }
+}

@@ -5,6 +5,8 @@
 //! `A_N_per_m3` and response `Y2` finds `Y2_load_N`). Cells are trimmed and
 //! parsed as `f64`; empty, non-numeric and non-finite cells are errors that
 //! name the file, the 1-based line and the column. Other columns are ignored.
+//! Lines that start with `#` are comments (a design's seed line) and are
+//! skipped; line numbers still count them.
 
 use std::path::{Path, PathBuf};
 
@@ -106,16 +108,34 @@ impl RunData {
         response: &str,
         factors: &[&str],
     ) -> Result<Self, FitError> {
+        // Comment lines (starting with `#`) are dropped here, keeping the
+        // original number of every kept line, so that errors name file lines.
+        let mut kept = Vec::with_capacity(bytes.len());
+        let mut line_map: Vec<u64> = Vec::new();
+        for (i, l) in bytes.split_inclusive(|b| *b == b'\n').enumerate() {
+            if l.first() != Some(&b'#') {
+                kept.extend_from_slice(l);
+                line_map.push(i as u64 + 1);
+            }
+        }
+        let line_of = |pos: Option<&csv::Position>| -> u64 {
+            pos.map_or(0, |p| {
+                let l = usize::try_from(p.line()).unwrap_or(usize::MAX);
+                match l.checked_sub(1).and_then(|k| line_map.get(k)) {
+                    Some(orig) => *orig,
+                    None => p.line(),
+                }
+            })
+        };
         let csv_err = |e: csv::Error| FitError::Csv {
             path: path.to_path_buf(),
-            line: e.position().map_or(0, |p| p.line()),
+            line: line_of(e.position()),
             message: e.to_string(),
         };
         let mut rdr = csv::ReaderBuilder::new()
             .has_headers(true)
             .trim(csv::Trim::All)
-            .comment(Some(b'#'))
-            .from_reader(bytes);
+            .from_reader(kept.as_slice());
         let header: Vec<String> = rdr
             .headers()
             .map_err(csv_err)?
@@ -137,7 +157,7 @@ impl RunData {
         let mut lines = Vec::new();
         for rec in rdr.records() {
             let rec = rec.map_err(csv_err)?;
-            let line = rec.position().map_or(0, |p| p.line());
+            let line = line_of(rec.position());
             if rec.iter().all(|c| c.is_empty()) {
                 continue;
             }
@@ -263,6 +283,13 @@ mod tests {
         let csv = b"A_mm,Y\n1,2\ninf,3\n";
         let e = RunData::parse_csv(Path::new("t.csv"), csv, "Y", &["A"]).unwrap_err();
         assert!(matches!(e, FitError::NonFinite { line: 3, .. }), "{e}");
+    }
+
+    #[test]
+    fn comment_lines_are_skipped_and_still_counted() {
+        let csv = b"# design = x\nA_mm,Y\n1,2\n# note\n2,x\n";
+        let e = RunData::parse_csv(Path::new("t.csv"), csv, "Y", &["A"]).unwrap_err();
+        assert!(matches!(e, FitError::NonNumeric { line: 5, .. }), "{e}");
     }
 
     #[test]
