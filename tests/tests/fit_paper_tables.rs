@@ -573,3 +573,31 @@ fn backward_elimination_of_the_truncated_y2_model_keeps_a_b_d_e_and_b_squared() 
     assert!((m.stats.pred_r2.unwrap() - 0.9577).abs() < 5e-5);
     assert!((m.coded(Term::Square(1)) - 0.9525).abs() < 5e-5);
 }
+
+/// Figure 9c's "R² of predicted vs actual = 0.9932": for least squares with
+/// an intercept the squared correlation of predicted and actual is the
+/// model R² (0.9867); 0.9932 is near R = sqrt(R²) = 0.9933 instead.
+#[test]
+fn predicted_vs_actual_r2_is_the_model_r2_not_0_9932() {
+    let m = fit_data(
+        &with_loads(data(BBD, "Y2", &BBD_FACTORS), truncated_to_tenth),
+        ModelKind::Quadratic,
+    );
+    let n = m.observed.len() as f64;
+    let (my, mf) = (
+        m.observed.iter().sum::<f64>() / n,
+        m.fitted.iter().sum::<f64>() / n,
+    );
+    let sxy: f64 = m
+        .observed
+        .iter()
+        .zip(&m.fitted)
+        .map(|(y, f)| (y - my) * (f - mf))
+        .sum();
+    let sxx: f64 = m.observed.iter().map(|y| (y - my).powi(2)).sum();
+    let syy: f64 = m.fitted.iter().map(|f| (f - mf).powi(2)).sum();
+    let r2 = sxy * sxy / (sxx * syy);
+    assert!((r2 - m.stats.r2).abs() < 1e-12, "{r2} vs {}", m.stats.r2);
+    assert!((r2 - 0.9932).abs() > 0.006);
+    assert!((r2.sqrt() - 0.9932).abs() < 0.0002, "R = {}", r2.sqrt());
+}

@@ -257,15 +257,20 @@ fn anova_text(m: &FittedModel, label: &str) -> String {
         );
     }
     let names = m.factor_names();
-    let eq = |coefs: Vec<(fertibond_predictor::Term, f64)>| -> String {
+    let eq = |coefs: Vec<(fertibond_predictor::Term, f64)>, sci: bool| -> String {
         coefs
             .iter()
             .map(|(t, v)| {
                 let n = term_name(*t, &names);
-                if n == "intercept" {
+                let c = if sci || !(1e-3..1e6).contains(&v.abs()) {
                     format!("{v:+.6e}")
                 } else {
-                    format!("{v:+.6e} * {n}")
+                    format!("{v:+.4}")
+                };
+                if n == "intercept" {
+                    c
+                } else {
+                    format!("{c} * {n}")
                 }
             })
             .collect::<Vec<_>>()
@@ -275,16 +280,19 @@ fn anova_text(m: &FittedModel, label: &str) -> String {
         s,
         "\nFinal equation in terms of coded factors:\n  {} =\n    {}",
         m.response,
-        eq(m.coefficients
-            .iter()
-            .map(|c| (c.term, c.estimate))
-            .collect())
+        eq(
+            m.coefficients
+                .iter()
+                .map(|c| (c.term, c.estimate))
+                .collect(),
+            false
+        )
     );
     let _ = writeln!(
         s,
         "\nFinal equation in terms of actual factors:\n  {} =\n    {}",
         m.response,
-        eq(m.actual_coefficients())
+        eq(m.actual_coefficients(), true)
     );
     let _ = writeln!(s, "\nCoding (coded = (actual - center) / half_range):");
     for f in &m.factors {
