@@ -146,3 +146,32 @@ fn quadratic_solutions_hit_the_target_and_are_nearest_to_the_centre() {
         }
     }
 }
+
+#[test]
+fn a_stationary_centre_is_left_deterministically() {
+    // y = 1 + A² + B² (a bowl with zero gradient at the centre): every point
+    // of the circle A² + B² = 0.5 is nearest; the solver must still land on
+    // the circle, inside the box, the same way every time.
+    let mut xs = Vec::new();
+    for a in [-1.0, 0.0, 1.0] {
+        for b in [-1.0, 0.0, 1.0] {
+            xs.push(vec![a, b]);
+        }
+    }
+    xs.push(vec![0.0, 0.0]);
+    let ys: Vec<f64> = xs
+        .iter()
+        .enumerate()
+        .map(|(i, x)| 1.0 + x[0] * x[0] + x[1] * x[1] + 1e-4 * (i % 3) as f64)
+        .collect();
+    let d = RunData::from_rows(&["A", "B"], "Y", xs, ys).unwrap();
+    let m = FitSettings::new(ModelKind::Quadratic).fit(&d).unwrap();
+    let target = m.predict_coded(&[0.0, 0.0]) + 0.5;
+    let s = solve_target(&m, target, &TargetOptions::default()).unwrap();
+    assert!((s.predicted - target).abs() < TARGET_TOL);
+    let again = solve_target(&m, target, &TargetOptions::default()).unwrap();
+    assert_eq!(s.coded, again.coded);
+    // A target below the bowl's minimum is unreachable.
+    assert!(solve_target(&m, target - 10.0, &TargetOptions::default()).is_err());
+    assert!(solve_target(&m, f64::NAN, &TargetOptions::default()).is_err());
+}

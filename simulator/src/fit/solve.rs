@@ -29,11 +29,10 @@ use super::{FitError, FittedModel};
 /// The solver's settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TargetOptions {
-    /// Box half-width in coded units (default: 1, the design's factorial range).
+    /// Box half-width in coded units (default: 1, the design's ±1 range).
     pub limit: f64,
-    /// Absolute tolerance on `|ŷ − target|`, in the response's unit
-    /// (default: 1e-9 times `1 + |target|`, set by [`TargetOptions::default`]
-    /// as 0 meaning "that default").
+    /// Absolute tolerance on `|ŷ − target|`, in the response's unit; 0 (the
+    /// default) means `1e-9 (1 + |target|)`.
     pub tolerance: f64,
     /// Iteration cap (default 200).
     pub max_iterations: usize,
