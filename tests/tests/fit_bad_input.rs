@@ -321,3 +321,30 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_hand_built_inconsistent_run_table_is_an_error_not_a_panic() {
+    let mut d = RunData::from_rows(
+        &["A", "B"],
+        "Y",
+        vec![
+            vec![0.0, 1.0],
+            vec![1.0, 0.0],
+            vec![2.0, 2.0],
+            vec![3.0, 1.0],
+        ],
+        vec![1.0, 2.0, 3.0, 5.0],
+    )
+    .unwrap();
+    d.x[2].pop();
+    let e = FitSettings::new(ModelKind::Linear).fit(&d).unwrap_err();
+    assert!(e.to_string().contains("line 3"), "{e}");
+    d.x[2].push(f64::NAN);
+    assert!(matches!(
+        FitSettings::new(ModelKind::Linear).fit(&d),
+        Err(FitError::NonFinite { .. })
+    ));
+    d.x[2][1] = 2.0;
+    d.y.pop();
+    assert!(FitSettings::new(ModelKind::Linear).fit(&d).is_err());
+}

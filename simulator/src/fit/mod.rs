@@ -79,6 +79,10 @@ pub use terms::{is_parent, parse_term, sort_canonical, term_name, ModelKind};
 /// "A_N_per_m3"; response "Y2" matches "Y2_load_N"), with coding inferred
 /// from each factor's min and max, and returns the coded model in the
 /// predictor's exchange type.
+///
+/// The exchange type holds at most 7 factors with names of at most 16
+/// bytes; for larger screening fits use [`fit_csv_full`], which has no such
+/// limit.
 pub fn fit_csv(
     path: &std::path::Path,
     response: &str,

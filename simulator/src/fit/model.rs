@@ -119,6 +119,7 @@ impl FitSettings {
 
     /// The factor codings for `data` under these settings.
     pub fn codings(&self, data: &RunData) -> Result<Vec<Factor>, FitError> {
+        data.validate()?;
         let k = data.factor_names.len();
         let mut out = Vec::with_capacity(k);
         for f in 0..k {

@@ -87,6 +87,61 @@ impl RunData {
         })
     }
 
+    /// Checks the invariants that the constructors establish (the fields are
+    /// public, so a hand-built value may break them): one column name per
+    /// factor, one row of factor values per response, one line per run, all
+    /// values finite.
+    pub fn validate(&self) -> Result<(), FitError> {
+        let k = self.factor_names.len();
+        let bad = |m: String| {
+            Err(FitError::InvalidModel(format!(
+                "{}: {m}",
+                self.source.display()
+            )))
+        };
+        if self.factor_columns.len() != k {
+            return bad(format!(
+                "{} factor names but {} factor columns",
+                k,
+                self.factor_columns.len()
+            ));
+        }
+        if self.x.len() != self.y.len() || self.lines.len() != self.y.len() {
+            return bad(format!(
+                "{} factor rows, {} responses and {} line numbers",
+                self.x.len(),
+                self.y.len(),
+                self.lines.len()
+            ));
+        }
+        for (r, row) in self.x.iter().enumerate() {
+            let line = self.lines[r];
+            if row.len() != k {
+                return bad(format!(
+                    "line {line}: {} factor values, expected {k}",
+                    row.len()
+                ));
+            }
+            if let Some((f, v)) = row.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(FitError::NonFinite {
+                    path: self.source.clone(),
+                    line,
+                    column: self.factor_columns[f].clone(),
+                    value: v.to_string(),
+                });
+            }
+            if !self.y[r].is_finite() {
+                return Err(FitError::NonFinite {
+                    path: self.source.clone(),
+                    line,
+                    column: self.response_column.clone(),
+                    value: self.y[r].to_string(),
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// The number of runs.
     pub fn runs(&self) -> usize {
         self.y.len()
