@@ -141,6 +141,41 @@ impl Design {
         &self.points[self.run_order[r]][..self.factors]
     }
 
+    /// The real factors' actual settings of every run, in run order (the
+    /// points to simulate), decoded through each factor's coding.
+    pub fn actual_runs(&self, factors: &[DesignFactor]) -> Result<Vec<Vec<f64>>, DesignError> {
+        if factors.len() != self.factors {
+            return Err(DesignError::Mismatch(format!(
+                "{} factors given for a {}-factor {} design",
+                factors.len(),
+                self.factors,
+                self.kind
+            )));
+        }
+        Ok((0..self.runs())
+            .map(|r| {
+                self.coded_run(r)
+                    .iter()
+                    .zip(factors)
+                    .map(|(c, f)| tidy(f.coding.decode(*c)))
+                    .collect()
+            })
+            .collect())
+    }
+
+    /// Codes actual settings (one row per run, one value per factor) with
+    /// the factors' codings.
+    pub fn code_rows(rows: &[Vec<f64>], factors: &[DesignFactor]) -> Vec<Vec<f64>> {
+        rows.iter()
+            .map(|r| {
+                r.iter()
+                    .zip(factors)
+                    .map(|(a, f)| f.coding.code(*a))
+                    .collect()
+            })
+            .collect()
+    }
+
     /// Writes the design as CSV, in run order: `run`, `std_order`, then
     /// `coded_<name>` per factor (and `coded_dummy<k>`), then the actual
     /// value in each factor's column. The seed, if any, is written in a
