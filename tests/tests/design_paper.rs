@@ -132,3 +132,35 @@ fn table6_is_the_chosen_step_path_with_b_stepping_4_8e9_not_9_6e9() {
         assert!((s - w).abs() < 1e-12, "{:?}", table.step_coded);
     }
 }
+
+#[test]
+fn the_textbook_path_from_table4_is_not_the_papers_path() {
+    use fertibond::fit::{fit_csv_full, FitSettings, ModelKind};
+    let m = fit_csv_full(
+        &data_file("paper-simulation/table4_pb_runs.csv"),
+        "Y2",
+        &["A", "B", "D", "E"],
+        &FitSettings::new(ModelKind::Linear),
+    )
+    .unwrap();
+    let names = m.factor_names();
+    let b: Vec<f64> = names
+        .iter()
+        .map(|n| m.coded(fertibond::fit::parse_term(n, &names).unwrap()))
+        .collect();
+    let codings: Vec<FactorCoding> = m.factors.iter().map(|f| f.coding).collect();
+    // Base factor E (largest |b|), its step 0.5 coded (0.03 mm) as in Table 6.
+    let p = steepest::textbook(&b, &codings, None, 0.5, None, 5, true).unwrap();
+    let want = [0.1163, -0.2623, 0.3051, 0.5];
+    for (s, w) in p.step_coded.iter().zip(want) {
+        assert!((s - w).abs() < 5e-5, "{:?}", p.step_coded);
+    }
+    // The paper's coded steps (A +1, B -0.5, D +1, E +0.5) point elsewhere:
+    // the angle between the two directions exceeds 30 degrees.
+    let paper = [1.0, -0.5, 1.0, 0.5];
+    let dot: f64 = p.step_coded.iter().zip(paper).map(|(a, b)| a * b).sum();
+    let na = p.step_coded.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let nb = paper.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let angle = (dot / (na * nb)).acos().to_degrees();
+    assert!(angle > 30.0, "angle {angle}");
+}
