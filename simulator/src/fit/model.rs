@@ -744,6 +744,27 @@ impl FittedModel {
             .collect()
     }
 
+    /// Externally studentized residuals (deleted-residual t values),
+    /// `t_i = r_i sqrt((n − p − 1) / (n − p − r_i²))` from the internally
+    /// studentized `r_i`: Design-Expert's default for its residual plots.
+    /// None where `r_i` is undefined or the denominator vanishes.
+    pub fn externally_studentized_residuals(&self) -> Vec<Option<f64>> {
+        let df = self.stats.df_residual as f64;
+        self.studentized_residuals()
+            .into_iter()
+            .map(|r| {
+                r.and_then(|r| {
+                    let d = df - r * r;
+                    if df > 1.0 && d > 0.0 {
+                        Some(r * ((df - 1.0) / d).sqrt())
+                    } else {
+                        None
+                    }
+                })
+            })
+            .collect()
+    }
+
     /// The two-sided critical t value at significance `alpha` on the residual
     /// degrees of freedom (the Pareto chart's limit line).
     pub fn t_critical(&self, alpha: f64) -> Option<f64> {

@@ -2,11 +2,14 @@
 //!
 //! - Pareto chart of standardised effects: `|t_j|` per non-intercept term,
 //!   largest first, negative effects highlighted, with the two-sided
-//!   critical `t(α/2, n − p)` line (α = 0.05 by default);
-//! - normal probability plot: internally studentised residuals
-//!   `e_i / sqrt(MSE (1 − h_ii))`, sorted, against the standard normal
-//!   quantiles of Blom's plotting positions `(i − 3/8) / (n + 1/4)`;
-//! - studentised residuals against predicted values, with ±3 limits;
+//!   critical `t(α/2, n − p)` line (α = 0.05 by default) and the Bonferroni
+//!   limit `t(α/(2m), n − p)` for `m` effects;
+//! - normal probability plot: externally studentised residuals (see
+//!   [`FittedModel::externally_studentized_residuals`]), sorted, against the
+//!   standard normal quantiles of Blom's plotting positions
+//!   `(i − 3/8) / (n + 1/4)`;
+//! - externally studentised residuals against predicted values, with ±3
+//!   limits;
 //! - predicted against actual, with the line `y = x`.
 
 use std::path::{Path, PathBuf};
@@ -35,6 +38,11 @@ pub fn pareto(model: &FittedModel, alpha: f64) -> String {
     if let Some(tc) = model.t_critical(alpha) {
         ch = ch.with_ref(tc, &format!("t crit {tc:.3} (alpha {alpha})"));
     }
+    if rows.len() > 1 {
+        if let Some(tb) = model.t_critical(alpha / rows.len() as f64) {
+            ch = ch.with_ref(tb, &format!("Bonferroni {tb:.3}"));
+        }
+    }
     ch.render()
 }
 
@@ -60,7 +68,7 @@ pub fn normal_scores(model: &FittedModel) -> Vec<(f64, f64)> {
 pub fn normal_probability(model: &FittedModel) -> String {
     Chart::new(
         &format!("Normal plot of residuals: {}", model.response),
-        "studentised residual",
+        "externally studentised residual",
         "normal quantile",
     )
     .with(Series::markers("runs", normal_scores(model)))
@@ -76,13 +84,13 @@ pub fn residuals_vs_predicted(model: &FittedModel) -> String {
     let pts = model
         .fitted
         .iter()
-        .zip(model.studentized_residuals())
+        .zip(model.externally_studentized_residuals())
         .filter_map(|(f, r)| r.map(|r| (*f, r)))
         .collect();
     Chart::new(
         &format!("Residuals vs predicted: {}", model.response),
         "predicted",
-        "studentised residual",
+        "externally studentised residual",
     )
     .with(Series::markers("runs", pts))
     .with_ref(RefLine::Horizontal(3.0, "+3".into()))
