@@ -22,7 +22,7 @@ fn closed_forms_match_leave_one_out_refits() {
     );
     let ext = m.externally_studentized_residuals();
     let mut press = 0.0;
-    for i in 0..d.runs() {
+    for (i, ext_i) in ext.iter().enumerate() {
         // Refit without run i, keeping the full data's coding.
         let mut x = d.x.clone();
         let mut y = d.y.clone();
