@@ -55,7 +55,7 @@ fn closed_forms_match_leave_one_out_refits() {
         press += e_loo * e_loo;
         let t = e / (mi.stats.std_dev * (1.0 - h).sqrt());
         assert!(
-            (ext[i].unwrap() - t).abs() < LOO_TOL,
+            (ext_i.unwrap() - t).abs() < LOO_TOL,
             "external t of run {}",
             i + 1
         );
