@@ -127,15 +127,8 @@ fn run_order_is_a_seeded_permutation() {
     let mut out = Vec::new();
     a.write_csv(&mut out, &f).unwrap();
     let text = String::from_utf8(out).unwrap();
-    assert!(text.lines().next().unwrap().contains("seed = 7"));
-    let std1: usize = text
-        .lines()
-        .nth(2)
-        .unwrap()
-        .split(',')
-        .nth(1)
-        .unwrap()
-        .parse()
-        .unwrap();
+    let first: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!(first[2], "7", "the seed is recorded on every row");
+    let std1: usize = first[1].parse().unwrap();
     assert_eq!(std1, a.run_order[0] + 1);
 }

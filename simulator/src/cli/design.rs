@@ -292,8 +292,9 @@ mod tests {
         ])
         .unwrap();
         let text = std::fs::read_to_string(&out).unwrap();
-        assert!(text.starts_with("# design = box-behnken, runs = 29, seed = 42"));
-        assert_eq!(text.lines().count(), 31);
+        assert!(text.starts_with("run,std_order,seed,coded_A"));
+        assert!(text.lines().nth(1).unwrap().split(',').nth(2) == Some("42"));
+        assert_eq!(text.lines().count(), 30);
         // The run table reads back (factor columns found by prefix), and
         // auto-coding its actual values gives back its coded column.
         let d = fertibond::fit::RunData::read_csv(&out, "coded_A", &["A", "B", "D", "E"]).unwrap();

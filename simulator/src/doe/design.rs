@@ -176,10 +176,10 @@ impl Design {
             .collect()
     }
 
-    /// Writes the design as CSV, in run order: `run`, `std_order`, then
-    /// `coded_<name>` per factor (and `coded_dummy<k>`), then the actual
-    /// value in each factor's column. The seed, if any, is written in a
-    /// leading `# seed = N` comment line (the fit's reader skips `#` lines).
+    /// Writes the design as CSV, in run order: `run`, `std_order`
+    /// (1-based), `seed` (the randomisation seed on every row, empty for
+    /// standard order), then `coded_<name>` per factor (and
+    /// `coded_dummy<k>`), then the actual value in each factor's column.
     pub fn write_csv<W: Write>(
         &self,
         mut w: W,
@@ -193,15 +193,12 @@ impl Design {
                 self.kind
             )));
         }
-        writeln!(
-            w,
-            "# design = {}, runs = {}, seed = {}",
-            self.kind,
-            self.runs(),
-            self.seed
-                .map_or("none (standard order)".to_string(), |s| s.to_string())
-        )?;
-        let mut head = vec!["run".to_string(), "std_order".to_string()];
+        let seed = self.seed.map_or(String::new(), |s| s.to_string());
+        let mut head = vec![
+            "run".to_string(),
+            "std_order".to_string(),
+            "seed".to_string(),
+        ];
         head.extend(factors.iter().map(|f| format!("coded_{}", f.name)));
         head.extend((1..=self.dummies).map(|k| format!("coded_dummy{k}")));
         head.extend(factors.iter().map(|f| f.column.clone()));
@@ -209,13 +206,13 @@ impl Design {
         for r in 0..self.runs() {
             let s = self.run_order[r];
             let p = &self.points[s];
-            let mut row = vec![(r + 1).to_string(), (s + 1).to_string()];
+            let mut row = vec![(r + 1).to_string(), (s + 1).to_string(), seed.clone()];
             row.extend(p.iter().map(|v| fmt_coded(*v)));
             row.extend(
                 factors
                     .iter()
                     .zip(p)
-                    .map(|(f, v)| format!("{}", f.coding.decode(*v))),
+                    .map(|(f, v)| format!("{}", tidy(f.coding.decode(*v)))),
             );
             writeln!(w, "{}", row.join(","))?;
         }
