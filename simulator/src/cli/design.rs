@@ -360,5 +360,29 @@ mod tests {
         assert!(run(&["ccd", "--alpha", "wide", "--factor", "A", "--factor", "B"]).is_err());
         assert!(run(&["pb", "--factor", "A_mm=3,1"]).is_err());
         assert!(run(&["steepest", "--steps", "3"]).is_err());
+        assert!(run(&[
+            "bbd",
+            "--center-points",
+            "99999999999",
+            "--factor",
+            "A",
+            "--factor",
+            "B",
+            "--factor",
+            "C"
+        ])
+        .is_err());
+        assert!(run(&[
+            "steepest",
+            "--start",
+            "0",
+            "--step",
+            "1",
+            "--factor",
+            "A",
+            "--steps",
+            "999999999999"
+        ])
+        .is_err());
     }
 }

@@ -42,6 +42,7 @@ fn blocks(k: usize) -> Option<Vec<Vec<usize>>> {
 /// centre runs, in standard order: blocks in order, each block's factorial
 /// with its last factor alternating fastest, centre points last.
 pub fn box_behnken(k: usize, center_points: usize) -> Result<Design, DesignError> {
+    super::check_centre("box-behnken", center_points)?;
     let b = blocks(k).ok_or_else(|| DesignError::Unsupported {
         kind: "box-behnken",
         why: format!("{k} factors: supported are 3 to 7"),

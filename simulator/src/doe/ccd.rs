@@ -22,6 +22,7 @@ pub fn central_composite(
     alpha: CcdAlpha,
     center_points: usize,
 ) -> Result<(Design, f64), DesignError> {
+    super::check_centre("central-composite", center_points)?;
     if !(2..=7).contains(&k) {
         return Err(DesignError::Unsupported {
             kind: "central-composite",

@@ -36,3 +36,19 @@ pub use bbd::box_behnken;
 pub use ccd::{central_composite, CcdAlpha};
 pub use design::{tidy, Design, DesignError, DesignFactor};
 pub use pb::{plackett_burman, PB_RUNS};
+
+/// The most centre points a design accepts (a guard against absurd sizes).
+pub const MAX_CENTER_POINTS: usize = 10_000;
+
+/// The most steps a steepest-ascent path accepts.
+pub const MAX_PATH_STEPS: usize = 100_000;
+
+fn check_centre(kind: &'static str, n: usize) -> Result<(), DesignError> {
+    if n > MAX_CENTER_POINTS {
+        return Err(DesignError::Unsupported {
+            kind,
+            why: format!("{n} centre points: at most {MAX_CENTER_POINTS}"),
+        });
+    }
+    Ok(())
+}

@@ -29,6 +29,16 @@ pub struct Path {
     pub step_actual: Vec<f64>,
 }
 
+fn check_steps(steps: usize) -> Result<(), DesignError> {
+    if steps > super::MAX_PATH_STEPS {
+        return Err(DesignError::Mismatch(format!(
+            "{steps} steps: at most {}",
+            super::MAX_PATH_STEPS
+        )));
+    }
+    Ok(())
+}
+
 fn build(
     codings: &[FactorCoding],
     start_coded: &[f64],
@@ -74,6 +84,7 @@ pub fn textbook(
     steps: usize,
     ascent: bool,
 ) -> Result<Path, DesignError> {
+    check_steps(steps)?;
     let k = coefficients.len();
     if k == 0 || codings.len() != k {
         return Err(DesignError::Mismatch(format!(
@@ -129,6 +140,7 @@ pub fn chosen_steps(
     codings: &[FactorCoding],
     steps: usize,
 ) -> Result<Path, DesignError> {
+    check_steps(steps)?;
     let k = codings.len();
     if start.len() != k || step.len() != k {
         return Err(DesignError::Mismatch(format!(
