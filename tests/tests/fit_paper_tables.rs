@@ -229,7 +229,7 @@ fn table8_y2_is_not_reproduced_from_the_printed_loads() {
             "{cell:?} unexpectedly reproduced"
         );
     }
-    assert!(bad.len() > 50, "only {} of 90 cells differ", bad.len());
+    assert_eq!(bad.len(), 64, "cells that differ: {bad:?}");
 }
 
 #[test]
