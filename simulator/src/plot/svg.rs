@@ -185,7 +185,7 @@ impl Chart {
         let sx = |x: f64| l + (x - x0) / (x1 - x0) * pw;
         let sy = |y: f64| t + ph - (y - y0) / (y1 - y0) * ph;
         let mut s = header(&self.title);
-        axes(&mut s, &self.x_label, &self.y_label);
+        axes(&mut s, MARGIN.0, &self.x_label, &self.y_label);
         for tx in ticks(x0, x1, 6) {
             let _ = writeln!(
                 s,
@@ -302,8 +302,8 @@ fn header(title: &str) -> String {
     )
 }
 
-fn axes(s: &mut String, x_label: &str, y_label: &str) {
-    let (l, r, t, b) = MARGIN;
+fn axes(s: &mut String, l: f64, x_label: &str, y_label: &str) {
+    let (_, r, t, b) = MARGIN;
     let _ = writeln!(
         s,
         r#"<rect x="{l}" y="{t}" width="{}" height="{}" fill="none" stroke="black"/>"#,
@@ -370,11 +370,16 @@ impl BarChart {
             .map(|x| x.1)
             .chain(self.refs.iter().map(|x| x.0))
             .chain(std::iter::once(0.0));
-        let (x0, x1) = range(vals);
-        let x0 = x0.min(0.0);
+        let (x0, x1) = range(vals.clone());
+        // Bars grow from 0: no padding below 0 unless a bar is negative.
+        let x0 = if vals.fold(0.0f64, |a, v| if v.is_finite() { a.min(v) } else { a }) < 0.0 {
+            x0
+        } else {
+            0.0
+        };
         let sx = |x: f64| l + (x - x0) / (x1 - x0) * pw;
         let mut s = header(&self.title);
-        axes(&mut s, &self.x_label, "");
+        axes(&mut s, l, &self.x_label, "");
         for tx in ticks(x0, x1, 6) {
             let _ = writeln!(
                 s,
@@ -403,7 +408,8 @@ impl BarChart {
                 esc(lab)
             );
         }
-        for (x, lab) in &self.refs {
+        for (k, (x, lab)) in self.refs.iter().enumerate() {
+            // Stagger the labels so that neighbouring lines stay readable.
             let _ = writeln!(
                 s,
                 r##"<line x1="{0:.2}" y1="{1:.2}" x2="{0:.2}" y2="{2:.2}" stroke="#555" stroke-dasharray="6,4"/><text x="{3:.2}" y="{4:.2}" font-size="11">{5}</text>"##,
@@ -411,7 +417,7 @@ impl BarChart {
                 t,
                 t + ph,
                 sx(*x) + 4.0,
-                t + 12.0,
+                t + 12.0 + 14.0 * k as f64,
                 esc(lab)
             );
         }
