@@ -19,8 +19,10 @@ fn generator(n: usize) -> Option<&'static str> {
 }
 
 /// The N-run Plackett-Burman design for `factors` factors (1 to N − 1); the
-/// remaining N − 1 − factors columns are dummies. Row i (0-based, i < N − 1)
-/// is the generator shifted right by i; the last row is all −1.
+/// remaining N − 1 − factors columns are dummies. As in Plackett & Burman
+/// (1946) and Montgomery's Table 8.23, the generator is the first column and
+/// column j is it cyclically shifted down by j (row i, column j holds
+/// generator element (i − j) mod (N − 1)); the last row is all −1.
 pub fn plackett_burman(runs: usize, factors: usize) -> Result<Design, DesignError> {
     let g = generator(runs).ok_or_else(|| DesignError::Unsupported {
         kind: "plackett-burman",
@@ -41,7 +43,7 @@ pub fn plackett_burman(runs: usize, factors: usize) -> Result<Design, DesignErro
         .collect();
     let m = runs - 1;
     let mut points: Vec<Vec<f64>> = (0..m)
-        .map(|i| (0..m).map(|j| g[(j + m - i) % m]).collect())
+        .map(|i| (0..m).map(|j| g[(i + m - j) % m]).collect())
         .collect();
     points.push(vec![-1.0; m]);
     Ok(Design::new(
@@ -55,6 +57,21 @@ pub fn plackett_burman(runs: usize, factors: usize) -> Result<Design, DesignErro
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_first_column_is_the_generator() {
+        let d = plackett_burman(12, 11).unwrap();
+        let col: String = d.points[..11]
+            .iter()
+            .map(|p| if p[0] > 0.0 { '+' } else { '-' })
+            .collect();
+        assert_eq!(col, "++-+++---+-");
+        let col1: String = d.points[..11]
+            .iter()
+            .map(|p| if p[1] > 0.0 { '+' } else { '-' })
+            .collect();
+        assert_eq!(col1, "-++-+++---+", "shifted down by one");
+    }
 
     #[test]
     fn columns_are_balanced_and_orthogonal() {
