@@ -60,30 +60,8 @@ fn table4_is_five_columns_of_the_12_run_plackett_burman_but_not_the_first_five()
         t4,
         "Table 4 is not the first five columns"
     );
-    // Search every ordered choice of five of the eleven columns.
-    let mut found = None;
-    'outer: for a in 0..11 {
-        for b in 0..11 {
-            for c in 0..11 {
-                for d in 0..11 {
-                    for e in 0..11 {
-                        let s = [a, b, c, d, e];
-                        if (0..5).any(|i| (i + 1..5).any(|j| s[i] == s[j])) {
-                            continue;
-                        }
-                        if cols(&s) == t4 {
-                            found = Some(s);
-                            break 'outer;
-                        }
-                    }
-                }
-            }
-        }
-    }
-    assert!(
-        found.is_some(),
-        "Table 4 is not a column subset of the PB-12 design"
-    );
+    // Columns 1, 2, 3, 5 and 10 (1-based) carry A-E, up to run order.
+    assert_eq!(cols(&[0, 1, 2, 4, 9]), t4);
 }
 
 #[test]
