@@ -2,7 +2,8 @@
 """Golden values for fertibond's fit engine, computed once by statsmodels.
 
 Run from this directory:  python3 make_golden.py
-(needs numpy, pandas, scipy, statsmodels; tested with statsmodels 0.15, numpy 2).
+(needs numpy, pandas, scipy, statsmodels; made with numpy 2.4.6, pandas 3.1.2,
+scipy 1.17.1, statsmodels 0.15.0).
 
 Writes two synthetic run tables (not the paper's data) and fit_golden.json:
 
