@@ -59,7 +59,7 @@ pub struct TargetSolution {
     pub predicted: f64,
     /// The coded distance from the design centre.
     pub distance: f64,
-    /// Iterations used.
+    /// Iterations used, summed over all starts.
     pub iterations: usize,
 }
 
@@ -97,31 +97,16 @@ fn min_norm_in_box(g: &[f64], s: f64, limit: f64) -> Vec<f64> {
     g.iter().map(|gi| (l * gi).clamp(-limit, limit)).collect()
 }
 
-/// Finds the setting closest to the design centre, inside the box, at which
-/// `model` predicts `target` (see the module docs for the rule).
-pub fn solve_target(
+/// One damped minimum-norm Newton run from `start`; returns the end point
+/// and the iterations used.
+fn iterate(
     model: &FittedModel,
     target: f64,
+    start: Vec<f64>,
     opts: &TargetOptions,
-) -> Result<TargetSolution, FitError> {
-    if !target.is_finite() {
-        return Err(FitError::InvalidSetting(format!(
-            "target {target} is not finite"
-        )));
-    }
-    if !(opts.limit.is_finite() && opts.limit > 0.0) {
-        return Err(FitError::InvalidSetting(format!(
-            "box half-width {} must be finite and > 0",
-            opts.limit
-        )));
-    }
-    let tol = if opts.tolerance > 0.0 {
-        opts.tolerance
-    } else {
-        1e-9 * (1.0 + target.abs())
-    };
-    let k = model.factors.len();
-    let mut x = vec![0.0; k];
+    tol: f64,
+) -> (Vec<f64>, usize) {
+    let mut x = start;
     let mut res = target - model.predict_coded(&x);
     let mut it = 0;
     while it < opts.max_iterations {
@@ -129,7 +114,7 @@ pub fn solve_target(
         let mut g = model.gradient_coded(&x);
         if g.iter().all(|v| *v == 0.0) {
             // A stationary start: nudge deterministically off it.
-            x.iter_mut().for_each(|v| *v = 1e-3 * opts.limit);
+            x.iter_mut().for_each(|v| *v += 1e-3 * opts.limit);
             g = model.gradient_coded(&x);
             if g.iter().all(|v| *v == 0.0) {
                 break;
@@ -157,23 +142,76 @@ pub fn solve_target(
             }
             w *= 0.5;
         }
-        if res.abs() <= tol && !moved {
-            break;
-        }
-        if !moved && res.abs() > tol {
-            // No descent: accept a pure norm-reducing step if on the level
-            // set, else give up.
+        if !moved {
+            // Converged on the level set, or no descent possible.
             break;
         }
     }
-    let predicted = model.predict_coded(&x);
-    if (predicted - target).abs() > tol.max(1e-7 * (1.0 + target.abs())) {
+    (x, it)
+}
+
+/// Finds the setting closest to the design centre, inside the box, at which
+/// `model` predicts `target` (see the module docs for the rule).
+pub fn solve_target(
+    model: &FittedModel,
+    target: f64,
+    opts: &TargetOptions,
+) -> Result<TargetSolution, FitError> {
+    if !target.is_finite() {
+        return Err(FitError::InvalidSetting(format!(
+            "target {target} is not finite"
+        )));
+    }
+    if !(opts.limit.is_finite() && opts.limit > 0.0) {
+        return Err(FitError::InvalidSetting(format!(
+            "box half-width {} must be finite and > 0",
+            opts.limit
+        )));
+    }
+    let tol = if opts.tolerance > 0.0 {
+        opts.tolerance
+    } else {
+        1e-9 * (1.0 + target.abs())
+    };
+    let k = model.factors.len();
+    // Starts: the centre, then ±limit/2 on each axis in factor order.
+    let mut starts = vec![vec![0.0; k]];
+    for i in 0..k {
+        for sign in [-0.5, 0.5] {
+            let mut p = vec![0.0; k];
+            p[i] = sign * opts.limit;
+            starts.push(p);
+        }
+    }
+    let accept = tol.max(1e-7 * (1.0 + target.abs()));
+    let mut best: Option<(Vec<f64>, usize, f64)> = None;
+    let mut closest: Option<(Vec<f64>, f64)> = None;
+    let mut iterations = 0;
+    for start in starts {
+        let (x, it) = iterate(model, target, start, opts, tol);
+        iterations += it;
+        let miss = (model.predict_coded(&x) - target).abs();
+        if closest.as_ref().is_none_or(|(_, m)| miss < *m) {
+            closest = Some((x.clone(), miss));
+        }
+        if miss <= accept {
+            let d = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+            // Strictly nearer wins, so the earliest start wins ties.
+            if best.as_ref().is_none_or(|(_, _, bd)| d < *bd - 1e-12) {
+                best = Some((x, it, d));
+            }
+        }
+    }
+    let Some((x, _, _)) = best else {
+        let (at, _) = closest.unwrap_or((vec![0.0; k], f64::INFINITY));
         return Err(FitError::TargetUnreachable {
             target,
-            closest: predicted,
-            at: x,
+            closest: model.predict_coded(&at),
+            at,
         });
-    }
+    };
+    let it = iterations;
+    let predicted = model.predict_coded(&x);
     let actual = x
         .iter()
         .zip(&model.factors)
