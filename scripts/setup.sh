@@ -7,16 +7,19 @@ set -uo pipefail
 need_apt=()
 command -v qemu-system-arm >/dev/null 2>&1 || need_apt+=(qemu-system-arm)
 command -v arm-none-eabi-size >/dev/null 2>&1 || need_apt+=(binutils-arm-none-eabi)
+command -v rsvg-convert >/dev/null 2>&1 || need_apt+=(librsvg2-bin)   # optional: PNG copies of figures
 if [ ${#need_apt[@]} -gt 0 ]; then
     if command -v apt-get >/dev/null 2>&1; then
         SUDO=""
         [ "$(id -u)" -ne 0 ] && command -v sudo >/dev/null 2>&1 && SUDO="sudo"
         echo "setup: installing ${need_apt[*]}"
         $SUDO apt-get update -qq || echo "setup: WARNING: apt-get update failed"
-        DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need_apt[@]}" \
-            || echo "setup: WARNING: could not install ${need_apt[*]}; firmware checks will be SKIPPED"
+        for pkg in "${need_apt[@]}"; do
+            DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "$pkg" >/dev/null \
+                || echo "setup: WARNING: could not install $pkg; the checks that need it will be SKIPPED"
+        done
     else
-        echo "setup: WARNING: no apt-get; ${need_apt[*]} missing; firmware checks will be SKIPPED"
+        echo "setup: WARNING: no apt-get; ${need_apt[*]} missing; the checks that need them will be SKIPPED"
     fi
 fi
 
