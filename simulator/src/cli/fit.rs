@@ -406,7 +406,14 @@ mod tests {
         let v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
         assert!(!v["removed"].as_array().unwrap().is_empty());
-        assert_eq!(std::fs::read_dir(&plots).unwrap().count(), 4);
+        let svgs = std::fs::read_dir(&plots)
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .is_ok_and(|e| e.path().extension().is_some_and(|x| x == "svg"))
+            })
+            .count();
+        assert_eq!(svgs, 4);
         // The report works as a coding file for the next fit.
         run(&[
             "--input",
