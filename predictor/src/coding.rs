@@ -85,6 +85,21 @@ pub struct CodedFactor {
 }
 
 impl CodedFactor {
+    /// A factor from parts known to be valid (generated built-in modules):
+    /// a name longer than 16 bytes is cut at the capacity.
+    pub(crate) fn from_trusted(name: &str, center: f64, half_range: f64) -> Self {
+        let mut n = FactorName::new();
+        for c in name.chars() {
+            if n.push(c).is_err() {
+                break;
+            }
+        }
+        Self {
+            name: n,
+            coding: FactorCoding { center, half_range },
+        }
+    }
+
     /// A factor named `name` (at most 16 bytes) with `coding`.
     pub fn new(name: &str, coding: FactorCoding) -> Result<Self, Error> {
         let mut n = FactorName::new();

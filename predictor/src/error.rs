@@ -35,6 +35,98 @@ pub enum Error {
     /// A term refers to a factor index that the model does not have, or a
     /// structural rule of the model is broken. The string says which.
     InvalidModel(&'static str),
+    /// The target maximum load lies outside what the inverse rule can reach
+    /// inside the design box.
+    Infeasible {
+        /// The requested maximum load, N.
+        target: f64,
+        /// The smallest load the rule reaches inside the box, N.
+        reachable_min: f64,
+        /// The largest load the rule reaches inside the box, N.
+        reachable_max: f64,
+    },
+    /// A coefficient blob is malformed (see [`BlobError`]).
+    Blob(BlobError),
+}
+
+/// Why a coefficient blob was rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum BlobError {
+    /// Fewer bytes than the fixed header and trailer need.
+    Truncated {
+        /// Bytes needed at least.
+        needed: usize,
+        /// Bytes given.
+        got: usize,
+    },
+    /// The first four bytes are not the blob magic.
+    BadMagic([u8; 4]),
+    /// The header's format version is not the one this crate reads.
+    UnsupportedVersion {
+        /// Version found in the header.
+        found: u16,
+        /// Version this crate reads.
+        supported: u16,
+    },
+    /// The header's payload length disagrees with the byte count.
+    Length {
+        /// Total bytes implied by the header.
+        expected: usize,
+        /// Bytes given.
+        got: usize,
+    },
+    /// The CRC-32 over header and payload does not match the trailer.
+    Crc {
+        /// CRC-32 stored in the trailer.
+        stored: u32,
+        /// CRC-32 computed over the bytes.
+        computed: u32,
+    },
+    /// The payload is not a valid postcard-encoded coefficient set (or has
+    /// trailing bytes).
+    Decode,
+    /// The output buffer is too small for the encoded set.
+    BufferTooSmall {
+        /// Its capacity, bytes.
+        capacity: usize,
+    },
+}
+
+impl fmt::Display for BlobError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            BlobError::Truncated { needed, got } => {
+                write!(f, "blob truncated: {got} bytes, at least {needed} needed")
+            }
+            BlobError::BadMagic(m) => write!(f, "bad blob magic {m:02x?}"),
+            BlobError::UnsupportedVersion { found, supported } => {
+                write!(
+                    f,
+                    "blob format version {found} is not supported (this build reads {supported})"
+                )
+            }
+            BlobError::Length { expected, got } => {
+                write!(
+                    f,
+                    "blob length {got} bytes disagrees with its header ({expected} bytes)"
+                )
+            }
+            BlobError::Crc { stored, computed } => {
+                write!(
+                    f,
+                    "blob CRC-32 mismatch: stored {stored:#010x}, computed {computed:#010x}"
+                )
+            }
+            BlobError::Decode => write!(f, "blob payload does not decode as a coefficient set"),
+            BlobError::BufferTooSmall { capacity } => {
+                write!(
+                    f,
+                    "output buffer of {capacity} bytes is too small for the blob"
+                )
+            }
+        }
+    }
 }
 
 impl fmt::Display for Error {
@@ -51,6 +143,16 @@ impl fmt::Display for Error {
                 write!(f, "expected {expected} inputs, got {got}")
             }
             Error::InvalidModel(why) => write!(f, "invalid model: {why}"),
+            Error::Infeasible {
+                target,
+                reachable_min,
+                reachable_max,
+            } => write!(
+                f,
+                "target maximum load {target} N is outside the reachable range \
+                 [{reachable_min}, {reachable_max}] N of the design box"
+            ),
+            Error::Blob(e) => write!(f, "{e}"),
         }
     }
 }

@@ -49,9 +49,9 @@ impl Term {
     pub fn basis(&self, x: &[f64]) -> f64 {
         match *self {
             Term::Intercept => 1.0,
-            Term::Linear(i) => x[i as usize],
-            Term::Interaction(i, j) => x[i as usize] * x[j as usize],
-            Term::Square(i) => x[i as usize] * x[i as usize],
+            Term::Linear(i) => at(x, i),
+            Term::Interaction(i, j) => at(x, i) * at(x, j),
+            Term::Square(i) => at(x, i) * at(x, i),
         }
     }
 
@@ -62,6 +62,21 @@ impl Term {
             Term::Linear(i) | Term::Square(i) => Some(i),
             Term::Interaction(i, j) => Some(i.max(j)),
         }
+    }
+}
+
+/// `x[i]`, or NaN when `x` is too short (never a panic: a malformed call
+/// poisons the result instead).
+#[inline]
+fn at(x: &[f64], i: u8) -> f64 {
+    x.get(i as usize).copied().unwrap_or(f64::NAN)
+}
+
+/// Adds `v` to `g[i]` when that slot exists.
+#[inline]
+fn add_at(g: &mut [f64], i: u8, v: f64) {
+    if let Some(s) = g.get_mut(i as usize) {
+        *s += v;
     }
 }
 
@@ -107,7 +122,9 @@ impl CodedQuadratic {
             }
             if let Term::Interaction(i, j) = tc.term {
                 if i >= j {
-                    return Err(Error::InvalidModel("interaction indices must satisfy i < j"));
+                    return Err(Error::InvalidModel(
+                        "interaction indices must satisfy i < j",
+                    ));
                 }
             }
             if t.iter().any(|o| o.term == tc.term) {
@@ -118,9 +135,30 @@ impl CodedQuadratic {
                 capacity: MAX_TERMS,
             })?;
         }
-        let model = Self { factors: f, terms: t };
+        let model = Self {
+            factors: f,
+            terms: t,
+        };
         model.validate()?;
         Ok(model)
+    }
+
+    /// Builds a model from parts known to be valid (the generated built-in
+    /// coefficient modules). Entries past the fixed capacities are dropped;
+    /// callers run [`CodedQuadratic::validate`] in their tests.
+    pub(crate) fn from_trusted(factors: &[CodedFactor], terms: &[TermCoefficient]) -> Self {
+        let mut f = heapless::Vec::new();
+        for factor in factors {
+            let _ = f.push(factor.clone());
+        }
+        let mut t = heapless::Vec::new();
+        for tc in terms {
+            let _ = t.push(*tc);
+        }
+        Self {
+            factors: f,
+            terms: t,
+        }
     }
 
     /// Re-checks the invariants of [`CodedQuadratic::new`] (use after
@@ -137,10 +175,12 @@ impl CodedQuadratic {
             }
             if let Term::Interaction(i, j) = tc.term {
                 if i >= j {
-                    return Err(Error::InvalidModel("interaction indices must satisfy i < j"));
+                    return Err(Error::InvalidModel(
+                        "interaction indices must satisfy i < j",
+                    ));
                 }
             }
-            if self.terms[..n].iter().any(|o| o.term == tc.term) {
+            if self.terms.iter().take(n).any(|o| o.term == tc.term) {
                 return Err(Error::InvalidModel("term listed twice"));
             }
         }
@@ -196,13 +236,13 @@ impl CodedQuadratic {
             });
         }
         let mut x = [0.0f64; MAX_FACTORS];
-        for (k, (a, f)) in actual.iter().zip(self.factors.iter()).enumerate() {
+        for (slot, (a, f)) in x.iter_mut().zip(actual.iter().zip(self.factors.iter())) {
             if !a.is_finite() {
                 return Err(Error::NonFinite("actual input"));
             }
-            x[k] = f.coding.code(*a);
+            *slot = f.coding.code(*a);
         }
-        self.eval_coded(&x[..self.factors.len()])
+        self.eval_coded(x.get(..self.factors.len()).unwrap_or(&[]))
     }
 
     /// The gradient with respect to the coded inputs, written into `grad`
@@ -219,12 +259,12 @@ impl CodedQuadratic {
         for t in &self.terms {
             match t.term {
                 Term::Intercept => {}
-                Term::Linear(i) => grad[i as usize] += t.value,
+                Term::Linear(i) => add_at(grad, i, t.value),
                 Term::Interaction(i, j) => {
-                    grad[i as usize] += t.value * x[j as usize];
-                    grad[j as usize] += t.value * x[i as usize];
+                    add_at(grad, i, t.value * at(x, j));
+                    add_at(grad, j, t.value * at(x, i));
                 }
-                Term::Square(i) => grad[i as usize] += 2.0 * t.value * x[i as usize],
+                Term::Square(i) => add_at(grad, i, 2.0 * t.value * at(x, i)),
             }
         }
         Ok(())
@@ -242,10 +282,22 @@ mod tests {
             CodedFactor::new("B", FactorCoding::from_range(10.0, 20.0).unwrap()).unwrap(),
         ];
         let t = [
-            TermCoefficient { term: Term::Intercept, value: 5.0 },
-            TermCoefficient { term: Term::Linear(0), value: 2.0 },
-            TermCoefficient { term: Term::Interaction(0, 1), value: -1.0 },
-            TermCoefficient { term: Term::Square(1), value: 0.5 },
+            TermCoefficient {
+                term: Term::Intercept,
+                value: 5.0,
+            },
+            TermCoefficient {
+                term: Term::Linear(0),
+                value: 2.0,
+            },
+            TermCoefficient {
+                term: Term::Interaction(0, 1),
+                value: -1.0,
+            },
+            TermCoefficient {
+                term: Term::Square(1),
+                value: 0.5,
+            },
         ];
         CodedQuadratic::new(&f, &t).unwrap()
     }
@@ -278,13 +330,28 @@ mod tests {
     #[test]
     fn rejects_bad_models_and_inputs() {
         let f = [CodedFactor::new("A", FactorCoding::new(0.0, 1.0).unwrap()).unwrap()];
-        let bad = [TermCoefficient { term: Term::Linear(1), value: 1.0 }];
-        assert!(matches!(CodedQuadratic::new(&f, &bad), Err(Error::InvalidModel(_))));
-        let nan = [TermCoefficient { term: Term::Intercept, value: f64::NAN }];
-        assert!(matches!(CodedQuadratic::new(&f, &nan), Err(Error::NonFinite(_))));
+        let bad = [TermCoefficient {
+            term: Term::Linear(1),
+            value: 1.0,
+        }];
+        assert!(matches!(
+            CodedQuadratic::new(&f, &bad),
+            Err(Error::InvalidModel(_))
+        ));
+        let nan = [TermCoefficient {
+            term: Term::Intercept,
+            value: f64::NAN,
+        }];
+        assert!(matches!(
+            CodedQuadratic::new(&f, &nan),
+            Err(Error::NonFinite(_))
+        ));
         let m = two_factor();
         assert!(matches!(m.eval_coded(&[0.0]), Err(Error::Arity { .. })));
-        assert!(matches!(m.eval_coded(&[f64::NAN, 0.0]), Err(Error::NonFinite(_))));
+        assert!(matches!(
+            m.eval_coded(&[f64::NAN, 0.0]),
+            Err(Error::NonFinite(_))
+        ));
         assert!(FactorCoding::new(1.0, 0.0).is_err());
     }
 }

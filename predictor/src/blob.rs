@@ -1,0 +1,148 @@
+//! The coefficient blob: a [`CoefficientSet`] postcard-encoded behind a
+//! small header and a CRC-32, for storing in flash.
+//!
+//! ```text
+//! offset  size  field
+//! 0       4     magic b"FBCS"
+//! 4       2     format version, u16 little-endian (= FORMAT_VERSION)
+//! 6       2     reserved, 0
+//! 8       4     payload length n, u32 little-endian
+//! 12      n     payload: postcard encoding of the CoefficientSet
+//! 12+n    4     CRC-32 (IEEE 802.3, reflected, poly 0xEDB88320,
+//!               init and final xor 0xFFFFFFFF) of bytes [0, 12+n), LE
+//! ```
+//!
+//! [`CoefficientSet::from_blob`] checks each field in that order, decodes
+//! the payload (rejecting trailing bytes), validates the set and compiles it
+//! once (so a surface that the inverse cannot use is rejected here too).
+
+use crate::set::{CoefficientSet, FORMAT_VERSION};
+use crate::{BlobError, Error, Predictor};
+
+/// The blob's magic number.
+pub const BLOB_MAGIC: [u8; 4] = *b"FBCS";
+/// Header bytes before the payload.
+pub const BLOB_HEADER_LEN: usize = 12;
+/// Trailer bytes after the payload (the CRC-32).
+pub const BLOB_TRAILER_LEN: usize = 4;
+/// A buffer this large always holds the blob of a set within capacity.
+pub const MAX_BLOB_LEN: usize = 8192;
+
+/// CRC-32 (IEEE 802.3, the zlib/PNG one), bitwise: small code, no table.
+/// `crc32(b"123456789") == 0xCBF4_3926`.
+pub fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = 0xFFFF_FFFFu32;
+    for b in bytes {
+        crc ^= u32::from(*b);
+        for _ in 0..8 {
+            let mask = (crc & 1).wrapping_neg();
+            crc = (crc >> 1) ^ (0xEDB8_8320 & mask);
+        }
+    }
+    !crc
+}
+
+fn le_u16(b: &[u8], at: usize) -> Option<u16> {
+    let s = b.get(at..at.checked_add(2)?)?;
+    Some(u16::from_le_bytes([*s.first()?, *s.get(1)?]))
+}
+
+fn le_u32(b: &[u8], at: usize) -> Option<u32> {
+    let s = b.get(at..at.checked_add(4)?)?;
+    Some(u32::from_le_bytes([
+        *s.first()?,
+        *s.get(1)?,
+        *s.get(2)?,
+        *s.get(3)?,
+    ]))
+}
+
+fn blob(e: BlobError) -> Error {
+    Error::Blob(e)
+}
+
+impl CoefficientSet {
+    /// Decodes, validates and test-compiles a blob (layout in the module
+    /// docs). Never panics, whatever the bytes.
+    pub fn from_blob(bytes: &[u8]) -> Result<Self, Error> {
+        let min = BLOB_HEADER_LEN + BLOB_TRAILER_LEN;
+        if bytes.len() < min {
+            return Err(blob(BlobError::Truncated {
+                needed: min,
+                got: bytes.len(),
+            }));
+        }
+        let mut magic = [0u8; 4];
+        for (m, b) in magic.iter_mut().zip(bytes.iter()) {
+            *m = *b;
+        }
+        if magic != BLOB_MAGIC {
+            return Err(blob(BlobError::BadMagic(magic)));
+        }
+        let version = le_u16(bytes, 4).unwrap_or(0);
+        if version != FORMAT_VERSION {
+            return Err(blob(BlobError::UnsupportedVersion {
+                found: version,
+                supported: FORMAT_VERSION,
+            }));
+        }
+        if le_u16(bytes, 6) != Some(0) {
+            return Err(blob(BlobError::Decode));
+        }
+        let n = le_u32(bytes, 8).unwrap_or(u32::MAX) as usize;
+        let expected = n.saturating_add(min);
+        if expected != bytes.len() {
+            return Err(blob(BlobError::Length {
+                expected,
+                got: bytes.len(),
+            }));
+        }
+        let body_end = BLOB_HEADER_LEN + n;
+        let body = bytes.get(..body_end).ok_or(blob(BlobError::Decode))?;
+        let stored = le_u32(bytes, body_end).ok_or(blob(BlobError::Decode))?;
+        let computed = crc32(body);
+        if stored != computed {
+            return Err(blob(BlobError::Crc { stored, computed }));
+        }
+        let payload = body.get(BLOB_HEADER_LEN..).ok_or(blob(BlobError::Decode))?;
+        let (set, rest): (CoefficientSet, &[u8]) =
+            postcard::take_from_bytes(payload).map_err(|_| blob(BlobError::Decode))?;
+        if !rest.is_empty() {
+            return Err(blob(BlobError::Decode));
+        }
+        Predictor::new(&set)?;
+        Ok(set)
+    }
+
+    /// Writes the blob into `out`; returns its length in bytes.
+    /// [`MAX_BLOB_LEN`] bytes always suffice.
+    pub fn to_blob(&self, out: &mut [u8]) -> Result<usize, Error> {
+        let capacity = out.len();
+        let too_small = blob(BlobError::BufferTooSmall { capacity });
+        let (head, tail) = out.split_at_mut_checked(BLOB_HEADER_LEN).ok_or(too_small)?;
+        let n = postcard::to_slice(self, tail).map_err(|_| too_small)?.len();
+        let total = BLOB_HEADER_LEN + n + BLOB_TRAILER_LEN;
+        let len = u32::try_from(n).map_err(|_| too_small)?;
+        let [m0, m1, m2, m3] = BLOB_MAGIC;
+        let [v0, v1] = FORMAT_VERSION.to_le_bytes();
+        let [l0, l1, l2, l3] = len.to_le_bytes();
+        let h = [m0, m1, m2, m3, v0, v1, 0, 0, l0, l1, l2, l3];
+        head.copy_from_slice(&h);
+        let crc = crc32(out.get(..BLOB_HEADER_LEN + n).ok_or(too_small)?).to_le_bytes();
+        let trailer = out.get_mut(BLOB_HEADER_LEN + n..total).ok_or(too_small)?;
+        trailer.copy_from_slice(&crc);
+        Ok(total)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::crc32;
+
+    #[test]
+    fn crc32_check_value() {
+        // The standard check value of CRC-32/ISO-HDLC.
+        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+        assert_eq!(crc32(b""), 0);
+    }
+}

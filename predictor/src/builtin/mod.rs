@@ -1,0 +1,96 @@
+//! Built-in coefficient sets, compiled into the binary.
+//!
+//! - [`paper`]: regenerated from the paper's tables under `data/` by
+//!   `fertibond export --set paper` (the module `paper.rs` is generated, never
+//!   edited by hand; a test in `tests/tests/export_regeneration.rs` proves it
+//!   equals a fresh regeneration).
+//! - [`simulation`]: the slot for the set that fertibond's own DEM campaign
+//!   will regenerate. It is empty (`None`) until that campaign exists.
+
+use crate::set::{
+    CoefficientSet, GeometryLimits, InverseSettings, ParameterKnot, PelletProperties, Range,
+    VaneMaterial, FORMAT_VERSION,
+};
+use crate::{CodedFactor, CodedQuadratic, FactorName, TermCoefficient};
+
+#[rustfmt::skip]
+mod paper;
+
+/// A set in the const-friendly shape the generated modules use.
+#[doc(hidden)]
+pub struct Generated {
+    pub(crate) name: &'static str,
+    pub(crate) moisture_range_pct: Range,
+    /// (name, centre, half range) of the moisture factor.
+    pub(crate) moisture_factor: (&'static str, f64, f64),
+    pub(crate) moisture_terms: &'static [TermCoefficient],
+    /// (name, centre, half range) of A, B, D, E.
+    pub(crate) factors: [(&'static str, f64, f64); 4],
+    pub(crate) max_load_terms: &'static [TermCoefficient],
+    pub(crate) displacement_terms: &'static [TermCoefficient],
+    pub(crate) fixed_c_pa: f64,
+    pub(crate) inverse: InverseSettings,
+    pub(crate) table: &'static [ParameterKnot],
+    pub(crate) pellet: PelletProperties,
+    pub(crate) vane: VaneMaterial,
+    pub(crate) geometry_limits: GeometryLimits,
+}
+
+impl Generated {
+    fn assemble(&self) -> CoefficientSet {
+        let f: [CodedFactor; 4] = self
+            .factors
+            .map(|(n, c, h)| CodedFactor::from_trusted(n, c, h));
+        let (mn, mc, mh) = self.moisture_factor;
+        let mut name = FactorName::new();
+        for c in self.name.chars() {
+            if name.push(c).is_err() {
+                break;
+            }
+        }
+        let mut table = heapless::Vec::new();
+        for k in self.table {
+            let _ = table.push(*k);
+        }
+        CoefficientSet {
+            format_version: FORMAT_VERSION,
+            name,
+            moisture_range_pct: self.moisture_range_pct,
+            moisture_load: CodedQuadratic::from_trusted(
+                &[CodedFactor::from_trusted(mn, mc, mh)],
+                self.moisture_terms,
+            ),
+            max_load: CodedQuadratic::from_trusted(&f, self.max_load_terms),
+            displacement: CodedQuadratic::from_trusted(&f, self.displacement_terms),
+            fixed_c_pa: self.fixed_c_pa,
+            inverse: self.inverse,
+            table,
+            pellet: self.pellet,
+            vane: self.vane,
+            geometry_limits: self.geometry_limits,
+        }
+    }
+}
+
+/// The set regenerated from the paper's tables: Y2 and Y1 full quadratics
+/// fitted to Table 7 (29 Box-Behnken runs, C = 20 MPa), the max-load line
+/// fitted to the measured Table-9 loads, the Table-9 knots, the Table-1
+/// pellet and the paper's steel.
+pub fn paper() -> CoefficientSet {
+    paper::PAPER.assemble()
+}
+
+/// The set fertibond's own simulations will regenerate: `None` until the
+/// DEM calibration campaign produces it.
+pub fn simulation() -> Option<CoefficientSet> {
+    None
+}
+
+/// A built-in set by name (`paper`, `simulation`).
+pub fn by_name(name: &str) -> Option<CoefficientSet> {
+    match name {
+        "paper" => Some(paper()),
+        "simulation" => simulation(),
+        _ => None,
+    }
+}

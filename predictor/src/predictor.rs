@@ -1,0 +1,367 @@
+//! The compiled chain: moisture → maximum load → bonding parameters →
+//! displacement at peak and spreader limits.
+
+use crate::hertz;
+use crate::inverse::Inverse;
+use crate::pchip::Pchip;
+use crate::real::{clamp, Real};
+use crate::set::{CoefficientSet, InverseMode, N_PARAMS};
+use crate::surface::Surface;
+use crate::{Error, Term};
+
+/// The spreader the guidance is computed for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpreaderGeometry {
+    /// Radius at which pellets meet the vanes, m (typical: 0.05-0.15).
+    pub vane_entry_radius_m: f32,
+    /// Safety factor on the impact speed, - (≥ 1; typical: 1.5).
+    pub safety_factor: f32,
+}
+
+/// What one evaluation of the chain produced (`T = f32` on the firmware).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PredictionOf<T> {
+    /// Predicted maximum (crushing) load at this moisture, N (moisture model).
+    pub max_load_n: T,
+    /// Bond normal stiffness per unit area A, N/m³.
+    pub a_n_per_m3: T,
+    /// Bond tangential stiffness per unit area B, N/m³.
+    pub b_n_per_m3: T,
+    /// Critical normal stress C (fixed), Pa.
+    pub c_pa: T,
+    /// Critical tangential stress D, Pa.
+    pub d_pa: T,
+    /// Bond radius E, mm.
+    pub e_mm: T,
+    /// Y1 at the parameters: displacement at peak load, mm.
+    pub displacement_at_peak_mm: T,
+    /// Y2 at the parameters, N (equals `max_load_n` within 0.05 N in
+    /// [`InverseMode::MinimumDistance`] unless the target was clamped).
+    pub surface_load_n: T,
+    /// The impact speed at which a pellet reaches `max_load_n` on a steel
+    /// vane (Hertz), m/s; no safety factor.
+    pub impact_speed_limit_m_per_s: T,
+    /// The highest disc speed for the given entry radius and safety factor,
+    /// rpm.
+    pub disc_speed_limit_rpm: T,
+}
+
+/// The `f32` prediction the firmware uses.
+pub type Prediction = PredictionOf<f32>;
+
+/// What [`PredictorOf::predict_saturating`] had to clamp.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Saturation {
+    /// The moisture was NaN or infinite and was replaced by the conservative
+    /// end of its range (the one with the lower crushing load).
+    pub moisture_non_finite: bool,
+    /// The moisture was clamped into its validity range.
+    pub moisture_clamped: bool,
+    /// The target load was outside the reachable range and was clamped.
+    pub target_clamped: bool,
+    /// The geometry was non-finite or out of range and was clamped (NaN
+    /// radius → largest, NaN safety factor → largest: the slowest disc).
+    pub geometry_clamped: bool,
+}
+
+impl Saturation {
+    /// Whether anything was clamped.
+    pub fn any(&self) -> bool {
+        self.moisture_non_finite
+            || self.moisture_clamped
+            || self.target_clamped
+            || self.geometry_clamped
+    }
+}
+
+/// The compiled chain, generic in its float type: [`Predictor`] (`f32`) runs
+/// on the firmware, [`ReferencePredictor`] (`f64`) is the reference the tests
+/// compare it with. Both run the same code.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PredictorOf<T> {
+    m_range: (T, T),
+    m_center: T,
+    m_inv_half: T,
+    m_c0: T,
+    m_c1: T,
+    conservative_moisture: T,
+    y2: Surface<T>,
+    y1: Surface<T>,
+    center: [T; N_PARAMS],
+    half: [T; N_PARAMS],
+    c_pa: T,
+    inverse: Inverse<T>,
+    table: Pchip<T>,
+    mode: InverseMode,
+    speed_k: T,
+    radius: (T, T),
+    safety: (T, T),
+}
+
+/// The `f32` chain that runs on the firmware.
+pub type Predictor = PredictorOf<f32>;
+/// The same chain in `f64`: the numerical reference.
+pub type ReferencePredictor = PredictorOf<f64>;
+
+fn finite<T: Real>(v: f64, what: &'static str) -> Result<T, Error> {
+    let t = T::of(v);
+    if t.finite() {
+        Ok(t)
+    } else {
+        Err(Error::NonFinite(what))
+    }
+}
+
+fn in_range<T: Real>(v: T, lo: T, hi: T, what: &'static str) -> Result<T, Error> {
+    if !v.finite() {
+        return Err(Error::NonFinite(what));
+    }
+    if v < lo || v > hi {
+        return Err(Error::OutOfRange {
+            value: v.f64(),
+            min: lo.f64(),
+            max: hi.f64(),
+        });
+    }
+    Ok(v)
+}
+
+impl<T: Real> PredictorOf<T> {
+    /// Validates `set` and compiles it: dense surfaces, the inverse path
+    /// (rejecting a surface that is not strictly monotone along it), the
+    /// PCHIP slopes and the Hertz constant.
+    pub fn new(set: &CoefficientSet) -> Result<Self, Error> {
+        set.validate()?;
+        let mf = set
+            .moisture_load
+            .factors()
+            .first()
+            .ok_or(Error::InvalidModel("moisture model has no factor"))?;
+        let c0 = set.moisture_load.coefficient(Term::Intercept);
+        let c1 = set.moisture_load.coefficient(Term::Linear(0));
+        let r = set.moisture_range_pct;
+        let slope = c1 / mf.coding.half_range;
+        if slope == 0.0 {
+            return Err(Error::InvalidModel("moisture model has zero slope"));
+        }
+        let conservative = if slope < 0.0 { r.max } else { r.min };
+        let y2d = Surface::<f64>::compile(&set.max_load)?;
+        let mut center = [T::ZERO; N_PARAMS];
+        let mut half = [T::ZERO; N_PARAMS];
+        for ((c, h), f) in center
+            .iter_mut()
+            .zip(half.iter_mut())
+            .zip(set.max_load.factors())
+        {
+            *c = finite(f.coding.center, "factor centre")?;
+            *h = finite(f.coding.half_range, "factor half range")?;
+        }
+        let g = &set.geometry_limits;
+        Ok(Self {
+            m_range: (
+                finite(r.min, "moisture range")?,
+                finite(r.max, "moisture range")?,
+            ),
+            m_center: finite(mf.coding.center, "moisture centre")?,
+            m_inv_half: finite(1.0 / mf.coding.half_range, "moisture half range")?,
+            m_c0: finite(c0, "moisture intercept")?,
+            m_c1: finite(c1, "moisture slope")?,
+            conservative_moisture: finite(conservative, "moisture range")?,
+            y2: Surface::compile(&set.max_load)?,
+            y1: Surface::compile(&set.displacement)?,
+            center,
+            half,
+            c_pa: finite(set.fixed_c_pa, "fixed C")?,
+            inverse: Inverse::compile(&y2d, &set.inverse.anchor_coded)?,
+            table: Pchip::compile(&set.table, set.max_load.factors())?,
+            mode: set.inverse.default_mode,
+            speed_k: finite(
+                hertz::speed_constant(&set.pellet, &set.vane)?,
+                "Hertz constant",
+            )?,
+            radius: (
+                finite(g.entry_radius_m.min, "entry radius range")?,
+                finite(g.entry_radius_m.max, "entry radius range")?,
+            ),
+            safety: (
+                finite(g.safety_factor.min, "safety factor range")?,
+                finite(g.safety_factor.max, "safety factor range")?,
+            ),
+        })
+        .and_then(|p: Self| {
+            if set.inverse.default_mode == InverseMode::Table9 && p.table.n < 2 {
+                Err(Error::InvalidModel(
+                    "Table-9 mode selected but the set has no table",
+                ))
+            } else {
+                Ok(p)
+            }
+        })
+    }
+
+    /// The same predictor in another inverse mode. [`InverseMode::Table9`]
+    /// needs a set with a knot table.
+    pub fn with_mode(mut self, mode: InverseMode) -> Result<Self, Error> {
+        if mode == InverseMode::Table9 && self.table.n < 2 {
+            return Err(Error::InvalidModel(
+                "Table-9 mode needs a set with a knot table",
+            ));
+        }
+        self.mode = mode;
+        Ok(self)
+    }
+
+    /// The active inverse mode.
+    pub fn mode(&self) -> InverseMode {
+        self.mode
+    }
+
+    /// The moisture validity range, %.
+    pub fn moisture_range_pct(&self) -> (T, T) {
+        self.m_range
+    }
+
+    /// The loads the minimum-distance inverse reaches inside the box, N.
+    pub fn reachable_load_n(&self) -> (T, T) {
+        self.inverse.reachable()
+    }
+
+    /// Maximum load from moisture (Eq. 12 form), N; checks the range.
+    pub fn max_load_n(&self, moisture_pct: T) -> Result<T, Error> {
+        let m = in_range(moisture_pct, self.m_range.0, self.m_range.1, "moisture")?;
+        Ok(self.load_unchecked(m))
+    }
+
+    fn load_unchecked(&self, m: T) -> T {
+        self.m_c0 + self.m_c1 * (m - self.m_center) * self.m_inv_half
+    }
+
+    /// The coded bonding parameters whose Y2 equals `target_n` (minimum-
+    /// distance rule), or [`Error::Infeasible`].
+    pub fn parameters_for_load(&self, target_n: T) -> Result<[T; N_PARAMS], Error> {
+        if !target_n.finite() {
+            return Err(Error::NonFinite("target load"));
+        }
+        self.inverse.solve(target_n)
+    }
+
+    /// Y2 (N) at coded parameters `x` (clamped into the box).
+    pub fn surface_load_n(&self, x: &[T; N_PARAMS]) -> T {
+        self.y2.eval(&clamp_box(x))
+    }
+
+    /// Y1 (mm) at coded parameters `x` (clamped into the box).
+    pub fn surface_displacement_mm(&self, x: &[T; N_PARAMS]) -> T {
+        self.y1.eval(&clamp_box(x))
+    }
+
+    /// Evaluates the whole chain. Errors: [`Error::NonFinite`] or
+    /// [`Error::OutOfRange`] for a bad moisture or geometry,
+    /// [`Error::Infeasible`] when the moisture asks for a load the box cannot
+    /// reach (minimum-distance mode).
+    pub fn predict(
+        &self,
+        moisture_pct: T,
+        spreader: &SpreaderGeometry,
+    ) -> Result<PredictionOf<T>, Error> {
+        let m = in_range(moisture_pct, self.m_range.0, self.m_range.1, "moisture")?;
+        let r = in_range(
+            T::of(f64::from(spreader.vane_entry_radius_m)),
+            self.radius.0,
+            self.radius.1,
+            "vane entry radius",
+        )?;
+        let s = in_range(
+            T::of(f64::from(spreader.safety_factor)),
+            self.safety.0,
+            self.safety.1,
+            "safety factor",
+        )?;
+        let load = self.load_unchecked(m);
+        let x = match self.mode {
+            InverseMode::MinimumDistance => self.inverse.solve(load)?,
+            InverseMode::Table9 => self
+                .table
+                .eval(m)
+                .ok_or(Error::InvalidModel("Table-9 mode needs a knot table"))?,
+        };
+        Ok(self.finish(load, &x, r, s))
+    }
+
+    /// Evaluates the chain without failing: a bad moisture, an unreachable
+    /// target or a bad geometry is clamped (see [`Saturation`]) and reported.
+    pub fn predict_saturating(
+        &self,
+        moisture_pct: T,
+        spreader: &SpreaderGeometry,
+    ) -> (PredictionOf<T>, Saturation) {
+        let mut sat = Saturation::default();
+        let m = if moisture_pct.finite() {
+            let c = clamp(moisture_pct, self.m_range.0, self.m_range.1);
+            sat.moisture_clamped = c != moisture_pct;
+            c
+        } else {
+            sat.moisture_non_finite = true;
+            self.conservative_moisture
+        };
+        let r_in = T::of(f64::from(spreader.vane_entry_radius_m));
+        let s_in = T::of(f64::from(spreader.safety_factor));
+        // NaN maps to the end that gives the slowest disc.
+        let r = if r_in.finite() {
+            clamp(r_in, self.radius.0, self.radius.1)
+        } else {
+            self.radius.1
+        };
+        let s = if s_in.finite() {
+            clamp(s_in, self.safety.0, self.safety.1)
+        } else {
+            self.safety.1
+        };
+        sat.geometry_clamped = r != r_in || s != s_in;
+        let load = self.load_unchecked(m);
+        let x = match self.mode {
+            InverseMode::MinimumDistance => {
+                let (x, c) = self.inverse.solve_saturating(load);
+                sat.target_clamped = c;
+                x
+            }
+            InverseMode::Table9 => self.table.eval(m).unwrap_or(self.inverse.x0),
+        };
+        (self.finish(load, &x, r, s), sat)
+    }
+
+    fn finish(&self, load: T, x: &[T; N_PARAMS], r: T, s: T) -> PredictionOf<T> {
+        let mut p = [T::ZERO; N_PARAMS];
+        for (((p, x), c), h) in p
+            .iter_mut()
+            .zip(x.iter())
+            .zip(self.center.iter())
+            .zip(self.half.iter())
+        {
+            *p = *c + *x * *h;
+        }
+        let [a, b, d, e] = p;
+        let v = hertz::impact_speed(self.speed_k, load);
+        let rpm_per_rad_s = T::of(60.0 / (2.0 * core::f64::consts::PI));
+        PredictionOf {
+            max_load_n: load,
+            a_n_per_m3: a,
+            b_n_per_m3: b,
+            c_pa: self.c_pa,
+            d_pa: d,
+            e_mm: e,
+            displacement_at_peak_mm: self.y1.eval(x),
+            surface_load_n: self.y2.eval(x),
+            impact_speed_limit_m_per_s: v,
+            disc_speed_limit_rpm: v / (s * r) * rpm_per_rad_s,
+        }
+    }
+}
+
+fn clamp_box<T: Real>(x: &[T; N_PARAMS]) -> [T; N_PARAMS] {
+    let mut o = *x;
+    for v in o.iter_mut() {
+        *v = clamp(*v, -T::ONE, T::ONE);
+    }
+    o
+}

@@ -1,0 +1,325 @@
+//! The coefficient set: one versioned, serializable struct holding every
+//! model's coefficients, codings and validity ranges, and the material data
+//! that the spreader guidance needs.
+//!
+//! A set is plain data (`f64`, as the host fit produced it). It is checked by
+//! [`CoefficientSet::validate`] and compiled to `f32` by
+//! [`crate::Predictor::new`]; [`CoefficientSet::from_blob`] does both, so a
+//! blob that loads is a blob that evaluates.
+
+use serde::{Deserialize, Serialize};
+
+use crate::{CodedQuadratic, Error, FactorName, Term};
+
+/// The format version of [`CoefficientSet`] and of its blob. Bump it whenever
+/// a field is added, removed or reordered (postcard is not self-describing).
+pub const FORMAT_VERSION: u16 = 1;
+
+/// The most knots the Table-9 interpolation table holds.
+pub const MAX_KNOTS: usize = 12;
+
+/// The number of bonding-parameter factors of the surfaces: A, B, D, E.
+pub const N_PARAMS: usize = 4;
+
+/// A closed validity interval `[min, max]` in the unit its owner names.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Range {
+    /// Smallest valid value.
+    pub min: f64,
+    /// Largest valid value.
+    pub max: f64,
+}
+
+impl Range {
+    /// Checks that both ends are finite and `min < max`.
+    pub fn validate(&self, what: &'static str) -> Result<(), Error> {
+        if !(self.min.is_finite() && self.max.is_finite()) {
+            return Err(Error::NonFinite(what));
+        }
+        if self.min >= self.max {
+            return Err(Error::OutOfRange {
+                value: self.min,
+                min: f64::NEG_INFINITY,
+                max: self.max,
+            });
+        }
+        Ok(())
+    }
+
+    /// Whether `v` lies in `[min, max]` (false for NaN).
+    pub fn contains(&self, v: f64) -> bool {
+        v >= self.min && v <= self.max
+    }
+}
+
+/// How [`crate::Predictor`] turns a target maximum load into bonding
+/// parameters (see the crate docs for the math).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum InverseMode {
+    /// The clamped-gradient path from the anchor: deterministic, continuous
+    /// in moisture, inside the design box, and exact on the Y2 level set.
+    MinimumDistance,
+    /// Shape-preserving (Fritsch-Carlson / PCHIP) interpolation of the
+    /// Table-9 knots in moisture. Reproduces Table 9 at its moistures; does
+    /// not, in general, satisfy Y2(parameters) = Y(moisture).
+    Table9,
+}
+
+/// Settings of the moisture-to-parameters inverse.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InverseSettings {
+    /// The anchor point in coded (A, B, D, E), each in `[-1, +1]`
+    /// (default: the design centre, all zeros).
+    pub anchor_coded: [f64; N_PARAMS],
+    /// The mode [`crate::Predictor::new`] starts in (default:
+    /// [`InverseMode::MinimumDistance`]).
+    pub default_mode: InverseMode,
+}
+
+/// One knot of the Table-9 table: a moisture and its bonding parameters in
+/// actual units.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParameterKnot {
+    /// Moisture content, % (wet basis, as the paper prints it).
+    pub moisture_pct: f64,
+    /// Bonding parameters (A N/m³, B N/m³, D Pa, E mm), actual units.
+    pub params: [f64; N_PARAMS],
+}
+
+/// The pellet of Table 1 (and the paper's text, p. 50 and Conclusion 1).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PelletProperties {
+    /// Diameter, m (default: 6e-3).
+    pub diameter_m: f64,
+    /// Length, m (default: 10e-3).
+    pub length_m: f64,
+    /// Particle density, kg/m³ (default: 1000.32, Table 1).
+    pub density_kg_per_m3: f64,
+    /// Young's modulus, Pa (default: 2.60e8, Table 1).
+    pub youngs_modulus_pa: f64,
+    /// Poisson's ratio, - (default: 0.30, Table 1).
+    pub poisson_ratio: f64,
+}
+
+/// The vane's material (the paper's steel plate, p. 51).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VaneMaterial {
+    /// Shear modulus, Pa (default: 7.9e10).
+    pub shear_modulus_pa: f64,
+    /// Poisson's ratio, - (default: 0.3).
+    pub poisson_ratio: f64,
+}
+
+impl VaneMaterial {
+    /// Young's modulus `E = 2 G (1 + ν)`, Pa.
+    pub fn youngs_modulus_pa(&self) -> f64 {
+        2.0 * self.shear_modulus_pa * (1.0 + self.poisson_ratio)
+    }
+}
+
+/// Validity ranges of the spreader geometry accepted by the guidance.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GeometryLimits {
+    /// Vane entry radius, m (default: [0.01, 1.0]).
+    pub entry_radius_m: Range,
+    /// Safety factor on the impact speed, - (default: [1.0, 10.0]).
+    pub safety_factor: Range,
+}
+
+/// Every coefficient, coding and validity range the predictor evaluates.
+///
+/// The surfaces [`CoefficientSet::max_load`] (Y2, N) and
+/// [`CoefficientSet::displacement`] (Y1, mm) are in the factors A (N/m³),
+/// B (N/m³), D (Pa), E (mm), in that order, with the same codings; the design
+/// box is coded `[-1, +1]` in each. C is fixed at
+/// [`CoefficientSet::fixed_c_pa`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CoefficientSet {
+    /// Must equal [`FORMAT_VERSION`].
+    pub format_version: u16,
+    /// A short name (`paper`, `simulation`, ...).
+    pub name: FactorName,
+    /// Moisture content validity range, % (paper: [7.4, 18.9]).
+    pub moisture_range_pct: Range,
+    /// Maximum load, N, linear in moisture, % (Eq. 12 form): one factor,
+    /// intercept and linear term only.
+    pub moisture_load: CodedQuadratic,
+    /// Y2, maximum load, N: coded quadratic in (A, B, D, E).
+    pub max_load: CodedQuadratic,
+    /// Y1, displacement at peak, mm: coded quadratic in (A, B, D, E).
+    pub displacement: CodedQuadratic,
+    /// The critical normal stress C held fixed, Pa (paper: 2.0e7).
+    pub fixed_c_pa: f64,
+    /// Inverse settings.
+    pub inverse: InverseSettings,
+    /// Table-9 knots for [`InverseMode::Table9`], increasing in moisture and
+    /// spanning [`CoefficientSet::moisture_range_pct`]; may be empty.
+    pub table: heapless::Vec<ParameterKnot, MAX_KNOTS>,
+    /// The pellet.
+    pub pellet: PelletProperties,
+    /// The vane.
+    pub vane: VaneMaterial,
+    /// Accepted spreader geometry.
+    pub geometry_limits: GeometryLimits,
+}
+
+fn positive(v: f64, what: &'static str) -> Result<(), Error> {
+    if !v.is_finite() {
+        return Err(Error::NonFinite(what));
+    }
+    if v <= 0.0 {
+        return Err(Error::OutOfRange {
+            value: v,
+            min: f64::MIN_POSITIVE,
+            max: f64::MAX,
+        });
+    }
+    Ok(())
+}
+
+fn poisson(v: f64, what: &'static str) -> Result<(), Error> {
+    if !v.is_finite() {
+        return Err(Error::NonFinite(what));
+    }
+    if !(-1.0..0.5).contains(&v) {
+        return Err(Error::OutOfRange {
+            value: v,
+            min: -1.0,
+            max: 0.5,
+        });
+    }
+    Ok(())
+}
+
+impl CoefficientSet {
+    /// Checks the structure: format version, finite values, ordered ranges,
+    /// positive material data, a linear one-factor moisture model, two
+    /// four-factor surfaces with identical codings, and a well-formed knot
+    /// table. (The inverse path's monotonicity is checked by
+    /// [`crate::Predictor::new`].)
+    pub fn validate(&self) -> Result<(), Error> {
+        if self.format_version != FORMAT_VERSION {
+            return Err(Error::InvalidModel("format_version is not FORMAT_VERSION"));
+        }
+        self.moisture_range_pct.validate("moisture range")?;
+        self.moisture_load.validate()?;
+        if self.moisture_load.factors().len() != 1 {
+            return Err(Error::Arity {
+                expected: 1,
+                got: self.moisture_load.factors().len(),
+            });
+        }
+        if self
+            .moisture_load
+            .terms()
+            .iter()
+            .any(|t| !matches!(t.term, Term::Intercept | Term::Linear(0)))
+        {
+            return Err(Error::InvalidModel(
+                "moisture model must be linear (intercept and slope only)",
+            ));
+        }
+        for q in [&self.max_load, &self.displacement] {
+            q.validate()?;
+            if q.factors().len() != N_PARAMS {
+                return Err(Error::Arity {
+                    expected: N_PARAMS,
+                    got: q.factors().len(),
+                });
+            }
+        }
+        let same = self
+            .max_load
+            .factors()
+            .iter()
+            .zip(self.displacement.factors())
+            .all(|(a, b)| a.coding == b.coding);
+        if !same {
+            return Err(Error::InvalidModel(
+                "Y1 and Y2 surfaces must share their factor codings",
+            ));
+        }
+        positive(self.fixed_c_pa, "fixed C")?;
+        for a in self.inverse.anchor_coded {
+            if !a.is_finite() {
+                return Err(Error::NonFinite("inverse anchor"));
+            }
+            if !(-1.0..=1.0).contains(&a) {
+                return Err(Error::OutOfRange {
+                    value: a,
+                    min: -1.0,
+                    max: 1.0,
+                });
+            }
+        }
+        self.validate_table()?;
+        let p = &self.pellet;
+        positive(p.diameter_m, "pellet diameter")?;
+        positive(p.length_m, "pellet length")?;
+        positive(p.density_kg_per_m3, "pellet density")?;
+        positive(p.youngs_modulus_pa, "pellet Young's modulus")?;
+        poisson(p.poisson_ratio, "pellet Poisson's ratio")?;
+        positive(self.vane.shear_modulus_pa, "vane shear modulus")?;
+        poisson(self.vane.poisson_ratio, "vane Poisson's ratio")?;
+        let g = &self.geometry_limits;
+        g.entry_radius_m.validate("entry radius range")?;
+        g.safety_factor.validate("safety factor range")?;
+        positive(g.entry_radius_m.min, "smallest entry radius")?;
+        if g.safety_factor.min < 1.0 {
+            return Err(Error::OutOfRange {
+                value: g.safety_factor.min,
+                min: 1.0,
+                max: f64::MAX,
+            });
+        }
+        Ok(())
+    }
+
+    fn validate_table(&self) -> Result<(), Error> {
+        if self.table.is_empty() {
+            return Ok(());
+        }
+        if self.table.len() < 2 {
+            return Err(Error::InvalidModel("Table-9 mode needs at least two knots"));
+        }
+        let mut prev = f64::NEG_INFINITY;
+        for k in &self.table {
+            if !k.moisture_pct.is_finite() || k.params.iter().any(|v| !v.is_finite()) {
+                return Err(Error::NonFinite("table knot"));
+            }
+            if k.moisture_pct <= prev {
+                return Err(Error::InvalidModel(
+                    "table knots must increase strictly in moisture",
+                ));
+            }
+            prev = k.moisture_pct;
+            for (v, f) in k.params.iter().zip(self.max_load.factors()) {
+                let c = f.coding.code(*v);
+                // A knot may sit on the box face; allow printing round-off.
+                if !(-1.0 - 1e-9..=1.0 + 1e-9).contains(&c) {
+                    return Err(Error::OutOfRange {
+                        value: *v,
+                        min: f.coding.low(),
+                        max: f.coding.high(),
+                    });
+                }
+            }
+        }
+        let first = self.table.first().map_or(f64::NAN, |k| k.moisture_pct);
+        let last = self.table.last().map_or(f64::NAN, |k| k.moisture_pct);
+        let r = self.moisture_range_pct;
+        if first > r.min || last < r.max {
+            return Err(Error::InvalidModel(
+                "table knots must span the moisture validity range",
+            ));
+        }
+        Ok(())
+    }
+}
