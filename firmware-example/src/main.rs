@@ -1,30 +1,34 @@
+//! The spreader-controller firmware for QEMU's mps2-an386 (Cortex-M4F).
+//!
+//! Thin on purpose: it wires semihosting output to the library's demo
+//! ([`spreader_firmware::demo::run`]: the prediction sweep, the control loop
+//! with its sensor faults, and the coefficient-blob updates), prints
+//! `FIRMWARE OK` and exits QEMU with status 0, or prints the failed check
+//! and exits with status 1. A panic or HardFault also exits with status 1.
+//!
+//! ```text
+//! cd firmware-example && cargo run --release
+//! ```
 #![no_std]
 #![no_main]
-use cortex_m::peripheral::{syst::SystClkSource, SYST};
-use cortex_m_rt::entry;
-use cortex_m_semihosting::{debug, hprintln};
-use panic_semihosting as _;
 
-fn ticks<F: FnOnce()>(f: F) -> u32 {
-    let a = SYST::get_current();
-    f();
-    let b = SYST::get_current();
-    a.wrapping_sub(b) & 0x00FF_FFFF
-}
+mod board;
+
+use core::fmt::Write;
+
+use cortex_m_rt::entry;
+use panic_semihosting as _;
+use spreader_firmware::demo;
 
 #[entry]
 fn main() -> ! {
-    let mut cp = cortex_m::Peripherals::take().unwrap();
-    cp.SYST.set_clock_source(SystClkSource::Core);
-    cp.SYST.set_reload(0x00FF_FFFF);
-    cp.SYST.clear_current();
-    cp.SYST.enable_counter();
-    for _ in 0..3 {
-        let e = ticks(|| ());
-        let a = ticks(|| cortex_m::asm::delay(core::hint::black_box(10_000)));
-        let b = ticks(|| cortex_m::asm::delay(core::hint::black_box(20_000)));
-        hprintln!("empty {} a {} b {} per-insn {}", e, a, b, (b - a) as f32 / 20000.0);
-    }
-    debug::exit(debug::EXIT_SUCCESS);
-    loop {}
+    let mut out = board::Out::open();
+    let ok = match demo::run(&mut out, &demo::BLOBS) {
+        Ok(()) => writeln!(out, "FIRMWARE OK").is_ok(),
+        Err(e) => {
+            let _ = writeln!(out, "FIRMWARE FAILED: {e}");
+            false
+        }
+    };
+    board::exit(ok)
 }

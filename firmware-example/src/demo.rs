@@ -1,0 +1,447 @@
+//! The demo that the firmware runs under QEMU and the host reference runs on
+//! the host, printing the same lines, so `scripts/firmware.sh` can compare
+//! the two number by number. It also checks the controller's behaviour as it
+//! goes and returns the first broken expectation as an error, so the firmware
+//! exits non-zero when the logic misbehaves on the target.
+//!
+//! Output lines (one `key=value` per field, floats in shortest round-trip
+//! exponent form):
+//!
+//! - `PRED set=... mode=... moisture_pct=... max_load_N=... A_N_per_m3=...
+//!   B_N_per_m3=... C_Pa=... D_Pa=... E_mm=... displacement_at_peak_mm=...
+//!   surface_load_N=... impact_speed_limit_m_per_s=... disc_speed_limit_rpm=...`
+//!   or, when the chain fails, `PRED ... moisture_pct=... error=<kind> ...`;
+//! - `CTRL step=... reading_pct=... limit_rpm=... fault=<kind> clamped=0|1
+//!   source=builtin|blob`;
+//! - `BLOB case=... result=accepted|rejected:<kind> source=...`.
+
+use core::fmt::{self, Write};
+
+use fertibond_predictor::{BlobError, Error, InverseMode, Prediction, Predictor, SpreaderGeometry};
+
+use crate::control::{Controller, ControllerConfig, ControllerError, DiscDrive, Fault, SetSource, Status};
+use crate::sensor::{ScriptedSensor, SensorFault};
+
+/// Moistures of the sweep, % (the paper's range 7.4 to 18.9 %, ends
+/// included, and the Table-9 moistures).
+pub const SWEEP_PCT: [f32; 16] = [
+    7.4, 8.0, 9.0, 10.0, 10.3, 11.0, 12.0, 13.0, 13.6, 14.0, 15.0, 16.0, 17.0, 18.0, 18.5, 18.9,
+];
+
+/// The blobs the demo feeds the controller (see `build.rs`).
+#[derive(Debug, Clone, Copy)]
+pub struct Blobs<'a> {
+    /// The built-in paper set as a blob.
+    pub paper: &'a [u8],
+    /// A valid field calibration (10 % denser pellet).
+    pub field: &'a [u8],
+    /// A well-formed blob with an impossible moisture range.
+    pub invalid: &'a [u8],
+}
+
+/// The blobs compiled into this binary from `$OUT_DIR`.
+pub const BLOBS: Blobs<'static> = Blobs {
+    paper: include_bytes!(concat!(env!("OUT_DIR"), "/paper.blob")),
+    field: include_bytes!(concat!(env!("OUT_DIR"), "/field.blob")),
+    invalid: include_bytes!(concat!(env!("OUT_DIR"), "/invalid.blob")),
+};
+
+/// The largest blob the demo copies to corrupt it, bytes.
+const COPY_CAPACITY: usize = 4096;
+
+/// Why the demo stopped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DemoError {
+    /// Writing the output failed.
+    Output,
+    /// The controller could not be built.
+    Controller(ControllerError),
+    /// A check of the controller's behaviour failed; the string says which.
+    Check(&'static str),
+}
+
+impl From<fmt::Error> for DemoError {
+    fn from(_: fmt::Error) -> Self {
+        DemoError::Output
+    }
+}
+
+impl fmt::Display for DemoError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            DemoError::Output => write!(f, "writing the demo output failed"),
+            DemoError::Controller(e) => write!(f, "{e}"),
+            DemoError::Check(what) => write!(f, "check failed: {what}"),
+        }
+    }
+}
+
+fn check(ok: bool, what: &'static str) -> Result<(), DemoError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(DemoError::Check(what))
+    }
+}
+
+/// `PRED` fields of one prediction.
+struct PredictionFields<'a>(&'a Prediction);
+
+impl fmt::Display for PredictionFields<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let p = self.0;
+        write!(
+            f,
+            "max_load_N={:e} A_N_per_m3={:e} B_N_per_m3={:e} C_Pa={:e} D_Pa={:e} E_mm={:e} \
+             displacement_at_peak_mm={:e} surface_load_N={:e} impact_speed_limit_m_per_s={:e} \
+             disc_speed_limit_rpm={:e}",
+            p.max_load_n,
+            p.a_n_per_m3,
+            p.b_n_per_m3,
+            p.c_pa,
+            p.d_pa,
+            p.e_mm,
+            p.displacement_at_peak_mm,
+            p.surface_load_n,
+            p.impact_speed_limit_m_per_s,
+            p.disc_speed_limit_rpm
+        )
+    }
+}
+
+/// `error=` fields of a predictor error (numbers as separate fields so they
+/// are compared with the numeric tolerance).
+struct ErrorFields(Error);
+
+impl fmt::Display for ErrorFields {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.0 {
+            Error::NonFinite(what) => write!(f, "error=non-finite what={}", Token(what)),
+            Error::OutOfRange { value, min, max } => {
+                write!(f, "error=out-of-range value={value:e} min={min:e} max={max:e}")
+            }
+            Error::Infeasible {
+                target,
+                reachable_min,
+                reachable_max,
+            } => write!(
+                f,
+                "error=infeasible target_N={target:e} reachable_min_N={reachable_min:e} \
+                 reachable_max_N={reachable_max:e}"
+            ),
+            Error::Blob(b) => write!(f, "error=blob-{}", blob_kind(b)),
+            Error::InvalidModel(why) => write!(f, "error=invalid-model why={}", Token(why)),
+            Error::Capacity { .. } => write!(f, "error=capacity"),
+            Error::Arity { .. } => write!(f, "error=arity"),
+            _ => write!(f, "error=other"),
+        }
+    }
+}
+
+/// A text printed as one whitespace-free token (spaces become `_`).
+struct Token<'a>(&'a str);
+
+impl fmt::Display for Token<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for c in self.0.chars() {
+            f.write_char(if c.is_whitespace() { '_' } else { c })?;
+        }
+        Ok(())
+    }
+}
+
+fn blob_kind(b: BlobError) -> &'static str {
+    match b {
+        BlobError::Truncated { .. } => "truncated",
+        BlobError::BadMagic(_) => "magic",
+        BlobError::UnsupportedVersion { .. } => "version",
+        BlobError::Length { .. } => "length",
+        BlobError::Crc { .. } => "crc",
+        BlobError::Decode => "decode",
+        _ => "other",
+    }
+}
+
+fn fault_kind(f: &Option<Fault>) -> &'static str {
+    match f {
+        None => "none",
+        Some(Fault::Sensor(SensorFault::NonFinite)) => "non-finite",
+        Some(Fault::Sensor(SensorFault::OutOfRange { .. })) => "out-of-range",
+        Some(Fault::Sensor(SensorFault::Stuck { .. })) => "stuck",
+        Some(Fault::Recovering { .. }) => "recovering",
+        Some(Fault::Model(_)) => "model",
+    }
+}
+
+fn source_name(s: SetSource) -> &'static str {
+    match s {
+        SetSource::Builtin => "builtin",
+        SetSource::Blob => "blob",
+    }
+}
+
+fn mode_name(m: InverseMode) -> &'static str {
+    match m {
+        InverseMode::MinimumDistance => "min-distance",
+        InverseMode::Table9 => "table9",
+    }
+}
+
+/// Prints one `PRED` line for `moisture_pct`.
+pub fn print_prediction(
+    out: &mut impl Write,
+    set: &str,
+    predictor: &Predictor,
+    geometry: &SpreaderGeometry,
+    moisture_pct: f32,
+) -> fmt::Result {
+    write!(
+        out,
+        "PRED set={set} mode={} moisture_pct={moisture_pct:e} ",
+        mode_name(predictor.mode())
+    )?;
+    match predictor.predict(moisture_pct, geometry) {
+        Ok(p) => writeln!(out, "{}", PredictionFields(&p)),
+        Err(e) => writeln!(out, "{}", ErrorFields(e)),
+    }
+}
+
+/// Prints the sweep over [`SWEEP_PCT`] in every inverse mode the predictor
+/// supports.
+pub fn sweep(out: &mut impl Write, set: &str, predictor: &Predictor, geometry: &SpreaderGeometry) -> fmt::Result {
+    for m in SWEEP_PCT {
+        print_prediction(out, set, predictor, geometry, m)?;
+    }
+    if let Ok(table) = predictor.clone().with_mode(InverseMode::Table9) {
+        for m in SWEEP_PCT {
+            print_prediction(out, set, &table, geometry, m)?;
+        }
+    }
+    Ok(())
+}
+
+/// A drive that remembers its last command.
+#[derive(Debug, Default)]
+struct Drive {
+    rpm: Option<f32>,
+}
+
+impl DiscDrive for Drive {
+    fn set_speed_limit_rpm(&mut self, rpm: f32) {
+        self.rpm = Some(rpm);
+    }
+}
+
+/// Readings in [`scenario`].
+pub const SCENARIO_LEN: usize = 62;
+
+/// The sensor script: power-up, a noisy ramp across the range (into the
+/// wet end the inverse cannot reach), NaN, infinities, readings outside the
+/// range, a frozen sensor, and recovery after each fault.
+pub fn scenario() -> [f32; SCENARIO_LEN] {
+    let mut s = [0.0f32; SCENARIO_LEN];
+    let mut k = 0;
+    let mut push = |x: f32| {
+        if let Some(slot) = s.get_mut(k) {
+            *slot = x;
+        }
+        k += 1;
+    };
+    // Power-up (3 readings to trust the sensor) and a noisy ramp 8 → 18.9 %.
+    for i in 0..24 {
+        let noise = 0.02 * ((i % 5) as f32 - 2.0);
+        push((8.0 + 0.47 * i as f32 + noise).min(18.9));
+    }
+    push(f32::NAN);
+    for x in [12.0, 12.03, 11.98, 12.01] {
+        push(x);
+    }
+    push(25.0);
+    push(-3.0);
+    push(f32::INFINITY);
+    for x in [9.5, 9.52, 9.49, 9.51] {
+        push(x);
+    }
+    // Frozen at 14.2 % for 20 samples (the default stuck window), then alive.
+    for _ in 0..20 {
+        push(14.2);
+    }
+    for x in [14.5, 14.48, 14.52, 14.51, 14.49, 14.5] {
+        push(x);
+    }
+    s
+}
+
+fn print_status(out: &mut impl Write, k: usize, st: &Status, source: SetSource) -> fmt::Result {
+    writeln!(
+        out,
+        "CTRL step={k} reading_pct={:e} limit_rpm={:e} fault={} clamped={} source={}",
+        st.reading_pct,
+        st.disc_speed_limit_rpm,
+        fault_kind(&st.fault),
+        u8::from(st.parameters_clamped),
+        source_name(source)
+    )
+}
+
+/// Runs the control loop over [`scenario`] and checks the fault handling.
+fn control_loop(out: &mut impl Write, c: &mut Controller) -> Result<(), DemoError> {
+    let script = scenario();
+    let mut sensor = ScriptedSensor::new(&script);
+    let mut drive = Drive::default();
+    let fallback = c.fallback_rpm();
+    let (lo, hi) = c.predictor().moisture_range_pct();
+    let mut saw = [false; 5]; // non-finite, out-of-range, stuck, recovering, clamped
+    for k in 0..script.len() {
+        let st = c.step(&mut sensor, &mut drive);
+        print_status(out, k, &st, c.source())?;
+        check(drive.rpm == Some(st.disc_speed_limit_rpm), "the drive got the status's command")?;
+        check(st.disc_speed_limit_rpm > 0.0 && st.disc_speed_limit_rpm.is_finite(), "command is positive")?;
+        match st.fault {
+            Some(f) => {
+                check(st.disc_speed_limit_rpm == fallback, "a fault commands the fallback speed")?;
+                check(st.prediction.is_none(), "no prediction while faulted")?;
+                let r = st.reading_pct;
+                match f {
+                    Fault::Sensor(SensorFault::NonFinite) => {
+                        check(!r.is_finite(), "non-finite fault only for NaN/inf")?;
+                        saw[0] = true;
+                    }
+                    Fault::Sensor(SensorFault::OutOfRange { .. }) => {
+                        check(r < lo || r > hi, "out-of-range fault only outside the range")?;
+                        saw[1] = true;
+                    }
+                    Fault::Sensor(SensorFault::Stuck { .. }) => saw[2] = true,
+                    Fault::Recovering { .. } => saw[3] = true,
+                    Fault::Model(_) => return Err(DemoError::Check("no model fault on a trusted reading")),
+                }
+            }
+            None => {
+                check(st.reading_pct.is_finite() && st.reading_pct >= lo && st.reading_pct <= hi, "trusted reading in range")?;
+                check(st.disc_speed_limit_rpm >= fallback, "the fallback is the smallest limit")?;
+                saw[4] |= st.parameters_clamped;
+            }
+        }
+    }
+    check(saw == [true; 5], "the scenario exercised every fault and the clamped wet end")
+}
+
+/// Copies `blob` into a buffer to corrupt it.
+fn copy_of(blob: &[u8]) -> Result<([u8; COPY_CAPACITY], usize), DemoError> {
+    let mut buf = [0u8; COPY_CAPACITY];
+    let dst = buf.get_mut(..blob.len()).ok_or(DemoError::Check("blob fits the copy buffer"))?;
+    dst.copy_from_slice(blob);
+    Ok((buf, blob.len()))
+}
+
+fn try_blob(
+    out: &mut impl Write,
+    c: &mut Controller,
+    case: &str,
+    blob: &[u8],
+    expect_accept: bool,
+) -> Result<(), DemoError> {
+    let before = c.source();
+    let probe = c.predictor().predict(12.0, &ControllerConfig::default().geometry);
+    let result = c.load_coefficients(blob);
+    write!(out, "BLOB case={case} result=")?;
+    match &result {
+        Ok(()) => writeln!(out, "accepted source={}", source_name(c.source()))?,
+        Err(ControllerError::Coefficients(e)) => writeln!(out, "rejected {} source={}", ErrorFields(*e), source_name(c.source()))?,
+        Err(_) => writeln!(out, "rejected error=controller source={}", source_name(c.source()))?,
+    }
+    if expect_accept {
+        check(result.is_ok(), "a valid blob is accepted")?;
+        check(c.source() == SetSource::Blob, "an accepted blob becomes the active set")?;
+    } else {
+        check(result.is_err(), "a corrupted blob is rejected")?;
+        check(c.source() == before, "a rejected blob keeps the active set")?;
+        let after = c.predictor().predict(12.0, &ControllerConfig::default().geometry);
+        check(after == probe, "a rejected blob leaves predictions unchanged")?;
+    }
+    Ok(())
+}
+
+/// Feeds the controller corrupted blobs (each must be rejected, the
+/// built-in set kept), then valid ones.
+fn blob_updates(out: &mut impl Write, c: &mut Controller, blobs: &Blobs<'_>) -> Result<(), DemoError> {
+    let geometry = ControllerConfig::default().geometry;
+    let n = blobs.paper.len();
+    check(n > 20, "the paper blob has a payload")?;
+
+    let (mut b, len) = copy_of(blobs.paper)?;
+    if let Some(x) = b.get_mut(len / 2) {
+        *x ^= 0x10; // one bit of the payload
+    }
+    try_blob(out, c, "bit-flip", b.get(..len).unwrap_or(&[]), false)?;
+
+    let (mut b, len) = copy_of(blobs.paper)?;
+    if let Some(x) = b.first_mut() {
+        *x = b'X';
+    }
+    try_blob(out, c, "bad-magic", b.get(..len).unwrap_or(&[]), false)?;
+
+    let (mut b, len) = copy_of(blobs.paper)?;
+    if let Some(x) = b.get_mut(4) {
+        *x = x.wrapping_add(1);
+    }
+    try_blob(out, c, "bad-version", b.get(..len).unwrap_or(&[]), false)?;
+
+    try_blob(out, c, "truncated", blobs.paper.get(..len - 7).unwrap_or(&[]), false)?;
+    try_blob(out, c, "empty", &[], false)?;
+    try_blob(out, c, "impossible-range", blobs.invalid, false)?;
+    check(c.source() == SetSource::Builtin, "still on the built-in set")?;
+
+    try_blob(out, c, "paper", blobs.paper, true)?;
+    sweep(out, "blob-paper", c.predictor(), &geometry)?;
+    try_blob(out, c, "field", blobs.field, true)?;
+    sweep(out, "blob-field", c.predictor(), &geometry)?;
+    Ok(())
+}
+
+/// The whole demo: the sweep on the built-in set, the control loop, the blob
+/// updates. Prints as it goes; returns the first failed check.
+pub fn run(out: &mut impl Write, blobs: &Blobs<'_>) -> Result<(), DemoError> {
+    let config = ControllerConfig::default();
+    let mut c = Controller::with_builtin(config).map_err(DemoError::Controller)?;
+    writeln!(
+        out,
+        "INFO geometry vane_entry_radius_m={:e} safety_factor={:e} fallback_rpm={:e}",
+        config.geometry.vane_entry_radius_m,
+        config.geometry.safety_factor,
+        c.fallback_rpm()
+    )?;
+    sweep(out, "builtin", c.predictor(), &config.geometry)?;
+    control_loop(out, &mut c)?;
+    blob_updates(out, &mut c, blobs)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    extern crate std;
+    use std::string::String;
+
+    #[test]
+    fn the_demo_passes_its_own_checks_on_the_host() {
+        let mut out = String::new();
+        let r = run(&mut out, &BLOBS);
+        assert_eq!(r, Ok(()), "demo output so far:\n{out}");
+        let lines = |p: &str| out.lines().filter(|l| l.starts_with(p)).count();
+        // 16 moistures × (min-distance + table9 if present) × 3 sets.
+        assert!(lines("PRED ") >= 3 * SWEEP_PCT.len(), "{out}");
+        assert_eq!(lines("CTRL "), scenario().len());
+        assert_eq!(lines("BLOB "), 8);
+    }
+
+    #[test]
+    fn the_scenario_is_fully_written() {
+        // The script fills its array exactly (the push closure would drop
+        // extra readings silently): the last readings are the recovery.
+        let s = scenario();
+        assert_eq!(s[s.len() - 1], 14.5);
+        assert_eq!(s[s.len() - 7], 14.2);
+    }
+}

@@ -1,0 +1,95 @@
+#!/usr/bin/env bash
+# Builds the spreader-controller firmware (firmware-example/) for the
+# Cortex-M4F, runs its control logic's unit tests on the host, boots it in
+# QEMU's mps2-an386 machine, and checks that the predictions it prints equal
+# the host predictor's to 1e-5 (relative). Then prints the benchmark figures
+# (instruction count under -icount, flash/RAM added by the predictor, stack
+# by painting); see firmware-example/README.md.
+#
+#   bash scripts/firmware.sh            # everything
+#   bash scripts/firmware.sh --figures  # only the benchmark figures
+#
+# A missing cross target or QEMU is reported with a loud SKIPPED line and
+# exit 0 (scripts/setup.sh installs both); anything else that fails, a
+# firmware that panics, hangs or prints different numbers, exits non-zero.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$(pwd)
+FW="$ROOT/firmware-example"
+TARGET=thumbv7em-none-eabihf
+RTOL=1e-5
+only_figures=0
+[ "${1:-}" = "--figures" ] && only_figures=1
+
+skip() {
+    echo "############ SKIPPED: firmware: $* ############"
+    exit 0
+}
+
+if ! command -v rustup >/dev/null 2>&1; then
+    skip "no rustup, cannot add the $TARGET target"
+fi
+if ! rustup target add "$TARGET" >/dev/null 2>&1; then
+    skip "rustup target add $TARGET failed"
+fi
+if ! command -v qemu-system-arm >/dev/null 2>&1; then
+    skip "qemu-system-arm not found (apt-get install -y qemu-system-arm)"
+fi
+
+HOST=$(rustc -vV | sed -n 's/^host: //p')
+ELF_DIR="$FW/target/$TARGET/release"
+WORK=$(mktemp -d)
+trap 'rm -rf "$WORK"' EXIT
+
+qemu() { # qemu ELF [extra qemu args...]; prints the semihosting output
+    local elf=$1
+    shift
+    timeout 60 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
+        -semihosting-config enable=on,target=native "$@" -kernel "$elf"
+}
+
+cd "$FW"
+echo "== firmware: build for $TARGET (predictor with default features off)"
+cargo build --release --bins
+
+if [ $only_figures -eq 0 ]; then
+    echo "== firmware: control-logic unit tests on the host ($HOST)"
+    cargo test --release --lib --target "$HOST"
+
+    echo "== firmware: boot in QEMU mps2-an386"
+    set +e
+    qemu "$ELF_DIR/spreader-firmware" >"$WORK/firmware.txt" 2>&1
+    rc=$?
+    set -e
+    cat "$WORK/firmware.txt"
+    if [ $rc -ne 0 ]; then
+        echo "firmware: FAIL: QEMU exited with status $rc (124 = timed out after 60 s)"
+        exit 1
+    fi
+    if ! grep -q '^FIRMWARE OK$' "$WORK/firmware.txt"; then
+        echo "firmware: FAIL: the firmware did not print its closing 'FIRMWARE OK' line"
+        exit 1
+    fi
+
+    echo "== firmware: host reference (the predictor crate on $HOST)"
+    cargo run --release --quiet --example host_reference --target "$HOST" >"$WORK/host.txt"
+    echo "== firmware: compare firmware and host predictions (rtol $RTOL)"
+    awk -v rtol="$RTOL" -f "$FW/scripts/compare.awk" "$WORK/firmware.txt" "$WORK/host.txt"
+fi
+
+echo "== firmware: benchmark figures (QEMU -icount shift=8; arm-none-eabi-size)"
+set +e
+qemu "$ELF_DIR/bench" -icount shift=8 >"$WORK/bench.txt" 2>&1
+rc=$?
+set -e
+cat "$WORK/bench.txt"
+if [ $rc -ne 0 ]; then
+    echo "firmware: FAIL: the bench firmware exited with status $rc"
+    exit 1
+fi
+if command -v arm-none-eabi-size >/dev/null 2>&1; then
+    bash "$FW/scripts/footprint.sh" "$ELF_DIR"
+else
+    echo "############ SKIPPED: arm-none-eabi-size not found (apt-get install -y binutils-arm-none-eabi): no flash/RAM figures ############"
+fi
+echo "== firmware: all checks passed"
