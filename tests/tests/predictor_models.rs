@@ -1,0 +1,334 @@
+//! The predictor's models against the data and against the laws they
+//! implement: the moisture line, the Y2 surface's box extremes, the inverse
+//! rule's three promises (on target, inside the box, continuous), the Table-9
+//! interpolation, the Hertz guidance, and `f32` against the `f64` reference.
+
+use fertibond_predictor::{
+    builtin, CoefficientSet, Error, InverseMode, Prediction, PredictionOf, Predictor, ReferencePredictor, SpreaderGeometry,
+    Term,
+};
+
+/// The inverse must hit Y2(parameters) = Y(moisture) this closely, N (issue 4).
+const TARGET_TOL_N: f64 = 0.05;
+/// f32 chain vs f64 reference, relative (issue 4).
+const F32_REL_TOL: f64 = 1e-4;
+/// Exactness of closed-form laws evaluated in f32, relative.
+const LAW_REL_TOL: f64 = 1e-5;
+
+fn geometry() -> SpreaderGeometry {
+    SpreaderGeometry {
+        vane_entry_radius_m: 0.1,
+        safety_factor: 1.5,
+    }
+}
+
+fn paper() -> (CoefficientSet, Predictor, ReferencePredictor) {
+    let set = builtin::paper();
+    let p = Predictor::new(&set).expect("paper set compiles");
+    let r = ReferencePredictor::new(&set).expect("paper set compiles in f64");
+    (set, p, r)
+}
+
+fn coded(set: &CoefficientSet, p: &Prediction) -> [f64; 4] {
+    let a = [p.a_n_per_m3, p.b_n_per_m3, p.d_pa, p.e_mm];
+    let mut x = [0.0; 4];
+    for ((x, a), f) in x.iter_mut().zip(a).zip(set.max_load.factors()) {
+        *x = f.coding.code(f64::from(a));
+    }
+    x
+}
+
+fn read_measured() -> Vec<(f64, f64)> {
+    let path = fertibond_validation::data_file("measured/table9_max_load.csv");
+    let mut r = csv::Reader::from_path(&path).expect("measured loads");
+    r.records()
+        .map(|rec| {
+            let rec = rec.expect("row");
+            (rec[1].parse().expect("moisture"), rec[2].parse().expect("load"))
+        })
+        .collect()
+}
+
+#[test]
+fn moisture_line_is_the_least_squares_line_of_the_measured_loads() {
+    let (set, p, _) = paper();
+    let pts = read_measured();
+    // Closed-form simple regression, independent of the fit engine.
+    let n = pts.len() as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let slope = sxy / sxx;
+    let icpt = my - slope * mx;
+    let f = &set.moisture_load.factors()[0];
+    let c0 = set.moisture_load.coefficient(Term::Intercept);
+    let c1 = set.moisture_load.coefficient(Term::Linear(0));
+    let got_slope = c1 / f.coding.half_range;
+    let got_icpt = c0 - got_slope * f.coding.center;
+    assert!((got_slope - slope).abs() < 1e-9, "slope {got_slope} vs {slope}");
+    assert!((got_icpt - icpt).abs() < 1e-7, "intercept {got_icpt} vs {icpt}");
+    // The validity range is the measured span, and the f32 chain follows it.
+    assert_eq!(set.moisture_range_pct.min, 7.4);
+    assert_eq!(set.moisture_range_pct.max, 18.9);
+    for (m, _) in &pts {
+        let y = f64::from(p.max_load_n(*m as f32).expect("in range"));
+        assert!((y - (icpt + slope * m)).abs() < 1e-4 * y);
+    }
+    println!("fitted line: Y = {slope:.5} M + {icpt:.4} (paper Eq. 12: Y = -2.9 M + 116.193)");
+}
+
+/// Y2 at a coded point through the exchange type (independent of the
+/// predictor's dense compiled form).
+fn y2(set: &CoefficientSet, x: [f64; 4]) -> f64 {
+    set.max_load.eval_coded(&x).expect("4 factors")
+}
+
+#[test]
+fn reachable_range_is_the_path_corners_and_brackets_the_box_extremes() {
+    let (set, p, _) = paper();
+    let (lo, hi) = p.reachable_load_n();
+    let mut g = [0.0; 4];
+    set.max_load.gradient_coded(&[0.0; 4], &mut g).expect("gradient");
+    let corner = |s: f64| g.map(|gi| s * gi.signum());
+    let (lo_c, hi_c) = (y2(&set, corner(-1.0)), y2(&set, corner(1.0)));
+    assert_eq!(corner(-1.0), [-1.0, 1.0, -1.0, -1.0], "gradient signs at the centre");
+    assert!((f64::from(lo) - lo_c).abs() < 1e-4 && (f64::from(hi) - hi_c).abs() < 1e-4);
+    // True box extremes by a dense grid plus coordinate refinement.
+    let n: usize = 21;
+    let mut best = (f64::INFINITY, [0.0; 4]);
+    let mut worst = f64::NEG_INFINITY;
+    for i in 0..n.pow(4) {
+        let x = [i % n, (i / n) % n, (i / n / n) % n, i / n / n / n].map(|k| -1.0 + 2.0 * k as f64 / (n - 1) as f64);
+        let v = y2(&set, x);
+        if v < best.0 {
+            best = (v, x);
+        }
+        worst = worst.max(v);
+    }
+    let mut x = best.1;
+    for _ in 0..50 {
+        for k in 0..4 {
+            let mut bestv = (y2(&set, x), x[k]);
+            for s in 0..=400 {
+                let mut t = x;
+                t[k] = (x[k] - 0.05 + 0.1 * s as f64 / 400.0).clamp(-1.0, 1.0);
+                let v = y2(&set, t);
+                if v < bestv.0 {
+                    bestv = (v, t[k]);
+                }
+            }
+            x[k] = bestv.1;
+        }
+    }
+    let box_min = y2(&set, x);
+    println!("rule reaches [{lo_c:.4}, {hi_c:.4}] N; box minimum {box_min:.4} N at coded {x:.3?}; grid max {worst:.4} N");
+    // The rule's lower end is the corner (-1, +1, -1, -1); the true minimum
+    // sits a little inside the B face because of the B² curvature.
+    assert!(box_min <= lo_c + 1e-12);
+    assert!(lo_c - box_min < 0.05, "the corner is within 0.05 N of the box minimum");
+    assert!(worst <= hi_c + 1e-9, "the upper corner is the box maximum");
+}
+
+#[test]
+fn infeasible_targets_are_typed_errors_with_the_reachable_range() {
+    let (_, p, _) = paper();
+    let (lo, hi) = p.reachable_load_n();
+    let target = p.max_load_n(18.9).expect("in range");
+    assert!(target < lo, "Y(18.9 %) = {target} N is below the box minimum {lo} N");
+    match p.predict(18.9, &geometry()) {
+        Err(Error::Infeasible {
+            target: t,
+            reachable_min,
+            reachable_max,
+        }) => {
+            assert_eq!(t, f64::from(target));
+            assert_eq!(reachable_min, f64::from(lo));
+            assert_eq!(reachable_max, f64::from(hi));
+        }
+        other => panic!("expected Infeasible, got {other:?}"),
+    }
+    assert!(matches!(p.parameters_for_load(hi + 1.0), Err(Error::Infeasible { .. })));
+    let (s, sat) = p.predict_saturating(18.9, &geometry());
+    assert!(sat.target_clamped && !sat.moisture_clamped);
+    assert!((f64::from(s.surface_load_n) - f64::from(lo)).abs() < 1e-3);
+}
+
+#[test]
+fn minimum_distance_inverse_hits_the_target_inside_the_box_and_is_continuous() {
+    let (set, p, _) = paper();
+    let (lo, _) = p.reachable_load_n();
+    let mut prev: Option<[f64; 4]> = None;
+    let mut max_step = 0.0f64;
+    let mut worst_miss = 0.0f64;
+    let steps = 11_500; // 0.001 % apart
+    let mut feasible = 0;
+    for i in 0..=steps {
+        let m = 7.4 + 11.5 * i as f32 / steps as f32;
+        let m = m.min(18.9);
+        let load = p.max_load_n(m).expect("in range");
+        if load < lo {
+            prev = None;
+            continue;
+        }
+        feasible += 1;
+        let pr = p.predict(m, &geometry()).expect("feasible");
+        let x = coded(&set, &pr);
+        assert!(x.iter().all(|v| (-1.0 - 1e-6..=1.0 + 1e-6).contains(v)), "outside the box at {m}: {x:?}");
+        let miss = (y2(&set, x) - f64::from(load)).abs();
+        worst_miss = worst_miss.max(miss);
+        assert!(miss < TARGET_TOL_N, "Y2 misses the target by {miss} N at {m} %");
+        if let Some(q) = prev {
+            let d = x.iter().zip(q).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            max_step = max_step.max(d);
+        }
+        prev = Some(x);
+    }
+    println!("{feasible} feasible moistures; worst |Y2 - target| = {worst_miss:.2e} N; largest coded step per 0.001 % = {max_step:.2e}");
+    // Continuity: a jump would show as a step of order 0.1-1 coded units.
+    // Near the centre |dx/dM| is about 0.3 coded units per %; it is steepest
+    // (about 4.3 per %, measured) near the lower corner, where only A is still
+    // free and dY2/dA is small, so 0.001 % moves x by at most ~0.0045.
+    assert!(max_step < 0.01, "largest coded step per 0.001 % moisture: {max_step}");
+    assert!(feasible > 10_000);
+}
+
+#[test]
+fn table9_mode_reproduces_table_9_and_preserves_shape() {
+    let (set, p, _) = paper();
+    let t = p.with_mode(InverseMode::Table9).expect("paper set has a table");
+    for k in &set.table {
+        let pr = t.predict(k.moisture_pct as f32, &geometry()).expect("in range");
+        let got = [pr.a_n_per_m3, pr.b_n_per_m3, pr.d_pa, pr.e_mm];
+        for (g, w) in got.iter().zip(k.params) {
+            assert!((f64::from(*g) - w).abs() <= LAW_REL_TOL * w.abs(), "{g} vs {w} at {}", k.moisture_pct);
+        }
+    }
+    // Between knots every parameter stays between its two bounding knots.
+    for w in set.table.windows(2) {
+        for s in 1..100 {
+            let m = w[0].moisture_pct + (w[1].moisture_pct - w[0].moisture_pct) * s as f64 / 100.0;
+            let pr = t.predict(m as f32, &geometry()).expect("in range");
+            let got = [pr.a_n_per_m3, pr.b_n_per_m3, pr.d_pa, pr.e_mm];
+            for j in 0..4 {
+                let (a, b) = (w[0].params[j], w[1].params[j]);
+                let (lo, hi) = (a.min(b), a.max(b));
+                let g = f64::from(got[j]);
+                assert!(g >= lo * (1.0 - LAW_REL_TOL) && g <= hi * (1.0 + LAW_REL_TOL), "overshoot {g} not in [{lo}, {hi}] at {m}");
+            }
+        }
+    }
+}
+
+#[test]
+fn hertz_guidance_satisfies_the_impact_laws_and_the_kinematics() {
+    let (set, p, _) = paper();
+    let pel = set.pellet;
+    let es = 2.0 * set.vane.shear_modulus_pa * (1.0 + set.vane.poisson_ratio);
+    assert!((es - 205.4e9).abs() < 1e3, "steel E from G = 79 GPa, nu = 0.3");
+    let e_star = 1.0 / ((1.0 - pel.poisson_ratio.powi(2)) / pel.youngs_modulus_pa + (1.0 - 0.09) / es);
+    let r = pel.diameter_m / 2.0;
+    let m = pel.density_kg_per_m3 * std::f64::consts::PI * pel.diameter_m.powi(2) * pel.length_m / 4.0;
+    for moisture in [7.4f32, 12.4, 18.0] {
+        for (radius, sf) in [(0.05f32, 1.0f32), (0.1, 1.5), (0.3, 3.0)] {
+            let g = SpreaderGeometry {
+                vane_entry_radius_m: radius,
+                safety_factor: sf,
+            };
+            let pr = p.predict(moisture, &g).expect("feasible");
+            let f = f64::from(pr.max_load_n);
+            let v = f64::from(pr.impact_speed_limit_m_per_s);
+            // Peak force law gives the approach; energy balance gives v.
+            let delta = (3.0 * f / (4.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
+            let energy = 8.0 / 15.0 * e_star * r.sqrt() * delta.powf(2.5);
+            assert!((0.5 * m * v * v - energy).abs() <= LAW_REL_TOL * energy * 3.0, "energy balance at {moisture}");
+            let rpm = v / (f64::from(sf) * f64::from(radius)) * 60.0 / (2.0 * std::f64::consts::PI);
+            assert!((f64::from(pr.disc_speed_limit_rpm) - rpm).abs() <= LAW_REL_TOL * rpm, "kinematics");
+        }
+    }
+    // v ∝ F^(5/6): compare two moistures.
+    let a = p.predict(7.4, &geometry()).expect("ok");
+    let b = p.predict(15.0, &geometry()).expect("ok");
+    let ratio = f64::from(a.impact_speed_limit_m_per_s / b.impact_speed_limit_m_per_s);
+    let want = (f64::from(a.max_load_n) / f64::from(b.max_load_n)).powf(5.0 / 6.0);
+    assert!((ratio - want).abs() < LAW_REL_TOL * want);
+}
+
+fn fields<T: Copy + Into<f64>>(p: &PredictionOf<T>) -> [(&'static str, f64); 10] {
+    [
+        ("max_load_n", p.max_load_n.into()),
+        ("a", p.a_n_per_m3.into()),
+        ("b", p.b_n_per_m3.into()),
+        ("c", p.c_pa.into()),
+        ("d", p.d_pa.into()),
+        ("e", p.e_mm.into()),
+        ("y1", p.displacement_at_peak_mm.into()),
+        ("y2", p.surface_load_n.into()),
+        ("v", p.impact_speed_limit_m_per_s.into()),
+        ("rpm", p.disc_speed_limit_rpm.into()),
+    ]
+}
+
+fn worst_rel(a: &Prediction, b: &PredictionOf<f64>) -> (f64, &'static str) {
+    fields(a)
+        .iter()
+        .zip(fields(b).iter())
+        .map(|((n, x), (_, y))| ((x - y).abs() / y.abs().max(f64::MIN_POSITIVE), *n))
+        .fold((0.0, ""), |acc, v| if v.0 > acc.0 { v } else { acc })
+}
+
+#[test]
+fn f32_chain_matches_the_f64_reference_over_the_moisture_range() {
+    let (_, p, r) = paper();
+    let t32 = p.clone().with_mode(InverseMode::Table9).expect("table");
+    let t64 = r.clone().with_mode(InverseMode::Table9).expect("table");
+    let mut worst = (0.0, "");
+    for (radius, sf) in [(0.01f32, 1.0f32), (0.1, 1.5), (1.0, 10.0)] {
+        let g = SpreaderGeometry {
+            vane_entry_radius_m: radius,
+            safety_factor: sf,
+        };
+        for i in 0..=4600 {
+            let m = (7.4 + 11.5 * i as f32 / 4600.0).min(18.9);
+            for (a, b) in [
+                (p.predict_saturating(m, &g).0, r.predict_saturating(f64::from(m), &g).0),
+                (t32.predict_saturating(m, &g).0, t64.predict_saturating(f64::from(m), &g).0),
+            ] {
+                let w = worst_rel(&a, &b);
+                assert!(w.0 < F32_REL_TOL, "{} differs by {:.2e} relative at {m} %", w.1, w.0);
+                if w.0 > worst.0 {
+                    worst = w;
+                }
+            }
+        }
+    }
+    println!("worst f32 vs f64 relative difference over moisture: {:.2e} ({})", worst.0, worst.1);
+}
+
+#[test]
+fn f32_surfaces_match_the_f64_reference_over_the_design_box() {
+    let (_, p, r) = paper();
+    let n: usize = 17;
+    let mut worst = 0.0f64;
+    for i in 0..n * n * n * n {
+        let x = [i % n, (i / n) % n, (i / n / n) % n, i / n / n / n].map(|k| -1.0 + 2.0 * k as f64 / (n - 1) as f64);
+        let x32 = x.map(|v| v as f32);
+        let x64 = x32.map(f64::from);
+        for (a, b) in [
+            (f64::from(p.surface_load_n(&x32)), r.surface_load_n(&x64)),
+            (f64::from(p.surface_displacement_mm(&x32)), r.surface_displacement_mm(&x64)),
+        ] {
+            let rel = (a - b).abs() / b.abs();
+            worst = worst.max(rel);
+            assert!(rel < F32_REL_TOL, "surface differs by {rel:.2e} at {x:?}");
+        }
+        // And the inverse at this point's load, where reachable.
+        let t = r.surface_load_n(&x64);
+        if let (Ok(a), Ok(b)) = (p.parameters_for_load(t as f32), r.parameters_for_load(t)) {
+            for (ca, cb) in a.iter().zip(b) {
+                assert!((f64::from(*ca) - cb).abs() < 1e-4, "inverse coded {a:?} vs {b:?}");
+            }
+        }
+    }
+    println!("worst f32 vs f64 relative difference of Y1, Y2 on a {n}^4 grid: {worst:.2e}");
+}
