@@ -4,8 +4,8 @@
 //! interpolation, the Hertz guidance, and `f32` against the `f64` reference.
 
 use fertibond_predictor::{
-    builtin, CoefficientSet, Error, InverseMode, Prediction, PredictionOf, Predictor, ReferencePredictor, SpreaderGeometry,
-    Term,
+    builtin, CoefficientSet, Error, InverseMode, Prediction, PredictionOf, Predictor,
+    ReferencePredictor, SpreaderGeometry, Term,
 };
 
 /// The inverse must hit Y2(parameters) = Y(moisture) this closely, N (issue 4).
@@ -44,7 +44,10 @@ fn read_measured() -> Vec<(f64, f64)> {
     r.records()
         .map(|rec| {
             let rec = rec.expect("row");
-            (rec[1].parse().expect("moisture"), rec[2].parse().expect("load"))
+            (
+                rec[1].parse().expect("moisture"),
+                rec[2].parse().expect("load"),
+            )
         })
         .collect()
 }
@@ -66,8 +69,14 @@ fn moisture_line_is_the_least_squares_line_of_the_measured_loads() {
     let c1 = set.moisture_load.coefficient(Term::Linear(0));
     let got_slope = c1 / f.coding.half_range;
     let got_icpt = c0 - got_slope * f.coding.center;
-    assert!((got_slope - slope).abs() < 1e-9, "slope {got_slope} vs {slope}");
-    assert!((got_icpt - icpt).abs() < 1e-7, "intercept {got_icpt} vs {icpt}");
+    assert!(
+        (got_slope - slope).abs() < 1e-9,
+        "slope {got_slope} vs {slope}"
+    );
+    assert!(
+        (got_icpt - icpt).abs() < 1e-7,
+        "intercept {got_icpt} vs {icpt}"
+    );
     // The validity range is the measured span, and the f32 chain follows it.
     assert_eq!(set.moisture_range_pct.min, 7.4);
     assert_eq!(set.moisture_range_pct.max, 18.9);
@@ -89,17 +98,24 @@ fn reachable_range_is_the_path_corners_and_brackets_the_box_extremes() {
     let (set, p, _) = paper();
     let (lo, hi) = p.reachable_load_n();
     let mut g = [0.0; 4];
-    set.max_load.gradient_coded(&[0.0; 4], &mut g).expect("gradient");
+    set.max_load
+        .gradient_coded(&[0.0; 4], &mut g)
+        .expect("gradient");
     let corner = |s: f64| g.map(|gi| s * gi.signum());
     let (lo_c, hi_c) = (y2(&set, corner(-1.0)), y2(&set, corner(1.0)));
-    assert_eq!(corner(-1.0), [-1.0, 1.0, -1.0, -1.0], "gradient signs at the centre");
+    assert_eq!(
+        corner(-1.0),
+        [-1.0, 1.0, -1.0, -1.0],
+        "gradient signs at the centre"
+    );
     assert!((f64::from(lo) - lo_c).abs() < 1e-4 && (f64::from(hi) - hi_c).abs() < 1e-4);
     // True box extremes by a dense grid plus coordinate refinement.
     let n: usize = 21;
     let mut best = (f64::INFINITY, [0.0; 4]);
     let mut worst = f64::NEG_INFINITY;
     for i in 0..n.pow(4) {
-        let x = [i % n, (i / n) % n, (i / n / n) % n, i / n / n / n].map(|k| -1.0 + 2.0 * k as f64 / (n - 1) as f64);
+        let x = [i % n, (i / n) % n, (i / n / n) % n, i / n / n / n]
+            .map(|k| -1.0 + 2.0 * k as f64 / (n - 1) as f64);
         let v = y2(&set, x);
         if v < best.0 {
             best = (v, x);
@@ -126,7 +142,10 @@ fn reachable_range_is_the_path_corners_and_brackets_the_box_extremes() {
     // The rule's lower end is the corner (-1, +1, -1, -1); the true minimum
     // sits a little inside the B face because of the B² curvature.
     assert!(box_min <= lo_c + 1e-12);
-    assert!(lo_c - box_min < 0.05, "the corner is within 0.05 N of the box minimum");
+    assert!(
+        lo_c - box_min < 0.05,
+        "the corner is within 0.05 N of the box minimum"
+    );
     assert!(worst <= hi_c + 1e-9, "the upper corner is the box maximum");
 }
 
@@ -135,7 +154,10 @@ fn infeasible_targets_are_typed_errors_with_the_reachable_range() {
     let (_, p, _) = paper();
     let (lo, hi) = p.reachable_load_n();
     let target = p.max_load_n(18.9).expect("in range");
-    assert!(target < lo, "Y(18.9 %) = {target} N is below the box minimum {lo} N");
+    assert!(
+        target < lo,
+        "Y(18.9 %) = {target} N is below the box minimum {lo} N"
+    );
     match p.predict(18.9, &geometry()) {
         Err(Error::Infeasible {
             target: t,
@@ -148,7 +170,10 @@ fn infeasible_targets_are_typed_errors_with_the_reachable_range() {
         }
         other => panic!("expected Infeasible, got {other:?}"),
     }
-    assert!(matches!(p.parameters_for_load(hi + 1.0), Err(Error::Infeasible { .. })));
+    assert!(matches!(
+        p.parameters_for_load(hi + 1.0),
+        Err(Error::Infeasible { .. })
+    ));
     let (s, sat) = p.predict_saturating(18.9, &geometry());
     assert!(sat.target_clamped && !sat.moisture_clamped);
     assert!((f64::from(s.surface_load_n) - f64::from(lo)).abs() < 1e-3);
@@ -174,12 +199,22 @@ fn minimum_distance_inverse_hits_the_target_inside_the_box_and_is_continuous() {
         feasible += 1;
         let pr = p.predict(m, &geometry()).expect("feasible");
         let x = coded(&set, &pr);
-        assert!(x.iter().all(|v| (-1.0 - 1e-6..=1.0 + 1e-6).contains(v)), "outside the box at {m}: {x:?}");
+        assert!(
+            x.iter().all(|v| (-1.0 - 1e-6..=1.0 + 1e-6).contains(v)),
+            "outside the box at {m}: {x:?}"
+        );
         let miss = (y2(&set, x) - f64::from(load)).abs();
         worst_miss = worst_miss.max(miss);
-        assert!(miss < TARGET_TOL_N, "Y2 misses the target by {miss} N at {m} %");
+        assert!(
+            miss < TARGET_TOL_N,
+            "Y2 misses the target by {miss} N at {m} %"
+        );
         if let Some(q) = prev {
-            let d = x.iter().zip(q).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            let d = x
+                .iter()
+                .zip(q)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
             max_step = max_step.max(d);
         }
         prev = Some(x);
@@ -189,19 +224,30 @@ fn minimum_distance_inverse_hits_the_target_inside_the_box_and_is_continuous() {
     // Near the centre |dx/dM| is about 0.3 coded units per %; it is steepest
     // (about 4.3 per %, measured) near the lower corner, where only A is still
     // free and dY2/dA is small, so 0.001 % moves x by at most ~0.0045.
-    assert!(max_step < 0.01, "largest coded step per 0.001 % moisture: {max_step}");
+    assert!(
+        max_step < 0.01,
+        "largest coded step per 0.001 % moisture: {max_step}"
+    );
     assert!(feasible > 10_000);
 }
 
 #[test]
 fn table9_mode_reproduces_table_9_and_preserves_shape() {
     let (set, p, _) = paper();
-    let t = p.with_mode(InverseMode::Table9).expect("paper set has a table");
+    let t = p
+        .with_mode(InverseMode::Table9)
+        .expect("paper set has a table");
     for k in &set.table {
-        let pr = t.predict(k.moisture_pct as f32, &geometry()).expect("in range");
+        let pr = t
+            .predict(k.moisture_pct as f32, &geometry())
+            .expect("in range");
         let got = [pr.a_n_per_m3, pr.b_n_per_m3, pr.d_pa, pr.e_mm];
         for (g, w) in got.iter().zip(k.params) {
-            assert!((f64::from(*g) - w).abs() <= LAW_REL_TOL * w.abs(), "{g} vs {w} at {}", k.moisture_pct);
+            assert!(
+                (f64::from(*g) - w).abs() <= LAW_REL_TOL * w.abs(),
+                "{g} vs {w} at {}",
+                k.moisture_pct
+            );
         }
     }
     // Between knots every parameter stays between its two bounding knots.
@@ -214,7 +260,10 @@ fn table9_mode_reproduces_table_9_and_preserves_shape() {
                 let (a, b) = (w[0].params[j], w[1].params[j]);
                 let (lo, hi) = (a.min(b), a.max(b));
                 let g = f64::from(got[j]);
-                assert!(g >= lo * (1.0 - LAW_REL_TOL) && g <= hi * (1.0 + LAW_REL_TOL), "overshoot {g} not in [{lo}, {hi}] at {m}");
+                assert!(
+                    g >= lo * (1.0 - LAW_REL_TOL) && g <= hi * (1.0 + LAW_REL_TOL),
+                    "overshoot {g} not in [{lo}, {hi}] at {m}"
+                );
             }
         }
     }
@@ -225,10 +274,15 @@ fn hertz_guidance_satisfies_the_impact_laws_and_the_kinematics() {
     let (set, p, _) = paper();
     let pel = set.pellet;
     let es = 2.0 * set.vane.shear_modulus_pa * (1.0 + set.vane.poisson_ratio);
-    assert!((es - 205.4e9).abs() < 1e3, "steel E from G = 79 GPa, nu = 0.3");
-    let e_star = 1.0 / ((1.0 - pel.poisson_ratio.powi(2)) / pel.youngs_modulus_pa + (1.0 - 0.09) / es);
+    assert!(
+        (es - 205.4e9).abs() < 1e3,
+        "steel E from G = 79 GPa, nu = 0.3"
+    );
+    let e_star =
+        1.0 / ((1.0 - pel.poisson_ratio.powi(2)) / pel.youngs_modulus_pa + (1.0 - 0.09) / es);
     let r = pel.diameter_m / 2.0;
-    let m = pel.density_kg_per_m3 * std::f64::consts::PI * pel.diameter_m.powi(2) * pel.length_m / 4.0;
+    let m =
+        pel.density_kg_per_m3 * std::f64::consts::PI * pel.diameter_m.powi(2) * pel.length_m / 4.0;
     for moisture in [7.4f32, 12.4, 18.0] {
         for (radius, sf) in [(0.05f32, 1.0f32), (0.1, 1.5), (0.3, 3.0)] {
             let g = SpreaderGeometry {
@@ -241,9 +295,15 @@ fn hertz_guidance_satisfies_the_impact_laws_and_the_kinematics() {
             // Peak force law gives the approach; energy balance gives v.
             let delta = (3.0 * f / (4.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
             let energy = 8.0 / 15.0 * e_star * r.sqrt() * delta.powf(2.5);
-            assert!((0.5 * m * v * v - energy).abs() <= LAW_REL_TOL * energy * 3.0, "energy balance at {moisture}");
+            assert!(
+                (0.5 * m * v * v - energy).abs() <= LAW_REL_TOL * energy * 3.0,
+                "energy balance at {moisture}"
+            );
             let rpm = v / (f64::from(sf) * f64::from(radius)) * 60.0 / (2.0 * std::f64::consts::PI);
-            assert!((f64::from(pr.disc_speed_limit_rpm) - rpm).abs() <= LAW_REL_TOL * rpm, "kinematics");
+            assert!(
+                (f64::from(pr.disc_speed_limit_rpm) - rpm).abs() <= LAW_REL_TOL * rpm,
+                "kinematics"
+            );
         }
     }
     // v ∝ F^(5/6): compare two moistures.
@@ -291,18 +351,32 @@ fn f32_chain_matches_the_f64_reference_over_the_moisture_range() {
         for i in 0..=4600 {
             let m = (7.4 + 11.5 * i as f32 / 4600.0).min(18.9);
             for (a, b) in [
-                (p.predict_saturating(m, &g).0, r.predict_saturating(f64::from(m), &g).0),
-                (t32.predict_saturating(m, &g).0, t64.predict_saturating(f64::from(m), &g).0),
+                (
+                    p.predict_saturating(m, &g).0,
+                    r.predict_saturating(f64::from(m), &g).0,
+                ),
+                (
+                    t32.predict_saturating(m, &g).0,
+                    t64.predict_saturating(f64::from(m), &g).0,
+                ),
             ] {
                 let w = worst_rel(&a, &b);
-                assert!(w.0 < F32_REL_TOL, "{} differs by {:.2e} relative at {m} %", w.1, w.0);
+                assert!(
+                    w.0 < F32_REL_TOL,
+                    "{} differs by {:.2e} relative at {m} %",
+                    w.1,
+                    w.0
+                );
                 if w.0 > worst.0 {
                     worst = w;
                 }
             }
         }
     }
-    println!("worst f32 vs f64 relative difference over moisture: {:.2e} ({})", worst.0, worst.1);
+    println!(
+        "worst f32 vs f64 relative difference over moisture: {:.2e} ({})",
+        worst.0, worst.1
+    );
 }
 
 #[test]
@@ -311,12 +385,16 @@ fn f32_surfaces_match_the_f64_reference_over_the_design_box() {
     let n: usize = 17;
     let mut worst = 0.0f64;
     for i in 0..n * n * n * n {
-        let x = [i % n, (i / n) % n, (i / n / n) % n, i / n / n / n].map(|k| -1.0 + 2.0 * k as f64 / (n - 1) as f64);
+        let x = [i % n, (i / n) % n, (i / n / n) % n, i / n / n / n]
+            .map(|k| -1.0 + 2.0 * k as f64 / (n - 1) as f64);
         let x32 = x.map(|v| v as f32);
         let x64 = x32.map(f64::from);
         for (a, b) in [
             (f64::from(p.surface_load_n(&x32)), r.surface_load_n(&x64)),
-            (f64::from(p.surface_displacement_mm(&x32)), r.surface_displacement_mm(&x64)),
+            (
+                f64::from(p.surface_displacement_mm(&x32)),
+                r.surface_displacement_mm(&x64),
+            ),
         ] {
             let rel = (a - b).abs() / b.abs();
             worst = worst.max(rel);
@@ -326,7 +404,10 @@ fn f32_surfaces_match_the_f64_reference_over_the_design_box() {
         let t = r.surface_load_n(&x64);
         if let (Ok(a), Ok(b)) = (p.parameters_for_load(t as f32), r.parameters_for_load(t)) {
             for (ca, cb) in a.iter().zip(b) {
-                assert!((f64::from(*ca) - cb).abs() < 1e-4, "inverse coded {a:?} vs {b:?}");
+                assert!(
+                    (f64::from(*ca) - cb).abs() < 1e-4,
+                    "inverse coded {a:?} vs {b:?}"
+                );
             }
         }
     }

@@ -238,3 +238,76 @@ pub fn export(a: ExportArgs) -> anyhow::Result<ExitCode> {
     }
     Ok(ExitCode::SUCCESS)
 }
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use super::super::Opts;
+
+    fn run(args: &[&str]) -> anyhow::Result<std::process::ExitCode> {
+        let mut v = vec!["fertibond"];
+        v.extend_from_slice(args);
+        super::super::run(Opts::try_parse_from(v)?)
+    }
+
+    #[test]
+    fn predict_succeeds_in_range_and_fails_out_of_range_unless_saturating() {
+        assert!(run(&["predict", "--moisture", "12.4"]).is_ok());
+        assert!(run(&[
+            "predict",
+            "--moisture",
+            "12.4",
+            "--json",
+            "--mode",
+            "table9"
+        ])
+        .is_ok());
+        let e = run(&["predict", "--moisture", "18.9"]).expect_err("infeasible target");
+        assert!(format!("{e:#}").contains("reachable range"), "{e:#}");
+        assert!(run(&["predict", "--moisture", "18.9", "--saturate"]).is_ok());
+        let e = run(&["predict", "--moisture", "25"]).expect_err("out of range");
+        assert!(
+            format!("{e:#}").contains("outside its valid range"),
+            "{e:#}"
+        );
+        assert!(run(&["predict", "--moisture", "NaN"]).is_err());
+        assert!(run(&["predict", "--moisture", "NaN", "--saturate"]).is_ok());
+        assert!(run(&["predict", "--moisture", "12", "--entry-radius-m", "-1"]).is_err());
+    }
+
+    #[test]
+    fn predict_reads_sets_from_files_and_rejects_unknown_ones() {
+        let e =
+            run(&["predict", "--moisture", "12", "--set", "no-such-set"]).expect_err("unknown set");
+        assert!(format!("{e:#}").contains("no-such-set"));
+        assert!(run(&["predict", "--moisture", "12", "--set", "simulation"]).is_err());
+        let dir = tempfile::tempdir().expect("tempdir");
+        let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../data");
+        let out = dir.path().to_str().expect("utf-8 path");
+        let data = data.to_str().expect("utf-8 path");
+        assert!(run(&["export", "--data", data, "--out-dir", out]).is_ok());
+        for f in ["paper.blob", "paper.json"] {
+            let p = dir.path().join(f);
+            assert!(run(&[
+                "predict",
+                "--moisture",
+                "12",
+                "--set",
+                p.to_str().expect("utf-8")
+            ])
+            .is_ok());
+        }
+        let bad = dir.path().join("bad.blob");
+        std::fs::write(&bad, b"FBCS not a blob").expect("write");
+        let e = run(&[
+            "predict",
+            "--moisture",
+            "12",
+            "--set",
+            bad.to_str().expect("utf-8"),
+        ])
+        .expect_err("corrupt");
+        assert!(format!("{e:#}").contains("bad.blob"), "{e:#}");
+    }
+}
