@@ -84,7 +84,11 @@ fn moisture_line_is_the_least_squares_line_of_the_measured_loads() {
         let y = f64::from(p.max_load_n(*m as f32).expect("in range"));
         assert!((y - (icpt + slope * m)).abs() < 1e-4 * y);
     }
-    println!("fitted line: Y = {slope:.5} M + {icpt:.4} (paper Eq. 12: Y = -2.9 M + 116.193)");
+    let sst: f64 = pts.iter().map(|p| (p.1 - my).powi(2)).sum();
+    let r2 = |a: f64, b: f64| 1.0 - pts.iter().map(|p| (p.1 - a - b * p.0).powi(2)).sum::<f64>() / sst;
+    let (r2_fit, r2_eq12) = (r2(icpt, slope), r2(116.193, -2.9));
+    println!("fitted line: Y = {slope:.5} M + {icpt:.4}, R² {r2_fit:.4}; printed Eq. 12 (Y = -2.9 M + 116.193) has R² {r2_eq12:.4} on these loads (paper: 0.9921)");
+    assert!(r2_fit >= r2_eq12, "least squares beats any other line");
 }
 
 /// Y2 at a coded point through the exchange type (independent of the
@@ -412,4 +416,66 @@ fn f32_surfaces_match_the_f64_reference_over_the_design_box() {
         }
     }
     println!("worst f32 vs f64 relative difference of Y1, Y2 on a {n}^4 grid: {worst:.2e}");
+}
+
+/// Erratum pin (data/PAPER_ERRATA.md, "Moisture model and inverse"): the
+/// paper's Table-9 parameters do not give the Table-9 loads on the Table-7
+/// surface, and at 18.9 % no point of the box can.
+#[test]
+fn table9_parameters_miss_their_loads_on_the_table7_surface() {
+    let (set, p, _) = paper();
+    let path = fertibond_validation::data_file("paper-simulation/table9_solver_parameters.csv");
+    let mut r = csv::Reader::from_path(&path).expect("table 9");
+    let (lo, _) = p.reachable_load_n();
+    let mut worst = 0.0f64;
+    for rec in r.records() {
+        let rec = rec.expect("row");
+        let v: Vec<f64> = rec.iter().map(|s| s.parse().expect("number")).collect();
+        let x: Vec<f64> = v[2..6]
+            .iter()
+            .zip(set.max_load.factors())
+            .map(|(a, f)| f.coding.code(*a))
+            .collect();
+        let y = set.max_load.eval_coded(&x).expect("4 factors");
+        println!("Table 9 at {:5.2} %: printed load {:6.2} N, Y2(printed parameters) = {y:7.3} N, coded {x:.3?}", v[0], v[1]);
+        worst = worst.max((y - v[1]).abs());
+        if v[0] == 18.9 {
+            assert!(v[1] < f64::from(lo), "60.41 N lies below everything the box reaches");
+            assert!(y - v[1] > 2.0);
+        }
+    }
+    assert!(worst > 2.0);
+    // The highest moisture whose predicted load the box can still reach.
+    let f = &set.moisture_load.factors()[0];
+    let slope = set.moisture_load.coefficient(Term::Linear(0)) / f.coding.half_range;
+    let icpt = set.moisture_load.coefficient(Term::Intercept) - slope * f.coding.center;
+    let m_feasible = (f64::from(lo) - icpt) / slope;
+    let m_eq12 = (116.193 - f64::from(lo)) / 2.9;
+    println!("feasible up to {m_feasible:.3} % (refitted line), {m_eq12:.3} % (printed Eq. 12)");
+    assert!(m_feasible < 18.9 && m_eq12 < 18.9);
+}
+
+/// Erratum pin: Eq. 13 is Eq. 11 substituted into Eq. 12 and solved for M,
+/// `M = (116.193 - Y2)/2.9`, printed with the E coefficient's sign flipped and
+/// "2.221.58" for 221.58.
+#[test]
+fn eq13_is_eq11_through_eq12_with_a_sign_error() {
+    // Eq. 11 as printed: 80.26 - 1.52e-10 A - 5.22e-10 B + 1.2e-5 D - 3.32 E + 642.59 E².
+    let eq11 = [80.26, -1.52e-10, -5.22e-10, 1.2e-5, -3.32, 642.59];
+    let m: Vec<f64> = eq11
+        .iter()
+        .enumerate()
+        .map(|(i, c)| if i == 0 { (116.193 - c) / 2.9 } else { -c / 2.9 })
+        .collect();
+    // Eq. 13 as printed: 12.39 + 5.2e-11 A + 1.8e-10 B - 4.1e-6 D - 1.15 E - 221.58 E².
+    let eq13 = [12.39, 5.2e-11, 1.8e-10, -4.1e-6, -1.15, -221.58];
+    for (k, (d, p)) in m.iter().zip(eq13).enumerate() {
+        let rel = (d - p).abs() / p.abs();
+        if k == 4 {
+            assert!((d + p).abs() / p.abs() < 0.01, "E: derived {d}, printed {p}: opposite sign");
+        } else {
+            assert!(rel < 0.03, "term {k}: derived {d}, printed {p}");
+        }
+    }
+    println!("Eq. 13 derived: {m:.4?}");
 }
