@@ -7,11 +7,14 @@
 //!   10 % denser pellet (a valid update that changes the disc limit);
 //! - `invalid.blob`: a well-formed blob (right magic, length and CRC) whose
 //!   moisture range is impossible (min > max): only validation can catch it.
-use std::{env, fs, path::PathBuf};
+use std::{
+    env, fs,
+    path::{Path, PathBuf},
+};
 
 use fertibond_predictor::{builtin, CoefficientSet, MAX_BLOB_LEN};
 
-fn write_blob(out: &PathBuf, name: &str, set: &CoefficientSet) {
+fn write_blob(out: &Path, name: &str, set: &CoefficientSet) {
     let mut buf = vec![0u8; MAX_BLOB_LEN];
     let n = set
         .to_blob(&mut buf)
@@ -21,7 +24,8 @@ fn write_blob(out: &PathBuf, name: &str, set: &CoefficientSet) {
 
 fn main() {
     let out = PathBuf::from(env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
-    fs::write(out.join("memory.x"), include_bytes!("memory.x")).expect("write memory.x into OUT_DIR");
+    fs::write(out.join("memory.x"), include_bytes!("memory.x"))
+        .expect("write memory.x into OUT_DIR");
     println!("cargo:rustc-link-search={}", out.display());
     println!("cargo:rerun-if-changed=memory.x");
     println!("cargo:rerun-if-changed=build.rs");

@@ -53,6 +53,12 @@ echo "== firmware: build for $TARGET (predictor with default features off)"
 cargo build --release --bins
 
 if [ $only_figures -eq 0 ]; then
+    # The firmware is its own workspace, outside the root's fmt and clippy.
+    echo "== firmware: rustfmt and clippy (target and host)"
+    cargo fmt --check
+    cargo clippy --release --bins -- -D warnings
+    cargo clippy --release --lib --tests --examples --target "$HOST" -- -D warnings
+
     echo "== firmware: control-logic unit tests on the host ($HOST)"
     cargo test --release --lib --target "$HOST"
 
@@ -83,13 +89,44 @@ qemu "$ELF_DIR/bench" -icount shift=8 >"$WORK/bench.txt" 2>&1
 rc=$?
 set -e
 cat "$WORK/bench.txt"
-if [ $rc -ne 0 ]; then
+if [ $rc -ne 0 ] || ! grep -q '^BENCH OK$' "$WORK/bench.txt"; then
     echo "firmware: FAIL: the bench firmware exited with status $rc"
     exit 1
 fi
 if command -v arm-none-eabi-size >/dev/null 2>&1; then
-    bash "$FW/scripts/footprint.sh" "$ELF_DIR"
+    bash "$FW/scripts/footprint.sh" "$ELF_DIR" | tee -a "$WORK/bench.txt"
 else
     echo "############ SKIPPED: arm-none-eabi-size not found (apt-get install -y binutils-arm-none-eabi): no flash/RAM figures ############"
+fi
+
+# The targets of issue 4. Missing one is reported loudly; it fails the run
+# only with FIRMWARE_STRICT_TARGETS=1 (the figures are goals, the checks
+# above are correctness).
+echo "== firmware: figures against their targets"
+over=0
+target() { # target NAME LIMIT UNIT
+    local v
+    v=$(awk -v n="$1" '$1 == "FIGURE" && $2 == n { print $3 }' "$WORK/bench.txt")
+    if [ -z "$v" ]; then
+        printf '  %-36s %10s  (target <= %s %s)  NOT MEASURED\n' "$1" "-" "$2" "$3"
+        over=1
+    elif [ "$v" -le "$2" ]; then
+        printf '  %-36s %10s  (target <= %s %s)  ok\n' "$1" "$v" "$2" "$3"
+    else
+        printf '  %-36s %10s  (target <= %s %s)  ######## OVER TARGET ########\n' "$1" "$v" "$2" "$3"
+        over=1
+    fi
+}
+target instructions_predict_max 5000 instructions
+target instructions_controller_step_max 5000 instructions
+target flash_text_added_chain 16384 bytes
+target static_ram_added_chain 0 bytes
+target heap_bytes 0 bytes
+target stack_predict_max 2048 bytes
+target stack_controller_step_max 2048 bytes
+target stack_blob_update 2048 bytes
+if [ $over -ne 0 ] && [ "${FIRMWARE_STRICT_TARGETS:-0}" = "1" ]; then
+    echo "firmware: FAIL: a figure misses its target (FIRMWARE_STRICT_TARGETS=1)"
+    exit 1
 fi
 echo "== firmware: all checks passed"

@@ -79,8 +79,34 @@ pub struct InstructionCounter {
     deterministic: bool,
 }
 
+/// The calibration loop, at one address: `delay`'s `.p2align` padding
+/// (0 to 3 `nop`s) differs between inlined copies, which would bias the
+/// difference of two calls by a few instructions.
+#[inline(never)]
+fn spin(n: u32) {
+    cortex_m::asm::delay(n);
+}
+
+/// SysTick ticks spent in `f` (at most 2^24 - 1; longer work wraps). One
+/// function, never inlined, behind a `dyn` call: every measurement runs the
+/// same window code, so its overhead is one constant whatever the
+/// optimiser does to the callers (unrolling, inlining).
+#[inline(never)]
+fn window(f: &mut dyn FnMut()) -> u32 {
+    let a = SYST::get_current();
+    core::sync::atomic::compiler_fence(core::sync::atomic::Ordering::SeqCst);
+    f();
+    core::sync::atomic::compiler_fence(core::sync::atomic::Ordering::SeqCst);
+    let b = SYST::get_current();
+    a.wrapping_sub(b) & 0x00FF_FFFF
+}
+
+/// Runs per measurement; the minimum is kept (SysTick quantizes a window to
+/// whole ticks, 1/6.4 instruction at shift = 8).
+pub const REPEATS: u32 = 5;
+
 /// Iterations of the calibration loop (two instructions each).
-const CALIBRATION_ITERATIONS: u32 = 20_000;
+const CALIBRATION_ITERATIONS: u32 = 2_000;
 
 impl InstructionCounter {
     /// Starts SysTick free-running on the core clock and calibrates it.
@@ -89,47 +115,62 @@ impl InstructionCounter {
         syst.set_reload(0x00FF_FFFF);
         syst.clear_current();
         syst.enable_counter();
-        // Keep SYST alive (it is a zero-sized token; reads go through
-        // `SYST::get_current`, which needs no ownership).
-        core::mem::forget(syst);
+        // The counter keeps running when the `SYST` token goes out of scope;
+        // reads go through `SYST::get_current`, which needs no token.
         let mut c = Self {
             ticks_per_instruction: 1.0,
             overhead_ticks: 0,
             deterministic: false,
         };
-        let e1 = c.ticks(|| ());
-        let e2 = c.ticks(|| ());
-        c.overhead_ticks = e1.min(e2);
-        let run = |n: u32| c.ticks(|| cortex_m::asm::delay(core::hint::black_box(n)));
-        let short = run(CALIBRATION_ITERATIONS);
-        let long = run(2 * CALIBRATION_ITERATIONS);
-        let long_again = run(2 * CALIBRATION_ITERATIONS);
-        c.ticks_per_instruction = long.saturating_sub(short) as f32 / (2 * CALIBRATION_ITERATIONS) as f32;
-        // Deterministic if a repeated measurement agrees to within a tick
-        // per 1000 instructions and the ratio is sane.
-        c.deterministic = long.abs_diff(long_again) <= 40 && c.ticks_per_instruction > 0.01;
+        c.overhead_ticks = c.min_ticks(|| ());
+        // Both lengths at one call site, so the window overhead cancels.
+        let mut spread = [(0u32, 0u32); 2];
+        for (s, n) in spread
+            .iter_mut()
+            .zip([CALIBRATION_ITERATIONS, 2 * CALIBRATION_ITERATIONS])
+        {
+            *s = c.spread_ticks(|| spin(core::hint::black_box(n)));
+        }
+        let [(short, _), (long, long_max)] = spread;
+        c.ticks_per_instruction =
+            long.saturating_sub(short) as f32 / (2 * CALIBRATION_ITERATIONS) as f32;
+        // Deterministic if repeated runs agree to within two ticks (a third
+        // of an instruction at shift = 8) and the ratio is the one of some
+        // shift: 25 MHz × 2^N ns = 0.025 × 2^N ticks per instruction.
+        let ratio_ok = (0..=10).any(|n| {
+            let expected = 0.025 * (1u32 << n) as f32;
+            (c.ticks_per_instruction / expected - 1.0).abs() < 0.01
+        });
+        c.deterministic = long_max - long <= 2 && ratio_ok;
         c
     }
 
-    /// SysTick ticks spent in `f` (at most 2^24 - 1; longer work wraps).
-    #[inline(always)]
-    fn ticks<R>(&self, f: impl FnOnce() -> R) -> u32 {
-        let a = SYST::get_current();
-        core::sync::atomic::compiler_fence(core::sync::atomic::Ordering::SeqCst);
-        let r = f();
-        core::hint::black_box(r);
-        core::sync::atomic::compiler_fence(core::sync::atomic::Ordering::SeqCst);
-        let b = SYST::get_current();
-        a.wrapping_sub(b) & 0x00FF_FFFF
+    /// The fewest and the most ticks over [`REPEATS`] runs of `f`.
+    fn spread_ticks<R>(&self, mut f: impl FnMut() -> R) -> (u32, u32) {
+        let (mut lo, mut hi) = (u32::MAX, 0);
+        for _ in 0..REPEATS {
+            let t = window(&mut || {
+                core::hint::black_box(f());
+            });
+            lo = lo.min(t);
+            hi = hi.max(t);
+        }
+        (lo, hi)
     }
 
-    /// Instructions executed by `f`, less the measurement's own overhead,
-    /// and `f`'s result. Keep `f` `#[inline(never)]` and feed it
+    /// The fewest ticks over [`REPEATS`] runs of `f`.
+    fn min_ticks<R>(&self, f: impl FnMut() -> R) -> u32 {
+        self.spread_ticks(f).0
+    }
+
+    /// Instructions executed by one call of `f` (the fewest over
+    /// [`REPEATS`] calls), less the measurement's own overhead, and the
+    /// result of the last call. Keep `f` `#[inline(never)]` and feed it
     /// `black_box`ed inputs so the compiler cannot move work out of the
     /// window.
-    pub fn instructions<R>(&self, f: impl FnOnce() -> R) -> (f32, R) {
+    pub fn instructions<R>(&self, mut f: impl FnMut() -> R) -> (f32, R) {
         let mut out = None;
-        let t = self.ticks(|| {
+        let t = self.min_ticks(|| {
             out = Some(f());
         });
         let n = t.saturating_sub(self.overhead_ticks) as f32 / self.ticks_per_instruction;

@@ -48,9 +48,13 @@
 
 use core::fmt;
 
-use fertibond_predictor::{builtin, CoefficientSet, Error, Prediction, Predictor, SpreaderGeometry};
+use fertibond_predictor::{
+    builtin, CoefficientSet, Error, Prediction, Predictor, SpreaderGeometry,
+};
 
-use crate::sensor::{InvalidMonitorConfig, MoistureSensor, MonitorConfig, SensorFault, SensorMonitor, Verdict};
+use crate::sensor::{
+    InvalidMonitorConfig, MoistureSensor, MonitorConfig, SensorFault, SensorMonitor, Verdict,
+};
 
 /// The actuator: the disc drive's speed-limit input.
 pub trait DiscDrive {
@@ -150,8 +154,14 @@ impl fmt::Display for Fault {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Fault::Sensor(s) => write!(f, "{s}"),
-            Fault::Recovering { good_so_far, needed } => {
-                write!(f, "recovering from a sensor fault ({good_so_far}/{needed} good readings)")
+            Fault::Recovering {
+                good_so_far,
+                needed,
+            } => {
+                write!(
+                    f,
+                    "recovering from a sensor fault ({good_so_far}/{needed} good readings)"
+                )
             }
             Fault::Model(e) => write!(f, "predictor failed: {e}"),
         }
@@ -307,8 +317,15 @@ impl Controller {
         let moisture = match self.monitor.check(reading_pct, lo, hi) {
             Verdict::Good(m) => m,
             Verdict::Fault(f) => return fallback(Fault::Sensor(f)),
-            Verdict::Recovering { good_so_far, needed, .. } => {
-                return fallback(Fault::Recovering { good_so_far, needed })
+            Verdict::Recovering {
+                good_so_far,
+                needed,
+                ..
+            } => {
+                return fallback(Fault::Recovering {
+                    good_so_far,
+                    needed,
+                })
             }
         };
         let (prediction, clamped) = match self.predictor.predict(moisture, &self.geometry) {

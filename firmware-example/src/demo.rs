@@ -19,7 +19,9 @@ use core::fmt::{self, Write};
 
 use fertibond_predictor::{BlobError, Error, InverseMode, Prediction, Predictor, SpreaderGeometry};
 
-use crate::control::{Controller, ControllerConfig, ControllerError, DiscDrive, Fault, SetSource, Status};
+use crate::control::{
+    Controller, ControllerConfig, ControllerError, DiscDrive, Fault, SetSource, Status,
+};
 use crate::sensor::{ScriptedSensor, SensorFault};
 
 /// Moistures of the sweep, % (the paper's range 7.4 to 18.9 %, ends
@@ -118,7 +120,10 @@ impl fmt::Display for ErrorFields {
         match self.0 {
             Error::NonFinite(what) => write!(f, "error=non-finite what={}", Token(what)),
             Error::OutOfRange { value, min, max } => {
-                write!(f, "error=out-of-range value={value:e} min={min:e} max={max:e}")
+                write!(
+                    f,
+                    "error=out-of-range value={value:e} min={min:e} max={max:e}"
+                )
             }
             Error::Infeasible {
                 target,
@@ -208,7 +213,12 @@ pub fn print_prediction(
 
 /// Prints the sweep over [`SWEEP_PCT`] in every inverse mode the predictor
 /// supports.
-pub fn sweep(out: &mut impl Write, set: &str, predictor: &Predictor, geometry: &SpreaderGeometry) -> fmt::Result {
+pub fn sweep(
+    out: &mut impl Write,
+    set: &str,
+    predictor: &Predictor,
+    geometry: &SpreaderGeometry,
+) -> fmt::Result {
     for m in SWEEP_PCT {
         print_prediction(out, set, predictor, geometry, m)?;
     }
@@ -295,11 +305,20 @@ fn control_loop(out: &mut impl Write, c: &mut Controller) -> Result<(), DemoErro
     for k in 0..script.len() {
         let st = c.step(&mut sensor, &mut drive);
         print_status(out, k, &st, c.source())?;
-        check(drive.rpm == Some(st.disc_speed_limit_rpm), "the drive got the status's command")?;
-        check(st.disc_speed_limit_rpm > 0.0 && st.disc_speed_limit_rpm.is_finite(), "command is positive")?;
+        check(
+            drive.rpm == Some(st.disc_speed_limit_rpm),
+            "the drive got the status's command",
+        )?;
+        check(
+            st.disc_speed_limit_rpm > 0.0 && st.disc_speed_limit_rpm.is_finite(),
+            "command is positive",
+        )?;
         match st.fault {
             Some(f) => {
-                check(st.disc_speed_limit_rpm == fallback, "a fault commands the fallback speed")?;
+                check(
+                    st.disc_speed_limit_rpm == fallback,
+                    "a fault commands the fallback speed",
+                )?;
                 check(st.prediction.is_none(), "no prediction while faulted")?;
                 let r = st.reading_pct;
                 match f {
@@ -308,28 +327,44 @@ fn control_loop(out: &mut impl Write, c: &mut Controller) -> Result<(), DemoErro
                         saw[0] = true;
                     }
                     Fault::Sensor(SensorFault::OutOfRange { .. }) => {
-                        check(r < lo || r > hi, "out-of-range fault only outside the range")?;
+                        check(
+                            r < lo || r > hi,
+                            "out-of-range fault only outside the range",
+                        )?;
                         saw[1] = true;
                     }
                     Fault::Sensor(SensorFault::Stuck { .. }) => saw[2] = true,
                     Fault::Recovering { .. } => saw[3] = true,
-                    Fault::Model(_) => return Err(DemoError::Check("no model fault on a trusted reading")),
+                    Fault::Model(_) => {
+                        return Err(DemoError::Check("no model fault on a trusted reading"))
+                    }
                 }
             }
             None => {
-                check(st.reading_pct.is_finite() && st.reading_pct >= lo && st.reading_pct <= hi, "trusted reading in range")?;
-                check(st.disc_speed_limit_rpm >= fallback, "the fallback is the smallest limit")?;
+                check(
+                    st.reading_pct.is_finite() && st.reading_pct >= lo && st.reading_pct <= hi,
+                    "trusted reading in range",
+                )?;
+                check(
+                    st.disc_speed_limit_rpm >= fallback,
+                    "the fallback is the smallest limit",
+                )?;
                 saw[4] |= st.parameters_clamped;
             }
         }
     }
-    check(saw == [true; 5], "the scenario exercised every fault and the clamped wet end")
+    check(
+        saw == [true; 5],
+        "the scenario exercised every fault and the clamped wet end",
+    )
 }
 
 /// Copies `blob` into a buffer to corrupt it.
 fn copy_of(blob: &[u8]) -> Result<([u8; COPY_CAPACITY], usize), DemoError> {
     let mut buf = [0u8; COPY_CAPACITY];
-    let dst = buf.get_mut(..blob.len()).ok_or(DemoError::Check("blob fits the copy buffer"))?;
+    let dst = buf
+        .get_mut(..blob.len())
+        .ok_or(DemoError::Check("blob fits the copy buffer"))?;
     dst.copy_from_slice(blob);
     Ok((buf, blob.len()))
 }
@@ -342,29 +377,52 @@ fn try_blob(
     expect_accept: bool,
 ) -> Result<(), DemoError> {
     let before = c.source();
-    let probe = c.predictor().predict(12.0, &ControllerConfig::default().geometry);
+    let probe = c
+        .predictor()
+        .predict(12.0, &ControllerConfig::default().geometry);
     let result = c.load_coefficients(blob);
     write!(out, "BLOB case={case} result=")?;
     match &result {
         Ok(()) => writeln!(out, "accepted source={}", source_name(c.source()))?,
-        Err(ControllerError::Coefficients(e)) => writeln!(out, "rejected {} source={}", ErrorFields(*e), source_name(c.source()))?,
-        Err(_) => writeln!(out, "rejected error=controller source={}", source_name(c.source()))?,
+        Err(ControllerError::Coefficients(e)) => writeln!(
+            out,
+            "rejected {} source={}",
+            ErrorFields(*e),
+            source_name(c.source())
+        )?,
+        Err(_) => writeln!(
+            out,
+            "rejected error=controller source={}",
+            source_name(c.source())
+        )?,
     }
     if expect_accept {
         check(result.is_ok(), "a valid blob is accepted")?;
-        check(c.source() == SetSource::Blob, "an accepted blob becomes the active set")?;
+        check(
+            c.source() == SetSource::Blob,
+            "an accepted blob becomes the active set",
+        )?;
     } else {
         check(result.is_err(), "a corrupted blob is rejected")?;
         check(c.source() == before, "a rejected blob keeps the active set")?;
-        let after = c.predictor().predict(12.0, &ControllerConfig::default().geometry);
-        check(after == probe, "a rejected blob leaves predictions unchanged")?;
+        let after = c
+            .predictor()
+            .predict(12.0, &ControllerConfig::default().geometry);
+        check(
+            after == probe,
+            "a rejected blob leaves predictions unchanged",
+        )?;
     }
     Ok(())
 }
 
 /// Feeds the controller corrupted blobs (each must be rejected, the
 /// built-in set kept), then valid ones.
-fn blob_updates(out: &mut impl Write, c: &mut Controller, blobs: &Blobs<'_>) -> Result<(), DemoError> {
+fn blob_updates(
+    out: &mut impl Write,
+    c: &mut Controller,
+    blobs: &Blobs<'_>,
+) -> Result<(), DemoError> {
     let geometry = ControllerConfig::default().geometry;
     let n = blobs.paper.len();
     check(n > 20, "the paper blob has a payload")?;
@@ -387,10 +445,19 @@ fn blob_updates(out: &mut impl Write, c: &mut Controller, blobs: &Blobs<'_>) -> 
     }
     try_blob(out, c, "bad-version", b.get(..len).unwrap_or(&[]), false)?;
 
-    try_blob(out, c, "truncated", blobs.paper.get(..len - 7).unwrap_or(&[]), false)?;
+    try_blob(
+        out,
+        c,
+        "truncated",
+        blobs.paper.get(..len - 7).unwrap_or(&[]),
+        false,
+    )?;
     try_blob(out, c, "empty", &[], false)?;
     try_blob(out, c, "impossible-range", blobs.invalid, false)?;
-    check(c.source() == SetSource::Builtin, "still on the built-in set")?;
+    check(
+        c.source() == SetSource::Builtin,
+        "still on the built-in set",
+    )?;
 
     try_blob(out, c, "paper", blobs.paper, true)?;
     sweep(out, "blob-paper", c.predictor(), &geometry)?;

@@ -4,5 +4,5 @@
 #![warn(missing_docs)]
 
 pub mod control;
-pub mod sensor;
 pub mod demo;
+pub mod sensor;

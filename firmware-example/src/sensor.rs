@@ -317,8 +317,18 @@ mod tests {
     #[test]
     fn good_readings_pass_after_power_up_recovery() {
         let mut m = monitor(20, 3);
-        assert!(matches!(m.check(12.0, MIN, MAX), Verdict::Recovering { good_so_far: 1, needed: 3, .. }));
-        assert!(matches!(m.check(12.01, MIN, MAX), Verdict::Recovering { good_so_far: 2, .. }));
+        assert!(matches!(
+            m.check(12.0, MIN, MAX),
+            Verdict::Recovering {
+                good_so_far: 1,
+                needed: 3,
+                ..
+            }
+        ));
+        assert!(matches!(
+            m.check(12.01, MIN, MAX),
+            Verdict::Recovering { good_so_far: 2, .. }
+        ));
         assert_eq!(m.check(12.02, MIN, MAX), Verdict::Good(12.02));
         for k in 0..200 {
             let x = wobble(k, 12.0);
@@ -330,7 +340,10 @@ mod tests {
     fn nan_and_infinities_are_faults() {
         for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
             let mut m = monitor(20, 1);
-            assert_eq!(m.check(bad, MIN, MAX), Verdict::Fault(SensorFault::NonFinite));
+            assert_eq!(
+                m.check(bad, MIN, MAX),
+                Verdict::Fault(SensorFault::NonFinite)
+            );
         }
     }
 
@@ -342,11 +355,18 @@ mod tests {
         for bad in [7.3999, 18.9001, -1.0, 100.0, f32::MAX, f32::MIN] {
             assert_eq!(
                 m.check(bad, MIN, MAX),
-                Verdict::Fault(SensorFault::OutOfRange { value_pct: bad, min_pct: MIN, max_pct: MAX }),
+                Verdict::Fault(SensorFault::OutOfRange {
+                    value_pct: bad,
+                    min_pct: MIN,
+                    max_pct: MAX
+                }),
                 "reading {bad}"
             );
             // Leave the fault again for the next case.
-            assert_eq!(m.check(12.0 + bad.signum() * 0.1, MIN, MAX), Verdict::Good(12.0 + bad.signum() * 0.1));
+            assert_eq!(
+                m.check(12.0 + bad.signum() * 0.1, MIN, MAX),
+                Verdict::Good(12.0 + bad.signum() * 0.1)
+            );
         }
     }
 
@@ -359,7 +379,10 @@ mod tests {
         for k in 5..12 {
             assert_eq!(
                 m.check(11.0, MIN, MAX),
-                Verdict::Fault(SensorFault::Stuck { value_pct: 11.0, samples: k }),
+                Verdict::Fault(SensorFault::Stuck {
+                    value_pct: 11.0,
+                    samples: k
+                }),
                 "sample {k}"
             );
         }
@@ -374,7 +397,10 @@ mod tests {
         for x in [10.0, 10.00005, 9.99995] {
             assert_eq!(m.check(x, MIN, MAX), Verdict::Good(x));
         }
-        assert!(matches!(m.check(10.00008, MIN, MAX), Verdict::Fault(SensorFault::Stuck { samples: 4, .. })));
+        assert!(matches!(
+            m.check(10.00008, MIN, MAX),
+            Verdict::Fault(SensorFault::Stuck { samples: 4, .. })
+        ));
         // A genuinely noisy signal never trips it.
         let mut m = monitor(4, 1);
         for k in 0..500 {
@@ -386,9 +412,18 @@ mod tests {
     #[test]
     fn a_sensor_frozen_out_of_range_becomes_stuck() {
         let mut m = monitor(3, 1);
-        assert!(matches!(m.check(30.0, MIN, MAX), Verdict::Fault(SensorFault::OutOfRange { .. })));
-        assert!(matches!(m.check(30.0, MIN, MAX), Verdict::Fault(SensorFault::OutOfRange { .. })));
-        assert!(matches!(m.check(30.0, MIN, MAX), Verdict::Fault(SensorFault::Stuck { samples: 3, .. })));
+        assert!(matches!(
+            m.check(30.0, MIN, MAX),
+            Verdict::Fault(SensorFault::OutOfRange { .. })
+        ));
+        assert!(matches!(
+            m.check(30.0, MIN, MAX),
+            Verdict::Fault(SensorFault::OutOfRange { .. })
+        ));
+        assert!(matches!(
+            m.check(30.0, MIN, MAX),
+            Verdict::Fault(SensorFault::Stuck { samples: 3, .. })
+        ));
     }
 
     #[test]
@@ -398,22 +433,58 @@ mod tests {
             m.check(x, MIN, MAX);
         }
         assert!(matches!(m.check(f32::NAN, MIN, MAX), Verdict::Fault(_)));
-        assert!(matches!(m.check(12.3, MIN, MAX), Verdict::Recovering { good_so_far: 1, .. }));
-        assert!(matches!(m.check(12.4, MIN, MAX), Verdict::Recovering { good_so_far: 2, .. }));
+        assert!(matches!(
+            m.check(12.3, MIN, MAX),
+            Verdict::Recovering { good_so_far: 1, .. }
+        ));
+        assert!(matches!(
+            m.check(12.4, MIN, MAX),
+            Verdict::Recovering { good_so_far: 2, .. }
+        ));
         // A fault inside the window restarts it.
         assert!(matches!(m.check(50.0, MIN, MAX), Verdict::Fault(_)));
-        assert!(matches!(m.check(12.5, MIN, MAX), Verdict::Recovering { good_so_far: 1, .. }));
-        assert!(matches!(m.check(12.6, MIN, MAX), Verdict::Recovering { good_so_far: 2, .. }));
+        assert!(matches!(
+            m.check(12.5, MIN, MAX),
+            Verdict::Recovering { good_so_far: 1, .. }
+        ));
+        assert!(matches!(
+            m.check(12.6, MIN, MAX),
+            Verdict::Recovering { good_so_far: 2, .. }
+        ));
         assert_eq!(m.check(12.7, MIN, MAX), Verdict::Good(12.7));
     }
 
     #[test]
     fn bad_settings_are_rejected_by_name() {
         let bad = [
-            (MonitorConfig { stuck_samples: 1, ..MonitorConfig::default() }, "stuck_samples"),
-            (MonitorConfig { stuck_band_pct: -1.0, ..MonitorConfig::default() }, "stuck_band_pct"),
-            (MonitorConfig { stuck_band_pct: f32::NAN, ..MonitorConfig::default() }, "stuck_band_pct"),
-            (MonitorConfig { recovery_samples: 0, ..MonitorConfig::default() }, "recovery_samples"),
+            (
+                MonitorConfig {
+                    stuck_samples: 1,
+                    ..MonitorConfig::default()
+                },
+                "stuck_samples",
+            ),
+            (
+                MonitorConfig {
+                    stuck_band_pct: -1.0,
+                    ..MonitorConfig::default()
+                },
+                "stuck_band_pct",
+            ),
+            (
+                MonitorConfig {
+                    stuck_band_pct: f32::NAN,
+                    ..MonitorConfig::default()
+                },
+                "stuck_band_pct",
+            ),
+            (
+                MonitorConfig {
+                    recovery_samples: 0,
+                    ..MonitorConfig::default()
+                },
+                "recovery_samples",
+            ),
         ];
         for (config, field) in bad {
             let err = SensorMonitor::new(config).expect_err(field);

@@ -1,7 +1,269 @@
+//! The benchmark figures of the firmware, measured on the Cortex-M4F under
+//! QEMU. Run it with instruction counting on:
+//!
+//! ```text
+//! cd firmware-example && cargo build --release
+//! qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
+//!   -semihosting-config enable=on,target=native -icount shift=8 \
+//!   -kernel target/thumbv7em-none-eabihf/release/bench
+//! ```
+//!
+//! (`bash scripts/firmware.sh --figures` does that and adds the sizes.)
+//!
+//! - **Instructions** of one full evaluation (moisture → load → bonding
+//!   parameters, inverse solve included → Y1 → Hertz speed → disc limit:
+//!   `Predictor::predict`), at every moisture of the demo sweep, in both
+//!   inverse modes, and of one controller step (monitor + predict). Counted
+//!   with SysTick under `-icount` (see `board::InstructionCounter`).
+//! - **Stack**, worst case by painting (see `board::StackProbe`), of the
+//!   same calls and of a blob update.
+//!
+//! Each figure prints as `FIGURE <name> <value> <unit>`. The run exits with
+//! status 1 if a measurement is impossible (no `-icount`, a stack overflow)
+//! but not because a figure misses its target: the figures are reported,
+//! `scripts/firmware.sh` compares them with the targets.
 #![no_std]
 #![no_main]
+
 #[path = "../board.rs"]
 mod board;
+
+use core::fmt::Write;
+use core::hint::black_box;
+
+use board::{InstructionCounter, Out, StackProbe};
+use cortex_m_rt::entry;
+use fertibond_predictor::{
+    builtin, CoefficientSet, Error, InverseMode, Prediction, Predictor, SpreaderGeometry,
+};
 use panic_semihosting as _;
-#[cortex_m_rt::entry]
-fn main() -> ! { board::exit(true) }
+use spreader_firmware::control::{Controller, ControllerConfig, Status};
+use spreader_firmware::demo::{BLOBS, SWEEP_PCT};
+
+#[inline(never)]
+fn predict(p: &Predictor, m: f32, g: &SpreaderGeometry) -> Result<Prediction, Error> {
+    p.predict(m, g)
+}
+
+#[inline(never)]
+fn step(c: &mut Controller, m: f32) -> Status {
+    c.evaluate(m)
+}
+
+#[inline(never)]
+fn load_blob(bytes: &[u8]) -> Result<Predictor, Error> {
+    CoefficientSet::from_blob(bytes).and_then(|s| Predictor::new(&s))
+}
+
+#[inline(never)]
+fn update(c: &mut Controller, bytes: &[u8]) -> bool {
+    c.load_coefficients(bytes).is_ok()
+}
+
+/// Worst-case stack of `f`, bytes, by painting.
+#[inline(never)]
+fn stack_of<R>(f: impl FnOnce() -> R) -> Option<usize> {
+    let probe = StackProbe::paint();
+    let sp = StackProbe::sp();
+    black_box(f());
+    probe.used_below(sp)
+}
+
+struct Range {
+    min: f32,
+    max: f32,
+}
+
+impl Range {
+    fn new() -> Self {
+        Self {
+            min: f32::INFINITY,
+            max: 0.0,
+        }
+    }
+    fn add(&mut self, v: f32) {
+        self.min = self.min.min(v);
+        self.max = self.max.max(v);
+    }
+}
+
+fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
+    let cp = match cortex_m::Peripherals::take() {
+        Some(cp) => cp,
+        None => return Ok(false),
+    };
+    let counter = InstructionCounter::start(cp.SYST);
+    writeln!(
+        out,
+        "INFO systick_ticks_per_instruction={} deterministic={}",
+        counter.ticks_per_instruction(),
+        counter.deterministic()
+    )?;
+    if !counter.deterministic() {
+        writeln!(
+            out,
+            "BENCH FAILED: instruction counts need QEMU's -icount (e.g. -icount shift=8)"
+        )?;
+        return Ok(false);
+    }
+    let geometry = ControllerConfig::default().geometry;
+    let set = builtin::paper();
+    let predictor = match Predictor::new(&set) {
+        Ok(p) => p,
+        Err(e) => {
+            writeln!(out, "BENCH FAILED: built-in set: {e}")?;
+            return Ok(false);
+        }
+    };
+    drop(set);
+    let table = predictor.clone().with_mode(InverseMode::Table9).ok();
+
+    // One full evaluation at mid-range, measured twice at the same call
+    // site: the count must repeat.
+    let mut counts = [0.0f32; 2];
+    for n in counts.iter_mut() {
+        *n = counter
+            .instructions(|| predict(black_box(&predictor), black_box(12.0), black_box(&geometry)))
+            .0;
+    }
+    writeln!(
+        out,
+        "FIGURE instructions_predict_12pct {:.0} instructions",
+        counts[0]
+    )?;
+    // SysTick resolves 1/6.4 instruction: compare whole instructions.
+    writeln!(
+        out,
+        "INFO repeat_identical={}",
+        (counts[0] - counts[1]).abs() < 0.5
+    )?;
+
+    // The sweep: feasible evaluations (inverse solved) and the early-out
+    // `Infeasible` ones, separately.
+    let mut feasible = Range::new();
+    let mut infeasible = Range::new();
+    let mut table_range = Range::new();
+    let mut worst_stack = 0usize;
+    for m in SWEEP_PCT {
+        let (n, r) = counter
+            .instructions(|| predict(black_box(&predictor), black_box(m), black_box(&geometry)));
+        match r {
+            Ok(_) => feasible.add(n),
+            Err(_) => infeasible.add(n),
+        }
+        writeln!(
+            out,
+            "INFO moisture_pct={m} instructions={n:.0} ok={}",
+            r.is_ok()
+        )?;
+        match stack_of(|| predict(black_box(&predictor), black_box(m), black_box(&geometry))) {
+            Some(s) => worst_stack = worst_stack.max(s),
+            None => {
+                writeln!(out, "BENCH FAILED: stack overflow in predict")?;
+                return Ok(false);
+            }
+        }
+        if let Some(t) = &table {
+            let (n, _) =
+                counter.instructions(|| predict(black_box(t), black_box(m), black_box(&geometry)));
+            table_range.add(n);
+            if let Some(s) = stack_of(|| predict(black_box(t), black_box(m), black_box(&geometry)))
+            {
+                worst_stack = worst_stack.max(s);
+            }
+        }
+    }
+    writeln!(
+        out,
+        "FIGURE instructions_predict_max {:.0} instructions",
+        feasible.max
+    )?;
+    writeln!(
+        out,
+        "FIGURE instructions_predict_min {:.0} instructions",
+        feasible.min
+    )?;
+    writeln!(
+        out,
+        "FIGURE instructions_predict_infeasible_max {:.0} instructions",
+        infeasible.max
+    )?;
+    if table.is_some() {
+        writeln!(
+            out,
+            "FIGURE instructions_predict_table9_max {:.0} instructions",
+            table_range.max
+        )?;
+    }
+    writeln!(out, "FIGURE stack_predict_max {worst_stack} bytes")?;
+
+    // One controller step (monitor + predict + checks), after power-up.
+    let mut c = match Controller::with_builtin(ControllerConfig::default()) {
+        Ok(c) => c,
+        Err(e) => {
+            writeln!(out, "BENCH FAILED: controller: {e}")?;
+            return Ok(false);
+        }
+    };
+    let mut step_max = 0.0f32;
+    let mut step_stack = 0usize;
+    for (k, m) in SWEEP_PCT.iter().enumerate() {
+        let (n, st) = counter.instructions(|| step(black_box(&mut c), black_box(*m)));
+        // The first readings only warm up the monitor (no prediction).
+        if k >= 3 && st.prediction.is_some() {
+            step_max = step_max.max(n);
+        }
+        if let Some(s) = stack_of(|| step(black_box(&mut c), black_box(*m))) {
+            step_stack = step_stack.max(s);
+        }
+    }
+    writeln!(
+        out,
+        "FIGURE instructions_controller_step_max {:.0} instructions",
+        step_max
+    )?;
+    writeln!(out, "FIGURE stack_controller_step_max {step_stack} bytes")?;
+
+    // A blob update: decode, CRC, validate, compile.
+    let (n, r) = counter.instructions(|| load_blob(black_box(BLOBS.paper)));
+    if let Err(e) = r {
+        writeln!(out, "BENCH FAILED: paper blob: {e}")?;
+        return Ok(false);
+    }
+    writeln!(out, "FIGURE instructions_blob_load {:.0} instructions", n)?;
+    writeln!(out, "INFO blob_bytes={}", BLOBS.paper.len())?;
+    if let Some(s) = stack_of(|| CoefficientSet::from_blob(black_box(BLOBS.paper)).is_ok()) {
+        writeln!(out, "FIGURE stack_from_blob {s} bytes")?;
+    }
+    let set = builtin::paper();
+    if let Some(s) = stack_of(|| Predictor::new(black_box(&set)).is_ok()) {
+        writeln!(out, "FIGURE stack_predictor_new {s} bytes")?;
+    }
+    drop(set);
+    if let Some(s) = stack_of(|| black_box(builtin::paper()).format_version) {
+        writeln!(out, "FIGURE stack_builtin_paper {s} bytes")?;
+    }
+    match stack_of(|| update(black_box(&mut c), black_box(BLOBS.paper))) {
+        Some(s) => writeln!(out, "FIGURE stack_blob_update {s} bytes")?,
+        None => {
+            writeln!(out, "BENCH FAILED: stack overflow in the blob update")?;
+            return Ok(false);
+        }
+    }
+    writeln!(
+        out,
+        "INFO size_of_predictor={} size_of_controller={} size_of_coefficient_set={}",
+        core::mem::size_of::<Predictor>(),
+        core::mem::size_of::<Controller>(),
+        core::mem::size_of::<CoefficientSet>()
+    )?;
+    writeln!(out, "BENCH OK")?;
+    Ok(true)
+}
+
+#[entry]
+fn main() -> ! {
+    let mut out = Out::open();
+    let ok = matches!(run(&mut out), Ok(true));
+    board::exit(ok)
+}

@@ -1,7 +1,29 @@
+//! Footprint probe: the baseline shell plus the built-in coefficient set,
+//! `Predictor::new` and one full `predict` (moisture → load → inverse →
+//! parameters → Y1 → Hertz → disc limit), in the default inverse mode.
 #![no_std]
 #![no_main]
+
 #[path = "../board.rs"]
 mod board;
+
+use core::hint::black_box;
+
+use fertibond_predictor::{builtin, Predictor, SpreaderGeometry};
 use panic_semihosting as _;
+
 #[cortex_m_rt::entry]
-fn main() -> ! { board::exit(true) }
+fn main() -> ! {
+    let moisture_pct: f32 = black_box(12.0);
+    let geometry = black_box(SpreaderGeometry {
+        vane_entry_radius_m: 0.10,
+        safety_factor: 1.5,
+    });
+    let rpm = match Predictor::new(&builtin::paper()) {
+        Ok(p) => p
+            .predict(moisture_pct, &geometry)
+            .map_or(-1.0, |x| x.disc_speed_limit_rpm),
+        Err(_) => -1.0,
+    };
+    board::exit(black_box(rpm) > 0.0)
+}

@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Flash and RAM added by the predictor, from arm-none-eabi-size on the
+# footprint probes (src/bin/footprint_*.rs): each figure is a probe minus
+# footprint-base, the same firmware shell without the predictor. Also checks
+# that no allocator is linked (zero heap) and says whether any panic path
+# survived into the probes.
+#
+#   bash firmware-example/scripts/footprint.sh firmware-example/target/thumbv7em-none-eabihf/release
+set -euo pipefail
+dir=${1:?usage: footprint.sh ELF_DIR}
+
+section() { # section ELF NAME -> bytes (0 if absent)
+    arm-none-eabi-size -A "$1" | awk -v s="$2" '$1 == s { n = $2 } END { print n + 0 }'
+}
+
+for probe in footprint-base footprint-chain footprint-blob; do
+    [ -f "$dir/$probe" ] || { echo "footprint: FAIL: $dir/$probe not built"; exit 1; }
+done
+
+base_text=$(section "$dir/footprint-base" .text)
+base_rodata=$(section "$dir/footprint-base" .rodata)
+base_ram=$(( $(section "$dir/footprint-base" .data) + $(section "$dir/footprint-base" .bss) ))
+for probe in footprint-chain footprint-blob; do
+    elf="$dir/$probe"
+    text=$(( $(section "$elf" .text) - base_text ))
+    rodata=$(( $(section "$elf" .rodata) - base_rodata ))
+    ram=$(( $(section "$elf" .data) + $(section "$elf" .bss) - base_ram ))
+    name=${probe#footprint-}
+    echo "FIGURE flash_text_added_${name} $text bytes"
+    echo "FIGURE flash_rodata_added_${name} $rodata bytes"
+    echo "FIGURE static_ram_added_${name} $ram bytes"
+done
+
+heap=0
+for elf in "$dir/footprint-base" "$dir/footprint-chain" "$dir/footprint-blob" "$dir/spreader-firmware" "$dir/bench"; do
+    if arm-none-eabi-nm "$elf" | grep -Eq '__rust_alloc|__rg_alloc|__rust_alloc_error_handler'; then
+        echo "footprint: FAIL: $(basename "$elf") links an allocator"
+        heap=1
+    fi
+done
+[ $heap -eq 0 ] && echo "FIGURE heap_bytes 0 bytes (no allocator symbol in any firmware ELF)"
+for probe in footprint-chain footprint-blob; do
+    if arm-none-eabi-nm "$dir/$probe" | grep -q 'rust_begin_unwind'; then
+        echo "INFO $probe keeps a panic path (rust_begin_unwind is linked)"
+    else
+        echo "INFO $probe has no panic path (no rust_begin_unwind: the predictor's panics were all optimised out)"
+    fi
+done
+exit $heap
