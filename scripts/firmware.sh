@@ -81,6 +81,26 @@ if [ $only_figures -eq 0 ]; then
     cargo run --release --quiet --example host_reference --target "$HOST" >"$WORK/host.txt"
     echo "== firmware: compare firmware and host predictions (rtol $RTOL)"
     awk -v rtol="$RTOL" -f "$FW/scripts/compare.awk" "$WORK/firmware.txt" "$WORK/host.txt"
+
+    # The same numbers from the user-facing host tool, `fertibond predict
+    # --json`, for every successful built-in prediction of the sweep.
+    echo "== firmware: compare firmware and \`fertibond predict --json\` (rtol $RTOL)"
+    (cd "$ROOT" && cargo build --release --quiet -p fertibond --bin fertibond)
+    cli="$ROOT/target/release/fertibond"
+    grep '^PRED set=builtin ' "$WORK/firmware.txt" | grep -v ' error=' >"$WORK/fw-builtin.txt" || true
+    : >"$WORK/cli.txt"
+    while read -r _ _ mode_kv m_kv _; do
+        mode=${mode_kv#mode=}
+        m=${m_kv#moisture_pct=}
+        case $mode in
+        min-distance) cli_mode=minimum-distance ;;
+        table9) cli_mode=table9 ;;
+        *) echo "firmware: FAIL: unknown mode $mode"; exit 1 ;;
+        esac
+        "$cli" predict --moisture "$m" --mode "$cli_mode" --entry-radius-m 0.1 --safety-factor 1.5 --json \
+            | awk -v set=builtin -v mode="$mode" -v moisture="$m" -f "$FW/scripts/cli2pred.awk" >>"$WORK/cli.txt"
+    done <"$WORK/fw-builtin.txt"
+    awk -v rtol="$RTOL" -f "$FW/scripts/compare.awk" "$WORK/fw-builtin.txt" "$WORK/cli.txt"
 fi
 
 echo "== firmware: benchmark figures (QEMU -icount shift=8; arm-none-eabi-size)"

@@ -354,3 +354,284 @@ impl Controller {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::demo::BLOBS;
+    use crate::sensor::ScriptedSensor;
+
+    extern crate std;
+    use std::vec::Vec;
+
+    /// Relative agreement expected between two f32 evaluations of the same
+    /// formula that differ only in rounding (a few ulp).
+    const F32_RTOL: f32 = 1e-5;
+
+    fn close(a: f32, b: f32, rtol: f32) -> bool {
+        (a - b).abs() <= rtol * a.abs().max(b.abs())
+    }
+
+    #[derive(Default)]
+    struct Drive(Vec<f32>);
+
+    impl DiscDrive for Drive {
+        fn set_speed_limit_rpm(&mut self, rpm: f32) {
+            self.0.push(rpm);
+        }
+    }
+
+    fn controller() -> Controller {
+        Controller::with_builtin(ControllerConfig::default())
+            .expect("built-in set and defaults are valid")
+    }
+
+    /// A controller past its power-up recovery window.
+    fn warmed_up(m: f32) -> Controller {
+        let mut c = controller();
+        for k in 0..c.monitor.config().recovery_samples {
+            // Distinct values, so the warm-up cannot look stuck.
+            c.evaluate(m + 0.01 * k as f32);
+        }
+        c
+    }
+
+    fn moisture_grid(c: &Controller, n: usize) -> impl Iterator<Item = f32> {
+        let (lo, hi) = c.predictor().moisture_range_pct();
+        (0..=n).map(move |i| lo + (hi - lo) * i as f32 / n as f32)
+    }
+
+    #[test]
+    fn the_fallback_is_the_smallest_limit_over_the_whole_moisture_range() {
+        let c = controller();
+        let g = ControllerConfig::default().geometry;
+        let mut min = f32::INFINITY;
+        for m in moisture_grid(&c, 1000) {
+            let (p, sat) = c.predictor().predict_saturating(m, &g);
+            assert!(
+                !sat.moisture_clamped && !sat.geometry_clamped,
+                "moisture {m}"
+            );
+            assert!(
+                p.disc_speed_limit_rpm >= c.fallback_rpm(),
+                "moisture {m}: {} rpm",
+                p.disc_speed_limit_rpm
+            );
+            min = min.min(p.disc_speed_limit_rpm);
+        }
+        // The grid contains both ends, where the minimum lies.
+        assert_eq!(min, c.fallback_rpm());
+    }
+
+    #[test]
+    fn an_operator_may_lower_the_fallback_but_not_raise_it() {
+        let safe = controller().fallback_rpm();
+        let with = |rpm| {
+            Controller::with_builtin(ControllerConfig {
+                fallback_disc_speed_rpm: Some(rpm),
+                ..ControllerConfig::default()
+            })
+        };
+        assert_eq!(with(0.5 * safe).map(|c| c.fallback_rpm()), Ok(0.5 * safe));
+        assert_eq!(with(safe).map(|c| c.fallback_rpm()), Ok(safe));
+        for bad in [safe * 1.001, f32::NAN, f32::INFINITY, 0.0, -10.0] {
+            match with(bad) {
+                Err(ControllerError::UnsafeFallback {
+                    configured_rpm,
+                    safe_max_rpm,
+                }) => {
+                    assert!(configured_rpm.to_bits() == bad.to_bits());
+                    assert_eq!(safe_max_rpm, safe);
+                }
+                other => panic!("fallback {bad}: {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn bad_geometry_and_monitor_settings_are_rejected_with_the_value() {
+        let radius = |r| ControllerConfig {
+            geometry: SpreaderGeometry {
+                vane_entry_radius_m: r,
+                safety_factor: 1.5,
+            },
+            ..ControllerConfig::default()
+        };
+        match Controller::with_builtin(radius(5.0)) {
+            Err(ControllerError::Geometry(Error::OutOfRange { value, .. })) => {
+                assert_eq!(value, 5.0)
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(
+            Controller::with_builtin(radius(f32::NAN)),
+            Err(ControllerError::Geometry(Error::NonFinite(_)))
+        ));
+        let monitor = ControllerConfig {
+            monitor: MonitorConfig {
+                stuck_samples: 0,
+                ..MonitorConfig::default()
+            },
+            ..ControllerConfig::default()
+        };
+        assert!(matches!(
+            Controller::with_builtin(monitor),
+            Err(ControllerError::Monitor(InvalidMonitorConfig {
+                field: "stuck_samples",
+                ..
+            }))
+        ));
+    }
+
+    #[test]
+    fn a_trusted_reading_commands_the_predicted_limit() {
+        let mut c = warmed_up(12.0);
+        let g = ControllerConfig::default().geometry;
+        let mut drive = Drive::default();
+        for m in [8.0f32, 10.5, 12.0, 15.5, 18.0] {
+            let st = c.step(&mut ScriptedSensor::new(&[m]), &mut drive);
+            let expected = c.predictor().predict(m, &g).expect("feasible moisture");
+            assert_eq!(st.fault, None, "moisture {m}");
+            assert!(!st.fault_flag());
+            assert_eq!(st.prediction, Some(expected));
+            assert_eq!(st.disc_speed_limit_rpm, expected.disc_speed_limit_rpm);
+            assert_eq!(drive.0.last().copied(), Some(expected.disc_speed_limit_rpm));
+            assert!(!st.parameters_clamped);
+        }
+        // Wetter pellets are weaker (Eq. 12 slope < 0): the limit falls.
+        let limits: Vec<f32> = moisture_grid(&c, 50)
+            .map(|m| {
+                c.predictor()
+                    .predict_saturating(m, &g)
+                    .0
+                    .disc_speed_limit_rpm
+            })
+            .collect();
+        assert!(limits.windows(2).all(|w| w[1] < w[0]), "{limits:?}");
+    }
+
+    #[test]
+    fn every_sensor_fault_commands_the_fallback_and_raises_the_flag() {
+        for bad in [
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            7.3,
+            19.0,
+            -1.0,
+            1e30,
+        ] {
+            let mut c = warmed_up(12.0);
+            let mut drive = Drive::default();
+            let st = c.step(&mut ScriptedSensor::new(&[bad]), &mut drive);
+            assert!(st.fault_flag(), "reading {bad}");
+            assert!(
+                matches!(st.fault, Some(Fault::Sensor(_))),
+                "reading {bad}: {:?}",
+                st.fault
+            );
+            assert_eq!(st.disc_speed_limit_rpm, c.fallback_rpm());
+            assert_eq!(drive.0, [c.fallback_rpm()]);
+            assert_eq!(st.prediction, None);
+        }
+        // A frozen value: stuck after `stuck_samples` identical readings.
+        let mut c = warmed_up(12.0);
+        let n = c.monitor.config().stuck_samples;
+        let mut last = None;
+        for _ in 0..n {
+            last = Some(c.evaluate(13.3));
+        }
+        let st = last.expect("n >= 2");
+        assert!(
+            matches!(st.fault, Some(Fault::Sensor(SensorFault::Stuck { samples, .. })) if samples == n)
+        );
+        assert_eq!(st.disc_speed_limit_rpm, c.fallback_rpm());
+    }
+
+    #[test]
+    fn the_wet_end_beyond_the_inverse_keeps_a_valid_disc_limit() {
+        let mut c = warmed_up(17.0);
+        let g = ControllerConfig::default().geometry;
+        let (_, hi) = c.predictor().moisture_range_pct();
+        assert!(matches!(
+            c.predictor().predict(hi, &g),
+            Err(Error::Infeasible { .. })
+        ));
+        let st = c.evaluate(hi);
+        assert_eq!(st.fault, None);
+        assert!(st.parameters_clamped);
+        // The disc limit depends on the load only: the saturating chain's
+        // limit at the unclamped load (the fallback is exactly this one).
+        assert_eq!(st.disc_speed_limit_rpm, c.fallback_rpm());
+        // Continuous across the feasibility edge: a fine moisture scan
+        // shows no jump larger than the smooth slope allows.
+        let mut prev: Option<f32> = None;
+        let mut m = 17.5f32;
+        while m <= hi {
+            let rpm = c.evaluate(m).disc_speed_limit_rpm;
+            if let Some(p) = prev {
+                assert!((rpm - p).abs() < 0.5, "jump at {m} %: {p} -> {rpm} rpm");
+            }
+            prev = Some(rpm);
+            m += 0.01;
+        }
+    }
+
+    #[test]
+    fn every_single_bit_flip_of_the_blob_is_rejected_and_the_set_kept() {
+        let mut c = controller();
+        let g = ControllerConfig::default().geometry;
+        let before = c.predictor().predict(12.0, &g);
+        let mut blob = BLOBS.paper.to_vec();
+        for bit in 0..blob.len() * 8 {
+            blob[bit / 8] ^= 1 << (bit % 8);
+            assert!(
+                c.load_coefficients(&blob).is_err(),
+                "bit {bit} flipped was accepted"
+            );
+            blob[bit / 8] ^= 1 << (bit % 8);
+        }
+        assert_eq!(c.source(), SetSource::Builtin);
+        assert_eq!(c.predictor().predict(12.0, &g), before);
+        assert!(c.load_coefficients(BLOBS.invalid).is_err());
+        assert!(c.load_coefficients(&[]).is_err());
+        assert_eq!(c.source(), SetSource::Builtin);
+    }
+
+    #[test]
+    fn a_valid_blob_is_installed_and_changes_the_limit_as_hertz_says() {
+        let mut c = controller();
+        let g = ControllerConfig::default().geometry;
+        let paper = c.predictor().predict(12.0, &g).expect("feasible");
+        c.load_coefficients(BLOBS.paper)
+            .expect("the paper blob is valid");
+        assert_eq!(c.source(), SetSource::Blob);
+        assert_eq!(
+            c.predictor().predict(12.0, &g),
+            Ok(paper),
+            "blob of the built-in set"
+        );
+        c.load_coefficients(BLOBS.field)
+            .expect("the field blob is valid");
+        let field = c.predictor().predict(12.0, &g).expect("feasible");
+        // v_c = K F^(5/6) with K ∝ m^(-1/2): a 10 % heavier pellet at the
+        // same crushing load is 1.1^(-1/2) slower, and so is the disc.
+        let ratio = 1.1f32.powf(-0.5);
+        assert_eq!(field.max_load_n, paper.max_load_n);
+        assert!(close(
+            field.impact_speed_limit_m_per_s,
+            paper.impact_speed_limit_m_per_s * ratio,
+            F32_RTOL
+        ));
+        assert!(close(
+            field.disc_speed_limit_rpm,
+            paper.disc_speed_limit_rpm * ratio,
+            F32_RTOL
+        ));
+        assert!(close(
+            c.fallback_rpm(),
+            controller().fallback_rpm() * ratio,
+            F32_RTOL
+        ));
+    }
+}

@@ -359,14 +359,18 @@ fn control_loop(out: &mut impl Write, c: &mut Controller) -> Result<(), DemoErro
     )
 }
 
-/// Copies `blob` into a buffer to corrupt it.
-fn copy_of(blob: &[u8]) -> Result<([u8; COPY_CAPACITY], usize), DemoError> {
-    let mut buf = [0u8; COPY_CAPACITY];
+/// Copies `blob` into `buf` and corrupts the copy with `corrupt`.
+fn corrupted<'b>(
+    buf: &'b mut [u8; COPY_CAPACITY],
+    blob: &[u8],
+    corrupt: impl FnOnce(&mut [u8]),
+) -> Result<&'b [u8], DemoError> {
     let dst = buf
         .get_mut(..blob.len())
         .ok_or(DemoError::Check("blob fits the copy buffer"))?;
     dst.copy_from_slice(blob);
-    Ok((buf, blob.len()))
+    corrupt(dst);
+    Ok(dst)
 }
 
 fn try_blob(
@@ -427,31 +431,27 @@ fn blob_updates(
     let n = blobs.paper.len();
     check(n > 20, "the paper blob has a payload")?;
 
-    let (mut b, len) = copy_of(blobs.paper)?;
-    if let Some(x) = b.get_mut(len / 2) {
-        *x ^= 0x10; // one bit of the payload
-    }
-    try_blob(out, c, "bit-flip", b.get(..len).unwrap_or(&[]), false)?;
-
-    let (mut b, len) = copy_of(blobs.paper)?;
-    if let Some(x) = b.first_mut() {
-        *x = b'X';
-    }
-    try_blob(out, c, "bad-magic", b.get(..len).unwrap_or(&[]), false)?;
-
-    let (mut b, len) = copy_of(blobs.paper)?;
-    if let Some(x) = b.get_mut(4) {
-        *x = x.wrapping_add(1);
-    }
-    try_blob(out, c, "bad-version", b.get(..len).unwrap_or(&[]), false)?;
-
-    try_blob(
-        out,
-        c,
-        "truncated",
-        blobs.paper.get(..len - 7).unwrap_or(&[]),
-        false,
-    )?;
+    let mut buf = [0u8; COPY_CAPACITY];
+    let flipped = corrupted(&mut buf, blobs.paper, |b| {
+        if let Some(x) = b.get_mut(n / 2) {
+            *x ^= 0x10; // one bit of the payload
+        }
+    })?;
+    try_blob(out, c, "bit-flip", flipped, false)?;
+    let magic = corrupted(&mut buf, blobs.paper, |b| {
+        if let Some(x) = b.first_mut() {
+            *x = b'X';
+        }
+    })?;
+    try_blob(out, c, "bad-magic", magic, false)?;
+    let version = corrupted(&mut buf, blobs.paper, |b| {
+        if let Some(x) = b.get_mut(4) {
+            *x = x.wrapping_add(1);
+        }
+    })?;
+    try_blob(out, c, "bad-version", version, false)?;
+    let truncated = blobs.paper.get(..n - 7).unwrap_or(&[]);
+    try_blob(out, c, "truncated", truncated, false)?;
     try_blob(out, c, "empty", &[], false)?;
     try_blob(out, c, "impossible-range", blobs.invalid, false)?;
     check(

@@ -60,6 +60,17 @@ fn update(c: &mut Controller, bytes: &[u8]) -> bool {
     c.load_coefficients(bytes).is_ok()
 }
 
+/// A known stack consumer for the painter's self-check: a 1 KiB frame.
+#[inline(never)]
+fn burn_1k(seed: u8) -> u8 {
+    let mut buf = [0u8; 1024];
+    for (i, b) in buf.iter_mut().enumerate() {
+        *b = seed.wrapping_add(i as u8);
+    }
+    black_box(&mut buf);
+    buf.iter().fold(0, |a, b| a ^ b)
+}
+
 /// Worst-case stack of `f`, bytes, by painting.
 #[inline(never)]
 fn stack_of<R>(f: impl FnOnce() -> R) -> Option<usize> {
@@ -105,6 +116,19 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
             "BENCH FAILED: instruction counts need QEMU's -icount (e.g. -icount shift=8)"
         )?;
         return Ok(false);
+    }
+    // The painter must see a 1 KiB frame as at least 1 KiB and not much more.
+    match stack_of(|| burn_1k(black_box(7))) {
+        Some(s) if (1024..=1024 + 128).contains(&s) => {
+            writeln!(out, "INFO stack_probe_selfcheck_1KiB_frame={s} bytes")?
+        }
+        other => {
+            writeln!(
+                out,
+                "BENCH FAILED: stack painter measured {other:?} bytes for a 1 KiB frame"
+            )?;
+            return Ok(false);
+        }
     }
     let geometry = ControllerConfig::default().geometry;
     let set = builtin::paper();
