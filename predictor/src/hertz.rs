@@ -38,18 +38,24 @@ use crate::real::Real;
 use crate::set::{PelletProperties, VaneMaterial};
 use crate::Error;
 
-/// The compiled constant `K` of `v_c = K F^{5/6}` (SI units).
-pub(crate) fn speed_constant(p: &PelletProperties, v: &VaneMaterial) -> Result<f64, Error> {
-    let es = v.youngs_modulus_pa();
-    let inv = (1.0 - p.poisson_ratio * p.poisson_ratio) / p.youngs_modulus_pa
-        + (1.0 - v.poisson_ratio * v.poisson_ratio) / es;
-    let e_star = 1.0 / inv;
-    let r = 0.5 * p.diameter_m;
-    let m = p.density_kg_per_m3 * core::f64::consts::PI * p.diameter_m * p.diameter_m * p.length_m
-        / 4.0;
-    let a = e_star * libm::sqrt(r);
-    let k = libm::sqrt(16.0 * a / (15.0 * m)) * libm::pow(3.0 / (4.0 * a), 5.0 / 6.0);
-    if !(k.is_finite() && k > 0.0) {
+/// The compiled constant `K` of `v_c = K F^{5/6}` (SI units), computed in
+/// the predictor's float type `T` (every intermediate of a physical pellet is
+/// well inside `f32`'s range; a set that overflows is rejected).
+pub(crate) fn speed_constant<T: Real>(p: &PelletProperties, v: &VaneMaterial) -> Result<T, Error> {
+    let one = T::ONE;
+    let c = |x: f64| T::of(x);
+    let (nu_p, nu_s) = (c(p.poisson_ratio), c(v.poisson_ratio));
+    let es = c(2.0) * c(v.shear_modulus_pa) * (one + nu_s);
+    let inv = (one - nu_p * nu_p) / c(p.youngs_modulus_pa) + (one - nu_s * nu_s) / es;
+    let e_star = one / inv;
+    let d = c(p.diameter_m);
+    let r = d / c(2.0);
+    let m = c(p.density_kg_per_m3) * c(core::f64::consts::PI) * d * d * c(p.length_m) / c(4.0);
+    let a = e_star * r.sqrt();
+    let q = c(3.0) / (c(4.0) * a);
+    // q^(5/6) = q^(1/2) q^(1/3): sqrt and cbrt are far smaller than pow.
+    let k = (c(16.0) * a / (c(15.0) * m)).sqrt() * q.sqrt() * q.cbrt();
+    if !(k.finite() && k > T::ZERO) {
         return Err(Error::InvalidModel(
             "Hertz speed constant is not a positive finite number",
         ));
@@ -61,7 +67,8 @@ pub(crate) fn speed_constant(p: &PelletProperties, v: &VaneMaterial) -> Result<f
 #[inline]
 pub(crate) fn impact_speed<T: Real>(k: T, f_n: T) -> T {
     if f_n > T::ZERO {
-        k * f_n.powf(T::of(5.0 / 6.0))
+        // F^(5/6) = √F · ∛F (no overflow, and cheaper than powf).
+        k * f_n.sqrt() * f_n.cbrt()
     } else {
         T::ZERO
     }

@@ -34,7 +34,7 @@
 //! so the root is closed-form, `u = 2r / (p_k + √(p_k² + 4 g_k r))` with
 //! `r = τ - f_k` (the cancellation-free form; it is also exact as `g_k → 0`).
 //! [`Inverse::compile`] precomputes the breakpoints and `(f_k, p_k, g_k)` for
-//! both directions in `f64` and checks that `f` is strictly increasing on
+//! both directions (in the predictor's float type) and checks that `f` is strictly increasing on
 //! every segment (derivative positive at both ends suffices, since it is
 //! affine in `u`). Strict monotonicity makes `λ*(t)` unique and continuous, so
 //! the parameters are continuous in moisture; a set without it is rejected.
@@ -76,61 +76,74 @@ pub(crate) struct Inverse<T> {
     pub(crate) down: Side<T>,
 }
 
-fn cast<T: Real>(a: &[f64; N_PARAMS]) -> [T; N_PARAMS] {
-    let mut o = [T::ZERO; N_PARAMS];
-    for (o, a) in o.iter_mut().zip(a.iter()) {
-        *o = T::of(*a);
+/// Sorts four values ascending (insertion sort; the values are finite or
+/// +inf, never NaN).
+fn sort4<T: Real>(a: &mut [T; N_PARAMS]) {
+    for i in 1..N_PARAMS {
+        let mut j = i;
+        while j > 0 {
+            let (Some(&x), Some(&y)) = (a.get(j - 1), a.get(j)) else {
+                break;
+            };
+            if y < x {
+                a.swap(j - 1, j);
+                j -= 1;
+            } else {
+                break;
+            }
+        }
     }
-    o
 }
 
-fn side_f64(
-    y: &Surface<f64>,
-    x0: &[f64; N_PARAMS],
-    d: &[f64; N_PARAMS],
-    s: f64,
-) -> Result<Side<f64>, Error> {
-    let mut e = [0.0; N_PARAMS];
+fn side<T: Real>(
+    y: &Surface<T>,
+    x0: &[T; N_PARAMS],
+    d: &[T; N_PARAMS],
+    s: T,
+) -> Result<Side<T>, Error> {
+    let one = T::ONE;
+    let two = one + one;
+    let mut e = [T::ZERO; N_PARAMS];
     for (e, d) in e.iter_mut().zip(d.iter()) {
-        *e = s * d;
+        *e = s * *d;
     }
     // Breakpoint of each coordinate (infinite if it never moves).
-    let mut bp = [f64::INFINITY; N_PARAMS];
+    let mut bp = [T::INFINITY; N_PARAMS];
     for ((b, ei), xi) in bp.iter_mut().zip(e.iter()).zip(x0.iter()) {
-        if *ei > 0.0 {
-            *b = ((1.0 - xi) / ei).max(0.0);
-        } else if *ei < 0.0 {
-            *b = ((-1.0 - xi) / ei).max(0.0);
+        if *ei > T::ZERO {
+            *b = ((one - *xi) / *ei).max_of(T::ZERO);
+        } else if *ei < T::ZERO {
+            *b = ((-one - *xi) / *ei).max_of(T::ZERO);
         }
     }
     let mut sorted = bp;
-    sorted.sort_unstable_by(f64::total_cmp);
+    sort4(&mut sorted);
     let y0 = y.eval(x0);
-    let at = |mu: f64| -> [f64; N_PARAMS] {
-        let mut x = [0.0; N_PARAMS];
+    let at = |mu: T| -> [T; N_PARAMS] {
+        let mut x = [T::ZERO; N_PARAMS];
         for ((x, x0), e) in x.iter_mut().zip(x0.iter()).zip(e.iter()) {
-            *x = (x0 + mu * e).clamp(-1.0, 1.0);
+            *x = clamp(*x0 + mu * *e, -one, one);
         }
         x
     };
     let mut side = Side {
         e,
-        mu: [0.0; N_PARAMS],
-        len: [0.0; N_PARAMS],
-        f: [0.0; N_PARAMS],
-        p: [0.0; N_PARAMS],
-        g: [0.0; N_PARAMS],
+        mu: [T::ZERO; N_PARAMS],
+        len: [T::ZERO; N_PARAMS],
+        f: [T::ZERO; N_PARAMS],
+        p: [T::ZERO; N_PARAMS],
+        g: [T::ZERO; N_PARAMS],
         n: 0,
-        f_end: 0.0,
+        f_end: T::ZERO,
     };
-    let mut start = 0.0;
-    for end in sorted.iter().copied().filter(|b| b.is_finite()) {
+    let mut start = T::ZERO;
+    for end in sorted.iter().copied().filter(|b| b.finite()) {
         let len = end - start;
-        if len <= 0.0 {
+        if len <= T::ZERO {
             continue;
         }
         let xk = at(start);
-        let mut ef = [0.0; N_PARAMS];
+        let mut ef = [T::ZERO; N_PARAMS];
         for ((ef, e), b) in ef.iter_mut().zip(e.iter()).zip(bp.iter()) {
             if *b > start {
                 *ef = *e;
@@ -139,7 +152,7 @@ fn side_f64(
         let fk = s * (y.eval(&xk) - y0);
         let pk = s * dot(&y.gradient(&xk), &ef);
         let gk = s * y.curvature(&ef);
-        if !(pk > 0.0 && pk + 2.0 * gk * len > 0.0) {
+        if !(pk > T::ZERO && pk + two * gk * len > T::ZERO) {
             return Err(Error::InvalidModel(
                 "Y2 is not strictly monotone along the inverse path from the anchor",
             ));
@@ -164,34 +177,28 @@ fn side_f64(
         return Err(Error::InvalidModel("the anchor gradient of Y2 vanishes"));
     }
     side.f_end = s * (y.eval(&at(start)) - y0);
+    if !side.f_end.finite() {
+        return Err(Error::NonFinite("inverse path end"));
+    }
     Ok(side)
 }
 
-fn cast_side<T: Real>(s: &Side<f64>) -> Side<T> {
-    Side {
-        e: cast(&s.e),
-        mu: cast(&s.mu),
-        len: cast(&s.len),
-        f: cast(&s.f),
-        p: cast(&s.p),
-        g: cast(&s.g),
-        n: s.n,
-        f_end: T::of(s.f_end),
-    }
-}
-
 impl<T: Real> Inverse<T> {
-    /// Precomputes both directions of the path (in `f64`) for surface `y`
-    /// and `anchor` (coded, inside the box).
-    pub(crate) fn compile(y: &Surface<f64>, anchor: &[f64; N_PARAMS]) -> Result<Self, Error> {
-        let d = y.gradient(anchor);
-        let up = side_f64(y, anchor, &d, 1.0)?;
-        let down = side_f64(y, anchor, &d, -1.0)?;
+    /// Precomputes both directions of the path for surface `y` and
+    /// `anchor` (coded, inside the box), in `T` (no `f64` on the target).
+    pub(crate) fn compile(y: &Surface<T>, anchor: &[f64; N_PARAMS]) -> Result<Self, Error> {
+        let mut x0 = [T::ZERO; N_PARAMS];
+        for (x, a) in x0.iter_mut().zip(anchor.iter()) {
+            *x = T::of(*a);
+        }
+        let d = y.gradient(&x0);
+        let up = side(y, &x0, &d, T::ONE)?;
+        let down = side(y, &x0, &d, -T::ONE)?;
         Ok(Self {
-            x0: cast(anchor),
-            y0: T::of(y.eval(anchor)),
-            up: cast_side(&up),
-            down: cast_side(&down),
+            x0,
+            y0: y.eval(&x0),
+            up,
+            down,
         })
     }
 

@@ -25,41 +25,43 @@ pub(crate) struct Pchip<T> {
     pub(crate) d: [[T; N_PARAMS]; MAX_KNOTS],
 }
 
-fn end_slope(h0: f64, h1: f64, d0: f64, d1: f64) -> f64 {
-    let s = ((2.0 * h0 + h1) * d0 - h0 * d1) / (h0 + h1);
-    if s * d0 <= 0.0 {
-        0.0
-    } else if d0 * d1 <= 0.0 && s.abs() > (3.0 * d0).abs() {
-        3.0 * d0
+fn end_slope<T: Real>(h0: T, h1: T, d0: T, d1: T) -> T {
+    let two = T::ONE + T::ONE;
+    let three = two + T::ONE;
+    let s = ((two * h0 + h1) * d0 - h0 * d1) / (h0 + h1);
+    let abs = |v: T| if v < T::ZERO { -v } else { v };
+    if s * d0 <= T::ZERO {
+        T::ZERO
+    } else if d0 * d1 <= T::ZERO && abs(s) > abs(three * d0) {
+        three * d0
     } else {
         s
     }
 }
 
 /// Slopes for knots `x` (strictly increasing) and values `y`, into `out`.
-fn slopes(x: &[f64], y: &[f64], out: &mut [f64]) {
+fn slopes<T: Real>(x: &[T], y: &[T], out: &mut [T]) {
     let n = x.len().min(y.len()).min(out.len());
     if n < 2 {
         return;
     }
-    let h = |k: usize| x.get(k + 1).copied().unwrap_or(0.0) - x.get(k).copied().unwrap_or(0.0);
-    let del = |k: usize| {
-        let hk = h(k);
-        (y.get(k + 1).copied().unwrap_or(0.0) - y.get(k).copied().unwrap_or(0.0)) / hk
-    };
+    let get = |v: &[T], k: usize| v.get(k).copied().unwrap_or(T::ZERO);
+    let h = |k: usize| get(x, k + 1) - get(x, k);
+    let del = |k: usize| (get(y, k + 1) - get(y, k)) / h(k);
     if n == 2 {
         let d = del(0);
         out.iter_mut().take(2).for_each(|o| *o = d);
         return;
     }
+    let two = T::ONE + T::ONE;
     for k in 1..n - 1 {
         let (d0, d1) = (del(k - 1), del(k));
-        let v = if d0 * d1 <= 0.0 {
-            0.0
+        let v = if d0 * d1 <= T::ZERO {
+            T::ZERO
         } else {
             let (h0, h1) = (h(k - 1), h(k));
-            let w1 = 2.0 * h1 + h0;
-            let w2 = h1 + 2.0 * h0;
+            let w1 = two * h1 + h0;
+            let w2 = h1 + two * h0;
             (w1 + w2) / (w1 / d0 + w2 / d1)
         };
         if let Some(o) = out.get_mut(k) {
@@ -75,8 +77,9 @@ fn slopes(x: &[f64], y: &[f64], out: &mut [f64]) {
 }
 
 impl<T: Real> Pchip<T> {
-    /// Compiles `knots` (validated by the set) in the coded units of
-    /// `factors`.
+    /// Compiles `knots` (validated by the set: at least two, increasing,
+    /// spanning the moisture range) in the coded units of `factors`,
+    /// rejecting a knot outside the design box.
     pub(crate) fn compile(knots: &[ParameterKnot], factors: &[CodedFactor]) -> Result<Self, Error> {
         let mut p = Self {
             n: knots.len().min(MAX_KNOTS),
@@ -84,32 +87,49 @@ impl<T: Real> Pchip<T> {
             y: [[T::ZERO; N_PARAMS]; MAX_KNOTS],
             d: [[T::ZERO; N_PARAMS]; MAX_KNOTS],
         };
-        let mut xs = [0.0f64; MAX_KNOTS];
-        for ((x, m), k) in xs.iter_mut().zip(p.m.iter_mut()).zip(knots.iter()) {
-            *x = k.moisture_pct;
+        for (m, k) in p.m.iter_mut().zip(knots.iter()) {
             *m = T::of(k.moisture_pct);
         }
-        let xs = xs.get(..p.n).unwrap_or(&[]);
+        // A knot may sit on the box face; allow printing round-off.
+        let edge = T::ONE + T::of(1e-6);
         for (j, f) in factors.iter().enumerate().take(N_PARAMS) {
-            let mut ys = [0.0f64; MAX_KNOTS];
+            let c = T::of(f.coding.center);
+            let inv_h = T::ONE / T::of(f.coding.half_range);
+            let mut ys = [T::ZERO; MAX_KNOTS];
             for (y, k) in ys.iter_mut().zip(knots.iter()) {
-                *y = f.coding.code(k.params.get(j).copied().unwrap_or(f64::NAN));
+                let a = k.params.get(j).copied().unwrap_or(f64::NAN);
+                *y = (T::of(a) - c) * inv_h;
+                if !y.finite() {
+                    return Err(Error::NonFinite("table knot (after coding)"));
+                }
+                if *y > edge || *y < -edge {
+                    // Bounds in T: no f64 arithmetic on the target.
+                    let (tc, th) = (T::of(f.coding.center), T::of(f.coding.half_range));
+                    return Err(Error::OutOfRange {
+                        value: a,
+                        min: (tc - th).f64(),
+                        max: (tc + th).f64(),
+                    });
+                }
             }
-            let mut ds = [0.0f64; MAX_KNOTS];
-            slopes(xs, ys.get(..p.n).unwrap_or(&[]), &mut ds);
+            let mut ds = [T::ZERO; MAX_KNOTS];
+            slopes(
+                p.m.get(..p.n).unwrap_or(&[]),
+                ys.get(..p.n).unwrap_or(&[]),
+                &mut ds,
+            );
             for ((row_y, row_d), (y, d)) in
                 p.y.iter_mut()
                     .zip(p.d.iter_mut())
                     .zip(ys.iter().zip(ds.iter()))
                     .take(p.n)
             {
-                let (yv, dv) = (T::of(*y), T::of(*d));
-                if !(yv.finite() && dv.finite()) {
-                    return Err(Error::NonFinite("table knot (after coding)"));
+                if !d.finite() {
+                    return Err(Error::NonFinite("table slope"));
                 }
                 if let (Some(a), Some(b)) = (row_y.get_mut(j), row_d.get_mut(j)) {
-                    *a = yv;
-                    *b = dv;
+                    *a = *y;
+                    *b = *d;
                 }
             }
         }
@@ -167,7 +187,7 @@ mod tests {
         // weighted harmonic means, ends the shape-preserving 3-point rule.
         let x = [0.0, 1.0, 3.0, 4.0];
         let y = [0.0, 1.0, 1.5, 3.0];
-        let mut d = [0.0; 4];
+        let mut d = [0.0f64; 4];
         slopes(&x, &y, &mut d);
         // Hand-derived: δ = [1, 0.25, 1.5], h = [1, 2, 1].
         // k=1: w1 = 2*2+1 = 5, w2 = 2+2 = 4: 9/(5/1 + 4/0.25) = 9/21.

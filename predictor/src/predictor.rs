@@ -140,12 +140,11 @@ impl<T: Real> PredictorOf<T> {
         let c0 = set.moisture_load.coefficient(Term::Intercept);
         let c1 = set.moisture_load.coefficient(Term::Linear(0));
         let r = set.moisture_range_pct;
-        let slope = c1 / mf.coding.half_range;
-        if slope == 0.0 {
+        // The half range is positive (validated), so c1 carries the slope's sign.
+        if c1 == 0.0 {
             return Err(Error::InvalidModel("moisture model has zero slope"));
         }
-        let conservative = if slope < 0.0 { r.max } else { r.min };
-        let y2d = Surface::<f64>::compile(&set.max_load)?;
+        let conservative = if c1 < 0.0 { r.max } else { r.min };
         let mut center = [T::ZERO; N_PARAMS];
         let mut half = [T::ZERO; N_PARAMS];
         for ((c, h), f) in center
@@ -157,28 +156,26 @@ impl<T: Real> PredictorOf<T> {
             *h = finite(f.coding.half_range, "factor half range")?;
         }
         let g = &set.geometry_limits;
+        let y2 = Surface::compile(&set.max_load)?;
         Ok(Self {
             m_range: (
                 finite(r.min, "moisture range")?,
                 finite(r.max, "moisture range")?,
             ),
             m_center: finite(mf.coding.center, "moisture centre")?,
-            m_inv_half: finite(1.0 / mf.coding.half_range, "moisture half range")?,
+            m_inv_half: T::ONE / finite::<T>(mf.coding.half_range, "moisture half range")?,
             m_c0: finite(c0, "moisture intercept")?,
             m_c1: finite(c1, "moisture slope")?,
             conservative_moisture: finite(conservative, "moisture range")?,
-            y2: Surface::compile(&set.max_load)?,
+            y2,
             y1: Surface::compile(&set.displacement)?,
             center,
             half,
             c_pa: finite(set.fixed_c_pa, "fixed C")?,
-            inverse: Inverse::compile(&y2d, &set.inverse.anchor_coded)?,
+            inverse: Inverse::compile(&y2, &set.inverse.anchor_coded)?,
             table: Pchip::compile(&set.table, set.max_load.factors())?,
             mode: set.inverse.default_mode,
-            speed_k: finite(
-                hertz::speed_constant(&set.pellet, &set.vane)?,
-                "Hertz constant",
-            )?,
+            speed_k: hertz::speed_constant(&set.pellet, &set.vane)?,
             radius: (
                 finite(g.entry_radius_m.min, "entry radius range")?,
                 finite(g.entry_radius_m.max, "entry radius range")?,
@@ -266,13 +263,13 @@ impl<T: Real> PredictorOf<T> {
     ) -> Result<PredictionOf<T>, Error> {
         let m = in_range(moisture_pct, self.m_range.0, self.m_range.1, "moisture")?;
         let r = in_range(
-            T::of(f64::from(spreader.vane_entry_radius_m)),
+            T::of32(spreader.vane_entry_radius_m),
             self.radius.0,
             self.radius.1,
             "vane entry radius",
         )?;
         let s = in_range(
-            T::of(f64::from(spreader.safety_factor)),
+            T::of32(spreader.safety_factor),
             self.safety.0,
             self.safety.1,
             "safety factor",
@@ -304,8 +301,8 @@ impl<T: Real> PredictorOf<T> {
             sat.moisture_non_finite = true;
             self.conservative_moisture
         };
-        let r_in = T::of(f64::from(spreader.vane_entry_radius_m));
-        let s_in = T::of(f64::from(spreader.safety_factor));
+        let r_in = T::of32(spreader.vane_entry_radius_m);
+        let s_in = T::of32(spreader.safety_factor);
         // NaN maps to the end that gives the slowest disc.
         let r = if r_in.finite() {
             clamp(r_in, self.radius.0, self.radius.1)

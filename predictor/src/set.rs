@@ -202,8 +202,10 @@ impl CoefficientSet {
     /// Checks the structure: format version, finite values, ordered ranges,
     /// positive material data, a linear one-factor moisture model, two
     /// four-factor surfaces with identical codings, and a well-formed knot
-    /// table. (The inverse path's monotonicity is checked by
-    /// [`crate::Predictor::new`].)
+    /// table. Only comparisons: no `f64` arithmetic, which is soft-float on
+    /// the Cortex-M4F. (Knots inside the design box and the inverse path's
+    /// monotonicity are checked by [`crate::Predictor::new`], which
+    /// [`CoefficientSet::from_blob`] also runs.)
     pub fn validate(&self) -> Result<(), Error> {
         if self.format_version != FORMAT_VERSION {
             return Err(Error::InvalidModel("format_version is not FORMAT_VERSION"));
@@ -300,17 +302,6 @@ impl CoefficientSet {
                 ));
             }
             prev = k.moisture_pct;
-            for (v, f) in k.params.iter().zip(self.max_load.factors()) {
-                let c = f.coding.code(*v);
-                // A knot may sit on the box face; allow printing round-off.
-                if !(-1.0 - 1e-9..=1.0 + 1e-9).contains(&c) {
-                    return Err(Error::OutOfRange {
-                        value: *v,
-                        min: f.coding.low(),
-                        max: f.coding.high(),
-                    });
-                }
-            }
         }
         let first = self.table.first().map_or(f64::NAN, |k| k.moisture_pct);
         let last = self.table.last().map_or(f64::NAN, |k| k.moisture_pct);

@@ -44,7 +44,7 @@ impl<T: Real> Surface<T> {
             if !v.finite() {
                 return Err(Error::NonFinite("surface coefficient (after rounding)"));
             }
-            let half = T::of(0.5 * t.value);
+            let half = v / (T::ONE + T::ONE);
             match t.term {
                 Term::Intercept => s.c0 = s.c0 + v,
                 Term::Linear(i) => add(s.lin.get_mut(usize::from(i)), v)?,

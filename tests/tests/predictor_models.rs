@@ -85,7 +85,8 @@ fn moisture_line_is_the_least_squares_line_of_the_measured_loads() {
         assert!((y - (icpt + slope * m)).abs() < 1e-4 * y);
     }
     let sst: f64 = pts.iter().map(|p| (p.1 - my).powi(2)).sum();
-    let r2 = |a: f64, b: f64| 1.0 - pts.iter().map(|p| (p.1 - a - b * p.0).powi(2)).sum::<f64>() / sst;
+    let r2 =
+        |a: f64, b: f64| 1.0 - pts.iter().map(|p| (p.1 - a - b * p.0).powi(2)).sum::<f64>() / sst;
     let (r2_fit, r2_eq12) = (r2(icpt, slope), r2(116.193, -2.9));
     println!("fitted line: Y = {slope:.5} M + {icpt:.4}, R² {r2_fit:.4}; printed Eq. 12 (Y = -2.9 M + 116.193) has R² {r2_eq12:.4} on these loads (paper: 0.9921)");
     assert!(r2_fit >= r2_eq12, "least squares beats any other line");
@@ -260,10 +261,9 @@ fn table9_mode_reproduces_table_9_and_preserves_shape() {
             let m = w[0].moisture_pct + (w[1].moisture_pct - w[0].moisture_pct) * s as f64 / 100.0;
             let pr = t.predict(m as f32, &geometry()).expect("in range");
             let got = [pr.a_n_per_m3, pr.b_n_per_m3, pr.d_pa, pr.e_mm];
-            for j in 0..4 {
-                let (a, b) = (w[0].params[j], w[1].params[j]);
+            for ((g, a), b) in got.iter().zip(w[0].params).zip(w[1].params) {
                 let (lo, hi) = (a.min(b), a.max(b));
-                let g = f64::from(got[j]);
+                let g = f64::from(*g);
                 assert!(
                     g >= lo * (1.0 - LAW_REL_TOL) && g <= hi * (1.0 + LAW_REL_TOL),
                     "overshoot {g} not in [{lo}, {hi}] at {m}"
@@ -440,7 +440,10 @@ fn table9_parameters_miss_their_loads_on_the_table7_surface() {
         println!("Table 9 at {:5.2} %: printed load {:6.2} N, Y2(printed parameters) = {y:7.3} N, coded {x:.3?}", v[0], v[1]);
         worst = worst.max((y - v[1]).abs());
         if v[0] == 18.9 {
-            assert!(v[1] < f64::from(lo), "60.41 N lies below everything the box reaches");
+            assert!(
+                v[1] < f64::from(lo),
+                "60.41 N lies below everything the box reaches"
+            );
             assert!(y - v[1] > 2.0);
         }
     }
@@ -465,14 +468,23 @@ fn eq13_is_eq11_through_eq12_with_a_sign_error() {
     let m: Vec<f64> = eq11
         .iter()
         .enumerate()
-        .map(|(i, c)| if i == 0 { (116.193 - c) / 2.9 } else { -c / 2.9 })
+        .map(|(i, c)| {
+            if i == 0 {
+                (116.193 - c) / 2.9
+            } else {
+                -c / 2.9
+            }
+        })
         .collect();
     // Eq. 13 as printed: 12.39 + 5.2e-11 A + 1.8e-10 B - 4.1e-6 D - 1.15 E - 221.58 E².
     let eq13 = [12.39, 5.2e-11, 1.8e-10, -4.1e-6, -1.15, -221.58];
     for (k, (d, p)) in m.iter().zip(eq13).enumerate() {
         let rel = (d - p).abs() / p.abs();
         if k == 4 {
-            assert!((d + p).abs() / p.abs() < 0.01, "E: derived {d}, printed {p}: opposite sign");
+            assert!(
+                (d + p).abs() / p.abs() < 0.01,
+                "E: derived {d}, printed {p}: opposite sign"
+            );
         } else {
             assert!(rel < 0.03, "term {k}: derived {d}, printed {p}");
         }
