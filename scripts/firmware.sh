@@ -58,6 +58,7 @@ if [ $only_figures -eq 0 ]; then
     cargo fmt --check
     cargo clippy --release --bins -- -D warnings
     cargo clippy --release --lib --tests --examples --target "$HOST" -- -D warnings
+    RUSTDOCFLAGS="-D warnings" cargo doc --release --quiet --no-deps --lib --target "$HOST"
 
     echo "== firmware: control-logic unit tests on the host ($HOST)"
     cargo test --release --lib --target "$HOST"

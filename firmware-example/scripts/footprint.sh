@@ -31,6 +31,14 @@ for probe in footprint-chain footprint-blob; do
     echo "FIGURE static_ram_added_${name} $ram bytes"
 done
 
+# The code one evaluation runs: `evaluate` in footprint-chain and all it
+# calls (the rest of the chain's .text is Predictor::new compiling the f64
+# set, and the set's assembly, which run once at start-up).
+chain="$dir/footprint-chain"
+read -r call_bytes call_fns < <(awk -v root='footprint_chain8evaluate' -f "$(dirname "$0")/reachable.awk" \
+    <(arm-none-eabi-nm -S "$chain") <(arm-none-eabi-objdump -d "$chain"))
+echo "FIGURE flash_text_predict_call $call_bytes bytes ($call_fns functions reachable from one predict)"
+
 heap=0
 for elf in "$dir/footprint-base" "$dir/footprint-chain" "$dir/footprint-blob" "$dir/spreader-firmware" "$dir/bench"; do
     if arm-none-eabi-nm "$elf" | grep -Eq '__rust_alloc|__rg_alloc|__rust_alloc_error_handler'; then

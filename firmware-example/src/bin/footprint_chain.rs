@@ -1,6 +1,10 @@
 //! Footprint probe: the baseline shell plus the built-in coefficient set,
 //! `Predictor::new` and one full `predict` (moisture → load → inverse →
 //! parameters → Y1 → Hertz → disc limit), in the default inverse mode.
+//!
+//! The evaluation sits in its own function, `evaluate`, so that
+//! scripts/footprint.sh can also size the code reachable from one call
+//! (what a firmware that received a compiled predictor would need).
 #![no_std]
 #![no_main]
 
@@ -12,6 +16,13 @@ use core::hint::black_box;
 use fertibond_predictor::{builtin, Predictor, SpreaderGeometry};
 use panic_semihosting as _;
 
+/// One evaluation of the chain: moisture → disc limit.
+#[inline(never)]
+fn evaluate(p: &Predictor, moisture_pct: f32, geometry: &SpreaderGeometry) -> f32 {
+    p.predict(moisture_pct, geometry)
+        .map_or(-1.0, |x| x.disc_speed_limit_rpm)
+}
+
 #[cortex_m_rt::entry]
 fn main() -> ! {
     let moisture_pct: f32 = black_box(12.0);
@@ -20,9 +31,7 @@ fn main() -> ! {
         safety_factor: 1.5,
     });
     let rpm = match Predictor::new(&builtin::paper()) {
-        Ok(p) => p
-            .predict(moisture_pct, &geometry)
-            .map_or(-1.0, |x| x.disc_speed_limit_rpm),
+        Ok(p) => evaluate(&p, moisture_pct, &geometry),
         Err(_) => -1.0,
     };
     board::exit(black_box(rpm) > 0.0)
