@@ -11,8 +11,8 @@
 //!    the type the simulator's fit engine emits), fitted to Table 7, with C
 //!    fixed at 20 MPa; valid in the design box (coded `[-1, +1]⁴`);
 //! 3. **load → bonding parameters**: the clamped-gradient minimum-distance
-//!    rule (module `inverse`, math in [`InverseMode::MinimumDistance`]'s
-//!    module docs below) or PCHIP interpolation of Table 9
+//!    rule ([`InverseMode::MinimumDistance`], math below) or PCHIP
+//!    interpolation of Table 9
 //!    ([`InverseMode::Table9`]);
 //! 4. **spreader guidance**: the Hertz impact speed at which a pellet reaches
 //!    its crushing load on a steel vane, and the disc-speed limit.
@@ -35,6 +35,15 @@
 //! makes the result unique and continuous in moisture. Unreachable targets
 //! give [`Error::Infeasible`]; [`Predictor::predict_saturating`] clamps them
 //! and says so.
+//!
+//! ## Dependencies and numerics
+//!
+//! `libm` (square root), `heapless` (fixed-capacity lists), `serde` without
+//! default features and `postcard` (the blob). The inverse needs no linear
+//! solve, so `nalgebra` is not used. The set is compiled in the predictor's
+//! own float type: on the Cortex-M4F everything is hardware `f32`; the cube
+//! root is a pure-`f32` Newton iteration because libm's `cbrtf` works in
+//! soft `f64` there.
 //!
 //! ## No panics
 //!
