@@ -284,9 +284,15 @@ impl Controller {
     /// otherwise keeps the active set and says why. Sensor-monitor state is
     /// kept either way.
     pub fn load_coefficients(&mut self, blob: &[u8]) -> Result<(), ControllerError> {
-        let predictor = CoefficientSet::from_blob(blob)
-            .and_then(|set| Predictor::new(&set))
-            .map_err(ControllerError::Coefficients)?;
+        // Borrow the decoded set where it lies: moving a 3 KiB set into a
+        // closure would cost another copy of it on the stack.
+        let decoded = CoefficientSet::from_blob(blob);
+        let predictor = match &decoded {
+            Ok(set) => Predictor::new(set),
+            Err(e) => Err(*e),
+        }
+        .map_err(ControllerError::Coefficients)?;
+        drop(decoded);
         let safe = safe_fallback(&predictor, &self.geometry)?;
         let fallback_rpm = choose_fallback(self.configured_fallback, safe)?;
         self.predictor = predictor;

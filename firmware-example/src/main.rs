@@ -4,7 +4,8 @@
 //! ([`spreader_firmware::demo::run`]: the prediction sweep, the control loop
 //! with its sensor faults, and the coefficient-blob updates), prints
 //! `FIRMWARE OK` and exits QEMU with status 0, or prints the failed check
-//! and exits with status 1. A panic or HardFault also exits with status 1.
+//! and exits with status 1. A panic or HardFault also exits with status 1,
+//! and so does a demo that used up the whole stack (found by painting).
 //!
 //! ```text
 //! cd firmware-example && cargo run --release
@@ -22,13 +23,21 @@ use spreader_firmware::demo;
 
 #[entry]
 fn main() -> ! {
+    // Paint the free stack first: the demo's worst case is printed at the end.
+    let probe = board::StackProbe::paint();
+    let sp = board::StackProbe::sp();
     let mut out = board::Out::open();
-    let ok = match demo::run(&mut out, &demo::BLOBS) {
-        Ok(()) => writeln!(out, "FIRMWARE OK").is_ok(),
+    let result = demo::run(&mut out, &demo::BLOBS);
+    let stack = probe.used_below(sp);
+    let ok = match result {
+        Ok(()) => {
+            let _ = writeln!(out, "INFO demo_stack_max_bytes={stack:?}");
+            writeln!(out, "FIRMWARE OK").is_ok()
+        }
         Err(e) => {
             let _ = writeln!(out, "FIRMWARE FAILED: {e}");
             false
         }
     };
-    board::exit(ok)
+    board::exit(ok && stack.is_some())
 }

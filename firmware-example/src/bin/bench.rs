@@ -267,6 +267,11 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
     if let Some(s) = stack_of(|| black_box(builtin::paper()).format_version) {
         writeln!(out, "FIGURE stack_builtin_paper {s} bytes")?;
     }
+    if let Some(s) =
+        stack_of(|| Controller::with_builtin(black_box(ControllerConfig::default())).is_ok())
+    {
+        writeln!(out, "FIGURE stack_controller_start {s} bytes")?;
+    }
     match stack_of(|| update(black_box(&mut c), black_box(BLOBS.paper))) {
         Some(s) => writeln!(out, "FIGURE stack_blob_update {s} bytes")?,
         None => {
