@@ -21,7 +21,11 @@
 //! this separable projection: every free coordinate moves along `d`, every
 //! other sits on its bound). For the quadratic Y2 the path keeps the anchor's
 //! steepest-ascent direction and is the first-order minimum-distance rule; its
-//! curvature only moves *where* along the path the target is met.
+//! curvature only moves *where* along the path the target is met. For the
+//! paper's Y2 the rule's coded distance from the centre is within 1.3 % of
+//! the best of 200 000 sampled level-set points at 70, 75, 85 and 95 N
+//! (`tests/tests/predictor_models.rs`, which also checks exact optimality for
+//! the linear part).
 //!
 //! Between two consecutive clamping breakpoints the free set is fixed, `x` is
 //! affine in λ and `Y2` is an exact quadratic in λ:

@@ -491,3 +491,80 @@ fn eq13_is_eq11_through_eq12_with_a_sign_error() {
     }
     println!("Eq. 13 derived: {m:.4?}");
 }
+
+/// The rule's claim: for a linear surface, the clamped-gradient point is the
+/// point of smallest coded distance from the anchor on `{Y2 = t} ∩ box`.
+/// Checked against 200 000 random points of each level set (three
+/// coordinates drawn, the fourth solved), none of which may be closer. For
+/// the paper's quadratic the same comparison is printed, to show how far the
+/// first-order rule is from the exact minimum-distance point.
+#[test]
+fn clamped_gradient_point_is_the_minimum_distance_point_for_a_linear_surface() {
+    use fertibond_predictor::{CodedQuadratic, TermCoefficient};
+    let paper_set = builtin::paper();
+    let q = &paper_set.max_load;
+    let linear: Vec<TermCoefficient> = q
+        .terms()
+        .iter()
+        .copied()
+        .filter(|t| matches!(t.term, Term::Intercept | Term::Linear(_)))
+        .collect();
+    let mut lin_set = paper_set.clone();
+    lin_set.max_load = CodedQuadratic::new(q.factors(), &linear).expect("linear model");
+    let b: Vec<f64> = (0..4)
+        .map(|i| lin_set.max_load.coefficient(Term::Linear(i)))
+        .collect();
+    let b0 = lin_set.max_load.coefficient(Term::Intercept);
+    // A small deterministic generator (xorshift), so the test is reproducible.
+    let mut s = 0x2545_F491_4F6C_DD1Du64;
+    let mut rnd = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for (set, linear_case) in [(&lin_set, true), (&paper_set, false)] {
+        let p = ReferencePredictor::new(set).expect("compiles");
+        for t in [70.0, 75.0, 85.0, 95.0] {
+            let x = p.parameters_for_load(t).expect("reachable");
+            let ours = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let mut best = f64::INFINITY;
+            for _ in 0..200_000 {
+                let mut y = [rnd(), rnd(), rnd(), rnd()];
+                let k = (y[0].abs() * 4.0) as usize % 4; // the coordinate to solve for
+                if linear_case {
+                    let rest: f64 = (0..4).filter(|&i| i != k).map(|i| b[i] * y[i]).sum();
+                    y[k] = (t - b0 - rest) / b[k];
+                } else {
+                    // Y2 is quadratic in y[k]: take the root nearer 0.
+                    let f = |v: f64| {
+                        let mut z = y;
+                        z[k] = v;
+                        set.max_load.eval_coded(&z).expect("4") - t
+                    };
+                    let (c, l, r) = (f(0.0), f(1.0), f(-1.0));
+                    let a2 = (l + r) / 2.0 - c;
+                    let a1 = (l - r) / 2.0;
+                    let disc = a1 * a1 - 4.0 * a2 * c;
+                    if disc < 0.0 {
+                        continue;
+                    }
+                    let r1 = (-a1 + disc.sqrt()) / (2.0 * a2);
+                    let r2 = (-a1 - disc.sqrt()) / (2.0 * a2);
+                    y[k] = if r1.abs() < r2.abs() { r1 } else { r2 };
+                }
+                if y[k].abs() <= 1.0 {
+                    best = best.min(y.iter().map(|v| v * v).sum::<f64>().sqrt());
+                }
+            }
+            if linear_case {
+                assert!(
+                    ours <= best + 1e-9,
+                    "target {t}: rule distance {ours} > sampled {best}"
+                );
+            } else {
+                println!("quadratic Y2 = {t} N: rule coded distance {ours:.4}, best of 200 000 level-set samples {best:.4}");
+            }
+        }
+    }
+}
