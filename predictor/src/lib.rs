@@ -50,7 +50,9 @@
 //! Outside tests the crate denies `clippy::indexing_slicing`,
 //! `clippy::unwrap_used`, `clippy::expect_used`, `clippy::panic`,
 //! `clippy::unreachable`, `clippy::todo` and `clippy::unimplemented`, and
-//! integer arithmetic on untrusted sizes uses checked/saturating forms;
+//! integer arithmetic on untrusted sizes uses checked/saturating forms.
+//! `tests/tests/predictor_no_panic.rs` links the firmware surface for
+//! thumbv7em with LTO and fails if any `core::panicking` symbol survives;
 //! proptests in `tests/tests/predictor_*.rs` feed every public function
 //! arbitrary `f32`s and bytes.
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
