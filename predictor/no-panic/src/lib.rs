@@ -25,15 +25,28 @@ pub extern "C" fn fbnp_new(out: &mut Option<Predictor>) -> bool {
 
 /// Decodes, validates and compiles the first `len` bytes of a flash page.
 #[no_mangle]
-pub extern "C" fn fbnp_load(ptr: &[u8; 4096], len: usize, set: &mut Option<CoefficientSet>, out: &mut Option<Predictor>) -> bool {
-    *set = ptr.get(..len).and_then(|b| CoefficientSet::from_blob(b).ok());
+pub extern "C" fn fbnp_load(
+    ptr: &[u8; 4096],
+    len: usize,
+    set: &mut Option<CoefficientSet>,
+    out: &mut Option<Predictor>,
+) -> bool {
+    *set = ptr
+        .get(..len)
+        .and_then(|b| CoefficientSet::from_blob(b).ok());
     *out = set.as_ref().and_then(|s| Predictor::new(s).ok());
     out.is_some()
 }
 
 /// The strict chain.
 #[no_mangle]
-pub extern "C" fn fbnp_predict(p: &Predictor, moisture: f32, radius: f32, safety: f32, out: &mut Prediction) -> bool {
+pub extern "C" fn fbnp_predict(
+    p: &Predictor,
+    moisture: f32,
+    radius: f32,
+    safety: f32,
+    out: &mut Prediction,
+) -> bool {
     let g = SpreaderGeometry {
         vane_entry_radius_m: radius,
         safety_factor: safety,
@@ -49,7 +62,13 @@ pub extern "C" fn fbnp_predict(p: &Predictor, moisture: f32, radius: f32, safety
 
 /// The saturating chain.
 #[no_mangle]
-pub extern "C" fn fbnp_predict_saturating(p: &Predictor, moisture: f32, radius: f32, safety: f32, out: &mut Prediction) -> bool {
+pub extern "C" fn fbnp_predict_saturating(
+    p: &Predictor,
+    moisture: f32,
+    radius: f32,
+    safety: f32,
+    out: &mut Prediction,
+) -> bool {
     let g = SpreaderGeometry {
         vane_entry_radius_m: radius,
         safety_factor: safety,
