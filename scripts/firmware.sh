@@ -37,7 +37,8 @@ if ! command -v qemu-system-arm >/dev/null 2>&1; then
 fi
 
 HOST=$(rustc -vV | sed -n 's/^host: //p')
-ELF_DIR="$FW/target/$TARGET/release"
+FW_TARGET_DIR=${CARGO_TARGET_DIR:-$FW/target}
+ELF_DIR="$FW_TARGET_DIR/$TARGET/release"
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 
@@ -87,7 +88,7 @@ if [ $only_figures -eq 0 ]; then
     # --json`, for every successful built-in prediction of the sweep.
     echo "== firmware: compare firmware and \`fertibond predict --json\` (rtol $RTOL)"
     (cd "$ROOT" && cargo build --release --quiet -p fertibond --bin fertibond)
-    cli="$ROOT/target/release/fertibond"
+    cli="${CARGO_TARGET_DIR:-$ROOT/target}/release/fertibond"
     grep '^PRED set=builtin ' "$WORK/firmware.txt" | grep -v ' error=' >"$WORK/fw-builtin.txt" || true
     : >"$WORK/cli.txt"
     while read -r _ _ mode_kv m_kv _; do

@@ -301,6 +301,12 @@ fn control_loop(out: &mut impl Write, c: &mut Controller) -> Result<(), DemoErro
     let mut drive = Drive::default();
     let fallback = c.fallback_rpm();
     let (lo, hi) = c.predictor().moisture_range_pct();
+    let geometry = ControllerConfig::default().geometry;
+    let infeasible =
+        |p: &Predictor, m: f32| matches!(p.predict(m, &geometry), Err(Error::Infeasible { .. }));
+    // The paper set cannot reach the wet end's loads (18.3 to 18.9 %); a set
+    // that can would simply never clamp.
+    let expect_clamped = script.iter().any(|&m| infeasible(c.predictor(), m));
     let mut saw = [false; 5]; // non-finite, out-of-range, stuck, recovering, clamped
     for k in 0..script.len() {
         let st = c.step(&mut sensor, &mut drive);
@@ -349,13 +355,17 @@ fn control_loop(out: &mut impl Write, c: &mut Controller) -> Result<(), DemoErro
                     st.disc_speed_limit_rpm >= fallback,
                     "the fallback is the smallest limit",
                 )?;
+                check(
+                    st.parameters_clamped == infeasible(c.predictor(), st.reading_pct),
+                    "parameters are clamped exactly where the inverse is infeasible",
+                )?;
                 saw[4] |= st.parameters_clamped;
             }
         }
     }
     check(
-        saw == [true; 5],
-        "the scenario exercised every fault and the clamped wet end",
+        saw == [true, true, true, true, expect_clamped],
+        "the scenario exercised every fault (and the clamped wet end where the set has one)",
     )
 }
 
@@ -501,6 +511,17 @@ mod tests {
         assert!(lines("PRED ") >= 3 * SWEEP_PCT.len(), "{out}");
         assert_eq!(lines("CTRL "), scenario().len());
         assert_eq!(lines("BLOB "), 8);
+    }
+
+    #[test]
+    fn the_scenario_reaches_the_wet_end_the_paper_inverse_cannot() {
+        let c = Controller::with_builtin(ControllerConfig::default()).expect("defaults");
+        let g = ControllerConfig::default().geometry;
+        let n = scenario()
+            .iter()
+            .filter(|&&m| matches!(c.predictor().predict(m, &g), Err(Error::Infeasible { .. })))
+            .count();
+        assert!(n >= 2, "{n} wet-end readings");
     }
 
     #[test]
