@@ -1,73 +1,85 @@
-//! The moisture-to-parameters inverse: the clamped-gradient path.
+//! The moisture-to-parameters inverse: the clamped steepest-ascent path.
 //!
 //! Four unknowns (coded A, B, D, E) and one equation `Y2(x) = t` leave a
 //! three-dimensional level set; we pick one point on it by a rule that is
 //! deterministic, continuous in `t`, stays inside the box `[-1, 1]⁴` and hits
 //! the target exactly.
 //!
-//! With anchor `x0` (default: the design centre) and `d = ∇Y2(x0)`, the path
+//! **The path.** From the anchor `x0` (default: the design centre) two
+//! polylines leave in the directions `±∇Y2(x0)`, one raising Y2 and one
+//! lowering it. Each is a chain of straight segments `x_k + u e_k`,
+//! `0 ≤ u ≤ L_k`, built once when the set is compiled:
+//!
+//! - a segment runs along its direction `e_k` until a coordinate reaches a
+//!   face of the box, or until the rate of change of Y2 along it has fallen to
+//!   `ρ = 1/4` of its value at the segment start, whichever comes first;
+//! - at a face, the direction keeps going with that coordinate frozen
+//!   (`e` masked), unless the masked direction has become a poor ascent
+//!   direction (`cos` to the projected gradient below `ρ`); then, and after a
+//!   rate cut, the direction is re-aimed along the projected gradient
+//!   `±P∇Y2(x)` (components that would leave the box removed);
+//! - the chain stops when the projected gradient vanishes (a constrained
+//!   extremum of Y2, typically a box corner) or after [`MAX_SEGMENTS`]
+//!   segments.
+//!
+//! Along every segment the rate of change of Y2 stays at least `ρ` times a
+//! positive start value, so Y2 is strictly monotone along the whole path:
+//! each reachable target is met at exactly one point, and that point moves
+//! continuously with the target (hence with moisture). Every segment lies in
+//! the box.
+//!
+//! **Why this point.** For a *linear* surface `Y = y0 + dᵀ(x - x0)` the path
+//! is `clamp(x0 + λ d, -1, +1)`, and the point where it meets the target is
+//! exactly the point of smallest coded distance `‖x - x0‖` on
+//! `{Y = t} ∩ box` (the KKT conditions of that separable projection: every
+//! free coordinate moves along `d`, every other sits on its bound). For the
+//! quadratic Y2 it is the first-order minimum-distance rule, re-aimed where
+//! the curvature would otherwise bend the ascent away. For the paper's Y2
+//! the rule's coded distance from the centre is within 1.3 % of the best of
+//! 200 000 sampled level-set points at 70, 75, 85 and 95 N
+//! (`tests/tests/predictor_models.rs`, which also checks exact optimality
+//! for the linear part).
+//!
+//! **Solving.** On a segment, with `s = +1` on the raising side and `-1` on
+//! the lowering side and `f = s (Y2 - Y2(x0))`, Y2 is an exact quadratic in
+//! `u`:
 //!
 //! ```text
-//! x(λ) = clamp(x0 + λ d, -1, +1)          (component-wise)
-//! ```
-//!
-//! runs from the box corner `-sign(d)` (λ → -∞) through `x0` (λ = 0) to the
-//! corner `sign(d)` (λ → +∞). The rule returns `x(λ*)` with
-//! `Y2(x(λ*)) = t`.
-//!
-//! Why this point: for a *linear* surface `Y = y0 + dᵀ(x - x0)`, the point of
-//! smallest coded distance `‖x - x0‖` on `{Y = t} ∩ box` is exactly
-//! `clamp(x0 + λ d)` for the λ that meets the target (the KKT conditions of
-//! this separable projection: every free coordinate moves along `d`, every
-//! other sits on its bound). For the quadratic Y2 the path keeps the anchor's
-//! steepest-ascent direction and is the first-order minimum-distance rule; its
-//! curvature only moves *where* along the path the target is met. For the
-//! paper's Y2 the rule's coded distance from the centre is within 1.3 % of
-//! the best of 200 000 sampled level-set points at 70, 75, 85 and 95 N
-//! (`tests/tests/predictor_models.rs`, which also checks exact optimality for
-//! the linear part).
-//!
-//! Between two consecutive clamping breakpoints the free set is fixed, `x` is
-//! affine in λ and `Y2` is an exact quadratic in λ:
-//!
-//! ```text
-//! f(μ_k + u) = f_k + p_k u + g_k u²,   f = s (Y2 - Y2(x0)),  λ = s μ,  s = ±1
-//! p_k = s ∇Y2(x_k)·e_F,  g_k = s e_Fᵀ Q e_F,  e = s d masked to the free set F
+//! f(u) = f_k + p_k u + g_k u²,   p_k = s ∇Y2(x_k)·e_k,   g_k = s e_kᵀ Q e_k
 //! ```
 //!
 //! so the root is closed-form, `u = 2r / (p_k + √(p_k² + 4 g_k r))` with
-//! `r = τ - f_k` (the cancellation-free form; it is also exact as `g_k → 0`).
-//! [`Inverse::compile`] precomputes the breakpoints and `(f_k, p_k, g_k)` for
-//! both directions (in the predictor's float type) and checks that `f` is strictly increasing on
-//! every segment (derivative positive at both ends suffices, since it is
-//! affine in `u`). Strict monotonicity makes `λ*(t)` unique and continuous, so
-//! the parameters are continuous in moisture; a set without it is rejected.
-//! The reachable loads are `[Y2(corner -sign d), Y2(corner sign d)]`; a target
-//! outside gives [`Error::Infeasible`] (never an extrapolation).
+//! `r = τ - f_k` (the cancellation-free form; it is also exact as `g_k → 0`),
+//! found after a scan of at most [`MAX_SEGMENTS`] segment start values. The
+//! reachable loads are the two ends of the path; a target outside gives
+//! [`Error::Infeasible`] (never an extrapolation).
 
 use crate::real::{clamp, Real};
 use crate::set::N_PARAMS;
 use crate::surface::{dot, Surface};
 use crate::Error;
 
-/// One direction (up or down in load) of the path.
+/// The most segments per side of the path.
+pub const MAX_SEGMENTS: usize = 12;
+
+/// One direction (raising or lowering Y2) of the path.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Side<T> {
-    /// `s · d`, the coded direction of travel.
-    pub(crate) e: [T; N_PARAMS],
-    /// Segment start `μ_k`.
-    pub(crate) mu: [T; N_PARAMS],
-    /// Segment length `L_k` (0 for unused segments).
-    pub(crate) len: [T; N_PARAMS],
+    /// Segment start points (coded).
+    pub(crate) x: [[T; N_PARAMS]; MAX_SEGMENTS],
+    /// Segment directions (coded per unit `u`).
+    pub(crate) e: [[T; N_PARAMS]; MAX_SEGMENTS],
+    /// Segment lengths in `u`.
+    pub(crate) len: [T; MAX_SEGMENTS],
     /// `f` at the segment start.
-    pub(crate) f: [T; N_PARAMS],
+    pub(crate) f: [T; MAX_SEGMENTS],
     /// `df/du` at the segment start.
-    pub(crate) p: [T; N_PARAMS],
+    pub(crate) p: [T; MAX_SEGMENTS],
     /// `d²f/du² / 2` on the segment.
-    pub(crate) g: [T; N_PARAMS],
+    pub(crate) g: [T; MAX_SEGMENTS],
     /// Number of segments in use.
     pub(crate) n: usize,
-    /// `f` at the path's end (all moving coordinates clamped).
+    /// `f` at the path's end.
     pub(crate) f_end: T,
 }
 
@@ -80,107 +92,117 @@ pub(crate) struct Inverse<T> {
     pub(crate) down: Side<T>,
 }
 
-/// Sorts four values ascending (insertion sort; the values are finite or
-/// +inf, never NaN).
-fn sort4<T: Real>(a: &mut [T; N_PARAMS]) {
-    for i in 1..N_PARAMS {
-        let mut j = i;
-        while j > 0 {
-            let (Some(&x), Some(&y)) = (a.get(j - 1), a.get(j)) else {
-                break;
-            };
-            if y < x {
-                a.swap(j - 1, j);
-                j -= 1;
-            } else {
-                break;
-            }
-        }
-    }
+fn norm<T: Real>(a: &[T; N_PARAMS]) -> T {
+    dot(a, a).sqrt()
 }
 
-fn side<T: Real>(
-    y: &Surface<T>,
-    x0: &[T; N_PARAMS],
-    d: &[T; N_PARAMS],
-    s: T,
-) -> Result<Side<T>, Error> {
+/// `s ∇Y2(x)` with the components that would leave the box removed.
+fn projected_ascent<T: Real>(y: &Surface<T>, x: &[T; N_PARAMS], s: T) -> [T; N_PARAMS] {
+    let mut e = y.gradient(x);
+    for (ei, xi) in e.iter_mut().zip(x.iter()) {
+        *ei = s * *ei;
+        if (*xi >= T::ONE && *ei > T::ZERO) || (*xi <= -T::ONE && *ei < T::ZERO) {
+            *ei = T::ZERO;
+        }
+    }
+    e
+}
+
+fn side<T: Real>(y: &Surface<T>, x0: &[T; N_PARAMS], s: T) -> Result<Side<T>, Error> {
     let one = T::ONE;
     let two = one + one;
-    let mut e = [T::ZERO; N_PARAMS];
-    for (e, d) in e.iter_mut().zip(d.iter()) {
-        *e = s * *d;
-    }
-    // Breakpoint of each coordinate (infinite if it never moves).
-    let mut bp = [T::INFINITY; N_PARAMS];
-    for ((b, ei), xi) in bp.iter_mut().zip(e.iter()).zip(x0.iter()) {
-        if *ei > T::ZERO {
-            *b = ((one - *xi) / *ei).max_of(T::ZERO);
-        } else if *ei < T::ZERO {
-            *b = ((-one - *xi) / *ei).max_of(T::ZERO);
-        }
-    }
-    let mut sorted = bp;
-    sort4(&mut sorted);
-    let y0 = y.eval(x0);
-    let at = |mu: T| -> [T; N_PARAMS] {
-        let mut x = [T::ZERO; N_PARAMS];
-        for ((x, x0), e) in x.iter_mut().zip(x0.iter()).zip(e.iter()) {
-            *x = clamp(*x0 + mu * *e, -one, one);
-        }
-        x
-    };
+    let rho = T::of(0.25);
+    let zero4 = [T::ZERO; N_PARAMS];
     let mut side = Side {
-        e,
-        mu: [T::ZERO; N_PARAMS],
-        len: [T::ZERO; N_PARAMS],
-        f: [T::ZERO; N_PARAMS],
-        p: [T::ZERO; N_PARAMS],
-        g: [T::ZERO; N_PARAMS],
+        x: [zero4; MAX_SEGMENTS],
+        e: [zero4; MAX_SEGMENTS],
+        len: [T::ZERO; MAX_SEGMENTS],
+        f: [T::ZERO; MAX_SEGMENTS],
+        p: [T::ZERO; MAX_SEGMENTS],
+        g: [T::ZERO; MAX_SEGMENTS],
         n: 0,
         f_end: T::ZERO,
     };
-    let mut start = T::ZERO;
-    for end in sorted.iter().copied().filter(|b| b.finite()) {
-        let len = end - start;
-        if len <= T::ZERO {
-            continue;
+    let y0 = y.eval(x0);
+    let mut x = *x0;
+    let mut e = projected_ascent(y, &x, s);
+    let p0 = s * dot(&y.gradient(&x), &e);
+    if !(p0 > T::ZERO && p0.finite()) {
+        return Err(Error::InvalidModel(
+            "the gradient of Y2 vanishes at the inverse anchor",
+        ));
+    }
+    // Below this rate the path has reached a constrained extremum.
+    let p_stop = p0 * T::of(1e-6);
+    for k in 0..MAX_SEGMENTS {
+        let p = s * dot(&y.gradient(&x), &e);
+        if !(p > p_stop) {
+            break;
         }
-        let xk = at(start);
-        let mut ef = [T::ZERO; N_PARAMS];
-        for ((ef, e), b) in ef.iter_mut().zip(e.iter()).zip(bp.iter()) {
-            if *b > start {
-                *ef = *e;
+        let g = s * y.curvature(&e);
+        // Where each coordinate meets its face, and the first of them.
+        let mut bp = [T::INFINITY; N_PARAMS];
+        for ((b, ei), xi) in bp.iter_mut().zip(e.iter()).zip(x.iter()) {
+            if *ei > T::ZERO {
+                *b = ((one - *xi) / *ei).max_of(T::ZERO);
+            } else if *ei < T::ZERO {
+                *b = ((-one - *xi) / *ei).max_of(T::ZERO);
             }
         }
-        let fk = s * (y.eval(&xk) - y0);
-        let pk = s * dot(&y.gradient(&xk), &ef);
-        let gk = s * y.curvature(&ef);
-        if !(pk > T::ZERO && pk + two * gk * len > T::ZERO) {
-            return Err(Error::InvalidModel(
-                "Y2 is not strictly monotone along the inverse path from the anchor",
-            ));
+        let l_face = bp.iter().fold(T::INFINITY, |a, b| a.min_of(*b));
+        // Where the rate p + 2 g u falls to rho p.
+        let l_cut = if g < T::ZERO {
+            (rho - one) * p / (two * g)
+        } else {
+            T::INFINITY
+        };
+        let at_face = l_face <= l_cut;
+        let len = if at_face { l_face } else { l_cut };
+        if !(len.finite() && len >= T::ZERO) {
+            return Err(Error::NonFinite("inverse path segment"));
         }
-        let k = side.n;
+        let f = s * (y.eval(&x) - y0);
         let slots = (
-            side.mu.get_mut(k),
+            side.x.get_mut(k),
+            side.e.get_mut(k),
             side.len.get_mut(k),
             side.f.get_mut(k),
             side.p.get_mut(k),
             side.g.get_mut(k),
         );
-        if let (Some(m), Some(l), Some(f), Some(p), Some(g)) = slots {
-            (*m, *l, *f, *p, *g) = (start, len, fk, pk, gk);
-        } else {
-            return Err(Error::InvalidModel("more path segments than factors"));
+        if let (Some(xs), Some(es), Some(ls), Some(fs), Some(ps), Some(gs)) = slots {
+            (*xs, *es, *ls, *fs, *ps, *gs) = (x, e, len, f, p, g);
         }
-        side.n += 1;
-        start = end;
+        side.n = k + 1;
+        // Advance; snap the coordinates that reached a face onto it.
+        let mut next = x;
+        for ((ni, ei), b) in next.iter_mut().zip(e.iter()).zip(bp.iter()) {
+            *ni = if *b <= len {
+                if *ei > T::ZERO {
+                    one
+                } else {
+                    -one
+                }
+            } else {
+                clamp(*ni + len * *ei, -one, one)
+            };
+        }
+        x = next;
+        let pg = projected_ascent(y, &x, s);
+        let mut masked = e;
+        for (mi, xi) in masked.iter_mut().zip(x.iter()) {
+            if (*xi >= one && *mi > T::ZERO) || (*xi <= -one && *mi < T::ZERO) {
+                *mi = T::ZERO;
+            }
+        }
+        let keep = at_face && {
+            let (nm, ng) = (norm(&masked), norm(&pg));
+            let d = s * dot(&y.gradient(&x), &masked);
+            nm > T::ZERO && d > rho * nm * ng
+        };
+        e = if keep { masked } else { pg };
     }
-    if side.n == 0 {
-        return Err(Error::InvalidModel("the anchor gradient of Y2 vanishes"));
-    }
-    side.f_end = s * (y.eval(&at(start)) - y0);
+    side.f_end = s * (y.eval(&x) - y0);
     if !side.f_end.finite() {
         return Err(Error::NonFinite("inverse path end"));
     }
@@ -188,16 +210,15 @@ fn side<T: Real>(
 }
 
 impl<T: Real> Inverse<T> {
-    /// Precomputes both directions of the path for surface `y` and
-    /// `anchor` (coded, inside the box), in `T` (no `f64` on the target).
+    /// Builds both sides of the path for surface `y` and `anchor` (coded,
+    /// inside the box), in `T` (no `f64` arithmetic on the target).
     pub(crate) fn compile(y: &Surface<T>, anchor: &[f64; N_PARAMS]) -> Result<Self, Error> {
         let mut x0 = [T::ZERO; N_PARAMS];
         for (x, a) in x0.iter_mut().zip(anchor.iter()) {
             *x = T::of(*a);
         }
-        let d = y.gradient(&x0);
-        let up = side(y, &x0, &d, T::ONE)?;
-        let down = side(y, &x0, &d, -T::ONE)?;
+        let up = side(y, &x0, T::ONE)?;
+        let down = side(y, &x0, -T::ONE)?;
         Ok(Self {
             x0,
             y0: y.eval(&x0),
@@ -255,14 +276,11 @@ impl<T: Real> Inverse<T> {
                 k = i;
             }
         }
-        let pick = |a: &[T; N_PARAMS]| a.get(k).copied().unwrap_or(T::ZERO);
-        let (mu, len, f, p, g) = (
-            pick(&side.mu),
-            pick(&side.len),
-            pick(&side.f),
-            pick(&side.p),
-            pick(&side.g),
-        );
+        let zero4 = [T::ZERO; N_PARAMS];
+        let pick = |a: &[T; MAX_SEGMENTS]| a.get(k).copied().unwrap_or(T::ZERO);
+        let (len, f, p, g) = (pick(&side.len), pick(&side.f), pick(&side.p), pick(&side.g));
+        let xk = side.x.get(k).copied().unwrap_or(self.x0);
+        let ek = side.e.get(k).copied().unwrap_or(zero4);
         let r = tau - f;
         let two = T::ONE + T::ONE;
         let disc = (p * p + two * two * g * r).max_of(T::ZERO);
@@ -273,10 +291,9 @@ impl<T: Real> Inverse<T> {
             T::ZERO
         };
         let u = clamp(u, T::ZERO, len);
-        let m = mu + u;
         let mut x = [T::ZERO; N_PARAMS];
-        for ((x, x0), e) in x.iter_mut().zip(self.x0.iter()).zip(side.e.iter()) {
-            *x = clamp(*x0 + m * *e, -T::ONE, T::ONE);
+        for ((x, a), e) in x.iter_mut().zip(xk.iter()).zip(ek.iter()) {
+            *x = clamp(*a + u * *e, -T::ONE, T::ONE);
         }
         x
     }

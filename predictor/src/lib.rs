@@ -25,16 +25,19 @@
 //!
 //! ## The inverse rule
 //!
-//! Four unknowns and one equation: we return the point of the path
-//! `x(λ) = clamp(x0 + λ ∇Y2(x0), -1, 1)` where `Y2(x(λ)) = target` (`x0`: the
-//! anchor, default the design centre). For a linear surface this is exactly
-//! the point of smallest coded distance from `x0` on the level set inside the
-//! box; for the quadratic it is the first-order version of that rule. Between
-//! clamping breakpoints `Y2` is a quadratic in λ, solved in closed form; the
-//! set is rejected unless `Y2` is strictly monotone along the path, which
-//! makes the result unique and continuous in moisture. Unreachable targets
-//! give [`Error::Infeasible`]; [`Predictor::predict_saturating`] clamps them
-//! and says so.
+//! Four unknowns and one equation: we return the point where a fixed path
+//! through the box meets the level set `Y2 = target`. The path leaves the
+//! anchor `x0` (default: the design centre) along `±∇Y2(x0)`, freezes each
+//! coordinate that reaches a face, and re-aims along the projected gradient
+//! wherever the ascent rate would drop below a quarter of its segment-start
+//! value, so Y2 is strictly monotone along it: the answer is unique, inside
+//! the box and continuous in moisture. For a linear surface it is exactly
+//! `clamp(x0 + λ ∇Y2(x0))`, the point of smallest coded distance from `x0` on
+//! the level set inside the box; for the quadratic it is the first-order
+//! version of that rule. On each straight segment Y2 is a quadratic in the
+//! path parameter, solved in closed form. Unreachable targets give
+//! [`Error::Infeasible`]; [`Predictor::predict_saturating`] clamps them and
+//! says so.
 //!
 //! ## Dependencies and numerics
 //!
@@ -87,6 +90,7 @@ mod surface;
 pub use blob::{crc32, BLOB_HEADER_LEN, BLOB_MAGIC, BLOB_TRAILER_LEN, MAX_BLOB_LEN};
 pub use coding::{CodedFactor, FactorCoding, FactorName, MAX_FACTORS};
 pub use error::{BlobError, Error};
+pub use inverse::MAX_SEGMENTS;
 pub use predictor::{
     Prediction, PredictionOf, Predictor, PredictorOf, ReferencePredictor, Saturation,
     SpreaderGeometry,

@@ -138,3 +138,106 @@ proptest! {
         prop_assert!(v.is_ok(), "{v:?}");
     }
 }
+
+/// A surface with the paper's linear terms and random curvature/interaction
+/// terms, coded like Table 7 (stands in for other designs and seeds).
+fn perturbed(quad: &[f64; 10], anchor: [f64; 4]) -> fertibond_predictor::CoefficientSet {
+    use fertibond_predictor::{CodedQuadratic, Term, TermCoefficient};
+    let mut set = builtin::paper();
+    let q = &set.max_load;
+    let mut terms: Vec<TermCoefficient> = q
+        .terms()
+        .iter()
+        .copied()
+        .filter(|t| matches!(t.term, Term::Intercept | Term::Linear(_)))
+        .collect();
+    let mut k = 0;
+    for i in 0..4u8 {
+        for j in i + 1..4 {
+            terms.push(TermCoefficient {
+                term: Term::Interaction(i, j),
+                value: quad[k],
+            });
+            k += 1;
+        }
+    }
+    for i in 0..4u8 {
+        terms.push(TermCoefficient {
+            term: Term::Square(i),
+            value: quad[k],
+        });
+        k += 1;
+    }
+    set.max_load = CodedQuadratic::new(q.factors(), &terms).expect("valid terms");
+    set.inverse.anchor_coded = anchor;
+    set
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// For any surface the predictor accepts (others must be refused with a
+    /// typed error, never a panic), the inverse hits every reachable target
+    /// within 0.05 N inside the box, from any anchor inside the box.
+    #[test]
+    fn inverse_holds_for_other_surfaces_and_anchors(
+        quad in proptest::array::uniform10(-1.5f64..1.5),
+        anchor in proptest::array::uniform4(-0.8f64..0.8),
+        u in 0.001f64..0.999,
+    ) {
+        let set = perturbed(&quad, anchor);
+        match fertibond_predictor::ReferencePredictor::new(&set) {
+            Err(e) => prop_assert!(matches!(e, Error::InvalidModel(_)), "{e:?}"),
+            Ok(p) => {
+                let (lo, hi) = p.reachable_load_n();
+                let t = lo + u * (hi - lo);
+                let x = p.parameters_for_load(t).expect("reachable");
+                prop_assert!(x.iter().all(|v| v.abs() <= 1.0));
+                let y = set.max_load.eval_coded(&x).expect("4 factors");
+                prop_assert!((y - t).abs() < 0.05, "Y2 {y} vs target {t}");
+                // f32 may refuse a surface whose path derivative is within
+                // rounding of zero; when it accepts, it must also hold.
+                if let Ok(f) = Predictor::new(&set) {
+                    let x32 = f.parameters_for_load(t as f32).expect("reachable in f32");
+                    let y32 = set.max_load.eval_coded(&x32.map(f64::from)).expect("4 factors");
+                    prop_assert!((y32 - t).abs() < 0.05, "f32: Y2 {y32} vs target {t}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn disc_limit_falls_as_moisture_rises() {
+    let p = predictor();
+    let mut prev = f32::INFINITY;
+    for i in 0..=115 {
+        let m = 7.4 + 0.1 * i as f32;
+        let (v, _) = p.predict_saturating(m.min(18.9), &g(0.1, 1.5));
+        assert!(v.disc_speed_limit_rpm <= prev, "not monotone at {m} %");
+        prev = v.disc_speed_limit_rpm;
+    }
+}
+
+/// The property above is not vacuous: most such surfaces are accepted.
+#[test]
+fn most_perturbed_surfaces_are_accepted() {
+    let mut s = 0x9E37_79B9_7F4A_7C15u64;
+    let mut rnd = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let n = 400;
+    let mut accepted = 0;
+    for _ in 0..n {
+        let quad: [f64; 10] = std::array::from_fn(|_| 1.5 * rnd());
+        let anchor: [f64; 4] = std::array::from_fn(|_| 0.8 * rnd());
+        if Predictor::new(&perturbed(&quad, anchor)).is_ok() {
+            accepted += 1;
+        }
+    }
+    println!("{accepted} of {n} perturbed surfaces accepted");
+    assert!(accepted * 2 > n, "only {accepted} of {n} accepted");
+}

@@ -98,43 +98,26 @@ fn y2(set: &CoefficientSet, x: [f64; 4]) -> f64 {
     set.max_load.eval_coded(&x).expect("4 factors")
 }
 
-#[test]
-fn reachable_range_is_the_path_corners_and_brackets_the_box_extremes() {
-    let (set, p, _) = paper();
-    let (lo, hi) = p.reachable_load_n();
-    let mut g = [0.0; 4];
-    set.max_load
-        .gradient_coded(&[0.0; 4], &mut g)
-        .expect("gradient");
-    let corner = |s: f64| g.map(|gi| s * gi.signum());
-    let (lo_c, hi_c) = (y2(&set, corner(-1.0)), y2(&set, corner(1.0)));
-    assert_eq!(
-        corner(-1.0),
-        [-1.0, 1.0, -1.0, -1.0],
-        "gradient signs at the centre"
-    );
-    assert!((f64::from(lo) - lo_c).abs() < 1e-4 && (f64::from(hi) - hi_c).abs() < 1e-4);
-    // True box extremes by a dense grid plus coordinate refinement.
+/// The box extremes of Y2 by a dense grid plus coordinate refinement.
+fn box_extreme(set: &CoefficientSet, sign: f64) -> (f64, [f64; 4]) {
     let n: usize = 21;
     let mut best = (f64::INFINITY, [0.0; 4]);
-    let mut worst = f64::NEG_INFINITY;
     for i in 0..n.pow(4) {
         let x = [i % n, (i / n) % n, (i / n / n) % n, i / n / n / n]
             .map(|k| -1.0 + 2.0 * k as f64 / (n - 1) as f64);
-        let v = y2(&set, x);
+        let v = sign * y2(set, x);
         if v < best.0 {
             best = (v, x);
         }
-        worst = worst.max(v);
     }
     let mut x = best.1;
     for _ in 0..50 {
         for k in 0..4 {
-            let mut bestv = (y2(&set, x), x[k]);
+            let mut bestv = (sign * y2(set, x), x[k]);
             for s in 0..=400 {
                 let mut t = x;
                 t[k] = (x[k] - 0.05 + 0.1 * s as f64 / 400.0).clamp(-1.0, 1.0);
-                let v = y2(&set, t);
+                let v = sign * y2(set, t);
                 if v < bestv.0 {
                     bestv = (v, t[k]);
                 }
@@ -142,16 +125,32 @@ fn reachable_range_is_the_path_corners_and_brackets_the_box_extremes() {
             x[k] = bestv.1;
         }
     }
-    let box_min = y2(&set, x);
-    println!("rule reaches [{lo_c:.4}, {hi_c:.4}] N; box minimum {box_min:.4} N at coded {x:.3?}; grid max {worst:.4} N");
-    // The rule's lower end is the corner (-1, +1, -1, -1); the true minimum
-    // sits a little inside the B face because of the B² curvature.
-    assert!(box_min <= lo_c + 1e-12);
-    assert!(
-        lo_c - box_min < 0.05,
-        "the corner is within 0.05 N of the box minimum"
+    (y2(set, x), x)
+}
+
+#[test]
+fn reachable_range_is_the_box_range() {
+    let (set, p, _) = paper();
+    let (lo, hi) = p.reachable_load_n();
+    let (lo, hi) = (f64::from(lo), f64::from(hi));
+    let (box_min, at_min) = box_extreme(&set, 1.0);
+    let (box_max, at_max) = box_extreme(&set, -1.0);
+    let corner = y2(&set, [-1.0, 1.0, -1.0, -1.0]);
+    println!(
+        "rule reaches [{lo:.4}, {hi:.4}] N; box minimum {box_min:.4} N at coded {at_min:.3?} \
+         (corner (-1, +1, -1, -1): {corner:.4} N); box maximum {box_max:.4} N at {at_max:.3?}"
     );
-    assert!(worst <= hi_c + 1e-9, "the upper corner is the box maximum");
+    // The path ends where the projected gradient vanishes: here, at the box
+    // extremes themselves (the minimum lies just inside the B face).
+    assert!(
+        lo >= box_min - 1e-4 && lo - box_min < 1e-3,
+        "lower end {lo} vs box minimum {box_min}"
+    );
+    assert!(
+        hi <= box_max + 1e-4 && box_max - hi < 1e-3,
+        "upper end {hi} vs box maximum {box_max}"
+    );
+    assert!(box_min < corner, "the minimum is not the corner");
 }
 
 #[test]
@@ -184,28 +183,56 @@ fn infeasible_targets_are_typed_errors_with_the_reachable_range() {
     assert!((f64::from(s.surface_load_n) - f64::from(lo)).abs() < 1e-3);
 }
 
+/// Largest coded step between consecutive moistures `m0 + i h` in
+/// `[m0, m1]`, and where it happened.
+fn max_step(p: &Predictor, set: &CoefficientSet, m0: f64, m1: f64, h: f64) -> (f64, f64) {
+    let mut prev: Option<[f64; 4]> = None;
+    let mut worst = (0.0, m0);
+    let n = ((m1 - m0) / h).round() as usize;
+    for i in 0..=n {
+        let m = (m0 + h * i as f64) as f32;
+        let Ok(pr) = p.predict(m, &geometry()) else {
+            prev = None;
+            continue;
+        };
+        let x = coded(set, &pr);
+        if let Some(q) = prev {
+            let d = x
+                .iter()
+                .zip(q)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            if d > worst.0 {
+                worst = (d, f64::from(m));
+            }
+        }
+        prev = Some(x);
+    }
+    worst
+}
+
 #[test]
 fn minimum_distance_inverse_hits_the_target_inside_the_box_and_is_continuous() {
     let (set, p, _) = paper();
     let (lo, _) = p.reachable_load_n();
-    let mut prev: Option<[f64; 4]> = None;
-    let mut max_step = 0.0f64;
-    let mut worst_miss = 0.0f64;
     let steps = 11_500; // 0.001 % apart
     let mut feasible = 0;
+    let mut worst_miss = 0.0f64;
     for i in 0..=steps {
-        let m = 7.4 + 11.5 * i as f32 / steps as f32;
-        let m = m.min(18.9);
+        let m = (7.4 + 11.5 * i as f32 / steps as f32).min(18.9);
         let load = p.max_load_n(m).expect("in range");
         if load < lo {
-            prev = None;
+            assert!(matches!(
+                p.predict(m, &geometry()),
+                Err(Error::Infeasible { .. })
+            ));
             continue;
         }
         feasible += 1;
         let pr = p.predict(m, &geometry()).expect("feasible");
         let x = coded(&set, &pr);
         assert!(
-            x.iter().all(|v| (-1.0 - 1e-6..=1.0 + 1e-6).contains(v)),
+            x.iter().all(|v| (-1.0..=1.0).contains(v)),
             "outside the box at {m}: {x:?}"
         );
         let miss = (y2(&set, x) - f64::from(load)).abs();
@@ -214,26 +241,24 @@ fn minimum_distance_inverse_hits_the_target_inside_the_box_and_is_continuous() {
             miss < TARGET_TOL_N,
             "Y2 misses the target by {miss} N at {m} %"
         );
-        if let Some(q) = prev {
-            let d = x
-                .iter()
-                .zip(q)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
-            max_step = max_step.max(d);
-        }
-        prev = Some(x);
     }
-    println!("{feasible} feasible moistures; worst |Y2 - target| = {worst_miss:.2e} N; largest coded step per 0.001 % = {max_step:.2e}");
-    // Continuity: a jump would show as a step of order 0.1-1 coded units.
-    // Near the centre |dx/dM| is about 0.3 coded units per %; it is steepest
-    // (about 4.3 per %, measured) near the lower corner, where only A is still
-    // free and dY2/dA is small, so 0.001 % moves x by at most ~0.0045.
-    assert!(
-        max_step < 0.01,
-        "largest coded step per 0.001 % moisture: {max_step}"
-    );
     assert!(feasible > 10_000);
+    // Continuity: refining the moisture step must shrink the largest jump. A
+    // discontinuity keeps its jump at any step; a Lipschitz stretch shrinks it
+    // tenfold per tenfold refinement; near the box minimum, where Y2's slope
+    // along the path vanishes, x moves like √ΔY and the jump shrinks about
+    // √10 ≈ 3.2-fold. Require at least 2.5-fold, twice over.
+    let (j1, at) = max_step(&p, &set, 7.4, 18.9, 1e-3);
+    let (j2, _) = max_step(&p, &set, at - 0.02, at + 0.02, 1e-4);
+    let (j3, _) = max_step(&p, &set, at - 0.002, at + 0.002, 1e-5);
+    println!(
+        "{feasible} feasible moistures; worst |Y2 - target| = {worst_miss:.2e} N; largest coded step \
+         {j1:.2e} per 0.001 % (at {at:.4} %), {j2:.2e} per 0.0001 %, {j3:.2e} per 0.00001 %"
+    );
+    assert!(
+        j2 * 2.5 < j1 && j3 * 2.5 < j2,
+        "jumps do not shrink: {j1}, {j2}, {j3}"
+    );
 }
 
 #[test]

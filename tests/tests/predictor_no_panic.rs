@@ -92,5 +92,5 @@ fn firmware_surface_links_without_panics() {
                 .then(|| u64::from_str_radix(f[1], 16).ok())?
         })
         .sum();
-    println!("predictor firmware surface: {code} bytes of code (opt-level s, LTO), no core::panicking symbol");
+    println!("predictor firmware surface: {code} bytes of code (profile of predictor/no-panic/Cargo.toml), no core::panicking symbol");
 }
