@@ -136,7 +136,7 @@ fn side<T: Real>(y: &Surface<T>, x0: &[T; N_PARAMS], s: T) -> Result<Side<T>, Er
     let p_stop = p0 * T::of(1e-6);
     for k in 0..MAX_SEGMENTS {
         let p = s * dot(&y.gradient(&x), &e);
-        if !(p > p_stop) {
+        if !p.finite() || p <= p_stop {
             break;
         }
         let g = s * y.curvature(&e);
