@@ -169,20 +169,19 @@ pub fn run(a: PredictArgs) -> anyhow::Result<ExitCode> {
     };
     let sat_names = saturation_names(&sat);
     if cfg.json {
+        // Serialized through f32 fields so each number prints in f32's
+        // shortest round-trip form (the firmware's numbers, digit for digit).
         let mut obj = serde_json::Map::new();
         obj.insert("set".into(), cfg.set.name.as_str().into());
         obj.insert("mode".into(), mode.into());
-        obj.insert("moisture_pct".into(), serde_json::json!(cfg.moisture_pct));
-        obj.insert(
-            "entry_radius_m".into(),
-            serde_json::json!(cfg.geometry.vane_entry_radius_m),
-        );
-        obj.insert(
-            "safety_factor".into(),
-            serde_json::json!(cfg.geometry.safety_factor),
-        );
-        for (k, v) in fields(&prediction) {
-            obj.insert(k.into(), serde_json::json!(v));
+        let nums = [
+            ("moisture_pct", cfg.moisture_pct),
+            ("entry_radius_m", cfg.geometry.vane_entry_radius_m),
+            ("safety_factor", cfg.geometry.safety_factor),
+        ];
+        for (k, v) in nums.into_iter().chain(fields(&prediction)) {
+            let text = serde_json::to_string(&v)?;
+            obj.insert(k.into(), serde_json::from_str::<serde_json::Value>(&text)?);
         }
         obj.insert("saturated".into(), serde_json::json!(sat_names));
         println!(
