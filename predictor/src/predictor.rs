@@ -127,9 +127,10 @@ fn in_range<T: Real>(v: T, lo: T, hi: T, what: &'static str) -> Result<T, Error>
 }
 
 impl<T: Real> PredictorOf<T> {
-    /// Validates `set` and compiles it: dense surfaces, the inverse path
-    /// (rejecting a surface that is not strictly monotone along it), the
-    /// PCHIP slopes and the Hertz constant.
+    /// Validates `set` and compiles it in `T`: dense surfaces, the inverse
+    /// path (refused only if Y2's gradient vanishes at the anchor), the PCHIP
+    /// slopes (refused if a knot lies outside the design box) and the Hertz
+    /// constant (refused if it overflows `T`).
     pub fn new(set: &CoefficientSet) -> Result<Self, Error> {
         set.validate()?;
         let mf = set

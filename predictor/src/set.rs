@@ -203,8 +203,8 @@ impl CoefficientSet {
     /// positive material data, a linear one-factor moisture model, two
     /// four-factor surfaces with identical codings, and a well-formed knot
     /// table. Only comparisons: no `f64` arithmetic, which is soft-float on
-    /// the Cortex-M4F. (Knots inside the design box and the inverse path's
-    /// monotonicity are checked by [`crate::Predictor::new`], which
+    /// the Cortex-M4F. (Knots inside the design box and a usable inverse
+    /// path are checked by [`crate::Predictor::new`], which
     /// [`CoefficientSet::from_blob`] also runs.)
     pub fn validate(&self) -> Result<(), Error> {
         if self.format_version != FORMAT_VERSION {
