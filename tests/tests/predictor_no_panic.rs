@@ -52,7 +52,7 @@ fn firmware_surface_links_without_panics() {
         .expect("cargo runs");
     assert!(
         out.status.success(),
-        "build failed:\n{}",
+        "build failed (after a dependency change of the predictor, refresh the lock: `cd predictor/no-panic && cargo update -w`):\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
     let lib = target_dir.join("thumbv7em-none-eabihf/release/libfertibond_predictor_no_panic.a");
