@@ -243,21 +243,26 @@ fn choose_fallback(configured: Option<f32>, safe_max_rpm: f32) -> Result<f32, Co
 impl Controller {
     /// A controller running the built-in paper set.
     pub fn with_builtin(config: ControllerConfig) -> Result<Self, ControllerError> {
-        let set = builtin::paper();
-        let mut c = Self::new(&set, config)?;
-        c.source = SetSource::Builtin;
-        Ok(c)
+        Self::build(&builtin::paper(), config, SetSource::Builtin)
     }
 
     /// A controller running `set`, which counts as a [`SetSource::Blob`].
     pub fn new(set: &CoefficientSet, config: ControllerConfig) -> Result<Self, ControllerError> {
+        Self::build(set, config, SetSource::Blob)
+    }
+
+    fn build(
+        set: &CoefficientSet,
+        config: ControllerConfig,
+        source: SetSource,
+    ) -> Result<Self, ControllerError> {
         let monitor = SensorMonitor::new(config.monitor).map_err(ControllerError::Monitor)?;
         let predictor = Predictor::new(set).map_err(ControllerError::Coefficients)?;
         let safe = safe_fallback(&predictor, &config.geometry)?;
         let fallback_rpm = choose_fallback(config.fallback_disc_speed_rpm, safe)?;
         Ok(Self {
             predictor,
-            source: SetSource::Blob,
+            source,
             geometry: config.geometry,
             fallback_rpm,
             configured_fallback: config.fallback_disc_speed_rpm,
