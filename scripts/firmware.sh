@@ -117,6 +117,10 @@ if [ $rc -ne 0 ] || ! grep -q '^BENCH OK$' "$WORK/bench.txt"; then
 fi
 if command -v arm-none-eabi-size >/dev/null 2>&1; then
     bash "$FW/scripts/footprint.sh" "$ELF_DIR" | tee -a "$WORK/bench.txt"
+    # The exact count from an instruction trace (the SysTick figures above
+    # include a few dozen instructions of measurement wrapper).
+    bash "$FW/scripts/trace_count.sh" | tee -a "$WORK/bench.txt" \
+        || echo "############ WARNING: trace_count.sh failed: no exact trace count ############"
 else
     echo "############ SKIPPED: arm-none-eabi-size not found (apt-get install -y binutils-arm-none-eabi): no flash/RAM figures ############"
 fi
@@ -140,6 +144,7 @@ target() { # target NAME LIMIT UNIT
     fi
 }
 target instructions_predict_max 5000 instructions
+target instructions_predict_trace_max 5000 instructions
 target instructions_controller_step_max 5000 instructions
 target flash_text_added_chain 16384 bytes
 target static_ram_added_chain 0 bytes

@@ -7,8 +7,8 @@
 #
 #   bash firmware-example/scripts/trace_count.sh   # after `cargo build --release`
 #
-# Needs binutils-arm-none-eabi. Takes about a minute (the trace is streamed
-# through a pipe, never stored).
+# Needs binutils-arm-none-eabi. Takes about a minute (the trace, a few
+# million lines, is streamed through a pipe, never stored).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 elf=${CARGO_TARGET_DIR:-target}/thumbv7em-none-eabihf/release/bench
@@ -34,11 +34,20 @@ trap 'rm -f "$fifo"' EXIT
         BEGIN { n = split(rets, r, " "); for (i = 1; i <= n; i++) { x = r[i]; while (length(x) < 8) x = "0" x; ret[x] = 1 } }
         { split($4, a, "/"); pc = a[2] }
         pc == entry { start = NR; calls++ }
-        start && (pc in ret) { printf "trace_count: call %d of predict: %d instructions\n", calls, NR - start + 1; start = 0; if (calls >= 3) exit }
+        start && (pc in ret) {
+            k = NR - start + 1; start = 0
+            if (calls == 1) printf "trace_count: first call of predict (12 %% moisture): %d instructions\n", k
+            hist[k]++; if (k > max) max = k; if (min == "" || k < min) min = k
+        }
+        END {
+            printf "trace_count: %d calls of predict (all moistures and modes of the bench): min %d, max %d instructions\n", calls, min, max
+            printf "FIGURE instructions_predict_trace_max %d instructions\n", max
+            for (k in hist) printf "trace_count:   %d instructions: %d calls\n", k, hist[k]
+        }
     ' "$fifo"
-    cat "$fifo" >/dev/null 2>&1 || true
 ) &
 timeout 120 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
     -semihosting-config enable=on,target=native -icount shift=8 -singlestep \
-    -d exec,nochain -D "$fifo" -kernel "$elf" | grep -E '^FIGURE instructions_predict_12pct' || true
+    -d exec,nochain -D "$fifo" -kernel "$elf" |
+    awk '$2 == "instructions_predict_12pct" { print "trace_count: (the SysTick figure at 12 % reads " $3 " under -singlestep)" }'
 wait
