@@ -645,4 +645,88 @@ mod tests {
             F32_RTOL
         ));
     }
+
+    /// A small deterministic generator (xorshift32) for the no-panic sweeps.
+    fn xorshift(state: &mut u32) -> u32 {
+        *state ^= *state << 13;
+        *state ^= *state >> 17;
+        *state ^= *state << 5;
+        *state
+    }
+
+    #[test]
+    fn any_f32_reading_gives_a_positive_finite_command_and_never_panics() {
+        let mut c = warmed_up(12.0);
+        let (lo, hi) = c.predictor().moisture_range_pct();
+        let mut state = 0x1234_5678;
+        let special = [
+            f32::NAN,
+            -f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            0.0,
+            -0.0,
+            f32::MIN_POSITIVE,
+            f32::MAX,
+            f32::MIN,
+            lo,
+            hi,
+        ];
+        for k in 0..200_000u32 {
+            let x = match special.get(k as usize) {
+                Some(&x) => x,
+                // Alternate raw bit patterns with plausible readings, so the
+                // monitor also leaves its faults and runs the predictor.
+                None if k % 2 == 0 => f32::from_bits(xorshift(&mut state)),
+                None => lo + (hi - lo) * (xorshift(&mut state) as f32 / u32::MAX as f32),
+            };
+            let st = c.evaluate(x);
+            assert!(
+                st.disc_speed_limit_rpm.is_finite() && st.disc_speed_limit_rpm > 0.0,
+                "reading {x:e}: {st:?}"
+            );
+            assert!(st.disc_speed_limit_rpm >= c.fallback_rpm(), "reading {x:e}");
+            assert_eq!(st.fault.is_some(), st.prediction.is_none(), "reading {x:e}");
+            if !(x >= lo && x <= hi) {
+                assert!(st.fault_flag(), "implausible reading {x:e} was trusted");
+            }
+        }
+    }
+
+    #[test]
+    fn arbitrary_bytes_and_every_truncation_are_rejected_without_panic() {
+        let mut c = controller();
+        let mut state = 0x9E37_79B9;
+        for _ in 0..2_000 {
+            let len = (xorshift(&mut state) % 1200) as usize;
+            let bytes: Vec<u8> = (0..len).map(|_| xorshift(&mut state) as u8).collect();
+            assert!(c.load_coefficients(&bytes).is_err());
+        }
+        // Random payloads behind a valid header and under a correct CRC-32,
+        // so the postcard decoder and the validation see garbage too.
+        let header = &BLOBS.paper[..12];
+        for _ in 0..2_000 {
+            let mut bytes = header.to_vec();
+            bytes.extend((0..BLOBS.paper.len() - 16).map(|_| xorshift(&mut state) as u8));
+            let crc = fertibond_predictor::crc32(&bytes);
+            bytes.extend_from_slice(&crc.to_le_bytes());
+            assert_eq!(bytes.len(), BLOBS.paper.len());
+            match c.load_coefficients(&bytes) {
+                Err(ControllerError::Coefficients(Error::Blob(
+                    fertibond_predictor::BlobError::Crc { .. },
+                ))) => {
+                    panic!("the CRC was meant to match: the decoder was not reached")
+                }
+                Err(_) => {}
+                Ok(()) => panic!("random payload accepted"),
+            }
+        }
+        for n in 0..BLOBS.paper.len() {
+            assert!(
+                c.load_coefficients(&BLOBS.paper[..n]).is_err(),
+                "truncated to {n} bytes"
+            );
+        }
+        assert_eq!(c.source(), SetSource::Builtin);
+    }
 }
