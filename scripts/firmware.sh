@@ -79,6 +79,17 @@ if [ $only_figures -eq 0 ]; then
         exit 1
     fi
 
+    echo "== firmware: a panic must exit QEMU non-zero (panic-check)"
+    set +e
+    qemu "$ELF_DIR/panic-check" >"$WORK/panic.txt" 2>&1
+    rc=$?
+    set -e
+    cat "$WORK/panic.txt"
+    if [ $rc -eq 0 ] || [ $rc -eq 124 ] || ! grep -q 'panicked at' "$WORK/panic.txt"; then
+        echo "firmware: FAIL: a panic gave QEMU status $rc (want non-zero, not the 124 of a hang) and no panic message"
+        exit 1
+    fi
+
     echo "== firmware: host reference (the predictor crate on $HOST)"
     cargo run --release --quiet --example host_reference --target "$HOST" >"$WORK/host.txt"
     echo "== firmware: compare firmware and host predictions (rtol $RTOL)"
