@@ -4,7 +4,10 @@
 //!
 //! Panics go to `panic-semihosting` (feature `exit`): the message is printed
 //! and QEMU exits with a non-zero status, so a panic can never pass for a
-//! successful run. HardFaults end the same way (see [`hard_fault`]).
+//! successful run (the `panic-check` binary proves it in every
+//! `scripts/firmware.sh` run). HardFaults print the stacked frame and exit
+//! the same way (see [`hard_fault`]); that path is not exercised by the
+//! checks (QEMU's mps2 machines do not fault on most unmapped accesses).
 
 #![allow(dead_code)] // each binary uses a different part of the board
 
