@@ -15,9 +15,12 @@
 //! [`CoefficientSet::from_blob`] checks each field in that order, decodes
 //! the payload (rejecting trailing bytes), validates the set and compiles it
 //! once (so a surface that the inverse cannot use is rejected here too).
+//! [`CoefficientSet::from_blob_into`] and [`crate::PredictorOf::from_blob_into`]
+//! do the same into caller-owned storage, for firmware with a small stack.
 
+use crate::real::Real;
 use crate::set::{CoefficientSet, FORMAT_VERSION};
-use crate::{BlobError, Error, Predictor};
+use crate::{BlobError, Error, Predictor, PredictorOf};
 
 /// The blob's magic number.
 pub const BLOB_MAGIC: [u8; 4] = *b"FBCS";
@@ -61,50 +64,81 @@ fn blob(e: BlobError) -> Error {
     Error::Blob(e)
 }
 
+/// Checks magic, version, reserved bytes, length and CRC; returns the
+/// payload.
+fn payload(bytes: &[u8]) -> Result<&[u8], Error> {
+    let min = BLOB_HEADER_LEN + BLOB_TRAILER_LEN;
+    if bytes.len() < min {
+        return Err(blob(BlobError::Truncated {
+            needed: min,
+            got: bytes.len(),
+        }));
+    }
+    let mut magic = [0u8; 4];
+    for (m, b) in magic.iter_mut().zip(bytes.iter()) {
+        *m = *b;
+    }
+    if magic != BLOB_MAGIC {
+        return Err(blob(BlobError::BadMagic(magic)));
+    }
+    let version = le_u16(bytes, 4).unwrap_or(0);
+    if version != FORMAT_VERSION {
+        return Err(blob(BlobError::UnsupportedVersion {
+            found: version,
+            supported: FORMAT_VERSION,
+        }));
+    }
+    if le_u16(bytes, 6) != Some(0) {
+        return Err(blob(BlobError::Decode));
+    }
+    let n = le_u32(bytes, 8).unwrap_or(u32::MAX) as usize;
+    let expected = n.saturating_add(min);
+    if expected != bytes.len() {
+        return Err(blob(BlobError::Length {
+            expected,
+            got: bytes.len(),
+        }));
+    }
+    let body_end = BLOB_HEADER_LEN + n;
+    let body = bytes.get(..body_end).ok_or(blob(BlobError::Decode))?;
+    let stored = le_u32(bytes, body_end).ok_or(blob(BlobError::Decode))?;
+    let computed = crc32(body);
+    if stored != computed {
+        return Err(blob(BlobError::Crc { stored, computed }));
+    }
+    body.get(BLOB_HEADER_LEN..).ok_or(blob(BlobError::Decode))
+}
+
+/// Header checks, then the payload decoded in place into `out` (no
+/// validation).
+fn decode_into(bytes: &[u8], out: &mut CoefficientSet) -> Result<(), Error> {
+    let payload = payload(bytes)?;
+    let mut de = postcard::Deserializer::from_bytes(payload);
+    serde::Deserialize::deserialize_in_place(&mut de, out).map_err(|_| blob(BlobError::Decode))?;
+    let rest = de.finalize().map_err(|_| blob(BlobError::Decode))?;
+    if !rest.is_empty() {
+        return Err(blob(BlobError::Decode));
+    }
+    Ok(())
+}
+
+impl<T: Real> PredictorOf<T> {
+    /// Loads a blob straight into a predictor: decodes it in place into
+    /// `scratch` (see [`CoefficientSet::from_blob_into`]), validates and
+    /// compiles it once. The lowest-stack way for firmware to accept a blob
+    /// update: on `Err`, keep the old predictor (`scratch` then holds
+    /// unspecified contents).
+    pub fn from_blob_into(bytes: &[u8], scratch: &mut CoefficientSet) -> Result<Self, Error> {
+        decode_into(bytes, scratch)?;
+        Self::new(scratch)
+    }
+}
+
 impl CoefficientSet {
     /// Decodes, validates and test-compiles a blob (layout in the module
     /// docs). Never panics, whatever the bytes.
     pub fn from_blob(bytes: &[u8]) -> Result<Self, Error> {
-        let min = BLOB_HEADER_LEN + BLOB_TRAILER_LEN;
-        if bytes.len() < min {
-            return Err(blob(BlobError::Truncated {
-                needed: min,
-                got: bytes.len(),
-            }));
-        }
-        let mut magic = [0u8; 4];
-        for (m, b) in magic.iter_mut().zip(bytes.iter()) {
-            *m = *b;
-        }
-        if magic != BLOB_MAGIC {
-            return Err(blob(BlobError::BadMagic(magic)));
-        }
-        let version = le_u16(bytes, 4).unwrap_or(0);
-        if version != FORMAT_VERSION {
-            return Err(blob(BlobError::UnsupportedVersion {
-                found: version,
-                supported: FORMAT_VERSION,
-            }));
-        }
-        if le_u16(bytes, 6) != Some(0) {
-            return Err(blob(BlobError::Decode));
-        }
-        let n = le_u32(bytes, 8).unwrap_or(u32::MAX) as usize;
-        let expected = n.saturating_add(min);
-        if expected != bytes.len() {
-            return Err(blob(BlobError::Length {
-                expected,
-                got: bytes.len(),
-            }));
-        }
-        let body_end = BLOB_HEADER_LEN + n;
-        let body = bytes.get(..body_end).ok_or(blob(BlobError::Decode))?;
-        let stored = le_u32(bytes, body_end).ok_or(blob(BlobError::Decode))?;
-        let computed = crc32(body);
-        if stored != computed {
-            return Err(blob(BlobError::Crc { stored, computed }));
-        }
-        let payload = body.get(BLOB_HEADER_LEN..).ok_or(blob(BlobError::Decode))?;
+        let payload = payload(bytes)?;
         let (set, rest): (CoefficientSet, &[u8]) =
             postcard::take_from_bytes(payload).map_err(|_| blob(BlobError::Decode))?;
         if !rest.is_empty() {
@@ -112,6 +146,24 @@ impl CoefficientSet {
         }
         Predictor::new(&set)?;
         Ok(set)
+    }
+
+    /// [`CoefficientSet::from_blob`] into caller-owned storage: the payload
+    /// is decoded field by field into `out` (serde's `deserialize_in_place`),
+    /// so no second copy of the set lives on the stack. The same checks run.
+    /// On `Err`, `out` holds unspecified (but valid, memory-safe) contents:
+    /// decode into a scratch set and keep the old one until this succeeds.
+    pub fn from_blob_into(bytes: &[u8], out: &mut CoefficientSet) -> Result<(), Error> {
+        let payload = payload(bytes)?;
+        let mut de = postcard::Deserializer::from_bytes(payload);
+        serde::Deserialize::deserialize_in_place(&mut de, out)
+            .map_err(|_| blob(BlobError::Decode))?;
+        let rest = de.finalize().map_err(|_| blob(BlobError::Decode))?;
+        if !rest.is_empty() {
+            return Err(blob(BlobError::Decode));
+        }
+        Predictor::new(out)?;
+        Ok(())
     }
 
     /// Writes the blob into `out`; returns its length in bytes.

@@ -108,21 +108,34 @@ fn projected_ascent<T: Real>(y: &Surface<T>, x: &[T; N_PARAMS], s: T) -> [T; N_P
     e
 }
 
-fn side<T: Real>(y: &Surface<T>, x0: &[T; N_PARAMS], s: T) -> Result<Side<T>, Error> {
+impl<T: Real> Side<T> {
+    fn empty() -> Self {
+        let zero4 = [T::ZERO; N_PARAMS];
+        Side {
+            x: [zero4; MAX_SEGMENTS],
+            e: [zero4; MAX_SEGMENTS],
+            len: [T::ZERO; MAX_SEGMENTS],
+            f: [T::ZERO; MAX_SEGMENTS],
+            p: [T::ZERO; MAX_SEGMENTS],
+            g: [T::ZERO; MAX_SEGMENTS],
+            n: 0,
+            f_end: T::ZERO,
+        }
+    }
+}
+
+/// Builds one side into `side` (written in place: the firmware's stack is
+/// small and a side is over a kilobyte).
+fn side_into<T: Real>(
+    y: &Surface<T>,
+    x0: &[T; N_PARAMS],
+    s: T,
+    side: &mut Side<T>,
+) -> Result<(), Error> {
     let one = T::ONE;
     let two = one + one;
     let rho = T::of(0.25);
-    let zero4 = [T::ZERO; N_PARAMS];
-    let mut side = Side {
-        x: [zero4; MAX_SEGMENTS],
-        e: [zero4; MAX_SEGMENTS],
-        len: [T::ZERO; MAX_SEGMENTS],
-        f: [T::ZERO; MAX_SEGMENTS],
-        p: [T::ZERO; MAX_SEGMENTS],
-        g: [T::ZERO; MAX_SEGMENTS],
-        n: 0,
-        f_end: T::ZERO,
-    };
+    *side = Side::empty();
     let y0 = y.eval(x0);
     let mut x = *x0;
     let mut e = projected_ascent(y, &x, s);
@@ -206,25 +219,34 @@ fn side<T: Real>(y: &Surface<T>, x0: &[T; N_PARAMS], s: T) -> Result<Side<T>, Er
     if !side.f_end.finite() {
         return Err(Error::NonFinite("inverse path end"));
     }
-    Ok(side)
+    Ok(())
 }
 
 impl<T: Real> Inverse<T> {
+    /// An inverse with no path (to be filled by [`Inverse::compile_into`]).
+    pub(crate) fn empty() -> Self {
+        Self {
+            x0: [T::ZERO; N_PARAMS],
+            y0: T::ZERO,
+            up: Side::empty(),
+            down: Side::empty(),
+        }
+    }
+
     /// Builds both sides of the path for surface `y` and `anchor` (coded,
-    /// inside the box), in `T` (no `f64` arithmetic on the target).
-    pub(crate) fn compile(y: &Surface<T>, anchor: &[f64; N_PARAMS]) -> Result<Self, Error> {
-        let mut x0 = [T::ZERO; N_PARAMS];
-        for (x, a) in x0.iter_mut().zip(anchor.iter()) {
+    /// inside the box) into `self`, in `T` (no `f64` arithmetic on the
+    /// target).
+    pub(crate) fn compile_into(
+        &mut self,
+        y: &Surface<T>,
+        anchor: &[f64; N_PARAMS],
+    ) -> Result<(), Error> {
+        for (x, a) in self.x0.iter_mut().zip(anchor.iter()) {
             *x = T::of(*a);
         }
-        let up = side(y, &x0, T::ONE)?;
-        let down = side(y, &x0, -T::ONE)?;
-        Ok(Self {
-            x0,
-            y0: y.eval(&x0),
-            up,
-            down,
-        })
+        self.y0 = y.eval(&self.x0);
+        side_into(y, &self.x0, T::ONE, &mut self.up)?;
+        side_into(y, &self.x0, -T::ONE, &mut self.down)
     }
 
     /// The reachable loads `[min, max]`, N.

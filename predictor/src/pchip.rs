@@ -77,16 +77,17 @@ fn slopes<T: Real>(x: &[T], y: &[T], out: &mut [T]) {
 }
 
 impl<T: Real> Pchip<T> {
-    /// Compiles `knots` (validated by the set: at least two, increasing,
+    /// Compiles `knots` into `self` (validated by the set: at least two, increasing,
     /// spanning the moisture range) in the coded units of `factors`,
     /// rejecting a knot outside the design box.
-    pub(crate) fn compile(knots: &[ParameterKnot], factors: &[CodedFactor]) -> Result<Self, Error> {
-        let mut p = Self {
-            n: knots.len().min(MAX_KNOTS),
-            m: [T::ZERO; MAX_KNOTS],
-            y: [[T::ZERO; N_PARAMS]; MAX_KNOTS],
-            d: [[T::ZERO; N_PARAMS]; MAX_KNOTS],
-        };
+    pub(crate) fn compile_into(
+        &mut self,
+        knots: &[ParameterKnot],
+        factors: &[CodedFactor],
+    ) -> Result<(), Error> {
+        *self = Self::empty();
+        let p = self;
+        p.n = knots.len().min(MAX_KNOTS);
         for (m, k) in p.m.iter_mut().zip(knots.iter()) {
             *m = T::of(k.moisture_pct);
         }
@@ -133,7 +134,17 @@ impl<T: Real> Pchip<T> {
                 }
             }
         }
-        Ok(p)
+        Ok(())
+    }
+
+    /// An empty table (to be filled by [`Pchip::compile_into`]).
+    pub(crate) fn empty() -> Self {
+        Self {
+            n: 0,
+            m: [T::ZERO; MAX_KNOTS],
+            y: [[T::ZERO; N_PARAMS]; MAX_KNOTS],
+            d: [[T::ZERO; N_PARAMS]; MAX_KNOTS],
+        }
     }
 
     /// The coded parameters at `moisture` (clamped into the knots' span).

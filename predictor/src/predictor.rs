@@ -158,7 +158,8 @@ impl<T: Real> PredictorOf<T> {
         }
         let g = &set.geometry_limits;
         let y2 = Surface::compile(&set.max_load)?;
-        Ok(Self {
+        // Built in place (the path and the table are over 1.5 KB together).
+        let mut p = Self {
             m_range: (
                 finite(r.min, "moisture range")?,
                 finite(r.max, "moisture range")?,
@@ -173,8 +174,8 @@ impl<T: Real> PredictorOf<T> {
             center,
             half,
             c_pa: finite(set.fixed_c_pa, "fixed C")?,
-            inverse: Inverse::compile(&y2, &set.inverse.anchor_coded)?,
-            table: Pchip::compile(&set.table, set.max_load.factors())?,
+            inverse: Inverse::empty(),
+            table: Pchip::empty(),
             mode: set.inverse.default_mode,
             speed_k: hertz::speed_constant(&set.pellet, &set.vane)?,
             radius: (
@@ -185,16 +186,15 @@ impl<T: Real> PredictorOf<T> {
                 finite(g.safety_factor.min, "safety factor range")?,
                 finite(g.safety_factor.max, "safety factor range")?,
             ),
-        })
-        .and_then(|p: Self| {
-            if set.inverse.default_mode == InverseMode::Table9 && p.table.n < 2 {
-                Err(Error::InvalidModel(
-                    "Table-9 mode selected but the set has no table",
-                ))
-            } else {
-                Ok(p)
-            }
-        })
+        };
+        p.inverse.compile_into(&p.y2, &set.inverse.anchor_coded)?;
+        p.table.compile_into(&set.table, set.max_load.factors())?;
+        if set.inverse.default_mode == InverseMode::Table9 && p.table.n < 2 {
+            return Err(Error::InvalidModel(
+                "Table-9 mode selected but the set has no table",
+            ));
+        }
+        Ok(p)
     }
 
     /// The same predictor in another inverse mode. [`InverseMode::Table9`]

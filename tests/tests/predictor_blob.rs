@@ -178,3 +178,58 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn in_place_decoding_agrees_with_from_blob() {
+    let set = builtin::paper();
+    let b = blob(&set);
+    // Start from a different set, so every field must be overwritten.
+    let mut other = set.clone();
+    other.fixed_c_pa = 1.0;
+    other.table.clear();
+    other.pellet.length_m = 1.0;
+    CoefficientSet::from_blob_into(&b, &mut other).expect("valid blob");
+    assert_eq!(other, set);
+    // Straight into a predictor: the same one `new` compiles.
+    let mut scratch2 = builtin::paper();
+    scratch2.name.clear();
+    let p = fertibond_predictor::Predictor::from_blob_into(&b, &mut scratch2).expect("valid blob");
+    assert_eq!(
+        p,
+        fertibond_predictor::Predictor::new(&set).expect("compiles")
+    );
+    assert_eq!(scratch2, set);
+    let mut c = b.clone();
+    c[20] ^= 4;
+    let mut scratch = set.clone();
+    assert!(fertibond_predictor::Predictor::from_blob_into(&c, &mut scratch).is_err());
+    assert_eq!(
+        CoefficientSet::from_blob_into(&c, &mut scratch),
+        CoefficientSet::from_blob(&c).map(|_| ())
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(1500))]
+
+    /// In-place decoding of mutated, re-sealed blobs: never a panic, and the
+    /// same verdict and set as `from_blob`.
+    #[test]
+    fn in_place_decoding_of_mutated_blobs(edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..6)) {
+        let mut b = blob(&builtin::paper());
+        let n = b.len() - BLOB_HEADER_LEN - BLOB_TRAILER_LEN;
+        for (i, v) in edits {
+            b[BLOB_HEADER_LEN + i.index(n)] = v;
+        }
+        let b = reseal(b);
+        let mut scratch = builtin::paper();
+        let into = CoefficientSet::from_blob_into(&b, &mut scratch);
+        match CoefficientSet::from_blob(&b) {
+            Ok(s) => {
+                prop_assert!(into.is_ok());
+                prop_assert_eq!(scratch, s);
+            }
+            Err(e) => prop_assert_eq!(into, Err(e)),
+        }
+    }
+}

@@ -38,6 +38,20 @@ pub extern "C" fn fbnp_load(
     out.is_some()
 }
 
+/// Loads a blob through caller-owned scratch storage (the low-stack path).
+#[no_mangle]
+pub extern "C" fn fbnp_load_into(
+    page: &[u8; 4096],
+    len: usize,
+    scratch: &mut CoefficientSet,
+    out: &mut Option<Predictor>,
+) -> bool {
+    *out = page
+        .get(..len)
+        .and_then(|b| Predictor::from_blob_into(b, scratch).ok());
+    out.is_some()
+}
+
 /// The strict chain.
 #[no_mangle]
 pub extern "C" fn fbnp_predict(
