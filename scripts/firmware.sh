@@ -90,6 +90,17 @@ if [ $only_figures -eq 0 ]; then
         exit 1
     fi
 
+    echo "== firmware: a HardFault must exit QEMU non-zero (hardfault-check)"
+    set +e
+    qemu "$ELF_DIR/hardfault-check" >"$WORK/fault.txt" 2>&1
+    rc=$?
+    set -e
+    cat "$WORK/fault.txt"
+    if [ $rc -eq 0 ] || [ $rc -eq 124 ] || ! grep -q '^HARDFAULT' "$WORK/fault.txt"; then
+        echo "firmware: FAIL: a HardFault gave QEMU status $rc (want non-zero, not the 124 of a hang) and no HARDFAULT line"
+        exit 1
+    fi
+
     echo "== firmware: host reference (the predictor crate on $HOST)"
     cargo run --release --quiet --example host_reference --target "$HOST" >"$WORK/host.txt"
     echo "== firmware: compare firmware and host predictions (rtol $RTOL)"

@@ -4,10 +4,9 @@
 //!
 //! Panics go to `panic-semihosting` (feature `exit`): the message is printed
 //! and QEMU exits with a non-zero status, so a panic can never pass for a
-//! successful run (the `panic-check` binary proves it in every
-//! `scripts/firmware.sh` run). HardFaults print the stacked frame and exit
-//! the same way (see [`hard_fault`]); that path is not exercised by the
-//! checks (QEMU's mps2 machines do not fault on most unmapped accesses).
+//! successful run. HardFaults print the stacked frame and exit the same way
+//! (see [`hard_fault`]). The `panic-check` and `hardfault-check` binaries
+//! prove both in every `scripts/firmware.sh` run.
 
 #![allow(dead_code)] // each binary uses a different part of the board
 
