@@ -30,7 +30,7 @@
 //!
 //! # Targets the bonding-parameter inverse cannot reach
 //!
-//! Near the wet end of the range (paper set: above about 18.3 % moisture,
+//! Near the wet end of the range (paper set: above about 18.1 % moisture,
 //! where Eq. 12 asks for less than the smallest load the Box-Behnken box
 //! reaches) the inverse returns `Infeasible`. The disc limit does not depend
 //! on the bonding parameters (only on the load), so it is still valid there:

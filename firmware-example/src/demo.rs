@@ -304,7 +304,7 @@ fn control_loop(out: &mut impl Write, c: &mut Controller) -> Result<(), DemoErro
     let geometry = ControllerConfig::default().geometry;
     let infeasible =
         |p: &Predictor, m: f32| matches!(p.predict(m, &geometry), Err(Error::Infeasible { .. }));
-    // The paper set cannot reach the wet end's loads (18.3 to 18.9 %); a set
+    // The paper set cannot reach the wet end's loads (about 18.1 to 18.9 %); a set
     // that can would simply never clamp.
     let expect_clamped = script.iter().any(|&m| infeasible(c.predictor(), m));
     let mut saw = [false; 5]; // non-finite, out-of-range, stuck, recovering, clamped
