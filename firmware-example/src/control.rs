@@ -31,9 +31,9 @@
 //! # Targets the bonding-parameter inverse cannot reach
 //!
 //! Near the wet end of the range (paper set: above about 18.1 % moisture,
-//! where the moisture-load line, Eq. 12 form, asks for less than the smallest
-//! load the Box-Behnken box
-//! reaches) the inverse returns `Infeasible`. The disc limit does not depend
+//! where the moisture-load line, Eq. 12 form, asks for less than the
+//! smallest load the Box-Behnken box reaches) the inverse returns
+//! `Infeasible`. The disc limit does not depend
 //! on the bonding parameters (only on the load), so it is still valid there:
 //! the controller then takes the saturating prediction, commands its disc
 //! limit and reports [`Status::parameters_clamped`]; that is not a fault.
