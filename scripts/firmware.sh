@@ -45,8 +45,11 @@ trap 'rm -rf "$WORK"' EXIT
 qemu() { # qemu ELF [extra qemu args...]; prints the semihosting output
     local elf=$1
     shift
+    # stdin from /dev/null: -nographic attaches the monitor to stdio, and
+    # QEMU refuses to start on a closed stdin (or stops on a terminal it
+    # does not own under `timeout`).
     timeout 60 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
-        -semihosting-config enable=on,target=native "$@" -kernel "$elf"
+        -semihosting-config enable=on,target=native "$@" -kernel "$elf" </dev/null
 }
 
 cd "$FW"

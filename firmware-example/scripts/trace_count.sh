@@ -48,6 +48,6 @@ trap 'rm -f "$fifo"' EXIT
 ) &
 timeout 120 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
     -semihosting-config enable=on,target=native -icount shift=8 -singlestep \
-    -d exec,nochain -D "$fifo" -kernel "$elf" |
+    -d exec,nochain -D "$fifo" -kernel "$elf" </dev/null |
     awk '$2 == "instructions_predict_12pct" { print "trace_count: (the SysTick figure at 12 % reads " $3 " under -singlestep)" }'
 wait
