@@ -23,20 +23,22 @@
 //! ```
 //!
 //! which is the exact minimum because `F(M)` is linear in `M` and `n_max`
-//! grows monotonically with `F` (`∝ F^{5/6}`). Whatever the true moisture,
-//! that speed does not crush pellets that the model would protect. An
-//! operator may set a lower fallback, never a higher one
-//! ([`ControllerError::UnsafeFallback`]).
+//! grows monotonically with `F` (`∝ F^{5/6}`). Whatever the true moisture
+//! inside the validity range, that speed does not crush pellets that the
+//! model would protect. Pellets wetter than the range (a sensor reading high
+//! because it is right) are weaker still and outside what the model covers:
+//! where that can happen, configure a lower fallback. An operator may set a
+//! lower fallback, never a higher one ([`ControllerError::UnsafeFallback`]).
 //!
 //! # Targets the bonding-parameter inverse cannot reach
 //!
 //! Near the wet end of the range (paper set: above about 18.1 % moisture,
 //! where the moisture-load line, Eq. 12 form, asks for less than the
 //! smallest load the Box-Behnken box reaches) the inverse returns
-//! `Infeasible`. The disc limit does not depend
-//! on the bonding parameters (only on the load), so it is still valid there:
-//! the controller then takes the saturating prediction, commands its disc
-//! limit and reports [`Status::parameters_clamped`]; that is not a fault.
+//! `Infeasible`. The disc limit does not depend on the bonding parameters
+//! (only on the load), so it is still valid there: the controller then takes
+//! the saturating prediction, commands its disc limit and reports
+//! [`Status::parameters_clamped`]; that is not a fault.
 //!
 //! # Coefficient updates
 //!
