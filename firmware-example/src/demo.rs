@@ -17,7 +17,10 @@
 
 use core::fmt::{self, Write};
 
-use fertibond_predictor::{BlobError, Error, InverseMode, Prediction, Predictor, SpreaderGeometry};
+use fertibond_predictor::{
+    builtin, BlobError, Error, InverseMode, Prediction, PredictionOf, Predictor,
+    ReferencePredictor, SpreaderGeometry,
+};
 
 use crate::control::{
     Controller, ControllerConfig, ControllerError, DiscDrive, Fault, SetSource, Status,
@@ -476,8 +479,83 @@ fn blob_updates(
     Ok(())
 }
 
-/// The whole demo: the sweep on the built-in set, the control loop, the blob
-/// updates. Prints as it goes; returns the first failed check.
+/// Largest relative difference allowed between the firmware's `f32` chain
+/// and the `f64` reference (issue 4's numerics requirement).
+pub const F32_VS_F64_RTOL: f64 = 1e-4;
+
+/// Largest relative difference, over every output, between an `f32` and an
+/// `f64` prediction.
+fn worst_relative(p: &Prediction, r: &PredictionOf<f64>) -> f64 {
+    let pairs = [
+        (p.max_load_n, r.max_load_n),
+        (p.a_n_per_m3, r.a_n_per_m3),
+        (p.b_n_per_m3, r.b_n_per_m3),
+        (p.c_pa, r.c_pa),
+        (p.d_pa, r.d_pa),
+        (p.e_mm, r.e_mm),
+        (p.displacement_at_peak_mm, r.displacement_at_peak_mm),
+        (p.surface_load_n, r.surface_load_n),
+        (p.impact_speed_limit_m_per_s, r.impact_speed_limit_m_per_s),
+        (p.disc_speed_limit_rpm, r.disc_speed_limit_rpm),
+    ];
+    pairs.iter().fold(0.0, |w, &(a, b)| {
+        let d = (f64::from(a) - b).abs() / b.abs().max(f64::MIN_POSITIVE);
+        if d > w || d.is_nan() {
+            d
+        } else {
+            w
+        }
+    })
+}
+
+/// Runs the `f64` reference chain (soft-float on the M4F) beside the `f32`
+/// one over the sweep, in both modes, and checks them within
+/// [`F32_VS_F64_RTOL`]: the numerics requirement, on the target itself.
+fn f32_against_f64(
+    out: &mut impl Write,
+    f32_chain: &Predictor,
+    geometry: &SpreaderGeometry,
+) -> Result<(), DemoError> {
+    let reference = ReferencePredictor::new(&builtin::paper())
+        .map_err(|e| DemoError::Controller(ControllerError::Coefficients(e)))?;
+    let modes = [InverseMode::MinimumDistance, InverseMode::Table9];
+    let mut worst = 0.0f64;
+    let mut compared = 0u32;
+    for mode in modes {
+        let (Ok(p32), Ok(p64)) = (
+            f32_chain.clone().with_mode(mode),
+            reference.clone().with_mode(mode),
+        ) else {
+            continue;
+        };
+        for m in SWEEP_PCT {
+            match (
+                p32.predict(m, geometry),
+                p64.predict(f64::from(m), geometry),
+            ) {
+                (Ok(a), Ok(b)) => {
+                    worst = worst.max(worst_relative(&a, &b));
+                    compared += 1;
+                }
+                // Both must agree on feasibility too.
+                (Err(_), Err(_)) => {}
+                _ => return Err(DemoError::Check("f32 and f64 chains agree on feasibility")),
+            }
+        }
+    }
+    writeln!(out, "INFO f32_vs_f64 predictions={compared} worst_relative_difference={worst:e} tolerance={F32_VS_F64_RTOL:e}")?;
+    check(
+        compared >= SWEEP_PCT.len() as u32,
+        "the f64 reference was compared",
+    )?;
+    check(
+        worst <= F32_VS_F64_RTOL,
+        "f32 chain within 1e-4 of the f64 reference",
+    )
+}
+
+/// The whole demo: the sweep on the built-in set, the `f32` chain against
+/// the `f64` reference, the control loop, the blob updates. Prints as it goes; returns the first failed check.
 pub fn run(out: &mut impl Write, blobs: &Blobs<'_>) -> Result<(), DemoError> {
     let config = ControllerConfig::default();
     let mut c = Controller::with_builtin(config).map_err(DemoError::Controller)?;
@@ -489,6 +567,7 @@ pub fn run(out: &mut impl Write, blobs: &Blobs<'_>) -> Result<(), DemoError> {
         c.fallback_rpm()
     )?;
     sweep(out, "builtin", c.predictor(), &config.geometry)?;
+    f32_against_f64(out, c.predictor(), &config.geometry)?;
     control_loop(out, &mut c)?;
     blob_updates(out, &mut c, blobs)?;
     Ok(())
