@@ -14,7 +14,10 @@
 //!   parameters, inverse solve included → Y1 → Hertz speed → disc limit:
 //!   `Predictor::predict`), at every moisture of the demo sweep, in both
 //!   inverse modes, and of one controller step (monitor + predict). Counted
-//!   with SysTick under `-icount` (see `board::InstructionCounter`).
+//!   with SysTick under `-icount` (see `board::InstructionCounter`); each
+//!   figure includes a few dozen instructions of call, argument and result
+//!   handling, so it is an upper bound (`scripts/trace_count.sh` gives the
+//!   exact count of every `predict` call from an instruction trace).
 //! - **Stack**, worst case by painting (see `board::StackProbe`), of the
 //!   same calls and of a blob update.
 //!
