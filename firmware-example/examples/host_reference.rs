@@ -12,7 +12,11 @@ use spreader_firmware::demo;
 
 fn main() -> ExitCode {
     let mut out = String::new();
-    let result = demo::run(&mut out, &demo::BLOBS);
+    let result = demo::run(
+        &mut out,
+        &demo::BLOBS,
+        &mut fertibond_predictor::builtin::paper(),
+    );
     print!("{out}");
     match result {
         Ok(()) => {

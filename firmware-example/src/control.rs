@@ -43,9 +43,10 @@
 //! # Coefficient updates
 //!
 //! [`Controller::load_coefficients`] takes a blob (the bytes of a flash
-//! sector): it is decoded and checked by
-//! `CoefficientSet::from_blob` (magic, version, length, CRC-32, values),
-//! compiled, and must give a valid fallback for the configured geometry.
+//! sector): it is decoded in place into caller-owned scratch storage and
+//! checked by `Predictor::from_blob_into` (magic, version, length, CRC-32,
+//! values), compiled, and must give a valid fallback for the configured
+//! geometry.
 //! Only then does it replace the active set; otherwise the controller keeps
 //! the set it had (the built-in one at power-up) and returns the reason.
 
@@ -291,21 +292,29 @@ impl Controller {
     /// Installs the coefficient set in `blob` if it passes every check;
     /// otherwise keeps the active set and says why. Sensor-monitor state is
     /// kept either way.
-    pub fn load_coefficients(&mut self, blob: &[u8]) -> Result<(), ControllerError> {
-        // Borrow the decoded set where it lies: moving a 3 KiB set into a
-        // closure would cost another copy of it on the stack.
-        let decoded = CoefficientSet::from_blob(blob);
-        let predictor = match &decoded {
-            Ok(set) => Predictor::new(set),
-            Err(e) => Err(*e),
+    ///
+    /// `scratch` is caller-owned storage for the decoded set (3.3 KB): the
+    /// blob is decoded into it in place (`Predictor::from_blob_into`), so
+    /// the set never sits on the stack, and a firmware can keep the scratch
+    /// in a static. Its contents afterwards are unspecified (a valid set or
+    /// a partly decoded one); the active predictor never depends on it.
+    pub fn load_coefficients(
+        &mut self,
+        blob: &[u8],
+        scratch: &mut CoefficientSet,
+    ) -> Result<(), ControllerError> {
+        // Checked where it lies, then moved once into place: unwrapping
+        // first would give the 1.9 KB predictor a second stack slot.
+        let candidate = Predictor::from_blob_into(blob, scratch);
+        let fallback_rpm = match &candidate {
+            Ok(p) => choose_fallback(self.configured_fallback, safe_fallback(p, &self.geometry)?)?,
+            Err(e) => return Err(ControllerError::Coefficients(*e)),
+        };
+        if let Ok(p) = candidate {
+            self.predictor = p;
+            self.fallback_rpm = fallback_rpm;
+            self.source = SetSource::Blob;
         }
-        .map_err(ControllerError::Coefficients)?;
-        drop(decoded);
-        let safe = safe_fallback(&predictor, &self.geometry)?;
-        let fallback_rpm = choose_fallback(self.configured_fallback, safe)?;
-        self.predictor = predictor;
-        self.fallback_rpm = fallback_rpm;
-        self.source = SetSource::Blob;
         Ok(())
     }
 
@@ -593,6 +602,7 @@ mod tests {
 
     #[test]
     fn every_single_bit_flip_of_the_blob_is_rejected_and_the_set_kept() {
+        let mut scratch = builtin::paper();
         let mut c = controller();
         let g = ControllerConfig::default().geometry;
         let before = c.predictor().predict(12.0, &g);
@@ -600,24 +610,25 @@ mod tests {
         for bit in 0..blob.len() * 8 {
             blob[bit / 8] ^= 1 << (bit % 8);
             assert!(
-                c.load_coefficients(&blob).is_err(),
+                c.load_coefficients(&blob, &mut scratch).is_err(),
                 "bit {bit} flipped was accepted"
             );
             blob[bit / 8] ^= 1 << (bit % 8);
         }
         assert_eq!(c.source(), SetSource::Builtin);
         assert_eq!(c.predictor().predict(12.0, &g), before);
-        assert!(c.load_coefficients(BLOBS.invalid).is_err());
-        assert!(c.load_coefficients(&[]).is_err());
+        assert!(c.load_coefficients(BLOBS.invalid, &mut scratch).is_err());
+        assert!(c.load_coefficients(&[], &mut scratch).is_err());
         assert_eq!(c.source(), SetSource::Builtin);
     }
 
     #[test]
     fn a_valid_blob_is_installed_and_changes_the_limit_as_hertz_says() {
+        let mut scratch = builtin::paper();
         let mut c = controller();
         let g = ControllerConfig::default().geometry;
         let paper = c.predictor().predict(12.0, &g).expect("feasible");
-        c.load_coefficients(BLOBS.paper)
+        c.load_coefficients(BLOBS.paper, &mut scratch)
             .expect("the paper blob is valid");
         assert_eq!(c.source(), SetSource::Blob);
         assert_eq!(
@@ -625,7 +636,7 @@ mod tests {
             Ok(paper),
             "blob of the built-in set"
         );
-        c.load_coefficients(BLOBS.field)
+        c.load_coefficients(BLOBS.field, &mut scratch)
             .expect("the field blob is valid");
         let field = c.predictor().predict(12.0, &g).expect("feasible");
         // v_c = K F^(5/6) with K ∝ m^(-1/2): a 10 % heavier pellet at the
@@ -698,12 +709,13 @@ mod tests {
 
     #[test]
     fn arbitrary_bytes_and_every_truncation_are_rejected_without_panic() {
+        let mut scratch = builtin::paper();
         let mut c = controller();
         let mut state = 0x9E37_79B9;
         for _ in 0..2_000 {
             let len = (xorshift(&mut state) % 1200) as usize;
             let bytes: Vec<u8> = (0..len).map(|_| xorshift(&mut state) as u8).collect();
-            assert!(c.load_coefficients(&bytes).is_err());
+            assert!(c.load_coefficients(&bytes, &mut scratch).is_err());
         }
         // Random payloads behind a valid header and under a correct CRC-32,
         // so the postcard decoder and the validation see garbage too.
@@ -714,7 +726,7 @@ mod tests {
             let crc = fertibond_predictor::crc32(&bytes);
             bytes.extend_from_slice(&crc.to_le_bytes());
             assert_eq!(bytes.len(), BLOBS.paper.len());
-            match c.load_coefficients(&bytes) {
+            match c.load_coefficients(&bytes, &mut scratch) {
                 Err(ControllerError::Coefficients(Error::Blob(
                     fertibond_predictor::BlobError::Crc { .. },
                 ))) => {
@@ -726,7 +738,8 @@ mod tests {
         }
         for n in 0..BLOBS.paper.len() {
             assert!(
-                c.load_coefficients(&BLOBS.paper[..n]).is_err(),
+                c.load_coefficients(&BLOBS.paper[..n], &mut scratch)
+                    .is_err(),
                 "truncated to {n} bytes"
             );
         }

@@ -18,7 +18,7 @@
 use core::fmt::{self, Write};
 
 use fertibond_predictor::{
-    builtin, BlobError, Error, InverseMode, Prediction, PredictionOf, Predictor,
+    builtin, BlobError, CoefficientSet, Error, InverseMode, Prediction, PredictionOf, Predictor,
     ReferencePredictor, SpreaderGeometry,
 };
 
@@ -389,6 +389,7 @@ fn corrupted<'b>(
 fn try_blob(
     out: &mut impl Write,
     c: &mut Controller,
+    scratch: &mut CoefficientSet,
     case: &str,
     blob: &[u8],
     expect_accept: bool,
@@ -397,7 +398,7 @@ fn try_blob(
     let probe = c
         .predictor()
         .predict(12.0, &ControllerConfig::default().geometry);
-    let result = c.load_coefficients(blob);
+    let result = c.load_coefficients(blob, scratch);
     write!(out, "BLOB case={case} result=")?;
     match &result {
         Ok(()) => writeln!(out, "accepted source={}", source_name(c.source()))?,
@@ -438,6 +439,7 @@ fn try_blob(
 fn blob_updates(
     out: &mut impl Write,
     c: &mut Controller,
+    scratch: &mut CoefficientSet,
     blobs: &Blobs<'_>,
 ) -> Result<(), DemoError> {
     let geometry = ControllerConfig::default().geometry;
@@ -450,31 +452,31 @@ fn blob_updates(
             *x ^= 0x10; // one bit of the payload
         }
     })?;
-    try_blob(out, c, "bit-flip", flipped, false)?;
+    try_blob(out, c, scratch, "bit-flip", flipped, false)?;
     let magic = corrupted(&mut buf, blobs.paper, |b| {
         if let Some(x) = b.first_mut() {
             *x = b'X';
         }
     })?;
-    try_blob(out, c, "bad-magic", magic, false)?;
+    try_blob(out, c, scratch, "bad-magic", magic, false)?;
     let version = corrupted(&mut buf, blobs.paper, |b| {
         if let Some(x) = b.get_mut(4) {
             *x = x.wrapping_add(1);
         }
     })?;
-    try_blob(out, c, "bad-version", version, false)?;
+    try_blob(out, c, scratch, "bad-version", version, false)?;
     let truncated = blobs.paper.get(..n - 7).unwrap_or(&[]);
-    try_blob(out, c, "truncated", truncated, false)?;
-    try_blob(out, c, "empty", &[], false)?;
-    try_blob(out, c, "impossible-range", blobs.invalid, false)?;
+    try_blob(out, c, scratch, "truncated", truncated, false)?;
+    try_blob(out, c, scratch, "empty", &[], false)?;
+    try_blob(out, c, scratch, "impossible-range", blobs.invalid, false)?;
     check(
         c.source() == SetSource::Builtin,
         "still on the built-in set",
     )?;
 
-    try_blob(out, c, "paper", blobs.paper, true)?;
+    try_blob(out, c, scratch, "paper", blobs.paper, true)?;
     sweep(out, "blob-paper", c.predictor(), &geometry)?;
-    try_blob(out, c, "field", blobs.field, true)?;
+    try_blob(out, c, scratch, "field", blobs.field, true)?;
     sweep(out, "blob-field", c.predictor(), &geometry)?;
     Ok(())
 }
@@ -556,7 +558,14 @@ fn f32_against_f64(
 
 /// The whole demo: the sweep on the built-in set, the `f32` chain against
 /// the `f64` reference, the control loop, the blob updates. Prints as it goes; returns the first failed check.
-pub fn run(out: &mut impl Write, blobs: &Blobs<'_>) -> Result<(), DemoError> {
+///
+/// `scratch` is the storage blob updates decode into (see
+/// [`Controller::load_coefficients`]); any set will do as its initial value.
+pub fn run(
+    out: &mut impl Write,
+    blobs: &Blobs<'_>,
+    scratch: &mut CoefficientSet,
+) -> Result<(), DemoError> {
     let config = ControllerConfig::default();
     let mut c = Controller::with_builtin(config).map_err(DemoError::Controller)?;
     writeln!(
@@ -569,7 +578,7 @@ pub fn run(out: &mut impl Write, blobs: &Blobs<'_>) -> Result<(), DemoError> {
     sweep(out, "builtin", c.predictor(), &config.geometry)?;
     f32_against_f64(out, c.predictor(), &config.geometry)?;
     control_loop(out, &mut c)?;
-    blob_updates(out, &mut c, blobs)?;
+    blob_updates(out, &mut c, scratch, blobs)?;
     Ok(())
 }
 
@@ -583,7 +592,7 @@ mod tests {
     #[test]
     fn the_demo_passes_its_own_checks_on_the_host() {
         let mut out = String::new();
-        let r = run(&mut out, &BLOBS);
+        let r = run(&mut out, &BLOBS, &mut builtin::paper());
         assert_eq!(r, Ok(()), "demo output so far:\n{out}");
         let lines = |p: &str| out.lines().filter(|l| l.starts_with(p)).count();
         // 16 moistures × (min-distance + table9 if present) × 3 sets.

@@ -18,6 +18,7 @@ mod board;
 use core::fmt::Write;
 
 use cortex_m_rt::entry;
+use fertibond_predictor::{builtin, CoefficientSet};
 use panic_semihosting as _;
 use spreader_firmware::demo;
 
@@ -27,7 +28,13 @@ fn main() -> ! {
     let probe = board::StackProbe::paint();
     let sp = board::StackProbe::sp();
     let mut out = board::Out::open();
-    let result = demo::run(&mut out, &demo::BLOBS);
+    // The blob-update scratch set (3.3 KB) lives in a static, not on the
+    // stack; `singleton!` hands out its one `&'static mut`.
+    let Some(scratch) = cortex_m::singleton!(: CoefficientSet = builtin::paper()) else {
+        let _ = writeln!(out, "FIRMWARE FAILED: scratch set taken twice");
+        board::exit(false)
+    };
+    let result = demo::run(&mut out, &demo::BLOBS, scratch);
     let stack = probe.used_below(sp);
     let ok = match result {
         Ok(()) => {

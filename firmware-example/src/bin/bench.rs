@@ -59,8 +59,13 @@ fn load_blob(bytes: &[u8]) -> Result<Predictor, Error> {
 }
 
 #[inline(never)]
-fn update(c: &mut Controller, bytes: &[u8]) -> bool {
-    c.load_coefficients(bytes).is_ok()
+fn update(c: &mut Controller, bytes: &[u8], scratch: &mut CoefficientSet) -> bool {
+    c.load_coefficients(bytes, scratch).is_ok()
+}
+
+#[inline(never)]
+fn load_blob_into(bytes: &[u8], scratch: &mut CoefficientSet) -> Result<Predictor, Error> {
+    Predictor::from_blob_into(bytes, scratch)
 }
 
 /// A known stack consumer for the painter's self-check: a 1 KiB frame.
@@ -251,16 +256,26 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
     )?;
     writeln!(out, "FIGURE stack_controller_step_max {step_stack} bytes")?;
 
-    // A blob update: decode, CRC, validate, compile.
-    let (n, r) = counter.instructions(|| load_blob(black_box(BLOBS.paper)));
+    // A blob update: decode in place, CRC, validate, compile (the path the
+    // controller takes), and the by-value decoder for comparison.
+    let mut scratch = builtin::paper();
+    let (n, r) =
+        counter.instructions(|| load_blob_into(black_box(BLOBS.paper), black_box(&mut scratch)));
     if let Err(e) = r {
         writeln!(out, "BENCH FAILED: paper blob: {e}")?;
         return Ok(false);
     }
     writeln!(out, "FIGURE instructions_blob_load {:.0} instructions", n)?;
+    let (n, _) = counter.instructions(|| load_blob(black_box(BLOBS.paper)));
+    writeln!(out, "INFO instructions_blob_load_by_value={n:.0}")?;
     writeln!(out, "INFO blob_bytes={}", BLOBS.paper.len())?;
+    if let Some(s) =
+        stack_of(|| load_blob_into(black_box(BLOBS.paper), black_box(&mut scratch)).is_ok())
+    {
+        writeln!(out, "FIGURE stack_predictor_from_blob_into {s} bytes")?;
+    }
     if let Some(s) = stack_of(|| CoefficientSet::from_blob(black_box(BLOBS.paper)).is_ok()) {
-        writeln!(out, "FIGURE stack_from_blob {s} bytes")?;
+        writeln!(out, "INFO stack_from_blob_by_value={s} bytes")?;
     }
     let set = builtin::paper();
     if let Some(s) = stack_of(|| Predictor::new(black_box(&set)).is_ok()) {
@@ -275,7 +290,13 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
     {
         writeln!(out, "FIGURE stack_controller_start {s} bytes")?;
     }
-    match stack_of(|| update(black_box(&mut c), black_box(BLOBS.paper))) {
+    match stack_of(|| {
+        update(
+            black_box(&mut c),
+            black_box(BLOBS.paper),
+            black_box(&mut scratch),
+        )
+    }) {
         Some(s) => writeln!(out, "FIGURE stack_blob_update {s} bytes")?,
         None => {
             writeln!(out, "BENCH FAILED: stack overflow in the blob update")?;
