@@ -172,6 +172,7 @@ target instructions_predict_max 5000 instructions
 target instructions_predict_trace_max 5000 instructions
 target instructions_controller_step_max 5000 instructions
 target flash_text_added_chain 16384 bytes
+target flash_text_added_blob 16384 bytes
 target static_ram_added_chain 0 bytes
 target heap_bytes 0 bytes
 target stack_predict_max 2048 bytes

@@ -1,6 +1,7 @@
-//! Footprint probe: `footprint-chain` plus loading the coefficient set from
-//! a blob in flash (`CoefficientSet::from_blob`: header, CRC-32, postcard
-//! decoding, validation) and the 873-odd blob bytes themselves.
+//! Footprint probe: `footprint-chain` plus loading a coefficient blob from
+//! flash the way the controller does (`Predictor::from_blob_into`: header,
+//! CRC-32, postcard decoding in place, validation, compilation) and the
+//! 873-odd blob bytes themselves.
 #![no_std]
 #![no_main]
 
@@ -9,7 +10,7 @@ mod board;
 
 use core::hint::black_box;
 
-use fertibond_predictor::{builtin, CoefficientSet, Predictor, SpreaderGeometry};
+use fertibond_predictor::{builtin, Predictor, SpreaderGeometry};
 use panic_semihosting as _;
 use spreader_firmware::demo::BLOBS;
 
@@ -20,9 +21,10 @@ fn main() -> ! {
         vane_entry_radius_m: 0.10,
         safety_factor: 1.5,
     });
-    let set =
-        CoefficientSet::from_blob(black_box(BLOBS.paper)).unwrap_or_else(|_| builtin::paper());
-    let rpm = match Predictor::new(&set) {
+    let mut scratch = builtin::paper();
+    let loaded = Predictor::from_blob_into(black_box(BLOBS.paper), &mut scratch);
+    let fallback = Predictor::new(&builtin::paper());
+    let rpm = match loaded.or(fallback) {
         Ok(p) => p
             .predict(moisture_pct, &geometry)
             .map_or(-1.0, |x| x.disc_speed_limit_rpm),
