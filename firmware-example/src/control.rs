@@ -261,17 +261,26 @@ impl Controller {
         source: SetSource,
     ) -> Result<Self, ControllerError> {
         let monitor = SensorMonitor::new(config.monitor).map_err(ControllerError::Monitor)?;
-        let predictor = Predictor::new(set).map_err(ControllerError::Coefficients)?;
-        let safe = safe_fallback(&predictor, &config.geometry)?;
-        let fallback_rpm = choose_fallback(config.fallback_disc_speed_rpm, safe)?;
-        Ok(Self {
-            predictor,
-            source,
-            geometry: config.geometry,
-            fallback_rpm,
-            configured_fallback: config.fallback_disc_speed_rpm,
-            monitor,
-        })
+        // As in `load_coefficients`: check the compiled predictor where it
+        // lies and move it once, into the result.
+        let candidate = Predictor::new(set);
+        let fallback_rpm = match &candidate {
+            Ok(p) => choose_fallback(
+                config.fallback_disc_speed_rpm,
+                safe_fallback(p, &config.geometry)?,
+            )?,
+            Err(e) => return Err(ControllerError::Coefficients(*e)),
+        };
+        candidate
+            .map(|predictor| Self {
+                predictor,
+                source,
+                geometry: config.geometry,
+                fallback_rpm,
+                configured_fallback: config.fallback_disc_speed_rpm,
+                monitor,
+            })
+            .map_err(ControllerError::Coefficients)
     }
 
     /// Where the active coefficient set came from.
