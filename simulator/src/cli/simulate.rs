@@ -1,18 +1,300 @@
 //! `fertibond simulate` and `fertibond bench`.
+use std::path::PathBuf;
 use std::process::ExitCode;
+
+use anyhow::Context;
+use fertibond::dem::{
+    bench, lammps_io, BreakCriterion, CompressionConfig, CompressionTest, Packing, PeerStructure,
+    Progress,
+};
+
+/// Which preset the run starts from (flags and `--config` then override it).
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum Preset {
+    /// The paper's set-up on the default random pellet.
+    Paper,
+    /// The LAMMPS peer deck on its R = 0.5 mm structure.
+    PeerR05,
+    /// The LAMMPS peer deck on its R = 0.3 mm structure.
+    PeerR03,
+}
 
 /// Arguments of `fertibond simulate`.
 #[derive(Debug, clap::Args)]
-pub struct SimulateArgs {}
+pub struct SimulateArgs {
+    /// TOML config (tables `pellet`, `bond`, `contact`, `loading`, `time`);
+    /// unknown keys are refused. Replaces the preset.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Output directory (curve.csv, summary.json, optional VTK frames).
+    #[arg(long)]
+    out: PathBuf,
+    /// Starting preset when no `--config` is given.
+    #[arg(long, value_enum, default_value = "paper")]
+    preset: Preset,
+    /// Directory of the LAMMPS peer's data files (for the peer presets).
+    #[arg(long, default_value = "../shared/peers/lammps/data")]
+    peer_data: PathBuf,
+    /// A: normal stiffness per area (N/m^3).
+    #[arg(long = "normal-stiffness", short = 'A')]
+    a: Option<f64>,
+    /// B: shear stiffness per area (N/m^3).
+    #[arg(long = "shear-stiffness", short = 'B')]
+    b: Option<f64>,
+    /// C: critical normal stress (Pa).
+    #[arg(long = "critical-normal-stress", short = 'C')]
+    c: Option<f64>,
+    /// D: critical shear stress (Pa).
+    #[arg(long = "critical-shear-stress", short = 'D')]
+    d: Option<f64>,
+    /// E: bond radius (mm).
+    #[arg(long = "bond-radius-mm", short = 'E')]
+    e: Option<f64>,
+    /// Break rule.
+    #[arg(long, value_enum)]
+    criterion: Option<Criterion>,
+    /// Hertz contact between bonded, overlapping spheres (true/false).
+    #[arg(long)]
+    hertz_between_bonded: Option<bool>,
+    /// Sphere radius (mm).
+    #[arg(long)]
+    radius_mm: Option<f64>,
+    /// Random-packing seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Read the structure from a LAMMPS data file.
+    #[arg(long)]
+    lammps_data: Option<PathBuf>,
+    /// Also write the structure as a LAMMPS data file here.
+    #[arg(long)]
+    export_lammps: Option<PathBuf>,
+    /// Top-plate speed (mm/s).
+    #[arg(long)]
+    speed_mm_per_s: Option<f64>,
+    /// Maximum travel (mm).
+    #[arg(long)]
+    max_travel_mm: Option<f64>,
+    /// Time step as a fraction of the critical time.
+    #[arg(long)]
+    timestep_fraction: Option<f64>,
+    /// Fixed time step (s).
+    #[arg(long)]
+    timestep_s: Option<f64>,
+    /// Threads inside the run (0: all).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Write VTK frames every this much travel (mm).
+    #[arg(long)]
+    vtk_every_mm: Option<f64>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Break rule on the command line.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum Criterion {
+    /// EDEM / Potyondy-Cundall: sigma > C or tau > D.
+    Separate,
+    /// LAMMPS: the four ratios summed.
+    Summed,
+}
 
 /// Arguments of `fertibond bench`.
 #[derive(Debug, clap::Args)]
-pub struct BenchArgs {}
-
-pub fn run(_a: SimulateArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`fertibond simulate` is not built yet")
+pub struct BenchArgs {
+    /// Steps to time per case.
+    #[arg(long, default_value_t = 20_000)]
+    steps: u64,
+    /// Directory of the LAMMPS peer's data files.
+    #[arg(long, default_value = "../shared/peers/lammps/data")]
+    peer_data: PathBuf,
+    /// Thread counts to measure.
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    threads: Vec<usize>,
 }
 
-pub fn bench(_a: BenchArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`fertibond bench` is not built yet")
+fn peer_file(dir: &std::path::Path, which: PeerStructure) -> PathBuf {
+    match which {
+        PeerStructure::R05 => dir.join("init_r05.data"),
+        PeerStructure::R03 => dir.join("init_r03.data.gz"),
+    }
+}
+
+fn config_from(a: &SimulateArgs) -> anyhow::Result<CompressionConfig> {
+    let mut cfg = if let Some(path) = &a.config {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        toml::from_str::<CompressionConfig>(&text)
+            .with_context(|| format!("in {}", path.display()))?
+    } else {
+        match a.preset {
+            Preset::Paper => CompressionConfig::default(),
+            Preset::PeerR05 => CompressionConfig::lammps_peer(
+                PeerStructure::R05,
+                peer_file(&a.peer_data, PeerStructure::R05),
+            ),
+            Preset::PeerR03 => CompressionConfig::lammps_peer(
+                PeerStructure::R03,
+                peer_file(&a.peer_data, PeerStructure::R03),
+            ),
+        }
+    };
+    let b = &mut cfg.bond;
+    if let Some(v) = a.a {
+        b.normal_stiffness_n_per_m3 = v;
+    }
+    if let Some(v) = a.b {
+        b.shear_stiffness_n_per_m3 = v;
+    }
+    if let Some(v) = a.c {
+        b.critical_normal_stress_pa = v;
+    }
+    if let Some(v) = a.d {
+        b.critical_shear_stress_pa = v;
+    }
+    if let Some(v) = a.e {
+        b.bond_radius_mm = v;
+    }
+    if let Some(c) = a.criterion {
+        b.criterion = match c {
+            Criterion::Separate => BreakCriterion::Separate,
+            Criterion::Summed => BreakCriterion::Summed,
+        };
+    }
+    if let Some(v) = a.hertz_between_bonded {
+        cfg.contact.hertz_between_bonded = v;
+    }
+    if let Some(v) = a.radius_mm {
+        cfg.pellet.sphere_radius_mm = v;
+    }
+    if let Some(v) = a.seed {
+        cfg.pellet.seed = v;
+    }
+    if let Some(p) = &a.lammps_data {
+        cfg.pellet.packing = Packing::Lammps(p.clone());
+    }
+    if let Some(v) = a.speed_mm_per_s {
+        cfg.loading.plate_speed_mm_per_s = v;
+    }
+    if let Some(v) = a.max_travel_mm {
+        cfg.loading.max_travel_mm = v;
+    }
+    if let Some(v) = a.timestep_fraction {
+        cfg.time.timestep_fraction = v;
+        cfg.time.timestep_s = None;
+    }
+    if let Some(v) = a.timestep_s {
+        cfg.time.timestep_s = Some(v);
+    }
+    if let Some(v) = a.threads {
+        cfg.threads = v;
+    }
+    if let Some(v) = a.vtk_every_mm {
+        cfg.vtk_every_mm = Some(v);
+    }
+    Ok(cfg)
+}
+
+struct Bar(indicatif::ProgressBar);
+
+impl Progress for Bar {
+    fn update(&mut self, travel_mm: f64, max_mm: f64, load_n: f64) {
+        self.0.set_length((max_mm * 1000.0) as u64);
+        self.0.set_position((travel_mm * 1000.0) as u64);
+        self.0
+            .set_message(format!("{travel_mm:.3} mm, {load_n:.2} N"));
+    }
+}
+
+/// Runs `fertibond simulate`.
+pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
+    let cfg = config_from(&a)?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let pellet = cfg.pellet.build().context("building the pellet")?;
+    if let Some(p) = &a.export_lammps {
+        lammps_io::write(p, &pellet.to_lammps())?;
+    }
+    let s = pellet.stats;
+    eprintln!(
+        "pellet: {} spheres, {} bonds, coordination {:.2}, solid fraction {:.3}, particle density {:.1} kg/m^3",
+        s.spheres, s.bonds, s.coordination_number, s.packing_fraction, s.particle_density_kg_per_m3
+    );
+    let mut test = CompressionTest::with_pellet(cfg.clone(), pellet)?;
+    if cfg.vtk_every_mm.is_some() {
+        test = test.with_vtk(&a.out);
+    }
+    eprintln!("time step {:.3e} s", test.dt());
+    let result = if a.quiet {
+        test.run(&mut ())?
+    } else {
+        let bar = indicatif::ProgressBar::new(1000);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {msg} [{elapsed_precise}]")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        let mut b = Bar(bar);
+        let r = test.run(&mut b);
+        b.0.finish_and_clear();
+        r?
+    };
+    result.write_curve_csv(&a.out.join("curve.csv"))?;
+    let summary = result.summary_json(&cfg);
+    let sp = a.out.join("summary.json");
+    std::fs::write(&sp, serde_json::to_string_pretty(&summary)?)
+        .with_context(|| format!("writing {}", sp.display()))?;
+    println!(
+        "Y1 (displacement at peak) = {:.4} mm",
+        result.displacement_at_peak_mm
+    );
+    println!("Y2 (peak load)            = {:.3} N", result.peak_load_n);
+    if let Some(k) = result.initial_stiffness_n_per_mm {
+        println!("initial stiffness         = {k:.2} N/mm");
+    }
+    eprintln!(
+        "{} steps in {:.1} s; stop: {:?}",
+        result.steps, result.wall_time_s, result.stop_reason
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Runs `fertibond bench`.
+pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
+    let cases = [
+        (
+            "peer R=0.5 mm",
+            CompressionConfig::lammps_peer(
+                PeerStructure::R05,
+                peer_file(&a.peer_data, PeerStructure::R05),
+            ),
+        ),
+        (
+            "peer R=0.3 mm",
+            CompressionConfig::lammps_peer(
+                PeerStructure::R03,
+                peer_file(&a.peer_data, PeerStructure::R03),
+            ),
+        ),
+        ("default pellet", CompressionConfig::default()),
+    ];
+    println!("case,threads,spheres,bonds,dt_s,steps,seconds,particle_steps_per_s,bond_steps_per_s");
+    for (name, cfg) in cases {
+        for &t in &a.threads {
+            let f = bench::measure(name, cfg.clone(), t, a.steps)?;
+            println!(
+                "{},{},{},{},{:e},{},{:.3},{:.4e},{:.4e}",
+                f.case,
+                f.threads,
+                f.spheres,
+                f.bonds,
+                f.dt_s,
+                f.steps,
+                f.seconds,
+                f.particle_steps_per_s,
+                f.bond_steps_per_s
+            );
+        }
+    }
+    println!("(LAMMPS is not measured: it is not installed here; its figures from the peer README: 1.17-1.23 M particle-steps/s at R=0.5 and 1.04-1.05 M at R=0.3 on one core)");
+    Ok(ExitCode::SUCCESS)
 }

@@ -1,0 +1,350 @@
+//! The parallel bond of EDEM's "Hertz-Mindlin with Bonding" (Ke et al. 2026,
+//! Eq. 6-8) in the form of Potyondy & Cundall (2004).
+//!
+//! A bond of radius `R_B` joins spheres i and j from its formation on. Its
+//! cross-section has area `A = pi R_B^2`, polar moment `J = pi R_B^4 / 2` and
+//! second moment `I = J / 2 = pi R_B^4 / 4` (Eq. 7). With the per-area
+//! stiffnesses `S_n` (factor A of the paper, N/m^3) and `S_t` (factor B), the
+//! stored force and moment grow incrementally each step from the relative
+//! motion at the bond (Eq. 6, corrected as in P&C 2004 and the EDEM manual):
+//!
+//! - `dF_n = -S_n A v_n dt` (normal force on j, along `n`),
+//! - `dF_t = -S_t A v_t dt` (shear force on j),
+//! - `dM_n = -S_t J omega_n dt` (twisting moment on j; the paper prints
+//!   `S_n J`),
+//! - `dM_t = -S_n I omega_t dt` (bending moment on j; the paper prints
+//!   `S_t J/2`),
+//!
+//! where `v = v_j + omega_j x (-l_j n) - v_i - omega_i x (l_i n)` is the
+//! relative velocity of the bond's contact point (`l_i = l_j` = half the
+//! centre distance for equal spheres), `omega = omega_j - omega_i`, and the
+//! subscripts n and t are the components along and across the unit normal
+//! `n` from i to j. The velocities are the half-step (leapfrog) velocities
+//! of the Verlet step, so `v dt` is exactly the displacement increment.
+//!
+//! **Frame rotation.** Before each increment the stored shear force and
+//! bending moment are turned with the bond: first by the smallest rotation
+//! that takes the previous normal onto the current one, then about the
+//! current normal by the mean spin `(omega_i + omega_j)/2 . n dt`. Without
+//! this a rigidly rotating bonded pair would develop spurious forces.
+//!
+//! **Failure** (P&C 2004, Eq. 8 corrected): with `F_n^T` the tensile normal
+//! force (positive in tension),
+//!
+//! - `sigma = F_n^T / A + |M_t| R_B / I`,
+//! - `tau = |F_t| / A + |M_n| R_B / J`;
+//!
+//! [`BreakCriterion::Separate`] (EDEM / P&C) breaks the bond when
+//! `sigma > C` or `tau > D`. [`BreakCriterion::Summed`] is LAMMPS's
+//! `bpm/rotational` rule `F_n^T/(C A) + |F_t|/(D A) + |M_t|/(C I/R_B) +
+//! |M_n|/(D J/R_B) >= 1`, for comparison with the peer.
+//!
+//! A broken bond carries no load; its spheres then interact by contact only.
+//!
+//! **Optional damping** (`damping_ratio` zeta, off by default: EDEM bonds
+//! are undamped) adds viscous forces `-gamma v` that are not stored, with
+//! `gamma = 2 zeta sqrt(k m*)` for the normal and shear springs and
+//! `2 zeta sqrt(k I*)` for twist and bending (`m*`, `I*` reduced mass and
+//! moment of inertia).
+//!
+//! **Modifiers.** Each bond carries a stiffness and a strength scale
+//! (default 1); moisture softening, weakening or pre-damage set them without
+//! touching the time loop.
+
+use serde::{Deserialize, Serialize};
+
+use super::error::{non_negative, positive, DemError};
+use super::vec3::{self, V3};
+
+/// Which failure rule a bond uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum BreakCriterion {
+    /// EDEM / Potyondy-Cundall: `sigma > C` or `tau > D` (default).
+    #[default]
+    Separate,
+    /// LAMMPS bpm/rotational: the four ratios summed, `>= 1`.
+    Summed,
+}
+
+/// The bonding parameters of the paper (factors A-E) and options.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BondParams {
+    /// Normal stiffness per unit area S_n, factor A (N/m^3) (default: 3.36e10).
+    pub normal_stiffness_n_per_m3: f64,
+    /// Shear stiffness per unit area S_t, factor B (N/m^3) (default: 2.24e10).
+    pub shear_stiffness_n_per_m3: f64,
+    /// Critical normal stress C (Pa) (default: 2.0e7).
+    pub critical_normal_stress_pa: f64,
+    /// Critical shear stress D (Pa) (default: 3.6e6).
+    pub critical_shear_stress_pa: f64,
+    /// Bond radius R_B, factor E (mm, as the paper prints it) (default: 0.30).
+    pub bond_radius_mm: f64,
+    /// Failure rule (default: separate).
+    #[serde(default)]
+    pub criterion: BreakCriterion,
+    /// Viscous bond damping ratio zeta (-) (default: 0, undamped as EDEM).
+    #[serde(default)]
+    pub damping_ratio: f64,
+}
+
+impl Default for BondParams {
+    /// The Box-Behnken centre point of the paper.
+    fn default() -> Self {
+        BondParams {
+            normal_stiffness_n_per_m3: 3.36e10,
+            shear_stiffness_n_per_m3: 2.24e10,
+            critical_normal_stress_pa: 2.0e7,
+            critical_shear_stress_pa: 3.6e6,
+            bond_radius_mm: 0.30,
+            criterion: BreakCriterion::Separate,
+            damping_ratio: 0.0,
+        }
+    }
+}
+
+impl BondParams {
+    /// Checks ranges (keys as in the config's `[bond]` table).
+    pub fn validate(&self) -> Result<(), DemError> {
+        positive(
+            "bond.normal_stiffness_n_per_m3",
+            self.normal_stiffness_n_per_m3,
+        )?;
+        positive(
+            "bond.shear_stiffness_n_per_m3",
+            self.shear_stiffness_n_per_m3,
+        )?;
+        positive(
+            "bond.critical_normal_stress_pa",
+            self.critical_normal_stress_pa,
+        )?;
+        positive(
+            "bond.critical_shear_stress_pa",
+            self.critical_shear_stress_pa,
+        )?;
+        positive("bond.bond_radius_mm", self.bond_radius_mm)?;
+        non_negative("bond.damping_ratio", self.damping_ratio)?;
+        Ok(())
+    }
+    /// Bond radius R_B (m).
+    pub fn bond_radius_m(&self) -> f64 {
+        self.bond_radius_mm * 1e-3
+    }
+}
+
+/// Constants derived from [`BondParams`] once per run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BondLaw {
+    /// Bond radius (m).
+    pub radius: f64,
+    /// Area A (m^2).
+    pub area: f64,
+    /// Second moment I (m^4).
+    pub i_moment: f64,
+    /// Polar moment J (m^4).
+    pub j_moment: f64,
+    /// Axial stiffness S_n A (N/m).
+    pub k_n: f64,
+    /// Shear stiffness S_t A (N/m).
+    pub k_t: f64,
+    /// Twisting stiffness S_t J (N m/rad).
+    pub k_twist: f64,
+    /// Bending stiffness S_n I (N m/rad).
+    pub k_bend: f64,
+    /// C (Pa).
+    pub sigma_c: f64,
+    /// D (Pa).
+    pub tau_c: f64,
+    /// Failure rule.
+    pub criterion: BreakCriterion,
+    /// Damping ratio zeta (-).
+    pub damping_ratio: f64,
+}
+
+impl BondLaw {
+    /// Derives the constants.
+    pub fn new(p: &BondParams) -> Self {
+        let r = p.bond_radius_m();
+        let area = std::f64::consts::PI * r * r;
+        let j_moment = 0.5 * std::f64::consts::PI * r.powi(4);
+        let i_moment = 0.5 * j_moment;
+        BondLaw {
+            radius: r,
+            area,
+            i_moment,
+            j_moment,
+            k_n: p.normal_stiffness_n_per_m3 * area,
+            k_t: p.shear_stiffness_n_per_m3 * area,
+            k_twist: p.shear_stiffness_n_per_m3 * j_moment,
+            k_bend: p.normal_stiffness_n_per_m3 * i_moment,
+            sigma_c: p.critical_normal_stress_pa,
+            tau_c: p.critical_shear_stress_pa,
+            criterion: p.criterion,
+            damping_ratio: p.damping_ratio,
+        }
+    }
+
+    /// Normal (tension + bending) and shear (shear + twist) peak stresses
+    /// of a bond state (Pa).
+    pub fn stresses(&self, b: &Bond) -> (f64, f64) {
+        let sigma = -b.f_n / self.area + vec3::norm(b.m_t) * self.radius / self.i_moment;
+        let tau = vec3::norm(b.f_t) / self.area + b.m_n.abs() * self.radius / self.j_moment;
+        (sigma, tau)
+    }
+
+    /// Whether a bond state meets the failure rule.
+    pub fn fails(&self, b: &Bond) -> bool {
+        let (sc, tc) = (
+            self.sigma_c * b.strength_scale,
+            self.tau_c * b.strength_scale,
+        );
+        match self.criterion {
+            BreakCriterion::Separate => {
+                let (sigma, tau) = self.stresses(b);
+                sigma > sc || tau > tc
+            }
+            BreakCriterion::Summed => {
+                let r = self.radius;
+                let ratio = -b.f_n / (sc * self.area)
+                    + vec3::norm(b.f_t) / (tc * self.area)
+                    + vec3::norm(b.m_t) / (sc * self.i_moment / r)
+                    + b.m_n.abs() / (tc * self.j_moment / r);
+                ratio >= 1.0
+            }
+        }
+    }
+}
+
+/// One bond: its end spheres, its stored (elastic) force and moment on
+/// sphere j, and its per-step output.
+#[derive(Debug, Clone, Copy)]
+pub struct Bond {
+    /// First sphere.
+    pub i: u32,
+    /// Second sphere.
+    pub j: u32,
+    /// Stored normal force on j along n (N); negative in tension.
+    pub f_n: f64,
+    /// Stored shear force on j (N).
+    pub f_t: V3,
+    /// Stored twisting moment on j about n (N m).
+    pub m_n: f64,
+    /// Stored bending moment on j (N m).
+    pub m_t: V3,
+    /// Whether the bond still holds.
+    pub intact: bool,
+    /// Stiffness modifier (-), default 1.
+    pub stiffness_scale: f64,
+    /// Strength modifier (-), default 1.
+    pub strength_scale: f64,
+    pub(crate) n_prev: V3,
+    pub(crate) out_f_j: V3,
+    pub(crate) out_t_i: V3,
+    pub(crate) out_t_j: V3,
+    pub(crate) broke_now: bool,
+}
+
+impl Bond {
+    /// A stress-free bond between `i` and `j` whose current normal is `n`.
+    pub fn new(i: u32, j: u32, n: V3) -> Self {
+        Bond {
+            i,
+            j,
+            f_n: 0.0,
+            f_t: vec3::ZERO,
+            m_n: 0.0,
+            m_t: vec3::ZERO,
+            intact: true,
+            stiffness_scale: 1.0,
+            strength_scale: 1.0,
+            n_prev: n,
+            out_f_j: vec3::ZERO,
+            out_t_i: vec3::ZERO,
+            out_t_j: vec3::ZERO,
+            broke_now: false,
+        }
+    }
+
+    /// Elastic energy stored in the bond (J).
+    pub fn energy(&self, law: &BondLaw) -> f64 {
+        if !self.intact {
+            return 0.0;
+        }
+        let s = self.stiffness_scale;
+        0.5 * (self.f_n * self.f_n / (law.k_n * s)
+            + vec3::norm2(self.f_t) / (law.k_t * s)
+            + self.m_n * self.m_n / (law.k_twist * s)
+            + vec3::norm2(self.m_t) / (law.k_bend * s))
+    }
+
+    /// Advances the bond by one step (the particles hold the new positions
+    /// and the half-step velocities) and writes its output.
+    #[inline]
+    pub(crate) fn update(&mut self, law: &BondLaw, p: &super::particles::Particles, dt: f64) {
+        self.broke_now = false;
+        if !self.intact {
+            return;
+        }
+        let (i, j) = (self.i as usize, self.j as usize);
+        let d = vec3::sub(p.pos[j], p.pos[i]);
+        let dist = vec3::norm(d);
+        let n = vec3::scale(d, 1.0 / dist);
+        let (ri, rj) = (p.radius[i], p.radius[j]);
+        let li = dist * ri / (ri + rj);
+        let lj = dist - li;
+        // frame rotation of the stored shear force and bending moment
+        let wi = p.omega[i];
+        let wj = p.omega[j];
+        let spin = 0.5 * vec3::dot(vec3::add(wi, wj), n) * dt;
+        let ft = vec3::rotate_about(vec3::rotate_between(self.f_t, self.n_prev, n), n, spin);
+        let mt = vec3::rotate_about(vec3::rotate_between(self.m_t, self.n_prev, n), n, spin);
+        // remove round-off normal components
+        let ft = vec3::sub(ft, vec3::scale(n, vec3::dot(ft, n)));
+        let mt = vec3::sub(mt, vec3::scale(n, vec3::dot(mt, n)));
+        self.n_prev = n;
+        // relative motion
+        let vci = vec3::add(p.vel[i], vec3::cross(wi, vec3::scale(n, li)));
+        let vcj = vec3::add(p.vel[j], vec3::cross(wj, vec3::scale(n, -lj)));
+        let v = vec3::sub(vcj, vci);
+        let v_n = vec3::dot(v, n);
+        let v_t = vec3::sub(v, vec3::scale(n, v_n));
+        let w = vec3::sub(wj, wi);
+        let w_n = vec3::dot(w, n);
+        let w_t = vec3::sub(w, vec3::scale(n, w_n));
+        let s = self.stiffness_scale;
+        self.f_n -= law.k_n * s * v_n * dt;
+        self.f_t = vec3::sub(ft, vec3::scale(v_t, law.k_t * s * dt));
+        self.m_n -= law.k_twist * s * w_n * dt;
+        self.m_t = vec3::sub(mt, vec3::scale(w_t, law.k_bend * s * dt));
+        if law.fails(self) {
+            self.intact = false;
+            self.broke_now = true;
+            self.out_f_j = vec3::ZERO;
+            self.out_t_i = vec3::ZERO;
+            self.out_t_j = vec3::ZERO;
+            return;
+        }
+        let mut f = vec3::add(vec3::scale(n, self.f_n), self.f_t);
+        let mut m = vec3::add(vec3::scale(n, self.m_n), self.m_t);
+        if law.damping_ratio > 0.0 {
+            let z2 = 2.0 * law.damping_ratio;
+            let m_star = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
+            let i_star = p.inertia[i] * p.inertia[j] / (p.inertia[i] + p.inertia[j]);
+            let gn = z2 * (law.k_n * s * m_star).sqrt();
+            let gt = z2 * (law.k_t * s * m_star).sqrt();
+            let gtw = z2 * (law.k_twist * s * i_star).sqrt();
+            let gb = z2 * (law.k_bend * s * i_star).sqrt();
+            f = vec3::sub(f, vec3::add(vec3::scale(n, gn * v_n), vec3::scale(v_t, gt)));
+            m = vec3::sub(
+                m,
+                vec3::add(vec3::scale(n, gtw * w_n), vec3::scale(w_t, gb)),
+            );
+        }
+        // torques: on j, M + (-l_j n) x F; on i, -M + (l_i n) x (-F)
+        let nxf = vec3::cross(n, f);
+        self.out_f_j = f;
+        self.out_t_j = vec3::sub(m, vec3::scale(nxf, lj));
+        self.out_t_i = vec3::sub(vec3::scale(m, -1.0), vec3::scale(nxf, li));
+    }
+}

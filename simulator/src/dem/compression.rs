@@ -1,0 +1,619 @@
+//! The uniaxial compression test of the paper (section 2.3.3, Figure 7).
+//!
+//! The pellet lies between two steel plates (planes with normal z), each
+//! touching it at the start (plane at the extreme sphere centre +/- R). The
+//! bottom plate is fixed; the top plate descends at constant speed. The
+//! paper loads at 30 mm/min; we accelerate to a quasi-static default of
+//! 50 mm/s (the peer deck's 0.05 m/s), chosen by the convergence study in
+//! `VALIDATION.md` (halving the speed moves the peak by less than 2 %).
+//!
+//! Every `output_every_mm` of travel a row of the force-displacement curve
+//! is recorded: top and bottom plate loads, intact and broken bonds, and the
+//! energy account. The peak load Y2 is the largest top-plate load of the
+//! rows, Y1 the travel at which it occurs. The initial stiffness is the
+//! secant between the first and last rows before the peak whose load lies
+//! between 20 % and 60 % of the peak (the peer's `analyze.py` rule). The
+//! run stops (as the peer deck) when the load averaged over each
+//! `chunk_mm` of travel falls below `stop_load_fraction` of the largest such
+//! average at least `stop_past_peak_mm` beyond it, or at `max_travel_mm`.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::bond::{Bond, BondLaw, BondParams, BreakCriterion};
+use super::contact_sphere_sphere::{HertzMindlin, TangentialDamping};
+use super::contact_sphere_wall::Wall;
+use super::error::{positive, DemError};
+use super::integrator::{EnergyAccount, EngineParams, System};
+use super::material::{effective_shear, effective_youngs, InteractionCoefficients, Material};
+use super::pellet::{Packing, Pellet, PelletConfig, PelletStats};
+use super::timestep;
+use super::vec3;
+
+/// Contact-model settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContactConfig {
+    /// Pellet material for the contact law (default: Table 1). Its density
+    /// is not used (see `pellet.density_kg_per_m3`).
+    pub pellet: Material,
+    /// Plate material (default: steel).
+    pub plate: Material,
+    /// Treat the plates as rigid (default: false).
+    pub plate_rigid: bool,
+    /// Pellet-pellet coefficients (default: Table 2 medians).
+    pub pellet_pellet: InteractionCoefficients,
+    /// Pellet-plate coefficients (default: Table 2 medians).
+    pub pellet_plate: InteractionCoefficients,
+    /// Tangential damping rule (default: edem).
+    pub tangential_damping: TangentialDamping,
+    /// Hertz contact also between bonded, overlapping spheres (default: true, as EDEM).
+    pub hertz_between_bonded: bool,
+}
+
+impl Default for ContactConfig {
+    fn default() -> Self {
+        ContactConfig {
+            pellet: Material::PELLET,
+            plate: Material::STEEL,
+            plate_rigid: false,
+            pellet_pellet: InteractionCoefficients::PELLET_PELLET,
+            pellet_plate: InteractionCoefficients::PELLET_STEEL,
+            tangential_damping: TangentialDamping::Edem,
+            hertz_between_bonded: true,
+        }
+    }
+}
+
+/// Loading and stop settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LoadingConfig {
+    /// Top-plate speed (mm/s) (default: 50).
+    pub plate_speed_mm_per_s: f64,
+    /// Largest travel (mm) (default: 3).
+    pub max_travel_mm: f64,
+    /// Curve sampling interval in travel (mm) (default: 0.0025).
+    pub output_every_mm: f64,
+    /// Stop-check chunk of travel (mm) (default: 0.05).
+    pub chunk_mm: f64,
+    /// Stop when the chunk load falls below this fraction of the peak chunk load (-) (default: 0.3).
+    pub stop_load_fraction: f64,
+    /// ... and the travel is this far past the peak chunk (mm) (default: 0.2).
+    pub stop_past_peak_mm: f64,
+}
+
+impl Default for LoadingConfig {
+    fn default() -> Self {
+        LoadingConfig {
+            plate_speed_mm_per_s: 50.0,
+            max_travel_mm: 3.0,
+            output_every_mm: 0.0025,
+            chunk_mm: 0.05,
+            stop_load_fraction: 0.3,
+            stop_past_peak_mm: 0.2,
+        }
+    }
+}
+
+/// Time-step settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TimeConfig {
+    /// Step as a fraction of the critical time (-) (default: 0.1, the paper's 10 %).
+    pub timestep_fraction: f64,
+    /// A fixed step (s), overriding the fraction (default: none).
+    pub timestep_s: Option<f64>,
+}
+
+impl Default for TimeConfig {
+    fn default() -> Self {
+        TimeConfig {
+            timestep_fraction: 0.1,
+            timestep_s: None,
+        }
+    }
+}
+
+/// A whole compression run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct CompressionConfig {
+    /// Pellet geometry and packing.
+    pub pellet: PelletConfig,
+    /// Bonding parameters A-E.
+    pub bond: BondParams,
+    /// Contact model.
+    pub contact: ContactConfig,
+    /// Loading.
+    pub loading: LoadingConfig,
+    /// Time step.
+    pub time: TimeConfig,
+    /// Threads inside the run (0 or 1: serial; more: a rayon pool of that size) (default: 0).
+    pub threads: usize,
+    /// Write VTK frames every this much travel (mm), if set (default: none).
+    pub vtk_every_mm: Option<f64>,
+}
+
+/// The peer structures shipped with the LAMMPS deck.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PeerStructure {
+    /// R = 0.5 mm, 243 spheres, 1088 bonds, dt = 2e-7 s.
+    R05,
+    /// R = 0.3 mm, 1488 spheres, 7688 bonds, dt = 1e-7 s.
+    R03,
+}
+
+impl CompressionConfig {
+    /// The paper's set-up at given bonding parameters A (N/m^3), B (N/m^3),
+    /// C (Pa), D (Pa), E (mm), on the default pellet.
+    pub fn paper(a: f64, b: f64, c: f64, d: f64, e_mm: f64) -> Self {
+        let mut cfg = Self::default();
+        cfg.bond.normal_stiffness_n_per_m3 = a;
+        cfg.bond.shear_stiffness_n_per_m3 = b;
+        cfg.bond.critical_normal_stress_pa = c;
+        cfg.bond.critical_shear_stress_pa = d;
+        cfg.bond.bond_radius_mm = e_mm;
+        cfg
+    }
+
+    /// The LAMMPS peer deck's settings on its own structure (`data` is the
+    /// data file): its contact values (E = 1e8 Pa, nu = 0.25, e = 0.5,
+    /// mu = 0.5, no rolling friction, rigid platens, normal damping prefactor
+    /// reused tangentially), no Hertz between bonded spheres, the summed
+    /// break criterion, particle density 1000 kg/m^3 and the deck's steps.
+    pub fn lammps_peer(which: PeerStructure, data: PathBuf) -> Self {
+        let mut cfg = Self::default();
+        cfg.pellet.packing = Packing::Lammps(data);
+        cfg.pellet.density_is_bulk = false;
+        cfg.pellet.sphere_radius_mm = match which {
+            PeerStructure::R05 => 0.5,
+            PeerStructure::R03 => 0.3,
+        };
+        let m = Material {
+            youngs_modulus_pa: 1e8,
+            poisson_ratio: 0.25,
+            density_kg_per_m3: 1000.0,
+        };
+        let co = InteractionCoefficients {
+            restitution: 0.5,
+            friction: 0.5,
+            rolling_friction: 0.0,
+        };
+        cfg.contact = ContactConfig {
+            pellet: m,
+            plate: m,
+            plate_rigid: true,
+            pellet_pellet: co,
+            pellet_plate: co,
+            tangential_damping: TangentialDamping::NormalPrefactor,
+            hertz_between_bonded: false,
+        };
+        cfg.bond.criterion = BreakCriterion::Summed;
+        cfg.time.timestep_s = Some(match which {
+            PeerStructure::R05 => 2e-7,
+            PeerStructure::R03 => 1e-7,
+        });
+        cfg.loading.max_travel_mm = match which {
+            PeerStructure::R05 => 3.0,
+            PeerStructure::R03 => 5.0,
+        };
+        cfg
+    }
+
+    /// Checks every value; errors name the key.
+    pub fn validate(&self) -> Result<(), DemError> {
+        self.pellet.validate()?;
+        self.bond.validate()?;
+        self.contact.pellet.validate("contact.pellet")?;
+        self.contact.plate.validate("contact.plate")?;
+        self.contact
+            .pellet_pellet
+            .validate("contact.pellet_pellet")?;
+        self.contact.pellet_plate.validate("contact.pellet_plate")?;
+        let l = &self.loading;
+        positive("loading.plate_speed_mm_per_s", l.plate_speed_mm_per_s)?;
+        positive("loading.max_travel_mm", l.max_travel_mm)?;
+        positive("loading.output_every_mm", l.output_every_mm)?;
+        positive("loading.chunk_mm", l.chunk_mm)?;
+        positive("loading.stop_past_peak_mm", l.stop_past_peak_mm)?;
+        if !(l.stop_load_fraction > 0.0 && l.stop_load_fraction < 1.0) {
+            return Err(DemError::invalid(
+                "loading.stop_load_fraction",
+                l.stop_load_fraction,
+                "must lie in (0, 1)",
+            ));
+        }
+        let f = self.time.timestep_fraction;
+        if !(f.is_finite() && f > 0.0 && f <= timestep::MAX_FRACTION) {
+            return Err(DemError::invalid(
+                "time.timestep_fraction",
+                f,
+                &format!("must lie in (0, {}]", timestep::MAX_FRACTION),
+            ));
+        }
+        if let Some(v) = self.vtk_every_mm {
+            positive("vtk_every_mm", v)?;
+        }
+        Ok(())
+    }
+}
+
+/// One row of the force-displacement curve.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CurveRow {
+    /// Time (s).
+    pub time_s: f64,
+    /// Top-plate travel (mm).
+    pub displacement_mm: f64,
+    /// Load on the top plate (N).
+    pub load_top_n: f64,
+    /// Load on the bottom plate (N).
+    pub load_bottom_n: f64,
+    /// Intact bonds.
+    pub intact_bonds: usize,
+    /// Broken bonds.
+    pub broken_bonds: usize,
+    /// Kinetic energy (J).
+    pub kinetic_j: f64,
+    /// Bond elastic energy (J).
+    pub bond_elastic_j: f64,
+    /// Contact elastic energy (J).
+    pub contact_elastic_j: f64,
+    /// Work done by the plates (J).
+    pub wall_work_j: f64,
+    /// Dissipated (J).
+    pub dissipated_j: f64,
+}
+
+/// Why a run stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The load fell past the peak.
+    LoadDropped,
+    /// The travel reached its maximum.
+    MaxTravel,
+}
+
+/// The outcome of a compression run.
+#[derive(Debug, Clone, Serialize)]
+pub struct CompressionResult {
+    /// Peak load Y2 (N).
+    pub peak_load_n: f64,
+    /// Displacement at the peak Y1 (mm).
+    pub displacement_at_peak_mm: f64,
+    /// Initial stiffness (N/mm), if the curve allows it.
+    pub initial_stiffness_n_per_mm: Option<f64>,
+    /// Travel at the first broken bond (mm).
+    pub first_break_mm: Option<f64>,
+    /// Why it stopped.
+    pub stop_reason: StopReason,
+    /// Time step (s).
+    pub dt_s: f64,
+    /// Critical time (s) and what limits it.
+    pub critical_time_s: f64,
+    /// What limits the critical time.
+    pub critical_time_limited_by: &'static str,
+    /// Steps taken.
+    pub steps: u64,
+    /// The pellet.
+    pub pellet: PelletStats,
+    /// Final energy account.
+    pub energy: EnergyAccount,
+    /// Final state hash (determinism checks).
+    pub state_hash: u64,
+    /// Wall-clock time (s).
+    pub wall_time_s: f64,
+    /// The curve.
+    #[serde(skip)]
+    pub curve: Vec<CurveRow>,
+}
+
+/// Receives progress reports (travel so far and maximum, mm).
+pub trait Progress: Send {
+    /// Called after each curve row.
+    fn update(&mut self, travel_mm: f64, max_travel_mm: f64, load_n: f64);
+}
+
+impl Progress for () {
+    fn update(&mut self, _: f64, _: f64, _: f64) {}
+}
+
+/// A prepared compression test.
+#[derive(Debug, Clone)]
+pub struct CompressionTest {
+    config: CompressionConfig,
+    system: System,
+    pellet_stats: PelletStats,
+    critical: (f64, &'static str),
+    vtk_dir: Option<PathBuf>,
+}
+
+impl CompressionTest {
+    /// Builds the pellet and the plates and checks the time step.
+    pub fn new(config: CompressionConfig) -> Result<Self, DemError> {
+        config.validate()?;
+        let pellet = config.pellet.build()?;
+        Self::with_pellet(config, pellet)
+    }
+
+    /// As [`CompressionTest::new`] with an already built pellet.
+    pub fn with_pellet(config: CompressionConfig, pellet: Pellet) -> Result<Self, DemError> {
+        config.validate()?;
+        let rb = config.bond.bond_radius_m();
+        let rmin = pellet
+            .particles
+            .radius
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        if rb > rmin {
+            return Err(DemError::invalid(
+                "bond.bond_radius_mm",
+                config.bond.bond_radius_mm,
+                &format!("must not exceed the sphere radius {} mm", rmin * 1e3),
+            ));
+        }
+        let c = &config.contact;
+        let plate = if c.plate_rigid { None } else { Some(&c.plate) };
+        let pair = HertzMindlin::new(
+            effective_youngs(&c.pellet, Some(&c.pellet)),
+            effective_shear(&c.pellet, Some(&c.pellet)),
+            &c.pellet_pellet,
+            c.tangential_damping,
+        );
+        let wall = HertzMindlin::new(
+            effective_youngs(&c.pellet, plate),
+            effective_shear(&c.pellet, plate),
+            &c.pellet_plate,
+            c.tangential_damping,
+        );
+        let law = BondLaw::new(&config.bond);
+        let p = &pellet.particles;
+        // critical time for the smallest, lightest sphere
+        let (kmin, _) = p
+            .mass
+            .iter()
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |(k, m), (i, &mi)| if mi < m { (i, mi) } else { (k, m) },
+            );
+        let rho = p.mass[kmin] / (4.0 / 3.0 * std::f64::consts::PI * p.radius[kmin].powi(3));
+        let t_r = timestep::rayleigh_time(rmin, rho, &c.pellet);
+        let t_b = timestep::bond_time(p.radius[kmin], p.mass[kmin], &law);
+        let critical = timestep::critical_time(t_r, (!pellet.bonds.is_empty()).then_some(t_b));
+        let dt = config
+            .time
+            .timestep_s
+            .unwrap_or(config.time.timestep_fraction * critical.0);
+        timestep::check(dt, critical.0, critical.1)?;
+        // plates touching the pellet
+        let mut zlo = f64::INFINITY;
+        let mut zhi = f64::NEG_INFINITY;
+        for (x, r) in p.pos.iter().zip(&p.radius) {
+            zlo = zlo.min(x[2] - r);
+            zhi = zhi.max(x[2] + r);
+        }
+        let v = config.loading.plate_speed_mm_per_s * 1e-3;
+        let walls = vec![
+            Wall::new([0.0, 0.0, zlo], [0.0, 0.0, 1.0], vec3::ZERO, wall),
+            Wall::new([0.0, 0.0, zhi], [0.0, 0.0, -1.0], [0.0, 0.0, -v], wall),
+        ];
+        let bonds: Vec<Bond> = pellet
+            .bonds
+            .iter()
+            .map(|&(i, j)| {
+                let d = vec3::sub(p.pos[j as usize], p.pos[i as usize]);
+                Bond::new(i, j, vec3::scale(d, 1.0 / vec3::norm(d)))
+            })
+            .collect();
+        let rmax = p.radius.iter().cloned().fold(0.0, f64::max);
+        let params = EngineParams {
+            dt,
+            pair_law: pair,
+            hertz_between_bonded: c.hertz_between_bonded,
+            skin: 0.2 * rmax,
+            max_speed: 100.0,
+            parallel: config.threads > 1,
+        };
+        let stats = pellet.stats;
+        let system = System::new(pellet.particles, bonds, law, walls, params)?;
+        Ok(CompressionTest {
+            config,
+            system,
+            pellet_stats: stats,
+            critical,
+            vtk_dir: None,
+        })
+    }
+
+    /// Writes VTK frames into `dir` (every `vtk_every_mm`, default 0.1 mm).
+    pub fn with_vtk(mut self, dir: &Path) -> Self {
+        self.vtk_dir = Some(dir.to_path_buf());
+        self
+    }
+
+    /// The engine state.
+    pub fn system(&self) -> &System {
+        &self.system
+    }
+
+    /// The time step (s).
+    pub fn dt(&self) -> f64 {
+        self.system.params.dt
+    }
+
+    /// Runs the test, in a rayon pool of `threads` threads when set.
+    pub fn run(self, progress: &mut dyn Progress) -> Result<CompressionResult, DemError> {
+        #[cfg(feature = "parallel")]
+        if self.config.threads > 1 {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(self.config.threads)
+                .build()
+                .map_err(|e| DemError::invalid("threads", self.config.threads, &e.to_string()))?;
+            return pool.install(|| self.run_inner(progress));
+        }
+        self.run_inner(progress)
+    }
+
+    fn run_inner(mut self, progress: &mut dyn Progress) -> Result<CompressionResult, DemError> {
+        let start = std::time::Instant::now();
+        let l = self.config.loading.clone();
+        let v = l.plate_speed_mm_per_s * 1e-3;
+        let dt = self.system.params.dt;
+        let per_row = ((l.output_every_mm * 1e-3 / (v * dt)).round() as u64).max(1);
+        let max_steps = (l.max_travel_mm * 1e-3 / (v * dt)).round() as u64;
+        let mut curve = Vec::new();
+        let vtk_every = self.config.vtk_every_mm.unwrap_or(0.1);
+        let mut next_vtk = 0.0;
+        let mut frame = 0;
+        let (mut chunk_sum, mut chunk_n, mut chunk_end) = (0.0, 0usize, l.chunk_mm);
+        let (mut peak_chunk, mut peak_chunk_at) = (f64::NEG_INFINITY, 0.0);
+        let mut stop = StopReason::MaxTravel;
+        let mut first_break = None;
+        curve.push(self.row());
+        loop {
+            if let Some(dir) = &self.vtk_dir {
+                let travel = self.system.time * v * 1e3;
+                if travel >= next_vtk {
+                    super::vtk::write_frame(dir, frame, &self.system)?;
+                    frame += 1;
+                    next_vtk += vtk_every;
+                }
+            }
+            if self.system.step >= max_steps {
+                break;
+            }
+            let n = per_row.min(max_steps - self.system.step);
+            self.system.run(n)?;
+            let row = self.row();
+            if first_break.is_none() && row.broken_bonds > 0 {
+                first_break = Some(row.displacement_mm);
+            }
+            progress.update(row.displacement_mm, l.max_travel_mm, row.load_top_n);
+            chunk_sum += row.load_top_n;
+            chunk_n += 1;
+            curve.push(row);
+            if row.displacement_mm >= chunk_end - 1e-9 {
+                let avg = chunk_sum / chunk_n as f64;
+                if avg > peak_chunk {
+                    peak_chunk = avg;
+                    peak_chunk_at = row.displacement_mm;
+                }
+                chunk_sum = 0.0;
+                chunk_n = 0;
+                chunk_end += l.chunk_mm;
+                if avg < l.stop_load_fraction * peak_chunk
+                    && row.displacement_mm > peak_chunk_at + l.stop_past_peak_mm
+                {
+                    stop = StopReason::LoadDropped;
+                    break;
+                }
+            }
+        }
+        self.system.check_health()?;
+        let (ipk, pk) = curve
+            .iter()
+            .enumerate()
+            .fold((0, f64::NEG_INFINITY), |(k, m), (i, r)| {
+                if r.load_top_n > m {
+                    (i, r.load_top_n)
+                } else {
+                    (k, m)
+                }
+            });
+        let sel: Vec<&CurveRow> = curve[..ipk]
+            .iter()
+            .filter(|r| r.load_top_n >= 0.2 * pk && r.load_top_n <= 0.6 * pk)
+            .collect();
+        let stiffness = if sel.len() > 1 {
+            let (a, b) = (sel[0], sel[sel.len() - 1]);
+            Some((b.load_top_n - a.load_top_n) / (b.displacement_mm - a.displacement_mm))
+        } else {
+            None
+        };
+        Ok(CompressionResult {
+            peak_load_n: pk,
+            displacement_at_peak_mm: curve[ipk].displacement_mm,
+            initial_stiffness_n_per_mm: stiffness,
+            first_break_mm: first_break,
+            stop_reason: stop,
+            dt_s: dt,
+            critical_time_s: self.critical.0,
+            critical_time_limited_by: self.critical.1,
+            steps: self.system.step,
+            pellet: self.pellet_stats,
+            energy: self.system.energy(),
+            state_hash: self.system.state_hash(),
+            wall_time_s: start.elapsed().as_secs_f64(),
+            curve,
+        })
+    }
+
+    fn row(&self) -> CurveRow {
+        let s = &self.system;
+        let e = s.energy();
+        let v = self.config.loading.plate_speed_mm_per_s;
+        CurveRow {
+            time_s: s.time,
+            displacement_mm: s.time * v,
+            load_top_n: s.walls[1].load(),
+            load_bottom_n: s.walls[0].load(),
+            intact_bonds: s.intact_bonds(),
+            broken_bonds: s.broken_bonds,
+            kinetic_j: e.kinetic_j,
+            bond_elastic_j: e.bond_elastic_j,
+            contact_elastic_j: e.contact_elastic_j,
+            wall_work_j: e.wall_work_j,
+            dissipated_j: e.dissipated_j,
+        }
+    }
+}
+
+impl CompressionResult {
+    /// Writes the curve as CSV (units in the column names).
+    pub fn write_curve_csv(&self, path: &Path) -> Result<(), DemError> {
+        let mut s = String::from("time_s,displacement_mm,load_top_N,load_bottom_N,intact_bonds,broken_bonds,kinetic_J,bond_elastic_J,contact_elastic_J,wall_work_J,dissipated_J\n");
+        for r in &self.curve {
+            s.push_str(&format!(
+                "{:e},{:.6},{:.6e},{:.6e},{},{},{:e},{:e},{:e},{:e},{:e}\n",
+                r.time_s,
+                r.displacement_mm,
+                r.load_top_n,
+                r.load_bottom_n,
+                r.intact_bonds,
+                r.broken_bonds,
+                r.kinetic_j,
+                r.bond_elastic_j,
+                r.contact_elastic_j,
+                r.wall_work_j,
+                r.dissipated_j
+            ));
+        }
+        std::fs::write(path, s).map_err(|e| DemError::io(path, e))
+    }
+
+    /// The summary as JSON (keys include `peak_load_N` and
+    /// `displacement_at_peak_mm`).
+    pub fn summary_json(&self, config: &CompressionConfig) -> serde_json::Value {
+        serde_json::json!({
+            "peak_load_N": self.peak_load_n,
+            "displacement_at_peak_mm": self.displacement_at_peak_mm,
+            "initial_stiffness_N_per_mm": self.initial_stiffness_n_per_mm,
+            "first_bond_break_mm": self.first_break_mm,
+            "stop_reason": self.stop_reason,
+            "dt_s": self.dt_s,
+            "critical_time_s": self.critical_time_s,
+            "critical_time_limited_by": self.critical_time_limited_by,
+            "steps": self.steps,
+            "pellet": self.pellet,
+            "energy": self.energy,
+            "state_hash": format!("{:016x}", self.state_hash),
+            "wall_time_s": self.wall_time_s,
+            "config": config,
+        })
+    }
+}

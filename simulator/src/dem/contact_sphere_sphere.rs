@@ -1,0 +1,242 @@
+//! Hertz-Mindlin (no slip) contact between two spheres, as in EDEM.
+//!
+//! With overlap `delta = R_i + R_j - |x_j - x_i| > 0`, unit normal `n` from
+//! i to j, effective radius R*, mass m*, moduli E*, G*
+//! (see [`super::material`]):
+//!
+//! - contact radius `a = sqrt(R* delta)`;
+//! - Hertz normal force `F_n = 4/3 E* sqrt(R*) delta^(3/2)` (Hertz 1882);
+//! - normal stiffness `S_n = 2 E* a`, tangential stiffness
+//!   `S_t = 8 G* a` (Mindlin 1949, no-slip);
+//! - damping (Tsuji et al. 1992 as used by EDEM):
+//!   `beta = ln e / sqrt(ln^2 e + pi^2)`,
+//!   `F_n^d = -2 sqrt(5/6) |beta| sqrt(S_n m*) v_n`,
+//!   `F_t^d = -2 sqrt(5/6) |beta| sqrt(S_t m*) v_t` (EDEM) or, in the
+//!   LAMMPS peer preset, the normal prefactor reused for the tangential
+//!   direction (`damping coeff_restitution`, `x_gamma_t = 1`);
+//! - tangential force `F_t = -S_t xi + F_t^d`, where the tangential spring
+//!   `xi` integrates the tangential relative velocity at the contact point,
+//!   `xi += v_t dt`, after being turned onto the current tangent plane
+//!   (projected and rescaled to its old length);
+//! - Coulomb limit `|F_t| <= mu F_n`: beyond it the force is scaled to the
+//!   limit and the spring is reset to match (`xi = -(F_t - F_t^d)/S_t`);
+//! - rolling friction (EDEM's constant directional torque, model A):
+//!   `tau_i = -mu_r F_n R_i omega_i / |omega_i|`.
+//!
+//! Signs: `v_n = v_rel . n` is positive when the spheres separate; the
+//! returned force is the force on j, the force on i is its negative.
+
+use serde::{Deserialize, Serialize};
+
+use super::vec3::{self, V3};
+
+/// How the tangential damping coefficient is set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum TangentialDamping {
+    /// EDEM: `2 sqrt(5/6) |beta| sqrt(S_t m*)` (default).
+    #[default]
+    Edem,
+    /// LAMMPS `damping coeff_restitution`: the normal coefficient reused.
+    NormalPrefactor,
+}
+
+/// The derived constants of a Hertz-Mindlin contact law for one pair type.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HertzMindlin {
+    /// Effective Young's modulus E* (Pa).
+    pub e_star: f64,
+    /// Effective shear modulus G* (Pa).
+    pub g_star: f64,
+    /// `2 sqrt(5/6) |beta|` (-), from the restitution coefficient.
+    pub damping_factor: f64,
+    /// Coulomb friction coefficient (-).
+    pub friction: f64,
+    /// Rolling friction coefficient (-).
+    pub rolling_friction: f64,
+    /// Tangential damping rule.
+    pub tangential_damping: TangentialDamping,
+}
+
+/// The result of one contact evaluation.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ContactForce {
+    /// Force on body j (N).
+    pub force_on_j: V3,
+    /// Total normal force magnitude, clamped at 0 (N); enters the rolling
+    /// friction torque.
+    pub normal_force: f64,
+    /// Elastic energy stored in the contact (J): `2/5 F_n^el delta` plus
+    /// `|S_t xi|^2 / (2 S_t)`.
+    pub elastic_energy: f64,
+}
+
+impl HertzMindlin {
+    /// Builds the law from moduli and interaction coefficients.
+    pub fn new(
+        e_star: f64,
+        g_star: f64,
+        coefficients: &super::material::InteractionCoefficients,
+        tangential_damping: TangentialDamping,
+    ) -> Self {
+        HertzMindlin {
+            e_star,
+            g_star,
+            damping_factor: 2.0 * (5.0f64 / 6.0).sqrt() * coefficients.beta().abs(),
+            friction: coefficients.friction,
+            rolling_friction: coefficients.rolling_friction,
+            tangential_damping,
+        }
+    }
+
+    /// Evaluates the contact. `delta` > 0 is the overlap (m), `n` the unit
+    /// normal from i to j, `v_rel` the velocity of j's contact point relative
+    /// to i's (m/s), `xi` the tangential spring (m), updated in place.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub fn evaluate(
+        &self,
+        delta: f64,
+        n: V3,
+        r_star: f64,
+        m_star: f64,
+        v_rel: V3,
+        xi: &mut V3,
+        dt: f64,
+    ) -> ContactForce {
+        let a = (r_star * delta).sqrt();
+        let s_n = 2.0 * self.e_star * a;
+        let s_t = 8.0 * self.g_star * a;
+        let f_el = 2.0 / 3.0 * s_n * delta;
+        let v_n = vec3::dot(v_rel, n);
+        let v_t = vec3::sub(v_rel, vec3::scale(n, v_n));
+        let c_n = self.damping_factor * (s_n * m_star).sqrt();
+        let c_t = match self.tangential_damping {
+            TangentialDamping::Edem => self.damping_factor * (s_t * m_star).sqrt(),
+            TangentialDamping::NormalPrefactor => c_n,
+        };
+        let f_n = f_el - c_n * v_n;
+        // Turn the spring onto the current tangent plane, keeping its length.
+        let old = vec3::norm2(*xi);
+        if old > 0.0 {
+            let p = vec3::sub(*xi, vec3::scale(n, vec3::dot(*xi, n)));
+            let new = vec3::norm2(p);
+            *xi = if new > 0.0 {
+                vec3::scale(p, (old / new).sqrt())
+            } else {
+                vec3::ZERO
+            };
+        }
+        vec3::axpy(xi, dt, v_t);
+        let mut f_t = vec3::sub(vec3::scale(*xi, -s_t), vec3::scale(v_t, c_t));
+        let f_n_pos = f_n.max(0.0);
+        let lim = self.friction * f_n_pos;
+        let ft2 = vec3::norm2(f_t);
+        if ft2 > lim * lim {
+            let ft = ft2.sqrt();
+            f_t = vec3::scale(f_t, lim / ft);
+            // spring consistent with the limited force
+            *xi = vec3::scale(vec3::add(f_t, vec3::scale(v_t, c_t)), -1.0 / s_t);
+        }
+        let f_spring = s_t * vec3::norm(*xi);
+        ContactForce {
+            force_on_j: vec3::add(vec3::scale(n, f_n), f_t),
+            normal_force: f_n_pos,
+            elastic_energy: 0.4 * f_el * delta + 0.5 * f_spring * f_spring / s_t.max(1e-300),
+        }
+    }
+
+    /// EDEM's rolling friction torque on a sphere of radius `r` spinning at
+    /// `omega` under normal force `f_n` (N m).
+    #[inline]
+    pub fn rolling_torque(&self, f_n: f64, r: f64, omega: V3) -> V3 {
+        let w = vec3::norm(omega);
+        if self.rolling_friction == 0.0 || w < 1e-12 {
+            return vec3::ZERO;
+        }
+        vec3::scale(omega, -self.rolling_friction * f_n * r / w)
+    }
+}
+
+/// One candidate sphere-sphere pair in the neighbour list, with its
+/// tangential history and its per-step output.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PairContact {
+    pub i: u32,
+    pub j: u32,
+    /// Index of the bond between i and j, or `u32::MAX`.
+    pub bond: u32,
+    pub xi: V3,
+    pub out_f_j: V3,
+    pub out_t_i: V3,
+    pub out_t_j: V3,
+    pub energy: f64,
+    pub touching: bool,
+}
+
+impl PairContact {
+    pub fn new(i: u32, j: u32, bond: u32) -> Self {
+        PairContact {
+            i,
+            j,
+            bond,
+            xi: vec3::ZERO,
+            out_f_j: vec3::ZERO,
+            out_t_i: vec3::ZERO,
+            out_t_j: vec3::ZERO,
+            energy: 0.0,
+            touching: false,
+        }
+    }
+
+    /// Evaluates this pair (writes only its own output fields).
+    #[inline]
+    pub fn compute(
+        &mut self,
+        law: &HertzMindlin,
+        p: &super::particles::Particles,
+        dt: f64,
+        skip: bool,
+    ) {
+        let (i, j) = (self.i as usize, self.j as usize);
+        let d = vec3::sub(p.pos[j], p.pos[i]);
+        let dist2 = vec3::norm2(d);
+        let (ri, rj) = (p.radius[i], p.radius[j]);
+        let rs = ri + rj;
+        if skip || dist2 >= rs * rs {
+            self.xi = vec3::ZERO;
+            self.out_f_j = vec3::ZERO;
+            self.out_t_i = vec3::ZERO;
+            self.out_t_j = vec3::ZERO;
+            self.energy = 0.0;
+            self.touching = false;
+            return;
+        }
+        let dist = dist2.sqrt();
+        let n = vec3::scale(d, 1.0 / dist);
+        let delta = rs - dist;
+        let li = ri - 0.5 * delta;
+        let lj = rj - 0.5 * delta;
+        // contact-point velocities
+        let vci = vec3::add(p.vel[i], vec3::cross(p.omega[i], vec3::scale(n, li)));
+        let vcj = vec3::add(p.vel[j], vec3::cross(p.omega[j], vec3::scale(n, -lj)));
+        let v_rel = vec3::sub(vcj, vci);
+        let r_star = ri * rj / rs;
+        let m_star = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
+        let c = law.evaluate(delta, n, r_star, m_star, v_rel, &mut self.xi, dt);
+        let f = c.force_on_j;
+        // torque on i: (li n) x (-f); on j: (-lj n) x f
+        let nxf = vec3::cross(n, f);
+        self.out_t_i = vec3::add(
+            vec3::scale(nxf, -li),
+            law.rolling_torque(c.normal_force, ri, p.omega[i]),
+        );
+        self.out_t_j = vec3::add(
+            vec3::scale(nxf, -lj),
+            law.rolling_torque(c.normal_force, rj, p.omega[j]),
+        );
+        self.out_f_j = f;
+        self.energy = c.elastic_energy;
+        self.touching = true;
+    }
+}

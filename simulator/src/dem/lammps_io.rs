@@ -1,0 +1,203 @@
+//! Reading and writing LAMMPS data files (`atom_style bpm/sphere`), so that
+//! this engine and the LAMMPS peer run the identical structure.
+//!
+//! Atoms lines are `id mol type diameter density x y z [ix iy iz]` (SI);
+//! Bonds lines are `id type atom1 atom2`. Files ending in `.gz` are read
+//! through `flate2`. Atoms are stored in order of increasing id.
+
+use std::io::{BufRead, Read, Write};
+use std::path::Path;
+
+use super::error::DemError;
+use super::vec3::V3;
+
+/// A structure read from a data file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LammpsStructure {
+    /// Centres (m).
+    pub pos: Vec<V3>,
+    /// Radii (m).
+    pub radius: Vec<f64>,
+    /// Densities (kg/m^3).
+    pub density: Vec<f64>,
+    /// Bonds as 0-based sphere indices.
+    pub bonds: Vec<(u32, u32)>,
+}
+
+/// Reads a data file (plain or `.gz`).
+pub fn read(path: &Path) -> Result<LammpsStructure, DemError> {
+    let f = std::fs::File::open(path).map_err(|e| DemError::io(path, e))?;
+    let mut text = String::new();
+    let res = if path.extension().is_some_and(|e| e == "gz") {
+        flate2::read::GzDecoder::new(f).read_to_string(&mut text)
+    } else {
+        std::io::BufReader::new(f).read_to_string(&mut text)
+    };
+    res.map_err(|e| DemError::io(path, e))?;
+    parse(&text, path)
+}
+
+/// Parses the text of a data file (`path` only names it in errors).
+pub fn parse(text: &str, path: &Path) -> Result<LammpsStructure, DemError> {
+    let err = |line: usize, msg: String| DemError::DataFile {
+        path: path.to_path_buf(),
+        line,
+        msg,
+    };
+    let mut section = String::new();
+    let mut atoms: Vec<(u64, f64, f64, V3)> = Vec::new();
+    let mut bonds_raw: Vec<(u64, u64)> = Vec::new();
+    let (mut n_atoms, mut n_bonds) = (None, None);
+    for (ln, raw) in text.lines().enumerate() {
+        let ln = ln + 1;
+        if ln == 1 {
+            continue; // title line
+        }
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let first = line.split_whitespace().next().unwrap_or("");
+        if first
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic())
+        {
+            section = first.to_string();
+            continue;
+        }
+        let t: Vec<&str> = line.split_whitespace().collect();
+        let num = |s: &str| -> Result<f64, DemError> {
+            s.parse::<f64>()
+                .map_err(|_| err(ln, format!("`{s}` is not a number")))
+        };
+        let int = |s: &str| -> Result<u64, DemError> {
+            s.parse::<u64>()
+                .map_err(|_| err(ln, format!("`{s}` is not a positive integer")))
+        };
+        match section.as_str() {
+            "" => {
+                if t.len() >= 2 && t[1] == "atoms" {
+                    n_atoms = Some(int(t[0])? as usize);
+                } else if t.len() >= 2 && t[1] == "bonds" {
+                    n_bonds = Some(int(t[0])? as usize);
+                }
+            }
+            "Atoms" => {
+                if t.len() < 8 {
+                    return Err(err(ln, format!("an Atoms line needs 8 columns (id mol type diameter density x y z), found {}", t.len())));
+                }
+                let d = num(t[3])?;
+                let rho = num(t[4])?;
+                if !(d > 0.0 && d.is_finite()) {
+                    return Err(err(ln, format!("diameter {d} must be > 0")));
+                }
+                if !(rho > 0.0 && rho.is_finite()) {
+                    return Err(err(ln, format!("density {rho} must be > 0")));
+                }
+                atoms.push((
+                    int(t[0])?,
+                    0.5 * d,
+                    rho,
+                    [num(t[5])?, num(t[6])?, num(t[7])?],
+                ));
+            }
+            "Bonds" => {
+                if t.len() < 4 {
+                    return Err(err(
+                        ln,
+                        "a Bonds line needs 4 columns (id type atom1 atom2)".into(),
+                    ));
+                }
+                bonds_raw.push((int(t[2])?, int(t[3])?));
+            }
+            _ => {}
+        }
+    }
+    if let Some(n) = n_atoms {
+        if n != atoms.len() {
+            return Err(err(
+                0,
+                format!("header says {n} atoms, Atoms section has {}", atoms.len()),
+            ));
+        }
+    }
+    if let Some(n) = n_bonds {
+        if n != bonds_raw.len() {
+            return Err(err(
+                0,
+                format!(
+                    "header says {n} bonds, Bonds section has {}",
+                    bonds_raw.len()
+                ),
+            ));
+        }
+    }
+    if atoms.is_empty() {
+        return Err(err(0, "no atoms".into()));
+    }
+    atoms.sort_by_key(|a| a.0);
+    let ids: Vec<u64> = atoms.iter().map(|a| a.0).collect();
+    let index = |id: u64| -> Result<u32, DemError> {
+        ids.binary_search(&id)
+            .map(|k| k as u32)
+            .map_err(|_| err(0, format!("a bond names atom {id}, which does not exist")))
+    };
+    let mut bonds = Vec::with_capacity(bonds_raw.len());
+    for (a, b) in bonds_raw {
+        let (i, j) = (index(a)?, index(b)?);
+        bonds.push((i.min(j), i.max(j)));
+    }
+    bonds.sort_unstable();
+    Ok(LammpsStructure {
+        pos: atoms.iter().map(|a| a.3).collect(),
+        radius: atoms.iter().map(|a| a.1).collect(),
+        density: atoms.iter().map(|a| a.2).collect(),
+        bonds,
+    })
+}
+
+/// Writes a data file readable by LAMMPS (`read_data`) and by [`read`].
+pub fn write(path: &Path, s: &LammpsStructure) -> Result<(), DemError> {
+    let f = std::fs::File::create(path).map_err(|e| DemError::io(path, e))?;
+    let mut w = std::io::BufWriter::new(f);
+    let mut go = || -> std::io::Result<()> {
+        writeln!(
+            w,
+            "LAMMPS data file written by fertibond (atom_style bpm/sphere, units si)\n"
+        )?;
+        writeln!(
+            w,
+            "{} atoms\n1 atom types\n{} bonds\n1 bond types\n",
+            s.pos.len(),
+            s.bonds.len()
+        )?;
+        writeln!(
+            w,
+            "-0.01 0.02 xlo xhi\n-0.015 0.015 ylo yhi\n-0.015 0.015 zlo zhi\n"
+        )?;
+        writeln!(w, "Atoms # bpm/sphere\n")?;
+        for k in 0..s.pos.len() {
+            let p = s.pos[k];
+            writeln!(
+                w,
+                "{} 0 1 {:e} {:e} {:e} {:e} {:e} 0 0 0",
+                k + 1,
+                2.0 * s.radius[k],
+                s.density[k],
+                p[0],
+                p[1],
+                p[2]
+            )?;
+        }
+        writeln!(w, "\nBonds\n")?;
+        for (n, (i, j)) in s.bonds.iter().enumerate() {
+            writeln!(w, "{} 1 {} {}", n + 1, i + 1, j + 1)?;
+        }
+        w.flush()
+    };
+    go().map_err(|e| DemError::io(path, e))
+}
+
+#[allow(dead_code)]
+fn _assert_bufread<R: BufRead>(_: R) {}

@@ -1,0 +1,194 @@
+//! Sphere packings of a cylinder and bond formation.
+//!
+//! The cylinder has its axis along x, from x = 0 to L, centred on y = z = 0.
+//! Sphere centres are kept inside the cylinder of radius `D/2 - R` between
+//! `x = R` and `x = L - R`, so every sphere lies inside the `D x L`
+//! envelope (as in the LAMMPS peer deck).
+//!
+//! - [`fcc`]: the face-centred cubic lattice of touching spheres (cube edge
+//!   `2 sqrt(2) R`, first x-plane at `x = R`), generated exactly as the
+//!   peer deck's `lattice fcc ... origin R/a 0 0` + `create_atoms` in a
+//!   cylinder region (1e-9 m tolerance). Same sphere set as the peer's
+//!   `data/init_r05.data` and `init_r03.data.gz`.
+//! - [`random_dense`]: a seeded, deterministic dense random packing. `N =
+//!   round(phi V_envelope / V_sphere)` centres are drawn uniformly in the
+//!   centre region (ChaCha8 stream from the seed), then overlaps are
+//!   removed by iterated Jacobi projection (each overlapping pair is pushed
+//!   apart along its normal by half the overlap each, and centres are
+//!   projected back into the centre region) until the largest overlap is
+//!   below `1e-4 R`. Too high a target fraction fails with an error.
+//! - [`bonds_within`]: bonds between every pair whose centre distance is
+//!   below `factor (R_i + R_j)` (the peer: 1.1).
+
+use std::collections::HashMap;
+
+use rand::{Rng, SeedableRng};
+
+use super::error::DemError;
+use super::vec3::{self, V3};
+
+/// FCC lattice sites of touching spheres of radius `r` inside the cylinder
+/// (all lengths in m). Sorted by (x, y, z).
+pub fn fcc(r: f64, diameter: f64, length: f64) -> Vec<V3> {
+    let a = 2.0 * 2f64.sqrt() * r;
+    let ox = r / a;
+    let rc = diameter / 2.0 - r + 1e-9;
+    let (xlo, xhi) = (r - 1e-9, length - r + 1e-9);
+    let basis = [
+        [0.0, 0.0, 0.0],
+        [0.5, 0.5, 0.0],
+        [0.5, 0.0, 0.5],
+        [0.0, 0.5, 0.5],
+    ];
+    let nx = (length / a).ceil() as i64 + 2;
+    let ny = (diameter / a).ceil() as i64 + 2;
+    let mut out = Vec::new();
+    for i in -2..=nx {
+        for j in -ny..=ny {
+            for k in -ny..=ny {
+                for b in &basis {
+                    let x = a * (i as f64 + b[0] + ox);
+                    let y = a * (j as f64 + b[1]);
+                    let z = a * (k as f64 + b[2]);
+                    if x >= xlo && x <= xhi && (y * y + z * z).sqrt() <= rc {
+                        out.push([x, y, z]);
+                    }
+                }
+            }
+        }
+    }
+    out.sort_by(|p, q| p.partial_cmp(q).unwrap_or(std::cmp::Ordering::Equal));
+    out
+}
+
+fn grid_of(pos: &[V3], cell: f64) -> HashMap<(i64, i64, i64), Vec<usize>> {
+    let mut g: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+    for (k, x) in pos.iter().enumerate() {
+        g.entry(cell_key(*x, cell)).or_default().push(k);
+    }
+    g
+}
+
+fn cell_key(x: V3, cell: f64) -> (i64, i64, i64) {
+    (
+        (x[0] / cell).floor() as i64,
+        (x[1] / cell).floor() as i64,
+        (x[2] / cell).floor() as i64,
+    )
+}
+
+/// Calls `f(i, j, d)` for every pair `i < j` closer than `cut`, in sorted order.
+fn pairs_within(pos: &[V3], cut: f64, mut f: impl FnMut(usize, usize, V3)) {
+    let g = grid_of(pos, cut);
+    let mut list = Vec::new();
+    for (i, x) in pos.iter().enumerate() {
+        let (cx, cy, cz) = cell_key(*x, cut);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    if let Some(v) = g.get(&(cx + dx, cy + dy, cz + dz)) {
+                        for &j in v {
+                            if j > i && vec3::norm2(vec3::sub(pos[j], *x)) < cut * cut {
+                                list.push((i, j));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    list.sort_unstable();
+    for (i, j) in list {
+        f(i, j, vec3::sub(pos[j], pos[i]));
+    }
+}
+
+/// Seeded dense random packing of spheres of radius `r` at solid fraction
+/// `phi` of the envelope (see the module docs).
+pub fn random_dense(
+    r: f64,
+    diameter: f64,
+    length: f64,
+    phi: f64,
+    seed: u64,
+) -> Result<Vec<V3>, DemError> {
+    let rc = diameter / 2.0 - r;
+    let (xlo, xhi) = (r, length - r);
+    let v_env = std::f64::consts::PI * diameter * diameter / 4.0 * length;
+    let v_s = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let n = (phi * v_env / v_s).round() as usize;
+    if n == 0 {
+        return Err(DemError::Packing(format!(
+            "a solid fraction of {phi} holds no sphere of radius {r:e} m"
+        )));
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut pos: Vec<V3> = Vec::with_capacity(n);
+    while pos.len() < n {
+        let x = rng.gen_range(xlo..=xhi);
+        let y = rng.gen_range(-rc..=rc);
+        let z = rng.gen_range(-rc..=rc);
+        if y * y + z * z <= rc * rc {
+            pos.push([x, y, z]);
+        }
+    }
+    let project = |p: &mut V3| {
+        p[0] = p[0].clamp(xlo, xhi);
+        let rr = (p[1] * p[1] + p[2] * p[2]).sqrt();
+        if rr > rc {
+            p[1] *= rc / rr;
+            p[2] *= rc / rr;
+        }
+    };
+    let tol = 1e-4 * r;
+    let d0 = 2.0 * r;
+    let mut disp = vec![vec3::ZERO; n];
+    let mut worst = f64::INFINITY;
+    for _it in 0..20_000 {
+        for d in disp.iter_mut() {
+            *d = vec3::ZERO;
+        }
+        worst = 0.0f64;
+        pairs_within(&pos, d0, |i, j, d| {
+            let dist = vec3::norm(d);
+            let ov = d0 - dist;
+            if ov > 0.0 {
+                worst = worst.max(ov);
+                let nrm = if dist > 0.0 {
+                    vec3::scale(d, 1.0 / dist)
+                } else {
+                    [1.0, 0.0, 0.0]
+                };
+                // push 10 % further than needed to speed up convergence
+                let s = 0.55 * ov;
+                vec3::axpy(&mut disp[j], s, nrm);
+                vec3::axpy(&mut disp[i], -s, nrm);
+            }
+        });
+        if worst < tol {
+            return Ok(pos);
+        }
+        for (p, d) in pos.iter_mut().zip(&disp) {
+            *p = vec3::add(*p, *d);
+            project(p);
+        }
+    }
+    Err(DemError::Packing(format!(
+        "could not reach solid fraction {phi}: after 20000 sweeps the largest overlap is {:.2e} of the radius; lower pellet.packing_fraction",
+        worst / r
+    )))
+}
+
+/// Bonds between all pairs with centre distance below `factor (R_i + R_j)`;
+/// equal radii `r` assumed for the search cut-off. Returns sorted `(i, j)`.
+pub fn bonds_within(pos: &[V3], radius: &[f64], factor: f64) -> Vec<(u32, u32)> {
+    let rmax = radius.iter().cloned().fold(0.0, f64::max);
+    let mut out = Vec::new();
+    pairs_within(pos, factor * 2.0 * rmax, |i, j, d| {
+        let cut = factor * (radius[i] + radius[j]);
+        if vec3::norm2(d) < cut * cut {
+            out.push((i as u32, j as u32));
+        }
+    });
+    out
+}

@@ -1,0 +1,79 @@
+//! Small fixed-size vector helpers on `[f64; 3]` (SI units throughout).
+
+/// A 3-vector.
+pub type V3 = [f64; 3];
+
+/// The zero vector.
+pub const ZERO: V3 = [0.0; 3];
+
+#[inline(always)]
+pub(crate) fn add(a: V3, b: V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+#[inline(always)]
+pub(crate) fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+#[inline(always)]
+pub(crate) fn scale(a: V3, s: f64) -> V3 {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+#[inline(always)]
+pub(crate) fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline(always)]
+pub(crate) fn cross(a: V3, b: V3) -> V3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+#[inline(always)]
+pub(crate) fn norm2(a: V3) -> f64 {
+    dot(a, a)
+}
+#[inline(always)]
+pub(crate) fn norm(a: V3) -> f64 {
+    dot(a, a).sqrt()
+}
+#[inline(always)]
+pub(crate) fn axpy(y: &mut V3, s: f64, x: V3) {
+    y[0] += s * x[0];
+    y[1] += s * x[1];
+    y[2] += s * x[2];
+}
+#[inline(always)]
+pub(crate) fn is_finite(a: V3) -> bool {
+    a[0].is_finite() && a[1].is_finite() && a[2].is_finite()
+}
+
+/// Rotates `v` by the smallest rotation that takes unit vector `from` onto
+/// unit vector `to` (Rodrigues' formula in its branch-free form
+/// `v' = c v + a x v + a (a.v) / (1 + c)` with `a = from x to`,
+/// `c = from.to`). Exact for any angle below pi.
+#[inline(always)]
+pub(crate) fn rotate_between(v: V3, from: V3, to: V3) -> V3 {
+    let a = cross(from, to);
+    let c = dot(from, to);
+    let k = dot(a, v) / (1.0 + c).max(1e-12);
+    let axv = cross(a, v);
+    [
+        c * v[0] + axv[0] + a[0] * k,
+        c * v[1] + axv[1] + a[1] * k,
+        c * v[2] + axv[2] + a[2] * k,
+    ]
+}
+
+/// Rotates `v` about the unit axis `n` by the angle `theta` (rad) with the
+/// Cayley (Crank-Nicolson) map: it preserves |v| exactly and matches the
+/// exact rotation to third order in `theta`.
+#[inline(always)]
+pub(crate) fn rotate_about(v: V3, n: V3, theta: f64) -> V3 {
+    let h = scale(n, 0.5 * theta);
+    let hxv = cross(h, v);
+    let w = add(v, hxv);
+    let s = 2.0 / (1.0 + norm2(h));
+    add(v, scale(cross(h, w), s))
+}
