@@ -164,6 +164,13 @@ impl System {
         self.rebuilds += 1;
     }
 
+    /// Re-records the energy reference of the divergence check and of the
+    /// energy account: call after setting velocities or positions by hand.
+    pub fn rebase_energy(&mut self) {
+        let e = self.energy();
+        self.initial_j = e.kinetic_j + e.bond_elastic_j + e.contact_elastic_j - e.wall_work_j;
+    }
+
     /// Number of neighbour-list builds so far.
     pub fn rebuilds(&self) -> u64 {
         self.rebuilds
@@ -436,21 +443,28 @@ impl System {
     /// A hash of the full dynamic state (positions, velocities, spins, bond
     /// state), for determinism tests.
     pub fn state_hash(&self) -> u64 {
-        use std::hash::Hasher;
-        let mut h = std::collections::hash_map::DefaultHasher::new();
+        // FNV-1a over the bit patterns: stable across platforms and versions.
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut eat = |x: u64| {
+            for b in x.to_le_bytes() {
+                h ^= b as u64;
+                h = h.wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        };
         let p = &self.particles;
         for k in 0..p.len() {
             for x in p.pos[k].iter().chain(&p.vel[k]).chain(&p.omega[k]) {
-                h.write_u64(x.to_bits());
+                eat(x.to_bits());
             }
         }
         for b in &self.bonds {
-            h.write_u8(b.intact as u8);
-            h.write_u64(b.f_n.to_bits());
+            eat(b.intact as u64);
+            eat(b.f_n.to_bits());
+            eat(b.m_n.to_bits());
             for x in b.f_t.iter().chain(&b.m_t) {
-                h.write_u64(x.to_bits());
+                eat(x.to_bits());
             }
         }
-        h.finish()
+        h
     }
 }
