@@ -617,3 +617,26 @@ impl CompressionResult {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unknown_config_keys_and_bad_values_are_named() {
+        let bad = "[pellet]\nsphere_radius_mm = 0.5\nradius_typo = 3\n";
+        let e = toml::from_str::<CompressionConfig>(bad)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("radius_typo"), "{e}");
+        let wrong_type = "[loading]\nplate_speed_mm_per_s = \"fast\"\n";
+        let e = toml::from_str::<CompressionConfig>(wrong_type)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("plate_speed_mm_per_s"), "{e}");
+        let ok = "[bond]\nnormal_stiffness_n_per_m3 = 3.0e10\nshear_stiffness_n_per_m3 = 2.0e10\ncritical_normal_stress_pa = 2e7\ncritical_shear_stress_pa = 3e6\nbond_radius_mm = 0.3\n";
+        let c: CompressionConfig = toml::from_str(ok).unwrap();
+        assert_eq!(c.bond.normal_stiffness_n_per_m3, 3.0e10);
+        assert_eq!(c.pellet, PelletConfig::default());
+    }
+}

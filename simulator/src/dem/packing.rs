@@ -142,29 +142,61 @@ pub fn random_dense(
     };
     let tol = 1e-4 * r;
     let d0 = 2.0 * r;
+    // flat cell grid over the centre region (cell edge 2R)
+    let nx = ((xhi - xlo) / d0).floor().max(0.0) as usize + 1;
+    let nyz = ((2.0 * rc) / d0).floor().max(0.0) as usize + 1;
+    let cell_of = |p: &V3| -> (usize, usize, usize) {
+        let cx = (((p[0] - xlo) / d0).floor().max(0.0) as usize).min(nx - 1);
+        let cy = (((p[1] + rc) / d0).floor().max(0.0) as usize).min(nyz - 1);
+        let cz = (((p[2] + rc) / d0).floor().max(0.0) as usize).min(nyz - 1);
+        (cx, cy, cz)
+    };
+    let ncell = nx * nyz * nyz;
+    let mut head = vec![usize::MAX; ncell];
+    let mut next = vec![usize::MAX; n];
     let mut disp = vec![vec3::ZERO; n];
     let mut worst = f64::INFINITY;
     for _it in 0..20_000 {
-        for d in disp.iter_mut() {
-            *d = vec3::ZERO;
+        head.iter_mut().for_each(|h| *h = usize::MAX);
+        for (k, p) in pos.iter().enumerate() {
+            let (cx, cy, cz) = cell_of(p);
+            let c = (cx * nyz + cy) * nyz + cz;
+            next[k] = head[c];
+            head[c] = k;
         }
+        disp.iter_mut().for_each(|d| *d = vec3::ZERO);
         worst = 0.0f64;
-        pairs_within(&pos, d0, |i, j, d| {
-            let dist = vec3::norm(d);
-            let ov = d0 - dist;
-            if ov > 0.0 {
-                worst = worst.max(ov);
-                let nrm = if dist > 0.0 {
-                    vec3::scale(d, 1.0 / dist)
-                } else {
-                    [1.0, 0.0, 0.0]
-                };
-                // push 10 % further than needed to speed up convergence
-                let s = 0.55 * ov;
-                vec3::axpy(&mut disp[j], s, nrm);
-                vec3::axpy(&mut disp[i], -s, nrm);
+        for i in 0..n {
+            let (cx, cy, cz) = cell_of(&pos[i]);
+            for ax in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
+                for ay in cy.saturating_sub(1)..=(cy + 1).min(nyz - 1) {
+                    for az in cz.saturating_sub(1)..=(cz + 1).min(nyz - 1) {
+                        let mut j = head[(ax * nyz + ay) * nyz + az];
+                        while j != usize::MAX {
+                            if j > i {
+                                let d = vec3::sub(pos[j], pos[i]);
+                                let d2 = vec3::norm2(d);
+                                if d2 < d0 * d0 {
+                                    let dist = d2.sqrt();
+                                    let ov = d0 - dist;
+                                    worst = worst.max(ov);
+                                    let nrm = if dist > 0.0 {
+                                        vec3::scale(d, 1.0 / dist)
+                                    } else {
+                                        [1.0, 0.0, 0.0]
+                                    };
+                                    // push 10 % further than needed to speed up convergence
+                                    let s = 0.55 * ov;
+                                    vec3::axpy(&mut disp[j], s, nrm);
+                                    vec3::axpy(&mut disp[i], -s, nrm);
+                                }
+                            }
+                            j = next[j];
+                        }
+                    }
+                }
             }
-        });
+        }
         if worst < tol {
             return Ok(pos);
         }

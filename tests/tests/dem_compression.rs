@@ -1,0 +1,89 @@
+//! The compression test: determinism across thread counts (golden hash),
+//! time-step convergence of the peak, the summary contents.
+
+use fertibond::dem::{CompressionConfig, CompressionTest};
+
+/// The pinned state hash of the 0.4 mm default run. A change of physics,
+/// packing or summation order changes it: check the physics tests, then
+/// update it on purpose.
+const GOLDEN_HASH: u64 = 0x4f07_4115_ed5b_d5e9;
+
+/// Halving the step must move the peak by less than this (the issue: 1 %).
+const DT_PEAK_TOL: f64 = 0.01;
+
+/// A small pellet that breaks within a short travel.
+fn small() -> CompressionConfig {
+    let mut c = CompressionConfig::default();
+    c.pellet.diameter_mm = 4.0;
+    c.pellet.length_mm = 4.0;
+    c.pellet.packing_fraction = 0.45;
+    c.loading.max_travel_mm = 1.5;
+    c
+}
+
+#[test]
+fn runs_are_bitwise_identical_for_one_and_two_threads() {
+    let mut hashes = Vec::new();
+    for threads in [1, 2, 1] {
+        let mut c = CompressionConfig::default();
+        c.loading.max_travel_mm = 0.4;
+        c.threads = threads;
+        let r = CompressionTest::new(c).unwrap().run(&mut ()).unwrap();
+        hashes.push((r.state_hash, r.peak_load_n));
+    }
+    eprintln!("state hashes {hashes:x?}");
+    assert_eq!(hashes[0], hashes[1], "1 and 2 threads differ");
+    assert_eq!(hashes[0], hashes[2], "two serial runs differ");
+    assert_eq!(hashes[0].0, GOLDEN_HASH, "golden state hash changed");
+}
+
+#[test]
+fn halving_the_time_step_moves_the_peak_by_under_one_percent() {
+    let mut peaks = Vec::new();
+    for f in [0.1, 0.05] {
+        let mut c = small();
+        c.time.timestep_fraction = f;
+        let r = CompressionTest::new(c).unwrap().run(&mut ()).unwrap();
+        eprintln!(
+            "fraction {f}: dt {:.3e} s, {} spheres, {} bonds, peak {:.4} N at {:.4} mm",
+            r.dt_s, r.pellet.spheres, r.pellet.bonds, r.peak_load_n, r.displacement_at_peak_mm
+        );
+        assert!(
+            r.first_break_mm.is_some(),
+            "no bond broke: the test must reach the peak"
+        );
+        peaks.push(r.peak_load_n);
+    }
+    let rel = (peaks[1] - peaks[0]).abs() / peaks[0];
+    assert!(rel < DT_PEAK_TOL, "peak moved by {:.3} %", 100.0 * rel);
+}
+
+#[test]
+fn energy_account_balances_and_plates_agree_before_breakage() {
+    let mut c = CompressionConfig::default();
+    c.loading.max_travel_mm = 0.5;
+    let r = CompressionTest::new(c).unwrap().run(&mut ()).unwrap();
+    let e = r.energy;
+    assert!(e.wall_work_j > 0.0);
+    // nothing is created: the stored and kinetic energy never exceed the input
+    assert!(e.kinetic_j + e.bond_elastic_j + e.contact_elastic_j <= e.initial_j + e.wall_work_j);
+    assert!(
+        e.dissipated_j >= -1e-6 * e.wall_work_j,
+        "negative dissipation {}",
+        e.dissipated_j
+    );
+    // quasi-static: top and bottom plate loads agree once loaded
+    for row in r.curve.iter().filter(|row| row.displacement_mm > 0.2) {
+        let rel = (row.load_top_n - row.load_bottom_n).abs() / row.load_top_n;
+        assert!(
+            rel < 0.02,
+            "at {} mm: top {} N, bottom {} N",
+            row.displacement_mm,
+            row.load_top_n,
+            row.load_bottom_n
+        );
+    }
+    let s = r.summary_json(&CompressionConfig::default());
+    assert!(s["peak_load_N"].is_number());
+    assert!(s["displacement_at_peak_mm"].is_number());
+}
