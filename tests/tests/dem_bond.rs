@@ -88,6 +88,10 @@ fn axial_and_shear_stiffness_equal_s_times_a() {
 fn twisting_and_bending_stiffness() {
     let bp = BondParams::default();
     let law = BondLaw::new(&bp);
+    // P&C: twisting uses S_t J, bending S_n I (the paper's Eq. 6 swaps them)
+    let j = std::f64::consts::PI * (0.3e-3f64).powi(4) / 2.0;
+    assert!((law.k_twist - 2.24e10 * j).abs() < 1e-12 * law.k_twist);
+    assert!((law.k_bend - 3.36e10 * j / 2.0).abs() < 1e-12 * law.k_bend);
     let w = 1.0;
     // twist: spin the spheres in opposite senses about the bond axis
     let mut s = pair(&bp, [0.0; 3], [-w, 0.0, 0.0], [w, 0.0, 0.0]);
@@ -241,5 +245,50 @@ fn bonded_beam_bends_as_the_discrete_timoshenko_chain() {
     assert!(
         ((f - predicted) / predicted).abs() < BEAM_TOL,
         "tip force {f}, theory {predicted}"
+    );
+}
+
+#[test]
+fn rigid_rotation_leaves_the_bond_unstressed() {
+    // Two bonded spheres spinning rigidly about z (and about the bond axis):
+    // the stored shear force and moments must stay zero, the normal force
+    // only carries the centripetal load.
+    let bp = BondParams::default();
+    let law = BondLaw::new(&bp);
+    let w = 200.0;
+    let mut p = Particles::default();
+    p.push([-R, 0.0, 0.0], R, 1000.0).unwrap();
+    p.push([R, 0.0, 0.0], R, 1000.0).unwrap();
+    p.vel[0] = [0.0, -w * R, 0.0];
+    p.vel[1] = [0.0, w * R, 0.0];
+    p.omega[0] = [0.3 * w, 0.0, w];
+    p.omega[1] = [0.3 * w, 0.0, w];
+    let mut s = System::new(
+        p,
+        vec![Bond::new(0, 1, [1.0, 0.0, 0.0])],
+        law,
+        vec![],
+        engine(1e-7),
+    )
+    .unwrap();
+    // turn by 1 rad about z
+    s.run(50_000).unwrap();
+    let b = s.bonds[0];
+    let m = 1000.0 * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
+    let centripetal = m * w * w * R;
+    let ft = b.f_t[0].hypot(b.f_t[1]).hypot(b.f_t[2]);
+    let mt = b.m_t[0].hypot(b.m_t[1]).hypot(b.m_t[2]);
+    eprintln!("after 1 rad: |F_t| {ft:e} N, |M_t| {mt:e} N m, |M_n| {:e}, F_n {:e} N (centripetal {centripetal:e})", b.m_n.abs(), b.f_n);
+    // what a frame that failed to turn would leave: k_t * (R * 1 rad)
+    let scale = law.k_t * R;
+    assert!(ft < 1e-6 * scale, "shear {ft}");
+    assert!(mt < 1e-6 * law.k_bend, "bending {mt}");
+    assert!(b.m_n.abs() < 1e-6 * law.k_twist, "twist {}", b.m_n);
+    // started unstretched, the tension oscillates between 0 and twice the
+    // centripetal load
+    assert!(
+        -b.f_n >= 0.0 && -b.f_n <= 2.1 * centripetal,
+        "normal {}",
+        b.f_n
     );
 }

@@ -35,6 +35,16 @@ pub struct SimulateArgs {
     /// Directory of the LAMMPS peer's data files (for the peer presets).
     #[arg(long, default_value = "../shared/peers/lammps/data")]
     peer_data: PathBuf,
+    #[command(flatten)]
+    over: Box<Overrides>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Flags that override the preset or config file.
+#[derive(Debug, clap::Args)]
+pub struct Overrides {
     /// A: normal stiffness per area (N/m^3).
     #[arg(long = "normal-stiffness", short = 'A')]
     a: Option<f64>,
@@ -86,9 +96,6 @@ pub struct SimulateArgs {
     /// Write VTK frames every this much travel (mm).
     #[arg(long)]
     vtk_every_mm: Option<f64>,
-    /// No progress bar.
-    #[arg(long)]
-    quiet: bool,
 }
 
 /// Break rule on the command line.
@@ -121,22 +128,23 @@ fn peer_file(dir: &std::path::Path, which: PeerStructure) -> PathBuf {
     }
 }
 
-fn config_from(a: &SimulateArgs) -> anyhow::Result<CompressionConfig> {
-    let mut cfg = if let Some(path) = &a.config {
+fn config_from(args: &SimulateArgs) -> anyhow::Result<CompressionConfig> {
+    let a = &args.over;
+    let mut cfg = if let Some(path) = &args.config {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         toml::from_str::<CompressionConfig>(&text)
             .with_context(|| format!("in {}", path.display()))?
     } else {
-        match a.preset {
+        match args.preset {
             Preset::Paper => CompressionConfig::default(),
             Preset::PeerR05 => CompressionConfig::lammps_peer(
                 PeerStructure::R05,
-                peer_file(&a.peer_data, PeerStructure::R05),
+                peer_file(&args.peer_data, PeerStructure::R05),
             ),
             Preset::PeerR03 => CompressionConfig::lammps_peer(
                 PeerStructure::R03,
-                peer_file(&a.peer_data, PeerStructure::R03),
+                peer_file(&args.peer_data, PeerStructure::R03),
             ),
         }
     };
@@ -212,7 +220,7 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
     let cfg = config_from(&a)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let pellet = cfg.pellet.build().context("building the pellet")?;
-    if let Some(p) = &a.export_lammps {
+    if let Some(p) = &a.over.export_lammps {
         lammps_io::write(p, &pellet.to_lammps())?;
     }
     let s = pellet.stats;

@@ -127,7 +127,7 @@ impl PelletConfig {
         positive("pellet.sphere_radius_mm", self.sphere_radius_mm)?;
         positive("pellet.density_kg_per_m3", self.density_kg_per_m3)?;
         let f = self.bond_distance_factor;
-        if !(f.is_finite() && f >= 1.0 && f <= 2.0) {
+        if !(f.is_finite() && (1.0..=2.0).contains(&f)) {
             return Err(DemError::invalid(
                 "pellet.bond_distance_factor",
                 f,
