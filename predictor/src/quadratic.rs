@@ -107,7 +107,9 @@ impl CodedQuadratic {
             }
             if let Term::Interaction(i, j) = tc.term {
                 if i >= j {
-                    return Err(Error::InvalidModel("interaction indices must satisfy i < j"));
+                    return Err(Error::InvalidModel(
+                        "interaction indices must satisfy i < j",
+                    ));
                 }
             }
             if t.iter().any(|o| o.term == tc.term) {
@@ -118,7 +120,10 @@ impl CodedQuadratic {
                 capacity: MAX_TERMS,
             })?;
         }
-        let model = Self { factors: f, terms: t };
+        let model = Self {
+            factors: f,
+            terms: t,
+        };
         model.validate()?;
         Ok(model)
     }
@@ -137,7 +142,9 @@ impl CodedQuadratic {
             }
             if let Term::Interaction(i, j) = tc.term {
                 if i >= j {
-                    return Err(Error::InvalidModel("interaction indices must satisfy i < j"));
+                    return Err(Error::InvalidModel(
+                        "interaction indices must satisfy i < j",
+                    ));
                 }
             }
             if self.terms[..n].iter().any(|o| o.term == tc.term) {
@@ -242,10 +249,22 @@ mod tests {
             CodedFactor::new("B", FactorCoding::from_range(10.0, 20.0).unwrap()).unwrap(),
         ];
         let t = [
-            TermCoefficient { term: Term::Intercept, value: 5.0 },
-            TermCoefficient { term: Term::Linear(0), value: 2.0 },
-            TermCoefficient { term: Term::Interaction(0, 1), value: -1.0 },
-            TermCoefficient { term: Term::Square(1), value: 0.5 },
+            TermCoefficient {
+                term: Term::Intercept,
+                value: 5.0,
+            },
+            TermCoefficient {
+                term: Term::Linear(0),
+                value: 2.0,
+            },
+            TermCoefficient {
+                term: Term::Interaction(0, 1),
+                value: -1.0,
+            },
+            TermCoefficient {
+                term: Term::Square(1),
+                value: 0.5,
+            },
         ];
         CodedQuadratic::new(&f, &t).unwrap()
     }
@@ -278,13 +297,28 @@ mod tests {
     #[test]
     fn rejects_bad_models_and_inputs() {
         let f = [CodedFactor::new("A", FactorCoding::new(0.0, 1.0).unwrap()).unwrap()];
-        let bad = [TermCoefficient { term: Term::Linear(1), value: 1.0 }];
-        assert!(matches!(CodedQuadratic::new(&f, &bad), Err(Error::InvalidModel(_))));
-        let nan = [TermCoefficient { term: Term::Intercept, value: f64::NAN }];
-        assert!(matches!(CodedQuadratic::new(&f, &nan), Err(Error::NonFinite(_))));
+        let bad = [TermCoefficient {
+            term: Term::Linear(1),
+            value: 1.0,
+        }];
+        assert!(matches!(
+            CodedQuadratic::new(&f, &bad),
+            Err(Error::InvalidModel(_))
+        ));
+        let nan = [TermCoefficient {
+            term: Term::Intercept,
+            value: f64::NAN,
+        }];
+        assert!(matches!(
+            CodedQuadratic::new(&f, &nan),
+            Err(Error::NonFinite(_))
+        ));
         let m = two_factor();
         assert!(matches!(m.eval_coded(&[0.0]), Err(Error::Arity { .. })));
-        assert!(matches!(m.eval_coded(&[f64::NAN, 0.0]), Err(Error::NonFinite(_))));
+        assert!(matches!(
+            m.eval_coded(&[f64::NAN, 0.0]),
+            Err(Error::NonFinite(_))
+        ));
         assert!(FactorCoding::new(1.0, 0.0).is_err());
     }
 }

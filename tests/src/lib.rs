@@ -8,7 +8,9 @@ use std::path::PathBuf;
 
 /// The repository's `data/` directory.
 pub fn data_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join("data")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("data")
 }
 
 /// The paper's tables as shipped in `../shared/paper-tables/` (beside the

@@ -17,7 +17,7 @@
 //! - [`lammps_io`]: read/write LAMMPS data files to share structures with
 //!   the peer;
 //! - [`compression`]: the compression test, its config, curve and summary;
-//! - [`vtk`]: ParaView output; [`bench`]: throughput figures.
+//! - [`vtk`]: ParaView output; [`mod@bench`]: throughput figures.
 //!
 //! The library entry point:
 //!
