@@ -193,3 +193,42 @@ fn tangential_force_is_capped_by_coulomb_limit() {
     }
     assert!(saturated, "the test never reached sliding");
 }
+
+#[test]
+fn epsd_rolling_torque_is_a_capped_spring() {
+    // Constant overlap, steady relative spin across the normal: the rolling
+    // torque grows as k_r theta with k_r = 2.25 S_n mu_r^2 R*^2, then holds
+    // at mu_r R* F_n, opposing the spin of body i.
+    let mut hm = law(0.5, 0.5);
+    hm.rolling_friction = 0.1;
+    let (delta, r_star, m_star): (f64, f64, f64) = (2e-6, 2.5e-4, 1e-7);
+    let n = [1.0, 0.0, 0.0];
+    let w = [0.0, 0.0, 50.0];
+    let dt = 1e-7;
+    let mut xi = [0.0; 3];
+    let mut m_r = [0.0; 3];
+    let mut saturated = false;
+    for k in 1..=20_000 {
+        let c = hm.evaluate(delta, n, r_star, m_star, [0.0; 3], &mut xi, dt);
+        let (t, _) = hm.epsd_torque(&c, r_star, n, w, &mut m_r, dt);
+        let k_r = 2.25 * c.normal_stiffness * 0.01 * r_star * r_star;
+        let elastic = k_r * w[2] * dt * k as f64;
+        let cap = 0.1 * r_star * c.normal_force;
+        assert!(t[2] < 0.0, "the torque must oppose the spin");
+        if elastic < cap {
+            assert!(
+                ((-t[2] - elastic) / elastic).abs() < 1e-9,
+                "step {k}: {} vs {elastic}",
+                -t[2]
+            );
+        } else {
+            saturated = true;
+            assert!(
+                ((-t[2] - cap) / cap).abs() < 1e-12,
+                "step {k}: {} vs cap {cap}",
+                -t[2]
+            );
+        }
+    }
+    assert!(saturated, "never reached the rolling limit");
+}

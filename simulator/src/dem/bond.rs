@@ -297,8 +297,10 @@ impl Bond {
         let wi = p.omega[i];
         let wj = p.omega[j];
         let spin = 0.5 * vec3::dot(vec3::add(wi, wj), n) * dt;
-        let ft = vec3::rotate_about(vec3::rotate_between(self.f_t, self.n_prev, n), n, spin);
-        let mt = vec3::rotate_about(vec3::rotate_between(self.m_t, self.n_prev, n), n, spin);
+        let tilt = vec3::Rotation::between(self.n_prev, n);
+        let twist = vec3::Cayley::about(n, spin);
+        let ft = twist.apply(tilt.apply(self.f_t));
+        let mt = twist.apply(tilt.apply(self.m_t));
         // remove round-off normal components
         let ft = vec3::sub(ft, vec3::scale(n, vec3::dot(ft, n)));
         let mt = vec3::sub(mt, vec3::scale(n, vec3::dot(mt, n)));

@@ -9,20 +9,27 @@
 //!
 //! Every `output_every_mm` of travel a row of the force-displacement curve
 //! is recorded: top and bottom plate loads, intact and broken bonds, and the
-//! energy account. The peak load Y2 is the largest top-plate load of the
-//! rows, Y1 the travel at which it occurs. The initial stiffness is the
+//! energy account. **Fracture** is the first row whose top-plate load falls
+//! below `fracture_load_fraction` (default 0.7) of the largest load so far
+//! while bonds have broken since that largest load;
+//! the peak load Y2 is that largest load, Y1 the travel at which it occurs.
+//! (After fracture the debris between the plates can carry rising loads
+//! again; those are not the pellet's strength. The physical test also stops
+//! at fracture.) If the pellet never fractures, Y2 is the largest load of
+//! the run and `fractured` is false. The initial stiffness is the
 //! secant between the first and last rows before the peak whose load lies
 //! between 20 % and 60 % of the peak (the peer's `analyze.py` rule). The
-//! run stops (as the peer deck) when the load averaged over each
-//! `chunk_mm` of travel falls below `stop_load_fraction` of the largest such
-//! average at least `stop_past_peak_mm` beyond it, or at `max_travel_mm`.
+//! run stops `stop_past_peak_mm` of travel after fracture, or (the peer
+//! deck's rule) when the load averaged over each `chunk_mm` of travel falls
+//! below `stop_load_fraction` of the largest such average at least
+//! `stop_past_peak_mm` beyond it, or at `max_travel_mm`.
 
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
 use super::bond::{Bond, BondLaw, BondParams, BreakCriterion};
-use super::contact_sphere_sphere::{HertzMindlin, TangentialDamping};
+use super::contact_sphere_sphere::{HertzMindlin, RollingModel, TangentialDamping};
 use super::contact_sphere_wall::Wall;
 use super::error::{positive, DemError};
 use super::integrator::{EnergyAccount, EngineParams, System};
@@ -50,6 +57,8 @@ pub struct ContactConfig {
     pub tangential_damping: TangentialDamping,
     /// Hertz contact also between bonded, overlapping spheres (default: true, as EDEM).
     pub hertz_between_bonded: bool,
+    /// Rolling friction law (default: epsd; `edem_cdt` is EDEM's constant torque).
+    pub rolling_model: RollingModel,
 }
 
 impl Default for ContactConfig {
@@ -62,6 +71,7 @@ impl Default for ContactConfig {
             pellet_plate: InteractionCoefficients::PELLET_STEEL,
             tangential_damping: TangentialDamping::Edem,
             hertz_between_bonded: true,
+            rolling_model: RollingModel::Epsd,
         }
     }
 }
@@ -80,8 +90,11 @@ pub struct LoadingConfig {
     pub chunk_mm: f64,
     /// Stop when the chunk load falls below this fraction of the peak chunk load (-) (default: 0.3).
     pub stop_load_fraction: f64,
-    /// ... and the travel is this far past the peak chunk (mm) (default: 0.2).
+    /// ... and the travel is this far past the peak chunk (mm); also the
+    /// travel run past fracture (default: 0.2).
     pub stop_past_peak_mm: f64,
+    /// Fracture: the load falls below this fraction of the largest load so far (-) (default: 0.7).
+    pub fracture_load_fraction: f64,
 }
 
 impl Default for LoadingConfig {
@@ -93,6 +106,7 @@ impl Default for LoadingConfig {
             chunk_mm: 0.05,
             stop_load_fraction: 0.3,
             stop_past_peak_mm: 0.2,
+            fracture_load_fraction: 0.7,
         }
     }
 }
@@ -101,7 +115,9 @@ impl Default for LoadingConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TimeConfig {
-    /// Step as a fraction of the critical time (-) (default: 0.1, the paper's 10 %).
+    /// Step as a fraction of the critical time (-) (default: 0.05). The paper
+    /// uses 10 %; halving 10 % to 5 % moved the default pellet's peak by 4.2 %,
+    /// 5 % to 2.5 % by 0.3 % (VALIDATION.md), hence 5 %.
     pub timestep_fraction: f64,
     /// A fixed step (s), overriding the fraction (default: none).
     pub timestep_s: Option<f64>,
@@ -110,7 +126,7 @@ pub struct TimeConfig {
 impl Default for TimeConfig {
     fn default() -> Self {
         TimeConfig {
-            timestep_fraction: 0.1,
+            timestep_fraction: 0.05,
             timestep_s: None,
         }
     }
@@ -189,6 +205,7 @@ impl CompressionConfig {
             pellet_plate: co,
             tangential_damping: TangentialDamping::NormalPrefactor,
             hertz_between_bonded: false,
+            rolling_model: RollingModel::Epsd,
         };
         cfg.bond.criterion = BreakCriterion::Summed;
         cfg.time.timestep_s = Some(match which {
@@ -218,6 +235,13 @@ impl CompressionConfig {
         positive("loading.output_every_mm", l.output_every_mm)?;
         positive("loading.chunk_mm", l.chunk_mm)?;
         positive("loading.stop_past_peak_mm", l.stop_past_peak_mm)?;
+        if !(l.fracture_load_fraction > 0.0 && l.fracture_load_fraction < 1.0) {
+            return Err(DemError::invalid(
+                "loading.fracture_load_fraction",
+                l.fracture_load_fraction,
+                "must lie in (0, 1)",
+            ));
+        }
         if !(l.stop_load_fraction > 0.0 && l.stop_load_fraction < 1.0) {
             return Err(DemError::invalid(
                 "loading.stop_load_fraction",
@@ -271,8 +295,10 @@ pub struct CurveRow {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
-    /// The load fell past the peak.
+    /// The load fell past the peak (the peer deck's rule).
     LoadDropped,
+    /// The pellet fractured and the plate ran `stop_past_peak_mm` further.
+    Fractured,
     /// The travel reached its maximum.
     MaxTravel,
 }
@@ -288,6 +314,10 @@ pub struct CompressionResult {
     pub initial_stiffness_n_per_mm: Option<f64>,
     /// Travel at the first broken bond (mm).
     pub first_break_mm: Option<f64>,
+    /// Whether the load fell below `fracture_load_fraction` of its peak.
+    pub fractured: bool,
+    /// The largest load of the whole run, fracture or not (N).
+    pub max_load_n: f64,
     /// Why it stopped.
     pub stop_reason: StopReason,
     /// Time step (s).
@@ -358,18 +388,20 @@ impl CompressionTest {
         }
         let c = &config.contact;
         let plate = if c.plate_rigid { None } else { Some(&c.plate) };
-        let pair = HertzMindlin::new(
+        let mut pair = HertzMindlin::new(
             effective_youngs(&c.pellet, Some(&c.pellet)),
             effective_shear(&c.pellet, Some(&c.pellet)),
             &c.pellet_pellet,
             c.tangential_damping,
         );
-        let wall = HertzMindlin::new(
+        let mut wall = HertzMindlin::new(
             effective_youngs(&c.pellet, plate),
             effective_shear(&c.pellet, plate),
             &c.pellet_plate,
             c.tangential_damping,
         );
+        pair.rolling_model = c.rolling_model;
+        wall.rolling_model = c.rolling_model;
         let law = BondLaw::new(&config.bond);
         let p = &pellet.particles;
         // critical time for the smallest, lightest sphere
@@ -474,6 +506,8 @@ impl CompressionTest {
         let (mut peak_chunk, mut peak_chunk_at) = (f64::NEG_INFINITY, 0.0);
         let mut stop = StopReason::MaxTravel;
         let mut first_break = None;
+        let (mut run_max, mut run_max_at, mut fracture) =
+            (f64::NEG_INFINITY, 0usize, None::<usize>);
         curve.push(self.row());
         loop {
             if let Some(dir) = &self.vtk_dir {
@@ -494,9 +528,25 @@ impl CompressionTest {
                 first_break = Some(row.displacement_mm);
             }
             progress.update(row.displacement_mm, l.max_travel_mm, row.load_top_n);
+            if fracture.is_none() {
+                if row.load_top_n > run_max {
+                    run_max = row.load_top_n;
+                    run_max_at = curve.len();
+                } else if row.load_top_n < l.fracture_load_fraction * run_max
+                    && row.broken_bonds > curve[run_max_at].broken_bonds
+                {
+                    fracture = Some(run_max_at);
+                }
+            }
             chunk_sum += row.load_top_n;
             chunk_n += 1;
             curve.push(row);
+            if let Some(k) = fracture {
+                if row.displacement_mm > curve[k].displacement_mm + l.stop_past_peak_mm {
+                    stop = StopReason::Fractured;
+                    break;
+                }
+            }
             if row.displacement_mm >= chunk_end - 1e-9 {
                 let avg = chunk_sum / chunk_n as f64;
                 if avg > peak_chunk {
@@ -515,16 +565,19 @@ impl CompressionTest {
             }
         }
         self.system.check_health()?;
-        let (ipk, pk) = curve
-            .iter()
-            .enumerate()
-            .fold((0, f64::NEG_INFINITY), |(k, m), (i, r)| {
-                if r.load_top_n > m {
-                    (i, r.load_top_n)
-                } else {
-                    (k, m)
-                }
-            });
+        let (imax, max_load) =
+            curve
+                .iter()
+                .enumerate()
+                .fold((0, f64::NEG_INFINITY), |(k, m), (i, r)| {
+                    if r.load_top_n > m {
+                        (i, r.load_top_n)
+                    } else {
+                        (k, m)
+                    }
+                });
+        let ipk = fracture.unwrap_or(imax);
+        let pk = curve[ipk].load_top_n;
         let sel: Vec<&CurveRow> = curve[..ipk]
             .iter()
             .filter(|r| r.load_top_n >= 0.2 * pk && r.load_top_n <= 0.6 * pk)
@@ -540,6 +593,8 @@ impl CompressionTest {
             displacement_at_peak_mm: curve[ipk].displacement_mm,
             initial_stiffness_n_per_mm: stiffness,
             first_break_mm: first_break,
+            fractured: fracture.is_some(),
+            max_load_n: max_load,
             stop_reason: stop,
             dt_s: dt,
             critical_time_s: self.critical.0,
@@ -604,6 +659,8 @@ impl CompressionResult {
             "displacement_at_peak_mm": self.displacement_at_peak_mm,
             "initial_stiffness_N_per_mm": self.initial_stiffness_n_per_mm,
             "first_bond_break_mm": self.first_break_mm,
+            "fractured": self.fractured,
+            "max_load_N": self.max_load_n,
             "stop_reason": self.stop_reason,
             "dt_s": self.dt_s,
             "critical_time_s": self.critical_time_s,

@@ -14,14 +14,29 @@
 //!   `F_t^d = -2 sqrt(5/6) |beta| sqrt(S_t m*) v_t` (EDEM) or, in the
 //!   LAMMPS peer preset, the normal prefactor reused for the tangential
 //!   direction (`damping coeff_restitution`, `x_gamma_t = 1`);
+//! - all velocities are the half-step velocities of the Verlet step (a
+//!   full-step prediction `v + dt/2 F/m` for the damping was tried and made
+//!   the peak far more time-step dependent);
 //! - tangential force `F_t = -S_t xi + F_t^d`, where the tangential spring
 //!   `xi` integrates the tangential relative velocity at the contact point,
 //!   `xi += v_t dt`, after being turned onto the current tangent plane
 //!   (projected and rescaled to its old length);
 //! - Coulomb limit `|F_t| <= mu F_n`: beyond it the force is scaled to the
 //!   limit and the spring is reset to match (`xi = -(F_t - F_t^d)/S_t`);
-//! - rolling friction (EDEM's constant directional torque, model A):
-//!   `tau_i = -mu_r F_n R_i omega_i / |omega_i|`.
+//! - rolling friction, two models ([`RollingModel`]):
+//!   - `epsd` (default): the elastic-plastic spring-dashpot model without
+//!     dashpot (Ai, Chen, Rotter & Ooi 2011, model C; LIGGGHTS `epsd2`):
+//!     a rolling spring `M_r += -k_r omega_r dt` with
+//!     `k_r = 2.25 S_n mu_r^2 R*^2`, capped at `|M_r| <= mu_r R* F_n`,
+//!     where `omega_r` is the rolling part (across n) of `omega_i -
+//!     omega_j`; torque `M_r` on i and `-M_r` on j. Objective and
+//!     independent of dt;
+//!   - `edem_cdt`: EDEM's constant directional torque (model A),
+//!     `tau_i = -mu_r F_n R_i omega_i / |omega_i|`, with its magnitude capped
+//!     at `I_i |omega_i| / dt` against chatter. Measured here, it makes the
+//!     peak depend on dt: halving dt moved the peak of a small pellet by
+//!     3.7 % (5 % -> 2.5 % of the critical time), against 0.25 % with EPSD
+//!     or without rolling friction (VALIDATION.md).
 //!
 //! Signs: `v_n = v_rel . n` is positive when the spheres separate; the
 //! returned force is the force on j, the force on i is its negative.
@@ -41,6 +56,17 @@ pub enum TangentialDamping {
     NormalPrefactor,
 }
 
+/// Which rolling-friction law a contact uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum RollingModel {
+    /// Elastic-plastic rolling spring (Ai et al. 2011, model C) (default).
+    #[default]
+    Epsd,
+    /// EDEM's constant directional torque (model A), chatter-capped.
+    EdemCdt,
+}
+
 /// The derived constants of a Hertz-Mindlin contact law for one pair type.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HertzMindlin {
@@ -56,6 +82,8 @@ pub struct HertzMindlin {
     pub rolling_friction: f64,
     /// Tangential damping rule.
     pub tangential_damping: TangentialDamping,
+    /// Rolling friction law.
+    pub rolling_model: RollingModel,
 }
 
 /// The result of one contact evaluation.
@@ -69,6 +97,8 @@ pub struct ContactForce {
     /// Elastic energy stored in the contact (J): `2/5 F_n^el delta` plus
     /// `|S_t xi|^2 / (2 S_t)`.
     pub elastic_energy: f64,
+    /// Normal contact stiffness `S_n = 2 E* a` (N/m).
+    pub normal_stiffness: f64,
 }
 
 impl HertzMindlin {
@@ -86,12 +116,14 @@ impl HertzMindlin {
             friction: coefficients.friction,
             rolling_friction: coefficients.rolling_friction,
             tangential_damping,
+            rolling_model: RollingModel::Epsd,
         }
     }
 
     /// Evaluates the contact. `delta` > 0 is the overlap (m), `n` the unit
     /// normal from i to j, `v_rel` the velocity of j's contact point relative
-    /// to i's (m/s), `xi` the tangential spring (m), updated in place.
+    /// to i's (m/s, the half-step velocity), `xi` the tangential spring (m),
+    /// updated in place.
     #[inline]
     #[allow(clippy::too_many_arguments)]
     pub fn evaluate(
@@ -143,18 +175,72 @@ impl HertzMindlin {
             force_on_j: vec3::add(vec3::scale(n, f_n), f_t),
             normal_force: f_n_pos,
             elastic_energy: 0.4 * f_el * delta + 0.5 * f_spring * f_spring / s_t.max(1e-300),
+            normal_stiffness: s_n,
         }
     }
 
-    /// EDEM's rolling friction torque on a sphere of radius `r` spinning at
-    /// `omega` under normal force `f_n` (N m).
+    /// The EPSD rolling torque on body i: advances the rolling spring `m_r`
+    /// (N m, in place) with the relative spin `omega_rel = omega_i -
+    /// omega_j` and returns the torque on i (on j it is the negative) and
+    /// the spring energy.
     #[inline]
-    pub fn rolling_torque(&self, f_n: f64, r: f64, omega: V3) -> V3 {
+    #[allow(clippy::too_many_arguments)]
+    pub fn epsd_torque(
+        &self,
+        c: &ContactForce,
+        r_star: f64,
+        n: V3,
+        omega_rel: V3,
+        m_r: &mut V3,
+        dt: f64,
+    ) -> (V3, f64) {
+        if self.rolling_friction == 0.0 {
+            *m_r = vec3::ZERO;
+            return (vec3::ZERO, 0.0);
+        }
+        let k_r = 2.25
+            * c.normal_stiffness
+            * self.rolling_friction
+            * self.rolling_friction
+            * r_star
+            * r_star;
+        // keep the spring across n, with its length
+        let old = vec3::norm2(*m_r);
+        if old > 0.0 {
+            let p = vec3::sub(*m_r, vec3::scale(n, vec3::dot(*m_r, n)));
+            let new = vec3::norm2(p);
+            *m_r = if new > 0.0 {
+                vec3::scale(p, (old / new).sqrt())
+            } else {
+                vec3::ZERO
+            };
+        }
+        let w_r = vec3::sub(omega_rel, vec3::scale(n, vec3::dot(omega_rel, n)));
+        vec3::axpy(m_r, -k_r * dt, w_r);
+        let lim = self.rolling_friction * r_star * c.normal_force;
+        let m2 = vec3::norm2(*m_r);
+        if m2 > lim * lim {
+            *m_r = vec3::scale(*m_r, lim / m2.sqrt());
+        }
+        let e = if k_r > 0.0 {
+            0.5 * vec3::norm2(*m_r) / k_r
+        } else {
+            0.0
+        };
+        (*m_r, e)
+    }
+
+    /// EDEM's rolling friction torque on a sphere of radius `r` and moment
+    /// of inertia `inertia` spinning at `omega` under normal force `f_n`
+    /// (N m), capped so that it cannot reverse the spin within `dt`.
+    #[inline]
+    pub fn rolling_torque(&self, f_n: f64, r: f64, omega: V3, inertia: f64, dt: f64) -> V3 {
         let w = vec3::norm(omega);
-        if self.rolling_friction == 0.0 || w < 1e-12 {
+        if self.rolling_friction == 0.0 || w < 1e-300 || dt <= 0.0 {
             return vec3::ZERO;
         }
-        vec3::scale(omega, -self.rolling_friction * f_n * r / w)
+        let t = (self.rolling_friction * f_n * r).min(inertia * w / dt);
+        vec3::scale(omega, -t / w)
     }
 }
 
@@ -167,6 +253,7 @@ pub(crate) struct PairContact {
     /// Index of the bond between i and j, or `u32::MAX`.
     pub bond: u32,
     pub xi: V3,
+    pub m_r: V3,
     pub out_f_j: V3,
     pub out_t_i: V3,
     pub out_t_j: V3,
@@ -181,6 +268,7 @@ impl PairContact {
             j,
             bond,
             xi: vec3::ZERO,
+            m_r: vec3::ZERO,
             out_f_j: vec3::ZERO,
             out_t_i: vec3::ZERO,
             out_t_j: vec3::ZERO,
@@ -205,6 +293,7 @@ impl PairContact {
         let rs = ri + rj;
         if skip || dist2 >= rs * rs {
             self.xi = vec3::ZERO;
+            self.m_r = vec3::ZERO;
             self.out_f_j = vec3::ZERO;
             self.out_t_i = vec3::ZERO;
             self.out_t_j = vec3::ZERO;
@@ -227,16 +316,22 @@ impl PairContact {
         let f = c.force_on_j;
         // torque on i: (li n) x (-f); on j: (-lj n) x f
         let nxf = vec3::cross(n, f);
-        self.out_t_i = vec3::add(
-            vec3::scale(nxf, -li),
-            law.rolling_torque(c.normal_force, ri, p.omega[i]),
-        );
-        self.out_t_j = vec3::add(
-            vec3::scale(nxf, -lj),
-            law.rolling_torque(c.normal_force, rj, p.omega[j]),
-        );
+        let (roll_i, roll_j, e_roll) = match law.rolling_model {
+            RollingModel::Epsd => {
+                let w_rel = vec3::sub(p.omega[i], p.omega[j]);
+                let (t, e) = law.epsd_torque(&c, r_star, n, w_rel, &mut self.m_r, dt);
+                (t, vec3::scale(t, -1.0), e)
+            }
+            RollingModel::EdemCdt => (
+                law.rolling_torque(c.normal_force, ri, p.omega[i], p.inertia[i], dt),
+                law.rolling_torque(c.normal_force, rj, p.omega[j], p.inertia[j], dt),
+                0.0,
+            ),
+        };
+        self.out_t_i = vec3::add(vec3::scale(nxf, -li), roll_i);
+        self.out_t_j = vec3::add(vec3::scale(nxf, -lj), roll_j);
         self.out_f_j = f;
-        self.energy = c.elastic_energy;
+        self.energy = c.elastic_energy + e_roll;
         self.touching = true;
     }
 }

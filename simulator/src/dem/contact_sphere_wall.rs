@@ -10,7 +10,7 @@
 //! adds no compliance). The force on the wall is minus the sum of the forces
 //! on the spheres; it is recorded every step.
 
-use super::contact_sphere_sphere::HertzMindlin;
+use super::contact_sphere_sphere::{HertzMindlin, RollingModel};
 use super::vec3::{self, V3};
 
 /// A moving or fixed plane wall.
@@ -35,6 +35,7 @@ pub struct Wall {
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct WallSlot {
     pub xi: V3,
+    pub m_r: V3,
     pub f: V3,
     pub t: V3,
     pub energy: f64,
@@ -79,12 +80,15 @@ impl Wall {
         omega: V3,
         r: f64,
         m: f64,
+        inertia: f64,
         xi: &mut V3,
+        m_r: &mut V3,
         dt: f64,
     ) -> (V3, V3, f64) {
         let s = vec3::dot(vec3::sub(x, point), normal);
         if s >= r {
             *xi = vec3::ZERO;
+            *m_r = vec3::ZERO;
             return (vec3::ZERO, vec3::ZERO, 0.0);
         }
         let delta = r - s;
@@ -94,10 +98,18 @@ impl Wall {
         let v_rel = vec3::sub(vc, wall_vel);
         let c = law.evaluate(delta, normal, r, m, v_rel, xi, dt);
         let f = c.force_on_j;
-        let t = vec3::add(
-            vec3::scale(vec3::cross(normal, f), -l),
-            law.rolling_torque(c.normal_force, r, omega),
-        );
-        (f, t, c.elastic_energy)
+        // the sphere is body j of the law; the wall (i) does not spin
+        let (roll, e_roll) = match law.rolling_model {
+            RollingModel::Epsd => {
+                let (t_wall, e) = law.epsd_torque(&c, r, normal, vec3::scale(omega, -1.0), m_r, dt);
+                (vec3::scale(t_wall, -1.0), e)
+            }
+            RollingModel::EdemCdt => (
+                law.rolling_torque(c.normal_force, r, omega, inertia, dt),
+                0.0,
+            ),
+        };
+        let t = vec3::add(vec3::scale(vec3::cross(normal, f), -l), roll);
+        (f, t, c.elastic_energy + e_roll)
     }
 }

@@ -239,7 +239,9 @@ impl System {
                         p.omega[k],
                         p.radius[k],
                         p.mass[k],
+                        p.inertia[k],
                         &mut s.xi,
+                        &mut s.m_r,
                         dt,
                     );
                     s.f = f;

@@ -51,7 +51,7 @@ pub use compression::{
     CompressionConfig, CompressionResult, CompressionTest, CurveRow, PeerStructure, Progress,
     StopReason,
 };
-pub use contact_sphere_sphere::{ContactForce, HertzMindlin, TangentialDamping};
+pub use contact_sphere_sphere::{ContactForce, HertzMindlin, RollingModel, TangentialDamping};
 pub use contact_sphere_wall::Wall;
 pub use error::DemError;
 pub use integrator::{EnergyAccount, EngineParams, System, HEALTH_INTERVAL};

@@ -49,31 +49,60 @@ pub(crate) fn is_finite(a: V3) -> bool {
     a[0].is_finite() && a[1].is_finite() && a[2].is_finite()
 }
 
-/// Rotates `v` by the smallest rotation that takes unit vector `from` onto
-/// unit vector `to` (Rodrigues' formula in its branch-free form
+/// The smallest rotation taking unit vector `from` onto unit vector `to`
+/// (Rodrigues' formula in its branch-free form
 /// `v' = c v + a x v + a (a.v) / (1 + c)` with `a = from x to`,
-/// `c = from.to`). Exact for any angle below pi.
-#[inline(always)]
-pub(crate) fn rotate_between(v: V3, from: V3, to: V3) -> V3 {
-    let a = cross(from, to);
-    let c = dot(from, to);
-    let k = dot(a, v) / (1.0 + c).max(1e-12);
-    let axv = cross(a, v);
-    [
-        c * v[0] + axv[0] + a[0] * k,
-        c * v[1] + axv[1] + a[1] * k,
-        c * v[2] + axv[2] + a[2] * k,
-    ]
+/// `c = from.to`); exact for any angle below pi.
+#[derive(Clone, Copy)]
+pub(crate) struct Rotation {
+    a: V3,
+    c: f64,
+    inv: f64,
 }
 
-/// Rotates `v` about the unit axis `n` by the angle `theta` (rad) with the
+impl Rotation {
+    #[inline(always)]
+    pub fn between(from: V3, to: V3) -> Self {
+        let c = dot(from, to);
+        Rotation {
+            a: cross(from, to),
+            c,
+            inv: 1.0 / (1.0 + c).max(1e-12),
+        }
+    }
+    #[inline(always)]
+    pub fn apply(&self, v: V3) -> V3 {
+        let k = dot(self.a, v) * self.inv;
+        let axv = cross(self.a, v);
+        [
+            self.c * v[0] + axv[0] + self.a[0] * k,
+            self.c * v[1] + axv[1] + self.a[1] * k,
+            self.c * v[2] + axv[2] + self.a[2] * k,
+        ]
+    }
+}
+
+/// Rotation about the unit axis `n` by the angle `theta` (rad) with the
 /// Cayley (Crank-Nicolson) map: it preserves |v| exactly and matches the
 /// exact rotation to third order in `theta`.
-#[inline(always)]
-pub(crate) fn rotate_about(v: V3, n: V3, theta: f64) -> V3 {
-    let h = scale(n, 0.5 * theta);
-    let hxv = cross(h, v);
-    let w = add(v, hxv);
-    let s = 2.0 / (1.0 + norm2(h));
-    add(v, scale(cross(h, w), s))
+#[derive(Clone, Copy)]
+pub(crate) struct Cayley {
+    h: V3,
+    s: f64,
+}
+
+impl Cayley {
+    #[inline(always)]
+    pub fn about(n: V3, theta: f64) -> Self {
+        let h = scale(n, 0.5 * theta);
+        Cayley {
+            h,
+            s: 2.0 / (1.0 + norm2(h)),
+        }
+    }
+    #[inline(always)]
+    pub fn apply(&self, v: V3) -> V3 {
+        let w = add(v, cross(self.h, v));
+        add(v, scale(cross(self.h, w), self.s))
+    }
 }
