@@ -6,7 +6,7 @@ use fertibond::dem::{CompressionConfig, CompressionTest};
 /// The pinned state hash of the 0.4 mm default run. A change of physics,
 /// packing or summation order changes it: check the physics tests, then
 /// update it on purpose.
-const GOLDEN_HASH: u64 = 0x183f_47b7_fdeb_7046;
+const GOLDEN_HASH: u64 = 0x9967_adc7_0445_ea6e;
 
 /// Halving the step must move the peak by less than this (the issue: 1 %).
 const DT_PEAK_TOL: f64 = 0.01;

@@ -290,7 +290,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
         for &t in &a.threads {
             let f = bench::measure(name, cfg.clone(), t, a.steps)?;
             println!(
-                "{},{},{},{},{:e},{},{:.3},{:.4e},{:.4e}",
+                "{},{},{},{},{:.3e},{},{:.3},{:.4e},{:.4e}",
                 f.case,
                 f.threads,
                 f.spheres,

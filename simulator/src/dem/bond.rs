@@ -160,6 +160,9 @@ pub struct BondLaw {
     pub criterion: BreakCriterion,
     /// Damping ratio zeta (-).
     pub damping_ratio: f64,
+    /// Precomputed `1/A`, `R_B/I`, `R_B/J` and the four summed-rule
+    /// reciprocals `1/(C A)`, `1/(D A)`, `R_B/(C I)`, `R_B/(D J)`.
+    inv: [f64; 7],
 }
 
 impl BondLaw {
@@ -182,35 +185,42 @@ impl BondLaw {
             tau_c: p.critical_shear_stress_pa,
             criterion: p.criterion,
             damping_ratio: p.damping_ratio,
+            inv: [
+                1.0 / area,
+                r / i_moment,
+                r / j_moment,
+                1.0 / (p.critical_normal_stress_pa * area),
+                1.0 / (p.critical_shear_stress_pa * area),
+                r / (p.critical_normal_stress_pa * i_moment),
+                r / (p.critical_shear_stress_pa * j_moment),
+            ],
         }
     }
 
     /// Normal (tension + bending) and shear (shear + twist) peak stresses
     /// of a bond state (Pa).
     pub fn stresses(&self, b: &Bond) -> (f64, f64) {
-        let sigma = -b.f_n / self.area + vec3::norm(b.m_t) * self.radius / self.i_moment;
-        let tau = vec3::norm(b.f_t) / self.area + b.m_n.abs() * self.radius / self.j_moment;
+        let sigma = -b.f_n * self.inv[0] + vec3::norm(b.m_t) * self.inv[1];
+        let tau = vec3::norm(b.f_t) * self.inv[0] + b.m_n.abs() * self.inv[2];
         (sigma, tau)
     }
 
-    /// Whether a bond state meets the failure rule.
+    /// Whether a bond state meets the failure rule (strengths scaled by the
+    /// bond's `strength_scale`).
+    #[inline]
     pub fn fails(&self, b: &Bond) -> bool {
-        let (sc, tc) = (
-            self.sigma_c * b.strength_scale,
-            self.tau_c * b.strength_scale,
-        );
+        let s = b.strength_scale;
         match self.criterion {
             BreakCriterion::Separate => {
                 let (sigma, tau) = self.stresses(b);
-                sigma > sc || tau > tc
+                sigma > self.sigma_c * s || tau > self.tau_c * s
             }
             BreakCriterion::Summed => {
-                let r = self.radius;
-                let ratio = -b.f_n / (sc * self.area)
-                    + vec3::norm(b.f_t) / (tc * self.area)
-                    + vec3::norm(b.m_t) / (sc * self.i_moment / r)
-                    + b.m_n.abs() / (tc * self.j_moment / r);
-                ratio >= 1.0
+                let ratio = -b.f_n * self.inv[3]
+                    + vec3::norm(b.f_t) * self.inv[4]
+                    + vec3::norm(b.m_t) * self.inv[5]
+                    + b.m_n.abs() * self.inv[6];
+                ratio >= s
             }
         }
     }
@@ -239,6 +249,8 @@ pub struct Bond {
     /// Strength modifier (-), default 1.
     pub strength_scale: f64,
     pub(crate) n_prev: V3,
+    /// `R_i / (R_i + R_j)`: the contact point's share of the centre distance.
+    pub(crate) frac_i: f64,
     pub(crate) out_f_j: V3,
     pub(crate) out_t_i: V3,
     pub(crate) out_t_j: V3,
@@ -246,8 +258,14 @@ pub struct Bond {
 }
 
 impl Bond {
-    /// A stress-free bond between `i` and `j` whose current normal is `n`.
+    /// A stress-free bond between equal spheres `i` and `j` whose current
+    /// normal is `n` (see [`Bond::with_radii`] for unequal ones).
     pub fn new(i: u32, j: u32, n: V3) -> Self {
+        Self::with_radii(i, j, n, 1.0, 1.0)
+    }
+
+    /// A stress-free bond between spheres of radii `r_i`, `r_j`.
+    pub fn with_radii(i: u32, j: u32, n: V3, r_i: f64, r_j: f64) -> Self {
         Bond {
             i,
             j,
@@ -259,6 +277,7 @@ impl Bond {
             stiffness_scale: 1.0,
             strength_scale: 1.0,
             n_prev: n,
+            frac_i: r_i / (r_i + r_j),
             out_f_j: vec3::ZERO,
             out_t_i: vec3::ZERO,
             out_t_j: vec3::ZERO,
@@ -290,8 +309,7 @@ impl Bond {
         let d = vec3::sub(p.pos[j], p.pos[i]);
         let dist = vec3::norm(d);
         let n = vec3::scale(d, 1.0 / dist);
-        let (ri, rj) = (p.radius[i], p.radius[j]);
-        let li = dist * ri / (ri + rj);
+        let li = dist * self.frac_i;
         let lj = dist - li;
         // frame rotation of the stored shear force and bending moment
         let wi = p.omega[i];

@@ -439,7 +439,13 @@ impl CompressionTest {
             .iter()
             .map(|&(i, j)| {
                 let d = vec3::sub(p.pos[j as usize], p.pos[i as usize]);
-                Bond::new(i, j, vec3::scale(d, 1.0 / vec3::norm(d)))
+                Bond::with_radii(
+                    i,
+                    j,
+                    vec3::scale(d, 1.0 / vec3::norm(d)),
+                    p.radius[i as usize],
+                    p.radius[j as usize],
+                )
             })
             .collect();
         let rmax = p.radius.iter().cloned().fold(0.0, f64::max);

@@ -287,11 +287,11 @@ impl PairContact {
         skip: bool,
     ) {
         let (i, j) = (self.i as usize, self.j as usize);
-        let d = vec3::sub(p.pos[j], p.pos[i]);
-        let dist2 = vec3::norm2(d);
         let (ri, rj) = (p.radius[i], p.radius[j]);
         let rs = ri + rj;
-        if skip || dist2 >= rs * rs {
+        let d = vec3::sub(p.pos[j], p.pos[i]);
+        let dist2 = if skip { f64::INFINITY } else { vec3::norm2(d) };
+        if dist2 >= rs * rs {
             self.xi = vec3::ZERO;
             self.m_r = vec3::ZERO;
             self.out_f_j = vec3::ZERO;

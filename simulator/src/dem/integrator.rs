@@ -38,7 +38,15 @@ use super::vec3::{self, V3};
 
 /// Steps between divergence checks.
 pub const HEALTH_INTERVAL: u64 = 50;
-const CHUNK: usize = 128;
+/// Smallest work unit of the parallel passes.
+#[cfg(feature = "parallel")]
+const MIN_CHUNK: usize = 256;
+
+/// Chunk length giving each rayon thread about two chunks.
+#[cfg(feature = "parallel")]
+fn chunk_for(len: usize) -> usize {
+    (len / (2 * rayon::current_num_threads())).max(MIN_CHUNK)
+}
 
 /// Run-time options of the engine.
 #[derive(Debug, Clone, Copy)]
@@ -104,6 +112,7 @@ pub struct System {
     released_j: f64,
     initial_j: f64,
     rebuilds: u64,
+    rebuild_now: bool,
 }
 
 impl System {
@@ -145,6 +154,7 @@ impl System {
             released_j: 0.0,
             initial_j: 0.0,
             rebuilds: 0,
+            rebuild_now: false,
         };
         s.rebuild();
         s.compute_forces(0.0);
@@ -154,10 +164,12 @@ impl System {
     }
 
     fn rebuild(&mut self) {
+        let exclude = (!self.params.hertz_between_bonded).then_some(&self.bonds[..]);
         self.pairs = neighbor::build_pairs(
             &self.particles,
             self.params.skin,
             &self.bond_of,
+            exclude,
             &self.pairs,
         );
         self.pos_at_build.clone_from(&self.particles.pos);
@@ -189,6 +201,7 @@ impl System {
     fn compute_forces(&mut self, dt: f64) {
         let law = self.bond_law;
         let p = &self.particles;
+        #[cfg(feature = "parallel")]
         let par = self.params.parallel;
         // 1. bonds
         let bonds = &mut self.bonds;
@@ -199,7 +212,10 @@ impl System {
         };
         #[cfg(feature = "parallel")]
         if par {
-            bonds.par_chunks_mut(CHUNK).for_each(run_bonds);
+            {
+                let ch = chunk_for(bonds.len());
+                bonds.par_chunks_mut(ch).for_each(run_bonds);
+            }
         } else {
             run_bonds(bonds);
         }
@@ -217,7 +233,10 @@ impl System {
         };
         #[cfg(feature = "parallel")]
         if par {
-            self.pairs.par_chunks_mut(CHUNK).for_each(run_pairs);
+            {
+                let ch = chunk_for(self.pairs.len());
+                self.pairs.par_chunks_mut(ch).for_each(run_pairs);
+            }
         } else {
             run_pairs(&mut self.pairs);
         }
@@ -251,10 +270,11 @@ impl System {
             };
             #[cfg(feature = "parallel")]
             if par {
+                let ch = chunk_for(w.slots.len());
                 w.slots
-                    .par_chunks_mut(CHUNK)
+                    .par_chunks_mut(ch)
                     .enumerate()
-                    .for_each(|(ci, c)| run_wall(ci * CHUNK, c));
+                    .for_each(|(ci, c)| run_wall(ci * ch, c));
             } else {
                 run_wall(0, &mut w.slots);
             }
@@ -273,6 +293,7 @@ impl System {
             let (i, j) = (b.i as usize, b.j as usize);
             if b.broke_now {
                 self.broken_bonds += 1;
+                self.rebuild_now = true;
                 p.broken_bonds[i] += 1;
                 p.broken_bonds[j] += 1;
                 let mut whole = *b;
@@ -340,7 +361,8 @@ impl System {
             .iter()
             .zip(&self.pos_at_build)
             .any(|(a, b)| vec3::norm2(vec3::sub(*a, *b)) > half_skin2);
-        if moved {
+        if moved || self.rebuild_now {
+            self.rebuild_now = false;
             self.rebuild();
         }
         self.compute_forces(dt);

@@ -1,7 +1,9 @@
 //! Neighbour search: a hashed cell grid builds the list of candidate pairs
 //! closer than `R_i + R_j + skin`; the list is rebuilt when some sphere has
 //! moved more than `skin / 2` since the last build, so no contact can be
-//! missed in between. Pairs are kept sorted by `(i, j)`, `i < j`, and the
+//! missed in between. When bonded spheres feel no Hertz contact, pairs with
+//! an intact bond are left out (and the list is rebuilt when a bond breaks).
+//! Pairs are kept sorted by `(i, j)`, `i < j`, and the
 //! tangential history of pairs present in both lists is carried over.
 
 use std::collections::HashMap;
@@ -16,6 +18,7 @@ pub(crate) fn build_pairs(
     p: &Particles,
     skin: f64,
     bond_of: &HashMap<(u32, u32), u32>,
+    exclude_bonded: Option<&[super::bond::Bond]>,
     old: &[PairContact],
 ) -> Vec<PairContact> {
     let n = p.len();
@@ -62,6 +65,11 @@ pub(crate) fn build_pairs(
     let mut o = 0;
     for (i, j) in pairs {
         let bond = bond_of.get(&(i, j)).copied().unwrap_or(u32::MAX);
+        if let Some(bonds) = exclude_bonded {
+            if bond != u32::MAX && bonds[bond as usize].intact {
+                continue;
+            }
+        }
         let mut c = PairContact::new(i, j, bond);
         while o < old.len() && (old[o].i, old[o].j) < (i, j) {
             o += 1;
