@@ -1,11 +1,14 @@
 //! The uniaxial compression test of the paper (section 2.3.3, Figure 7).
 //!
 //! The pellet lies between two steel plates (planes with normal z), each
-//! touching it at the start (plane at the extreme sphere centre +/- R). The
+//! touching it at the start (plane at the extreme sphere surface). The
 //! bottom plate is fixed; the top plate descends at constant speed. The
-//! paper loads at 30 mm/min; we accelerate to a quasi-static default of
-//! 50 mm/s (the peer deck's 0.05 m/s), chosen by the convergence study in
-//! `VALIDATION.md` (halving the speed moves the peak by less than 2 %).
+//! paper loads at 30 mm/min; we accelerate to 50 mm/s (the peer deck's
+//! 0.05 m/s). The speed study in `VALIDATION.md` found 50 -> 25 mm/s moves
+//! the default pellet's peak by 3-4.5 % and 25 -> 12.5 mm/s by 1.2 %: the
+//! issue's 2 % criterion is not yet shown for the 50 mm/s default. The
+//! plates' orientation is fixed (normal z); the pellet's is set by
+//! `pellet.orientation`.
 //!
 //! Every `output_every_mm` of travel a row of the force-displacement curve
 //! is recorded: top and bottom plate loads, intact and broken bonds, and the
@@ -116,8 +119,9 @@ impl Default for LoadingConfig {
 #[serde(deny_unknown_fields, default)]
 pub struct TimeConfig {
     /// Step as a fraction of the critical time (-) (default: 0.05). The paper
-    /// uses 10 %; halving 10 % to 5 % moved the default pellet's peak by 4.2 %,
-    /// 5 % to 2.5 % by 0.3 % (VALIDATION.md), hence 5 %.
+    /// uses 10 %; on the default pellet halving 10 % to 5 % moved the peak by
+    /// 4.9 % and 5 % to 2.5 % by 3.4 % (seed 1; 0.8 % with seed 2), see
+    /// VALIDATION.md.
     pub timestep_fraction: f64,
     /// A fixed step (s), overriding the fraction (default: none).
     pub timestep_s: Option<f64>,
