@@ -84,3 +84,90 @@ fn missing_lammps_file_names_the_path() {
     let msg = err_of(c);
     assert!(msg.contains("/nonexistent/init.data"), "{msg}");
 }
+
+mod divergence {
+    use fertibond::dem::material::{effective_shear, effective_youngs};
+    use fertibond::dem::{
+        Bond, BondLaw, BondParams, DemError, EngineParams, HertzMindlin, InteractionCoefficients,
+        Material, Particles, System, TangentialDamping, Wall,
+    };
+
+    fn params(dt: f64) -> EngineParams {
+        let m = Material::PELLET;
+        EngineParams {
+            dt,
+            pair_law: HertzMindlin::new(
+                effective_youngs(&m, Some(&m)),
+                effective_shear(&m, Some(&m)),
+                &InteractionCoefficients::PELLET_PELLET,
+                TangentialDamping::Edem,
+            ),
+            hertz_between_bonded: false,
+            skin: 1e-4,
+            max_speed: 100.0,
+            parallel: false,
+        }
+    }
+
+    #[test]
+    fn an_unstable_step_stops_with_step_and_cause() {
+        // a bonded chain stepped at ten times its critical time
+        let r = 0.5e-3;
+        let mut p = Particles::default();
+        for k in 0..4 {
+            p.push([2.0 * r * k as f64, 0.0, 0.0], r, 1000.0).unwrap();
+        }
+        p.vel[1] = [0.0, 0.01, 0.0];
+        let bonds = (0..3)
+            .map(|k| Bond::new(k, k + 1, [1.0, 0.0, 0.0]))
+            .collect();
+        let mut s = System::new(
+            p,
+            bonds,
+            BondLaw::new(&BondParams::default()),
+            vec![],
+            params(6e-5),
+        )
+        .unwrap();
+        match s.run(100_000) {
+            Err(DemError::Diverged { step, cause, .. }) => {
+                assert!(step > 0);
+                assert!(
+                    cause.contains("runaway") || cause.contains("non-finite"),
+                    "{cause}"
+                );
+            }
+            other => panic!("expected divergence, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_sphere_through_a_wall_is_reported_lost() {
+        let r = 0.5e-3;
+        let m = Material::PELLET;
+        let law = HertzMindlin::new(
+            effective_youngs(&m, Some(&Material::STEEL)),
+            effective_shear(&m, Some(&Material::STEEL)),
+            &InteractionCoefficients::PELLET_STEEL,
+            TangentialDamping::Edem,
+        );
+        let mut p = Particles::default();
+        // one step carries the centre from 0.6 mm above the plate to 0.2 mm below
+        p.push([0.0, 0.0, 1.2 * r], r, 1000.0).unwrap();
+        p.vel[0] = [0.0, 0.0, -80.0];
+        let wall = Wall::new([0.0; 3], [0.0, 0.0, 1.0], [0.0; 3], law);
+        let mut s = System::new(
+            p,
+            vec![],
+            BondLaw::new(&BondParams::default()),
+            vec![wall],
+            params(1e-5),
+        )
+        .unwrap();
+        s.step().unwrap();
+        match s.check_health() {
+            Err(DemError::Diverged { cause, .. }) => assert!(cause.contains("wall 0"), "{cause}"),
+            other => panic!("expected a lost sphere, got {other:?}"),
+        }
+    }
+}

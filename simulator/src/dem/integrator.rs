@@ -409,14 +409,6 @@ impl System {
                     "sphere {k} has a non-finite position, velocity or spin"
                 )));
             }
-            let v2 = vec3::norm2(p.vel[k]);
-            if v2 > vmax2 {
-                return Err(fail(format!(
-                    "runaway: sphere {k} moves at {:.3e} m/s, above max_speed {:.3e} m/s",
-                    v2.sqrt(),
-                    self.params.max_speed
-                )));
-            }
             if vec3::norm2(p.pos[k]) > 1.0 {
                 return Err(fail(format!("lost sphere {k}: it left the 1 m box")));
             }
@@ -426,6 +418,14 @@ impl System {
                         "lost sphere {k}: its centre passed through wall {wi}"
                     )));
                 }
+            }
+            let v2 = vec3::norm2(p.vel[k]);
+            if v2 > vmax2 {
+                return Err(fail(format!(
+                    "runaway: sphere {k} moves at {:.3e} m/s, above max_speed {:.3e} m/s",
+                    v2.sqrt(),
+                    self.params.max_speed
+                )));
             }
         }
         let e = self.energy();
