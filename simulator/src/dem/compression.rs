@@ -27,6 +27,36 @@
 //! below `stop_load_fraction` of the largest such average at least
 //! `stop_past_peak_mm` beyond it, or at `max_travel_mm`.
 
+//!
+//! A config file for `fertibond simulate --config run.toml` sets any subset
+//! of the keys below (the rest keep their defaults; unknown keys are
+//! refused):
+//!
+//! ```toml
+//! threads = 1
+//! [pellet]
+//! sphere_radius_mm = 0.5
+//! packing = "random"            # or "fcc", or { lammps = "init_r05.data" }
+//! seed = 1
+//! orientation = "side"          # or "axial"
+//! [bond]                        # A, B, C, D, E of the paper
+//! normal_stiffness_n_per_m3 = 3.36e10
+//! shear_stiffness_n_per_m3 = 2.24e10
+//! critical_normal_stress_pa = 2.0e7
+//! critical_shear_stress_pa = 3.6e6
+//! bond_radius_mm = 0.30
+//! criterion = "separate"        # or "summed" (LAMMPS)
+//! [contact]
+//! hertz_between_bonded = true
+//! rolling_model = "epsd"        # or "edem_cdt"
+//! pellet_pellet = { restitution = 0.265, friction = 0.82, rolling_friction = 0.11 }
+//! [loading]
+//! plate_speed_mm_per_s = 50.0
+//! max_travel_mm = 3.0
+//! [time]
+//! timestep_fraction = 0.05
+//! ```
+
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
