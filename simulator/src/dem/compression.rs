@@ -736,4 +736,20 @@ mod tests {
         assert_eq!(c.bond.normal_stiffness_n_per_m3, 3.0e10);
         assert_eq!(c.pellet, PelletConfig::default());
     }
+
+    #[test]
+    fn the_documented_config_example_parses() {
+        let doc = include_str!("compression.rs");
+        let start = doc.find("//! ```toml").unwrap();
+        let end = start + doc[start..].find("//! ```\n").unwrap();
+        let toml_text: String = doc[start..end]
+            .lines()
+            .skip(1)
+            .map(|l| l.trim_start_matches("//!").trim_start_matches(' '))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let c: CompressionConfig = toml::from_str(&toml_text).unwrap();
+        assert_eq!(c.bond, BondParams::default());
+        assert!(c.validate().is_ok());
+    }
 }
