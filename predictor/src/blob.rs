@@ -16,7 +16,9 @@
 //! the payload (rejecting trailing bytes), validates the set and compiles it
 //! once (so a surface that the inverse cannot use is rejected here too).
 //! [`CoefficientSet::from_blob_into`] and [`crate::PredictorOf::from_blob_into`]
-//! do the same into caller-owned storage, for firmware with a small stack.
+//! do the same into caller-owned storage, for firmware with a small stack;
+//! [`crate::PredictorOf::compile_blob_into`] also compiles into
+//! caller-owned storage.
 
 use crate::real::Real;
 use crate::set::{CoefficientSet, FORMAT_VERSION};
@@ -131,6 +133,23 @@ impl<T: Real> PredictorOf<T> {
     pub fn from_blob_into(bytes: &[u8], scratch: &mut CoefficientSet) -> Result<Self, Error> {
         decode_into(bytes, scratch)?;
         Self::new(scratch)
+    }
+
+    /// [`PredictorOf::from_blob_into`] without returning the predictor by
+    /// value: decodes the blob in place into `scratch`, validates it and
+    /// compiles it into `self` ([`PredictorOf::compile_into`]). Nothing of
+    /// the set's or the predictor's size is built on the stack. On `Ok`,
+    /// `self` equals `PredictorOf::from_blob_into(bytes, scratch)?`. On
+    /// `Err`, both `self` and `scratch` hold unspecified (memory-safe)
+    /// contents: compile into a candidate and swap it in only on `Ok`
+    /// (`core::mem::swap`).
+    pub fn compile_blob_into(
+        &mut self,
+        bytes: &[u8],
+        scratch: &mut CoefficientSet,
+    ) -> Result<(), Error> {
+        decode_into(bytes, scratch)?;
+        self.compile_into(scratch)
     }
 }
 

@@ -109,7 +109,7 @@ fn projected_ascent<T: Real>(y: &Surface<T>, x: &[T; N_PARAMS], s: T) -> [T; N_P
 }
 
 impl<T: Real> Side<T> {
-    fn empty() -> Self {
+    const fn empty() -> Self {
         let zero4 = [T::ZERO; N_PARAMS];
         Side {
             x: [zero4; MAX_SEGMENTS],
@@ -224,7 +224,7 @@ fn side_into<T: Real>(
 
 impl<T: Real> Inverse<T> {
     /// An inverse with no path (to be filled by [`Inverse::compile_into`]).
-    pub(crate) fn empty() -> Self {
+    pub(crate) const fn empty() -> Self {
         Self {
             x0: [T::ZERO; N_PARAMS],
             y0: T::ZERO,

@@ -138,7 +138,7 @@ impl<T: Real> Pchip<T> {
     }
 
     /// An empty table (to be filled by [`Pchip::compile_into`]).
-    pub(crate) fn empty() -> Self {
+    pub(crate) const fn empty() -> Self {
         Self {
             n: 0,
             m: [T::ZERO; MAX_KNOTS],

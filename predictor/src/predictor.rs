@@ -130,8 +130,52 @@ impl<T: Real> PredictorOf<T> {
     /// Validates `set` and compiles it in `T`: dense surfaces, the inverse
     /// path (refused only if Y2's gradient vanishes at the anchor), the PCHIP
     /// slopes (refused if a knot lies outside the design box) and the Hertz
-    /// constant (refused if it overflows `T`).
+    /// constant (refused if it overflows `T`). Returns the predictor by
+    /// value; [`PredictorOf::compile_into`] does the same into caller-owned
+    /// storage.
     pub fn new(set: &CoefficientSet) -> Result<Self, Error> {
+        let mut p = Self::unloaded();
+        p.compile_into(set)?;
+        Ok(p)
+    }
+
+    /// A predictor with no coefficient set: storage for
+    /// [`PredictorOf::compile_into`] (a `const fn`, so firmware can keep it
+    /// in a `static` instead of building the 1.9 KB value on the stack).
+    /// Until a set is compiled into it, [`PredictorOf::predict`] rejects
+    /// every moisture ([`Error::OutOfRange`] with the empty range
+    /// `[+∞, 0]`, or [`Error::NonFinite`]), [`PredictorOf::max_load_n`]
+    /// likewise, and [`PredictorOf::predict_saturating`] returns a zero
+    /// load and a zero disc-speed limit.
+    pub const fn unloaded() -> Self {
+        Self {
+            m_range: (T::INFINITY, T::ZERO),
+            m_center: T::ZERO,
+            m_inv_half: T::ZERO,
+            m_c0: T::ZERO,
+            m_c1: T::ZERO,
+            conservative_moisture: T::ZERO,
+            y2: Surface::zero(),
+            y1: Surface::zero(),
+            center: [T::ZERO; N_PARAMS],
+            half: [T::ZERO; N_PARAMS],
+            c_pa: T::ZERO,
+            inverse: Inverse::empty(),
+            table: Pchip::empty(),
+            mode: InverseMode::MinimumDistance,
+            speed_k: T::ZERO,
+            radius: (T::ONE, T::ONE),
+            safety: (T::ONE, T::ONE),
+        }
+    }
+
+    /// [`PredictorOf::new`] into `self`: validates `set` and compiles it
+    /// field by field where `self` lies, so no second predictor (1.9 KB in
+    /// `f32`) is built on the stack. On `Ok`, `self` equals
+    /// `PredictorOf::new(set)?`. On `Err`, `self` holds unspecified (but
+    /// memory-safe) contents: compile into a candidate and keep the active
+    /// predictor until this succeeds.
+    pub fn compile_into(&mut self, set: &CoefficientSet) -> Result<(), Error> {
         set.validate()?;
         let mf = set
             .moisture_load
@@ -146,55 +190,62 @@ impl<T: Real> PredictorOf<T> {
             return Err(Error::InvalidModel("moisture model has zero slope"));
         }
         let conservative = if c1 < 0.0 { r.max } else { r.min };
-        let mut center = [T::ZERO; N_PARAMS];
-        let mut half = [T::ZERO; N_PARAMS];
-        for ((c, h), f) in center
+        for ((c, h), f) in self
+            .center
             .iter_mut()
-            .zip(half.iter_mut())
+            .zip(self.half.iter_mut())
             .zip(set.max_load.factors())
         {
             *c = finite(f.coding.center, "factor centre")?;
             *h = finite(f.coding.half_range, "factor half range")?;
         }
         let g = &set.geometry_limits;
-        let y2 = Surface::compile(&set.max_load)?;
-        // Built in place (the path and the table are over 1.5 KB together).
-        let mut p = Self {
-            m_range: (
-                finite(r.min, "moisture range")?,
-                finite(r.max, "moisture range")?,
-            ),
-            m_center: finite(mf.coding.center, "moisture centre")?,
-            m_inv_half: T::ONE / finite::<T>(mf.coding.half_range, "moisture half range")?,
-            m_c0: finite(c0, "moisture intercept")?,
-            m_c1: finite(c1, "moisture slope")?,
-            conservative_moisture: finite(conservative, "moisture range")?,
-            y2,
-            y1: Surface::compile(&set.displacement)?,
-            center,
-            half,
-            c_pa: finite(set.fixed_c_pa, "fixed C")?,
-            inverse: Inverse::empty(),
-            table: Pchip::empty(),
-            mode: set.inverse.default_mode,
-            speed_k: hertz::speed_constant(&set.pellet, &set.vane)?,
-            radius: (
-                finite(g.entry_radius_m.min, "entry radius range")?,
-                finite(g.entry_radius_m.max, "entry radius range")?,
-            ),
-            safety: (
-                finite(g.safety_factor.min, "safety factor range")?,
-                finite(g.safety_factor.max, "safety factor range")?,
-            ),
-        };
-        p.inverse.compile_into(&p.y2, &set.inverse.anchor_coded)?;
-        p.table.compile_into(&set.table, set.max_load.factors())?;
-        if set.inverse.default_mode == InverseMode::Table9 && p.table.n < 2 {
+        self.y2 = Surface::compile(&set.max_load)?;
+        self.m_range = (
+            finite(r.min, "moisture range")?,
+            finite(r.max, "moisture range")?,
+        );
+        self.m_center = finite(mf.coding.center, "moisture centre")?;
+        self.m_inv_half = T::ONE / finite::<T>(mf.coding.half_range, "moisture half range")?;
+        self.m_c0 = finite(c0, "moisture intercept")?;
+        self.m_c1 = finite(c1, "moisture slope")?;
+        self.conservative_moisture = finite(conservative, "moisture range")?;
+        self.y1 = Surface::compile(&set.displacement)?;
+        self.c_pa = finite(set.fixed_c_pa, "fixed C")?;
+        self.mode = set.inverse.default_mode;
+        self.speed_k = hertz::speed_constant(&set.pellet, &set.vane)?;
+        self.radius = (
+            finite(g.entry_radius_m.min, "entry radius range")?,
+            finite(g.entry_radius_m.max, "entry radius range")?,
+        );
+        self.safety = (
+            finite(g.safety_factor.min, "safety factor range")?,
+            finite(g.safety_factor.max, "safety factor range")?,
+        );
+        // The path and the table (over 1.5 KB together) are built in place.
+        self.inverse
+            .compile_into(&self.y2, &set.inverse.anchor_coded)?;
+        self.table
+            .compile_into(&set.table, set.max_load.factors())?;
+        if set.inverse.default_mode == InverseMode::Table9 && self.table.n < 2 {
             return Err(Error::InvalidModel(
                 "Table-9 mode selected but the set has no table",
             ));
         }
-        Ok(p)
+        Ok(())
+    }
+
+    /// Sets the inverse mode in place ([`PredictorOf::with_mode`] without
+    /// moving the predictor). [`InverseMode::Table9`] needs a set with a
+    /// knot table; on `Err` the mode is unchanged.
+    pub fn set_mode(&mut self, mode: InverseMode) -> Result<(), Error> {
+        if mode == InverseMode::Table9 && self.table.n < 2 {
+            return Err(Error::InvalidModel(
+                "Table-9 mode needs a set with a knot table",
+            ));
+        }
+        self.mode = mode;
+        Ok(())
     }
 
     /// The same predictor in another inverse mode. [`InverseMode::Table9`]

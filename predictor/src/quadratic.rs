@@ -143,6 +143,28 @@ impl CodedQuadratic {
         Ok(model)
     }
 
+    /// A model with no factors and no terms (a placeholder: it fails
+    /// [`CodedQuadratic::validate`] wherever a factor is required).
+    pub(crate) const fn empty() -> Self {
+        Self {
+            factors: heapless::Vec::new(),
+            terms: heapless::Vec::new(),
+        }
+    }
+
+    /// [`CodedQuadratic::from_trusted`] into `self`, in place (no second
+    /// copy of the model on the stack).
+    pub(crate) fn set_trusted(&mut self, factors: &[CodedFactor], terms: &[TermCoefficient]) {
+        self.factors.clear();
+        for factor in factors {
+            let _ = self.factors.push(factor.clone());
+        }
+        self.terms.clear();
+        for tc in terms {
+            let _ = self.terms.push(*tc);
+        }
+    }
+
     /// Builds a model from parts known to be valid (the generated built-in
     /// coefficient modules). Entries past the fixed capacities are dropped;
     /// callers run [`CodedQuadratic::validate`] in their tests.

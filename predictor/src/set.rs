@@ -199,6 +199,45 @@ fn poisson(v: f64, what: &'static str) -> Result<(), Error> {
 }
 
 impl CoefficientSet {
+    /// A placeholder set: format version 0, no name, empty models and table,
+    /// all numbers zero. It is storage, not a model: [`CoefficientSet::validate`]
+    /// and [`crate::Predictor::new`] reject it (wrong format version). A
+    /// `const fn`, so firmware can put scratch storage for
+    /// [`CoefficientSet::from_blob_into`] or [`crate::builtin::paper_into`]
+    /// in a `static` without building a 3 KB value on the stack.
+    pub const fn empty() -> Self {
+        let zero = Range { min: 0.0, max: 0.0 };
+        Self {
+            format_version: 0,
+            name: FactorName::new(),
+            moisture_range_pct: zero,
+            moisture_load: CodedQuadratic::empty(),
+            max_load: CodedQuadratic::empty(),
+            displacement: CodedQuadratic::empty(),
+            fixed_c_pa: 0.0,
+            inverse: InverseSettings {
+                anchor_coded: [0.0; N_PARAMS],
+                default_mode: InverseMode::MinimumDistance,
+            },
+            table: heapless::Vec::new(),
+            pellet: PelletProperties {
+                diameter_m: 0.0,
+                length_m: 0.0,
+                density_kg_per_m3: 0.0,
+                youngs_modulus_pa: 0.0,
+                poisson_ratio: 0.0,
+            },
+            vane: VaneMaterial {
+                shear_modulus_pa: 0.0,
+                poisson_ratio: 0.0,
+            },
+            geometry_limits: GeometryLimits {
+                entry_radius_m: zero,
+                safety_factor: zero,
+            },
+        }
+    }
+
     /// Checks the structure: format version, finite values, ordered ranges,
     /// positive material data, a linear one-factor moisture model, two
     /// four-factor surfaces with identical codings, and a well-formed knot

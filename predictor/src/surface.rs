@@ -25,6 +25,15 @@ fn add<T: Real>(slot: Option<&mut T>, v: T) -> Result<(), Error> {
 }
 
 impl<T: Real> Surface<T> {
+    /// The zero surface (a placeholder until [`Surface::compile`] runs).
+    pub(crate) const fn zero() -> Self {
+        Self {
+            c0: T::ZERO,
+            lin: [T::ZERO; N_PARAMS],
+            q: [[T::ZERO; N_PARAMS]; N_PARAMS],
+        }
+    }
+
     /// Compiles `m` (which must have [`N_PARAMS`] factors), rounding each
     /// coefficient to `T` and rejecting any that becomes non-finite.
     pub(crate) fn compile(m: &CodedQuadratic) -> Result<Self, Error> {

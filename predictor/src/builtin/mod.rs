@@ -37,6 +37,38 @@ pub struct Generated {
 }
 
 impl Generated {
+    /// Writes the set into `out` field by field: no second copy of the
+    /// 3 KB set on the stack (the firmware's start-up path).
+    fn assemble_into(&self, out: &mut CoefficientSet) {
+        let f: [CodedFactor; 4] = self
+            .factors
+            .map(|(n, c, h)| CodedFactor::from_trusted(n, c, h));
+        let (mn, mc, mh) = self.moisture_factor;
+        out.format_version = FORMAT_VERSION;
+        out.name.clear();
+        for c in self.name.chars() {
+            if out.name.push(c).is_err() {
+                break;
+            }
+        }
+        out.moisture_range_pct = self.moisture_range_pct;
+        out.moisture_load.set_trusted(
+            &[CodedFactor::from_trusted(mn, mc, mh)],
+            self.moisture_terms,
+        );
+        out.max_load.set_trusted(&f, self.max_load_terms);
+        out.displacement.set_trusted(&f, self.displacement_terms);
+        out.fixed_c_pa = self.fixed_c_pa;
+        out.inverse = self.inverse;
+        out.table.clear();
+        for k in self.table {
+            let _ = out.table.push(*k);
+        }
+        out.pellet = self.pellet;
+        out.vane = self.vane;
+        out.geometry_limits = self.geometry_limits;
+    }
+
     fn assemble(&self) -> CoefficientSet {
         let f: [CodedFactor; 4] = self
             .factors
@@ -78,6 +110,14 @@ impl Generated {
 /// pellet and the paper's steel.
 pub fn paper() -> CoefficientSet {
     paper::PAPER.assemble()
+}
+
+/// [`paper`] written into caller-owned storage, field by field, so the
+/// 3 KB set is never built on the stack (firmware start-up: keep `out` in a
+/// `static`, e.g. initialised with [`CoefficientSet::empty`]). Afterwards
+/// `*out == paper()`, whatever `out` held before.
+pub fn paper_into(out: &mut CoefficientSet) {
+    paper::PAPER.assemble_into(out);
 }
 
 /// The set fertibond's own simulations will regenerate: `None` until the
