@@ -8,15 +8,14 @@
 
 use std::process::ExitCode;
 
+use spreader_firmware::control::Controller;
 use spreader_firmware::demo;
 
 fn main() -> ExitCode {
     let mut out = String::new();
-    let result = demo::run(
-        &mut out,
-        &demo::BLOBS,
-        &mut fertibond_predictor::builtin::paper(),
-    );
+    let mut controller = Controller::unloaded();
+    let mut scratch = demo::Scratch::new();
+    let result = demo::run(&mut out, &demo::BLOBS, &mut controller, &mut scratch);
     print!("{out}");
     match result {
         Ok(()) => {

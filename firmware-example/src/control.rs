@@ -43,10 +43,11 @@
 //! # Coefficient updates
 //!
 //! [`Controller::load_coefficients`] takes a blob (the bytes of a flash
-//! sector): it is decoded in place into caller-owned scratch storage and
-//! checked by `Predictor::from_blob_into` (magic, version, length, CRC-32,
-//! values), compiled, and must give a valid fallback for the configured
-//! geometry.
+//! sector): it is decoded in place into caller-owned scratch storage,
+//! checked and compiled into the controller's candidate predictor by
+//! `Predictor::compile_blob_into` (magic, version, length, CRC-32, values),
+//! and must give a valid fallback for the configured geometry; then the
+//! candidate is swapped in.
 //! Only then does it replace the active set; otherwise the controller keeps
 //! the set it had (the built-in one at power-up) and returns the reason.
 
@@ -80,16 +81,21 @@ pub struct ControllerConfig {
     pub fallback_disc_speed_rpm: Option<f32>,
 }
 
+impl ControllerConfig {
+    /// The defaults (a constant, for `const` storage).
+    pub const DEFAULT: Self = Self {
+        geometry: SpreaderGeometry {
+            vane_entry_radius_m: 0.10,
+            safety_factor: 1.5,
+        },
+        monitor: MonitorConfig::DEFAULT,
+        fallback_disc_speed_rpm: None,
+    };
+}
+
 impl Default for ControllerConfig {
     fn default() -> Self {
-        Self {
-            geometry: SpreaderGeometry {
-                vane_entry_radius_m: 0.10,
-                safety_factor: 1.5,
-            },
-            monitor: MonitorConfig::default(),
-            fallback_disc_speed_rpm: None,
-        }
+        Self::DEFAULT
     }
 }
 
@@ -198,9 +204,18 @@ impl Status {
 }
 
 /// The spreader controller (see the module docs).
+///
+/// About 3.8 KB (two compiled predictors: the active one and the candidate
+/// that set changes compile into). On a small-stack target keep it in a
+/// `static`: [`Controller::unloaded`] is a `const fn`, and
+/// [`Controller::init_builtin`], [`Controller::init`] and
+/// [`Controller::load_coefficients`] work in place.
 #[derive(Debug, Clone)]
 pub struct Controller {
     predictor: Predictor,
+    /// Where set changes are compiled and checked before they are swapped
+    /// in; its contents between calls are unspecified.
+    candidate: Predictor,
     source: SetSource,
     geometry: SpreaderGeometry,
     fallback_rpm: f32,
@@ -245,42 +260,95 @@ fn choose_fallback(configured: Option<f32>, safe_max_rpm: f32) -> Result<f32, Co
 }
 
 impl Controller {
-    /// A controller running the built-in paper set.
+    /// A controller with no coefficient set, as a constant (storage for
+    /// [`Controller::init_builtin`] or [`Controller::init`]). Until one of
+    /// those succeeds it is faulted on every reading (every moisture is out
+    /// of the empty range, or the monitor is still recovering) and commands
+    /// a fallback of 0 rpm: the disc stays stopped.
+    pub const fn unloaded() -> Self {
+        Self {
+            predictor: Predictor::unloaded(),
+            candidate: Predictor::unloaded(),
+            source: SetSource::Builtin,
+            geometry: ControllerConfig::DEFAULT.geometry,
+            fallback_rpm: 0.0,
+            configured_fallback: None,
+            monitor: SensorMonitor::DEFAULT,
+        }
+    }
+
+    /// A controller running the built-in paper set (by value: about 3.8 KB
+    /// of result plus a 3.3 KB set on the stack; on a small-stack target use
+    /// [`Controller::init_builtin`]).
     pub fn with_builtin(config: ControllerConfig) -> Result<Self, ControllerError> {
-        Self::build(&builtin::paper(), config, SetSource::Builtin)
+        Self::new_from(&builtin::paper(), config, SetSource::Builtin)
     }
 
     /// A controller running `set`, which counts as a [`SetSource::Blob`].
     pub fn new(set: &CoefficientSet, config: ControllerConfig) -> Result<Self, ControllerError> {
-        Self::build(set, config, SetSource::Blob)
+        Self::new_from(set, config, SetSource::Blob)
     }
 
-    fn build(
+    fn new_from(
         set: &CoefficientSet,
         config: ControllerConfig,
         source: SetSource,
     ) -> Result<Self, ControllerError> {
+        let mut c = Self::unloaded();
+        c.install(set, config, source)?;
+        Ok(c)
+    }
+
+    /// [`Controller::with_builtin`] in place: writes the built-in set into
+    /// `scratch` (caller-owned, e.g. a `static`; its contents afterwards
+    /// are the paper set), compiles it into this controller's storage and
+    /// configures it, with nothing of the set's or the predictor's size on
+    /// the stack. On `Err` the controller keeps its previous set and
+    /// configuration.
+    pub fn init_builtin(
+        &mut self,
+        config: ControllerConfig,
+        scratch: &mut CoefficientSet,
+    ) -> Result<(), ControllerError> {
+        builtin::paper_into(scratch);
+        self.install(scratch, config, SetSource::Builtin)
+    }
+
+    /// [`Controller::new`] in place (the set counts as a
+    /// [`SetSource::Blob`]). On `Err` the controller keeps its previous set
+    /// and configuration.
+    pub fn init(
+        &mut self,
+        set: &CoefficientSet,
+        config: ControllerConfig,
+    ) -> Result<(), ControllerError> {
+        self.install(set, config, SetSource::Blob)
+    }
+
+    /// Compiles `set` into the candidate, checks it and the configuration,
+    /// then swaps it in and resets the monitor. Changes nothing on `Err`
+    /// (but the candidate's contents).
+    fn install(
+        &mut self,
+        set: &CoefficientSet,
+        config: ControllerConfig,
+        source: SetSource,
+    ) -> Result<(), ControllerError> {
         let monitor = SensorMonitor::new(config.monitor).map_err(ControllerError::Monitor)?;
-        // As in `load_coefficients`: check the compiled predictor where it
-        // lies and move it once, into the result.
-        let candidate = Predictor::new(set);
-        let fallback_rpm = match &candidate {
-            Ok(p) => choose_fallback(
-                config.fallback_disc_speed_rpm,
-                safe_fallback(p, &config.geometry)?,
-            )?,
-            Err(e) => return Err(ControllerError::Coefficients(*e)),
-        };
-        candidate
-            .map(|predictor| Self {
-                predictor,
-                source,
-                geometry: config.geometry,
-                fallback_rpm,
-                configured_fallback: config.fallback_disc_speed_rpm,
-                monitor,
-            })
-            .map_err(ControllerError::Coefficients)
+        self.candidate
+            .compile_into(set)
+            .map_err(ControllerError::Coefficients)?;
+        let fallback_rpm = choose_fallback(
+            config.fallback_disc_speed_rpm,
+            safe_fallback(&self.candidate, &config.geometry)?,
+        )?;
+        core::mem::swap(&mut self.predictor, &mut self.candidate);
+        self.source = source;
+        self.geometry = config.geometry;
+        self.fallback_rpm = fallback_rpm;
+        self.configured_fallback = config.fallback_disc_speed_rpm;
+        self.monitor = monitor;
+        Ok(())
     }
 
     /// Where the active coefficient set came from.
@@ -303,27 +371,29 @@ impl Controller {
     /// kept either way.
     ///
     /// `scratch` is caller-owned storage for the decoded set (3.3 KB): the
-    /// blob is decoded into it in place (`Predictor::from_blob_into`), so
-    /// the set never sits on the stack, and a firmware can keep the scratch
-    /// in a static. Its contents afterwards are unspecified (a valid set or
+    /// blob is decoded into it in place and compiled into the controller's
+    /// candidate predictor (`Predictor::compile_blob_into`), which is
+    /// swapped in only when every check passes, so neither the set nor a
+    /// predictor sits on the stack, and a firmware can keep the scratch in
+    /// a static. Its contents afterwards are unspecified (a valid set or
     /// a partly decoded one); the active predictor never depends on it.
     pub fn load_coefficients(
         &mut self,
         blob: &[u8],
         scratch: &mut CoefficientSet,
     ) -> Result<(), ControllerError> {
-        // Checked where it lies, then moved once into place: unwrapping
-        // first would give the 1.9 KB predictor a second stack slot.
-        let candidate = Predictor::from_blob_into(blob, scratch);
-        let fallback_rpm = match &candidate {
-            Ok(p) => choose_fallback(self.configured_fallback, safe_fallback(p, &self.geometry)?)?,
-            Err(e) => return Err(ControllerError::Coefficients(*e)),
-        };
-        if let Ok(p) = candidate {
-            self.predictor = p;
-            self.fallback_rpm = fallback_rpm;
-            self.source = SetSource::Blob;
-        }
+        // Compiled and checked in the candidate's storage, then swapped in:
+        // neither the set nor a predictor is ever built on the stack.
+        self.candidate
+            .compile_blob_into(blob, scratch)
+            .map_err(ControllerError::Coefficients)?;
+        let fallback_rpm = choose_fallback(
+            self.configured_fallback,
+            safe_fallback(&self.candidate, &self.geometry)?,
+        )?;
+        core::mem::swap(&mut self.predictor, &mut self.candidate);
+        self.fallback_rpm = fallback_rpm;
+        self.source = SetSource::Blob;
         Ok(())
     }
 

@@ -52,7 +52,7 @@ pub const BLOBS: Blobs<'static> = Blobs {
 };
 
 /// The largest blob the demo copies to corrupt it, bytes.
-const COPY_CAPACITY: usize = 4096;
+pub const COPY_CAPACITY: usize = 4096;
 
 /// Why the demo stopped.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -215,19 +215,23 @@ pub fn print_prediction(
 }
 
 /// Prints the sweep over [`SWEEP_PCT`] in every inverse mode the predictor
-/// supports.
+/// supports. `work` is storage for the Table-9 copy of `predictor` (its
+/// contents afterwards are unspecified).
 pub fn sweep(
     out: &mut impl Write,
     set: &str,
     predictor: &Predictor,
+    work: &mut Predictor,
     geometry: &SpreaderGeometry,
 ) -> fmt::Result {
     for m in SWEEP_PCT {
         print_prediction(out, set, predictor, geometry, m)?;
     }
-    if let Ok(table) = predictor.clone().with_mode(InverseMode::Table9) {
+    // A copy in place (`Copy`): `clone_from` would build a 1.9 KB temporary.
+    *work = *predictor;
+    if work.set_mode(InverseMode::Table9).is_ok() {
         for m in SWEEP_PCT {
-            print_prediction(out, set, &table, geometry, m)?;
+            print_prediction(out, set, work, geometry, m)?;
         }
     }
     Ok(())
@@ -440,26 +444,27 @@ fn blob_updates(
     out: &mut impl Write,
     c: &mut Controller,
     scratch: &mut CoefficientSet,
+    work: &mut Predictor,
+    buf: &mut [u8; COPY_CAPACITY],
     blobs: &Blobs<'_>,
 ) -> Result<(), DemoError> {
     let geometry = ControllerConfig::default().geometry;
     let n = blobs.paper.len();
     check(n > 20, "the paper blob has a payload")?;
 
-    let mut buf = [0u8; COPY_CAPACITY];
-    let flipped = corrupted(&mut buf, blobs.paper, |b| {
+    let flipped = corrupted(buf, blobs.paper, |b| {
         if let Some(x) = b.get_mut(n / 2) {
             *x ^= 0x10; // one bit of the payload
         }
     })?;
     try_blob(out, c, scratch, "bit-flip", flipped, false)?;
-    let magic = corrupted(&mut buf, blobs.paper, |b| {
+    let magic = corrupted(buf, blobs.paper, |b| {
         if let Some(x) = b.first_mut() {
             *x = b'X';
         }
     })?;
     try_blob(out, c, scratch, "bad-magic", magic, false)?;
-    let version = corrupted(&mut buf, blobs.paper, |b| {
+    let version = corrupted(buf, blobs.paper, |b| {
         if let Some(x) = b.get_mut(4) {
             *x = x.wrapping_add(1);
         }
@@ -475,9 +480,9 @@ fn blob_updates(
     )?;
 
     try_blob(out, c, scratch, "paper", blobs.paper, true)?;
-    sweep(out, "blob-paper", c.predictor(), &geometry)?;
+    sweep(out, "blob-paper", c.predictor(), work, &geometry)?;
     try_blob(out, c, scratch, "field", blobs.field, true)?;
-    sweep(out, "blob-field", c.predictor(), &geometry)?;
+    sweep(out, "blob-field", c.predictor(), work, &geometry)?;
     Ok(())
 }
 
@@ -516,20 +521,26 @@ fn worst_relative(p: &Prediction, r: &PredictionOf<f64>) -> f64 {
 fn f32_against_f64(
     out: &mut impl Write,
     f32_chain: &Predictor,
+    storage: &mut Scratch,
     geometry: &SpreaderGeometry,
 ) -> Result<(), DemoError> {
-    let reference = ReferencePredictor::new(&builtin::paper())
+    builtin::paper_into(&mut storage.set);
+    let Scratch {
+        work: p32,
+        reference: p64,
+        set,
+        ..
+    } = storage;
+    p64.compile_into(set)
         .map_err(|e| DemoError::Controller(ControllerError::Coefficients(e)))?;
+    *p32 = *f32_chain;
     let modes = [InverseMode::MinimumDistance, InverseMode::Table9];
     let mut worst = 0.0f64;
     let mut compared = 0u32;
     for mode in modes {
-        let (Ok(p32), Ok(p64)) = (
-            f32_chain.clone().with_mode(mode),
-            reference.clone().with_mode(mode),
-        ) else {
+        if p32.set_mode(mode).is_err() || p64.set_mode(mode).is_err() {
             continue;
-        };
+        }
         for m in SWEEP_PCT {
             match (
                 p32.predict(m, geometry),
@@ -556,18 +567,58 @@ fn f32_against_f64(
     )
 }
 
+/// Storage the demo works in, besides the controller (about 13 KB: keep it
+/// in a `static` on the target; [`Scratch::new`] is a `const fn`).
+#[derive(Debug)]
+pub struct Scratch {
+    /// What blob updates decode into and the built-in set is written into
+    /// (see [`Controller::load_coefficients`]).
+    pub set: CoefficientSet,
+    /// The `f32` predictor in another inverse mode (sweeps, the `f64`
+    /// comparison).
+    pub work: Predictor,
+    /// The `f64` reference chain.
+    pub reference: ReferencePredictor,
+    /// The copy of a blob that the demo corrupts.
+    pub blob_copy: [u8; COPY_CAPACITY],
+}
+
+impl Scratch {
+    /// Empty storage (every part is a placeholder until the demo fills it).
+    pub const fn new() -> Self {
+        Self {
+            set: CoefficientSet::empty(),
+            work: Predictor::unloaded(),
+            reference: ReferencePredictor::unloaded(),
+            blob_copy: [0; COPY_CAPACITY],
+        }
+    }
+}
+
+impl Default for Scratch {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// The whole demo: the sweep on the built-in set, the `f32` chain against
-/// the `f64` reference, the control loop, the blob updates. Prints as it goes; returns the first failed check.
+/// the `f64` reference, the control loop, the blob updates. Prints as it
+/// goes; returns the first failed check.
 ///
-/// `scratch` is the storage blob updates decode into (see
-/// [`Controller::load_coefficients`]); any set will do as its initial value.
+/// Works in place: `controller` is (re)initialised with the built-in set
+/// ([`Controller::init_builtin`]; any controller will do, e.g.
+/// [`Controller::unloaded`]) and `scratch` holds every large temporary, so
+/// the demo's own stack stays small.
 pub fn run(
     out: &mut impl Write,
     blobs: &Blobs<'_>,
-    scratch: &mut CoefficientSet,
+    controller: &mut Controller,
+    scratch: &mut Scratch,
 ) -> Result<(), DemoError> {
     let config = ControllerConfig::default();
-    let mut c = Controller::with_builtin(config).map_err(DemoError::Controller)?;
+    let c = controller;
+    c.init_builtin(config, &mut scratch.set)
+        .map_err(DemoError::Controller)?;
     writeln!(
         out,
         "INFO geometry vane_entry_radius_m={:e} safety_factor={:e} fallback_rpm={:e}",
@@ -575,10 +626,22 @@ pub fn run(
         config.geometry.safety_factor,
         c.fallback_rpm()
     )?;
-    sweep(out, "builtin", c.predictor(), &config.geometry)?;
-    f32_against_f64(out, c.predictor(), &config.geometry)?;
-    control_loop(out, &mut c)?;
-    blob_updates(out, &mut c, scratch, blobs)?;
+    sweep(
+        out,
+        "builtin",
+        c.predictor(),
+        &mut scratch.work,
+        &config.geometry,
+    )?;
+    f32_against_f64(out, c.predictor(), scratch, &config.geometry)?;
+    control_loop(out, c)?;
+    let Scratch {
+        set,
+        work,
+        blob_copy,
+        ..
+    } = scratch;
+    blob_updates(out, c, set, work, blob_copy, blobs)?;
     Ok(())
 }
 
@@ -592,7 +655,9 @@ mod tests {
     #[test]
     fn the_demo_passes_its_own_checks_on_the_host() {
         let mut out = String::new();
-        let r = run(&mut out, &BLOBS, &mut builtin::paper());
+        let mut c = Controller::unloaded();
+        let mut scratch = Scratch::new();
+        let r = run(&mut out, &BLOBS, &mut c, &mut scratch);
         assert_eq!(r, Ok(()), "demo output so far:\n{out}");
         let lines = |p: &str| out.lines().filter(|l| l.starts_with(p)).count();
         // 16 moistures × (min-distance + table9 if present) × 3 sets.

@@ -15,12 +15,30 @@
 
 mod board;
 
+use core::cell::RefCell;
 use core::fmt::Write;
 
+use cortex_m::interrupt::Mutex;
+
 use cortex_m_rt::entry;
-use fertibond_predictor::{builtin, CoefficientSet};
 use panic_semihosting as _;
+use spreader_firmware::control::Controller;
 use spreader_firmware::demo;
+
+static CONTROLLER: Mutex<RefCell<Controller>> = Mutex::new(RefCell::new(Controller::unloaded()));
+static SCRATCH: Mutex<RefCell<demo::Scratch>> = Mutex::new(RefCell::new(demo::Scratch::new()));
+
+/// The demo in a frame of its own, below the stack pointer `main` measures
+/// from: inlined into `main`, its locals would sit above that pointer and
+/// escape the painted figure.
+#[inline(never)]
+fn run_demo(
+    out: &mut board::Out,
+    controller: &mut Controller,
+    scratch: &mut demo::Scratch,
+) -> Result<(), demo::DemoError> {
+    demo::run(out, &demo::BLOBS, controller, scratch)
+}
 
 #[entry]
 fn main() -> ! {
@@ -28,13 +46,15 @@ fn main() -> ! {
     let probe = board::StackProbe::paint();
     let sp = board::StackProbe::sp();
     let mut out = board::Out::open();
-    // The blob-update scratch set (3.3 KB) lives in a static, not on the
-    // stack; `singleton!` hands out its one `&'static mut`.
-    let Some(scratch) = cortex_m::singleton!(: CoefficientSet = builtin::paper()) else {
-        let _ = writeln!(out, "FIRMWARE FAILED: scratch set taken twice");
-        board::exit(false)
-    };
-    let result = demo::run(&mut out, &demo::BLOBS, scratch);
+    // The controller (3.8 KB) and the demo's scratch storage (13 KB) live in
+    // statics initialised by `const fn`s (copied from flash at reset, never
+    // built on the stack). The demo runs inside one critical section, which
+    // hands out their `&mut`s.
+    let result = cortex_m::interrupt::free(|cs| {
+        let mut controller = CONTROLLER.borrow(cs).borrow_mut();
+        let mut scratch = SCRATCH.borrow(cs).borrow_mut();
+        run_demo(&mut out, &mut controller, &mut scratch)
+    });
     let stack = probe.used_below(sp);
     let ok = match result {
         Ok(()) => {

@@ -123,13 +123,18 @@ pub struct MonitorConfig {
     pub recovery_samples: u32,
 }
 
+impl MonitorConfig {
+    /// The defaults (a constant, for `const` storage).
+    pub const DEFAULT: Self = Self {
+        stuck_samples: 20,
+        stuck_band_pct: 1e-4,
+        recovery_samples: 3,
+    };
+}
+
 impl Default for MonitorConfig {
     fn default() -> Self {
-        Self {
-            stuck_samples: 20,
-            stuck_band_pct: 1e-4,
-            recovery_samples: 3,
-        }
+        Self::DEFAULT
     }
 }
 
@@ -220,13 +225,21 @@ impl SensorMonitor {
     /// trusted.
     pub fn new(config: MonitorConfig) -> Result<Self, InvalidMonitorConfig> {
         config.validate()?;
-        Ok(Self {
+        Ok(Self::fresh(config))
+    }
+
+    /// The power-up state for `config` (not validated: callers check).
+    const fn fresh(config: MonitorConfig) -> Self {
+        Self {
             config,
             run_value: f32::NAN,
             run_len: 0,
             recovering: Some(0),
-        })
+        }
     }
+
+    /// A monitor with the default settings (valid), as a constant.
+    pub const DEFAULT: Self = Self::fresh(MonitorConfig::DEFAULT);
 
     /// The settings.
     pub fn config(&self) -> &MonitorConfig {

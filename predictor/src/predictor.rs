@@ -77,7 +77,11 @@ impl Saturation {
 /// The compiled chain, generic in its float type: [`Predictor`] (`f32`) runs
 /// on the firmware, [`ReferencePredictor`] (`f64`) is the reference the tests
 /// compare it with. Both run the same code.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// `Copy` (plain numbers, no handles): `*dst = *src` copies a compiled
+/// predictor in place, without the stack temporary that `clone_from` may
+/// build. It is large (1.9 KB in `f32`): pass it by reference.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PredictorOf<T> {
     m_range: (T, T),
     m_center: T,

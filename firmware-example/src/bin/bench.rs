@@ -68,6 +68,27 @@ fn load_blob_into(bytes: &[u8], scratch: &mut CoefficientSet) -> Result<Predicto
     Predictor::from_blob_into(bytes, scratch)
 }
 
+#[inline(never)]
+fn compile_blob(p: &mut Predictor, bytes: &[u8], scratch: &mut CoefficientSet) -> bool {
+    p.compile_blob_into(bytes, scratch).is_ok()
+}
+
+#[inline(never)]
+fn compile(p: &mut Predictor, set: &CoefficientSet) -> bool {
+    p.compile_into(set).is_ok()
+}
+
+#[inline(never)]
+fn paper_into(scratch: &mut CoefficientSet) -> u16 {
+    builtin::paper_into(scratch);
+    scratch.format_version
+}
+
+#[inline(never)]
+fn start(c: &mut Controller, scratch: &mut CoefficientSet) -> bool {
+    c.init_builtin(ControllerConfig::default(), scratch).is_ok()
+}
+
 /// A known stack consumer for the painter's self-check: a 1 KiB frame.
 #[inline(never)]
 fn burn_1k(seed: u8) -> u8 {
@@ -229,14 +250,26 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
     }
     writeln!(out, "FIGURE stack_predict_max {worst_stack} bytes")?;
 
-    // One controller step (monitor + predict + checks), after power-up.
-    let mut c = match Controller::with_builtin(ControllerConfig::default()) {
-        Ok(c) => c,
-        Err(e) => {
-            writeln!(out, "BENCH FAILED: controller: {e}")?;
+    // Start-up in place (the firmware's path): the built-in set written
+    // into the scratch, compiled into the controller's storage.
+    let mut c = Controller::unloaded();
+    let mut scratch = CoefficientSet::empty();
+    match stack_of(|| start(black_box(&mut c), black_box(&mut scratch))) {
+        Some(s) if c.fallback_rpm() > 0.0 => {
+            writeln!(out, "FIGURE stack_controller_start {s} bytes")?
+        }
+        Some(_) => {
+            writeln!(out, "BENCH FAILED: controller start-up failed")?;
             return Ok(false);
         }
-    };
+        None => {
+            writeln!(
+                out,
+                "BENCH FAILED: stack overflow in the controller start-up"
+            )?;
+            return Ok(false);
+        }
+    }
     let mut step_max = 0.0f32;
     let mut step_stack = 0usize;
     for (k, m) in SWEEP_PCT.iter().enumerate() {
@@ -256,39 +289,65 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
     )?;
     writeln!(out, "FIGURE stack_controller_step_max {step_stack} bytes")?;
 
-    // A blob update: decode in place, CRC, validate, compile (the path the
-    // controller takes), and the by-value decoder for comparison.
-    let mut scratch = builtin::paper();
-    let (n, r) =
-        counter.instructions(|| load_blob_into(black_box(BLOBS.paper), black_box(&mut scratch)));
-    if let Err(e) = r {
-        writeln!(out, "BENCH FAILED: paper blob: {e}")?;
+    // A blob load: decode in place, CRC, validate, compile in place (the
+    // path the controller takes), and the by-value paths for comparison.
+    let mut work = Predictor::unloaded();
+    let (n, ok) = counter.instructions(|| {
+        compile_blob(
+            black_box(&mut work),
+            black_box(BLOBS.paper),
+            black_box(&mut scratch),
+        )
+    });
+    if !ok || work != predictor {
+        writeln!(
+            out,
+            "BENCH FAILED: the paper blob did not compile to the built-in predictor"
+        )?;
         return Ok(false);
     }
     writeln!(out, "FIGURE instructions_blob_load {:.0} instructions", n)?;
+    let (n, _) =
+        counter.instructions(|| load_blob_into(black_box(BLOBS.paper), black_box(&mut scratch)));
+    writeln!(out, "INFO instructions_blob_load_from_blob_into={n:.0}")?;
     let (n, _) = counter.instructions(|| load_blob(black_box(BLOBS.paper)));
     writeln!(out, "INFO instructions_blob_load_by_value={n:.0}")?;
     writeln!(out, "INFO blob_bytes={}", BLOBS.paper.len())?;
+    if let Some(s) = stack_of(|| {
+        compile_blob(
+            black_box(&mut work),
+            black_box(BLOBS.paper),
+            black_box(&mut scratch),
+        )
+    }) {
+        writeln!(out, "FIGURE stack_predictor_compile_blob_into {s} bytes")?;
+    }
     if let Some(s) =
         stack_of(|| load_blob_into(black_box(BLOBS.paper), black_box(&mut scratch)).is_ok())
     {
-        writeln!(out, "FIGURE stack_predictor_from_blob_into {s} bytes")?;
+        writeln!(out, "INFO stack_predictor_from_blob_into={s} bytes")?;
     }
     if let Some(s) = stack_of(|| CoefficientSet::from_blob(black_box(BLOBS.paper)).is_ok()) {
         writeln!(out, "INFO stack_from_blob_by_value={s} bytes")?;
     }
+    if let Some(s) = stack_of(|| paper_into(black_box(&mut scratch))) {
+        writeln!(out, "FIGURE stack_builtin_paper_into {s} bytes")?;
+    }
+    if let Some(s) = stack_of(|| compile(black_box(&mut work), black_box(&scratch))) {
+        writeln!(out, "FIGURE stack_predictor_compile_into {s} bytes")?;
+    }
     let set = builtin::paper();
     if let Some(s) = stack_of(|| Predictor::new(black_box(&set)).is_ok()) {
-        writeln!(out, "FIGURE stack_predictor_new {s} bytes")?;
+        writeln!(out, "INFO stack_predictor_new_by_value={s} bytes")?;
     }
     drop(set);
     if let Some(s) = stack_of(|| black_box(builtin::paper()).format_version) {
-        writeln!(out, "FIGURE stack_builtin_paper {s} bytes")?;
+        writeln!(out, "INFO stack_builtin_paper_by_value={s} bytes")?;
     }
     if let Some(s) =
         stack_of(|| Controller::with_builtin(black_box(ControllerConfig::default())).is_ok())
     {
-        writeln!(out, "FIGURE stack_controller_start {s} bytes")?;
+        writeln!(out, "INFO stack_controller_with_builtin_by_value={s} bytes")?;
     }
     match stack_of(|| {
         update(

@@ -10,7 +10,7 @@ mod board;
 
 use core::hint::black_box;
 
-use fertibond_predictor::{builtin, Predictor, SpreaderGeometry};
+use fertibond_predictor::{builtin, CoefficientSet, Predictor, SpreaderGeometry};
 use panic_semihosting as _;
 use spreader_firmware::demo::BLOBS;
 
@@ -21,14 +21,26 @@ fn main() -> ! {
         vane_entry_radius_m: 0.10,
         safety_factor: 1.5,
     });
-    let mut scratch = builtin::paper();
-    let loaded = Predictor::from_blob_into(black_box(BLOBS.paper), &mut scratch);
-    let fallback = Predictor::new(&builtin::paper());
-    let rpm = match loaded.or(fallback) {
-        Ok(p) => p
+    // The in-place paths the controller uses: the built-in set written
+    // into the scratch and compiled in place, then a blob decoded into the
+    // scratch and compiled into a candidate.
+    let mut scratch = CoefficientSet::empty();
+    let mut active = Predictor::unloaded();
+    let mut candidate = Predictor::unloaded();
+    builtin::paper_into(&mut scratch);
+    let builtin_ok = active.compile_into(&scratch).is_ok();
+    if candidate
+        .compile_blob_into(black_box(BLOBS.paper), &mut scratch)
+        .is_ok()
+    {
+        core::mem::swap(&mut active, &mut candidate);
+    }
+    let rpm = if builtin_ok {
+        active
             .predict(moisture_pct, &geometry)
-            .map_or(-1.0, |x| x.disc_speed_limit_rpm),
-        Err(_) => -1.0,
+            .map_or(-1.0, |x| x.disc_speed_limit_rpm)
+    } else {
+        -1.0
     };
     board::exit(black_box(rpm) > 0.0)
 }
