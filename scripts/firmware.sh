@@ -4,7 +4,8 @@
 # QEMU's mps2-an386 machine, and checks that the predictions it prints equal
 # the host predictor's to 1e-5 (relative). Then prints the benchmark figures
 # (instruction count under -icount, flash/RAM added by the predictor, stack
-# by painting); see firmware-example/README.md.
+# by painting) and fails if one misses its target of issue 4
+# (FIRMWARE_STRICT_TARGETS=0: report only); see firmware-example/README.md.
 #
 #   bash scripts/firmware.sh            # everything
 #   bash scripts/firmware.sh --figures  # only the benchmark figures
@@ -150,9 +151,19 @@ else
     echo "############ SKIPPED: arm-none-eabi-size not found (apt-get install -y binutils-arm-none-eabi): no flash/RAM figures ############"
 fi
 
-# The targets of issue 4. Missing one is reported loudly; it fails the run
-# only with FIRMWARE_STRICT_TARGETS=1 (the figures are goals, the checks
-# above are correctness).
+# The whole demo's stack, painted by the firmware itself (booted here too
+# with --figures).
+if [ ! -s "$WORK/firmware.txt" ]; then
+    qemu "$ELF_DIR/spreader-firmware" >"$WORK/firmware.txt" 2>&1 || true
+fi
+demo_stack=$(sed -n 's/^INFO demo_stack_max_bytes=Some(\([0-9]*\))$/\1/p' "$WORK/firmware.txt")
+if [ -n "$demo_stack" ]; then
+    echo "FIGURE stack_demo_max $demo_stack bytes" | tee -a "$WORK/bench.txt"
+fi
+
+# The targets of issue 4. Every one is met (firmware-example/README.md), so
+# missing one fails the run; FIRMWARE_STRICT_TARGETS=0 only reports it (to
+# see all figures of an experiment that breaks one).
 echo "== firmware: figures against their targets"
 over=0
 target() { # target NAME LIMIT UNIT
@@ -178,8 +189,14 @@ target heap_bytes 0 bytes
 target stack_predict_max 2048 bytes
 target stack_controller_step_max 2048 bytes
 target stack_blob_update 2048 bytes
-if [ $over -ne 0 ] && [ "${FIRMWARE_STRICT_TARGETS:-0}" = "1" ]; then
-    echo "firmware: FAIL: a figure misses its target (FIRMWARE_STRICT_TARGETS=1)"
-    exit 1
+target stack_controller_start 2048 bytes
+target stack_demo_max 2048 bytes
+if [ $over -ne 0 ]; then
+    if [ "${FIRMWARE_STRICT_TARGETS:-1}" = "0" ]; then
+        echo "############ WARNING: a figure misses its target (not failing: FIRMWARE_STRICT_TARGETS=0) ############"
+    else
+        echo "firmware: FAIL: a figure misses its target (FIRMWARE_STRICT_TARGETS=0 only reports it)"
+        exit 1
+    fi
 fi
 echo "== firmware: all checks passed"

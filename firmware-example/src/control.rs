@@ -488,6 +488,58 @@ mod tests {
             .expect("built-in set and defaults are valid")
     }
 
+    #[test]
+    fn in_place_start_up_equals_by_value() {
+        let by_value = controller();
+        let mut c = Controller::unloaded();
+        let mut scratch = CoefficientSet::empty();
+        c.init_builtin(ControllerConfig::default(), &mut scratch)
+            .expect("built-in set and defaults are valid");
+        assert_eq!(scratch, builtin::paper());
+        assert_eq!(c.predictor(), by_value.predictor());
+        assert_eq!(c.fallback_rpm(), by_value.fallback_rpm());
+        assert_eq!(c.source(), SetSource::Builtin);
+        let mut d = Controller::unloaded();
+        d.init(&builtin::paper(), ControllerConfig::default())
+            .expect("valid");
+        assert_eq!(d.predictor(), by_value.predictor());
+        assert_eq!(d.source(), SetSource::Blob);
+    }
+
+    #[test]
+    fn unloaded_controller_stops_the_disc_on_every_reading() {
+        let mut c = Controller::unloaded();
+        for m in [f32::NAN, 5.0, 7.4, 12.0, 12.0, 12.0, 12.0, 18.9, 30.0] {
+            let st = c.evaluate(m);
+            assert!(st.fault_flag(), "reading {m}: {st:?}");
+            assert_eq!(st.disc_speed_limit_rpm, 0.0);
+        }
+    }
+
+    #[test]
+    fn failed_init_keeps_the_active_set_and_configuration() {
+        let mut c = controller();
+        let before = c.predictor().clone();
+        let fallback = c.fallback_rpm();
+        let mut bad = builtin::paper();
+        bad.moisture_range_pct.min = 30.0;
+        assert!(matches!(
+            c.init(&bad, ControllerConfig::default()),
+            Err(ControllerError::Coefficients(_))
+        ));
+        let unsafe_fallback = ControllerConfig {
+            fallback_disc_speed_rpm: Some(fallback * 2.0),
+            ..ControllerConfig::default()
+        };
+        assert!(matches!(
+            c.init(&builtin::paper(), unsafe_fallback),
+            Err(ControllerError::UnsafeFallback { .. })
+        ));
+        assert_eq!(c.predictor(), &before);
+        assert_eq!(c.fallback_rpm(), fallback);
+        assert_eq!(c.source(), SetSource::Builtin);
+    }
+
     /// A controller past its power-up recovery window.
     fn warmed_up(m: f32) -> Controller {
         let mut c = controller();

@@ -5,7 +5,7 @@
 //! exits non-zero when the logic misbehaves on the target.
 //!
 //! Output lines (one `key=value` per field, floats in shortest round-trip
-//! exponent form):
+//! exponent form, printed by [`crate::decimal`] with a small stack):
 //!
 //! - `PRED set=... mode=... moisture_pct=... max_load_N=... A_N_per_m3=...
 //!   B_N_per_m3=... C_Pa=... D_Pa=... E_mm=... displacement_at_peak_mm=...
@@ -25,6 +25,7 @@ use fertibond_predictor::{
 use crate::control::{
     Controller, ControllerConfig, ControllerError, DiscDrive, Fault, SetSource, Status,
 };
+use crate::decimal::{Sci32, Sci64};
 use crate::sensor::{ScriptedSensor, SensorFault};
 
 /// Moistures of the sweep, % (the paper's range 7.4 to 18.9 %, ends
@@ -97,19 +98,19 @@ impl fmt::Display for PredictionFields<'_> {
         let p = self.0;
         write!(
             f,
-            "max_load_N={:e} A_N_per_m3={:e} B_N_per_m3={:e} C_Pa={:e} D_Pa={:e} E_mm={:e} \
-             displacement_at_peak_mm={:e} surface_load_N={:e} impact_speed_limit_m_per_s={:e} \
-             disc_speed_limit_rpm={:e}",
-            p.max_load_n,
-            p.a_n_per_m3,
-            p.b_n_per_m3,
-            p.c_pa,
-            p.d_pa,
-            p.e_mm,
-            p.displacement_at_peak_mm,
-            p.surface_load_n,
-            p.impact_speed_limit_m_per_s,
-            p.disc_speed_limit_rpm
+            "max_load_N={} A_N_per_m3={} B_N_per_m3={} C_Pa={} D_Pa={} E_mm={} \
+             displacement_at_peak_mm={} surface_load_N={} impact_speed_limit_m_per_s={} \
+             disc_speed_limit_rpm={}",
+            Sci32(p.max_load_n),
+            Sci32(p.a_n_per_m3),
+            Sci32(p.b_n_per_m3),
+            Sci32(p.c_pa),
+            Sci32(p.d_pa),
+            Sci32(p.e_mm),
+            Sci32(p.displacement_at_peak_mm),
+            Sci32(p.surface_load_n),
+            Sci32(p.impact_speed_limit_m_per_s),
+            Sci32(p.disc_speed_limit_rpm)
         )
     }
 }
@@ -125,7 +126,10 @@ impl fmt::Display for ErrorFields {
             Error::OutOfRange { value, min, max } => {
                 write!(
                     f,
-                    "error=out-of-range value={value:e} min={min:e} max={max:e}"
+                    "error=out-of-range value={} min={} max={}",
+                    Sci64(value),
+                    Sci64(min),
+                    Sci64(max)
                 )
             }
             Error::Infeasible {
@@ -134,8 +138,10 @@ impl fmt::Display for ErrorFields {
                 reachable_max,
             } => write!(
                 f,
-                "error=infeasible target_N={target:e} reachable_min_N={reachable_min:e} \
-                 reachable_max_N={reachable_max:e}"
+                "error=infeasible target_N={} reachable_min_N={} reachable_max_N={}",
+                Sci64(target),
+                Sci64(reachable_min),
+                Sci64(reachable_max)
             ),
             Error::Blob(b) => write!(f, "error=blob-{}", blob_kind(b)),
             Error::InvalidModel(why) => write!(f, "error=invalid-model why={}", Token(why)),
@@ -205,8 +211,9 @@ pub fn print_prediction(
 ) -> fmt::Result {
     write!(
         out,
-        "PRED set={set} mode={} moisture_pct={moisture_pct:e} ",
-        mode_name(predictor.mode())
+        "PRED set={set} mode={} moisture_pct={} ",
+        mode_name(predictor.mode()),
+        Sci32(moisture_pct)
     )?;
     match predictor.predict(moisture_pct, geometry) {
         Ok(p) => writeln!(out, "{}", PredictionFields(&p)),
@@ -292,9 +299,9 @@ pub fn scenario() -> [f32; SCENARIO_LEN] {
 fn print_status(out: &mut impl Write, k: usize, st: &Status, source: SetSource) -> fmt::Result {
     writeln!(
         out,
-        "CTRL step={k} reading_pct={:e} limit_rpm={:e} fault={} clamped={} source={}",
-        st.reading_pct,
-        st.disc_speed_limit_rpm,
+        "CTRL step={k} reading_pct={} limit_rpm={} fault={} clamped={} source={}",
+        Sci32(st.reading_pct),
+        Sci32(st.disc_speed_limit_rpm),
         fault_kind(&st.fault),
         u8::from(st.parameters_clamped),
         source_name(source)
@@ -302,6 +309,8 @@ fn print_status(out: &mut impl Write, k: usize, st: &Status, source: SetSource) 
 }
 
 /// Runs the control loop over [`scenario`] and checks the fault handling.
+// Its own frame: inlined, its locals would add to every other step's.
+#[inline(never)]
 fn control_loop(out: &mut impl Write, c: &mut Controller) -> Result<(), DemoError> {
     let script = scenario();
     let mut sensor = ScriptedSensor::new(&script);
@@ -440,6 +449,8 @@ fn try_blob(
 
 /// Feeds the controller corrupted blobs (each must be rejected, the
 /// built-in set kept), then valid ones.
+// Its own frame: inlined, its locals would add to every other step's.
+#[inline(never)]
 fn blob_updates(
     out: &mut impl Write,
     c: &mut Controller,
@@ -518,6 +529,8 @@ fn worst_relative(p: &Prediction, r: &PredictionOf<f64>) -> f64 {
 /// Runs the `f64` reference chain (soft-float on the M4F) beside the `f32`
 /// one over the sweep, in both modes, and checks them within
 /// [`F32_VS_F64_RTOL`]: the numerics requirement, on the target itself.
+// Its own frame: inlined, its locals would add to every other step's.
+#[inline(never)]
 fn f32_against_f64(
     out: &mut impl Write,
     f32_chain: &Predictor,
@@ -556,7 +569,12 @@ fn f32_against_f64(
             }
         }
     }
-    writeln!(out, "INFO f32_vs_f64 predictions={compared} worst_relative_difference={worst:e} tolerance={F32_VS_F64_RTOL:e}")?;
+    writeln!(
+        out,
+        "INFO f32_vs_f64 predictions={compared} worst_relative_difference={} tolerance={}",
+        Sci64(worst),
+        Sci64(F32_VS_F64_RTOL)
+    )?;
     check(
         compared >= SWEEP_PCT.len() as u32,
         "the f64 reference was compared",
@@ -621,10 +639,10 @@ pub fn run(
         .map_err(DemoError::Controller)?;
     writeln!(
         out,
-        "INFO geometry vane_entry_radius_m={:e} safety_factor={:e} fallback_rpm={:e}",
-        config.geometry.vane_entry_radius_m,
-        config.geometry.safety_factor,
-        c.fallback_rpm()
+        "INFO geometry vane_entry_radius_m={} safety_factor={} fallback_rpm={}",
+        Sci32(config.geometry.vane_entry_radius_m),
+        Sci32(config.geometry.safety_factor),
+        Sci32(c.fallback_rpm())
     )?;
     sweep(
         out,

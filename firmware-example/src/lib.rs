@@ -15,6 +15,7 @@
 //!   Hertz impact speed → disc-speed limit) → disc-drive command, with the
 //!   safe fallback speed and fault flag, and coefficient-blob updates that
 //!   keep the active set when a blob is rejected.
+//! - [`decimal`]: float printing with a small stack (the demo's output).
 //! - [`demo`]: the scenario the firmware runs under QEMU and the host
 //!   reference runs on the host, printing identical `PRED`/`CTRL`/`BLOB`
 //!   lines for `scripts/firmware.sh` to compare.
@@ -23,5 +24,6 @@
 #![warn(missing_docs)]
 
 pub mod control;
+pub mod decimal;
 pub mod demo;
 pub mod sensor;
