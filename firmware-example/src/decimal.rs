@@ -9,11 +9,13 @@
 //!   reads back (decimal → `f64` → `f32`) as the same `f32`. For `f32`
 //!   values this is what `{:e}` prints, except in rare double-rounding
 //!   ties, where it may print one more digit; it always round-trips.
-//! - [`Sci64`]: 1 to 17 significant digits, the shortest that reads back
-//!   as the same `f64` when the decimal scaling is exact (powers of ten up
-//!   to 1e22), else 17 digits: always within a few ulp, and every digit
-//!   string is computed by the same IEEE operations on the target and on
-//!   the host, so both print identical text. Magnitudes outside
+//! - [`Sci64`]: 1 to 17 significant digits: the shortest whose read-back,
+//!   computed in `f64` as digits × 10^k, equals the value, else 17 digits.
+//!   That read-back and the scaling round, so a value may print with 17
+//!   digits where `{:e}` prints fewer, and the 17th digit may be off by one
+//!   (within a few ulp: e.g. 6.1921966552734376e1 for 61.921966552734375).
+//!   Every digit string is computed by the same IEEE operations on the
+//!   target and on the host, so both print identical text. Magnitudes outside
 //!   `[1e-280, 1e280]` (none in the demo) go to core's `{:e}`.
 //!
 //! The scaling `a / 10^k` runs in `f64` (exact powers up to 1e22, correctly

@@ -234,8 +234,8 @@ pub fn sweep(
     for m in SWEEP_PCT {
         print_prediction(out, set, predictor, geometry, m)?;
     }
-    // A copy in place (`Copy`): `clone_from` would build a 1.9 KB temporary.
-    *work = *predictor;
+    // A copy in place: `clone_from` may build a 1.9 KB temporary.
+    work.copy_from(predictor);
     if work.set_mode(InverseMode::Table9).is_ok() {
         for m in SWEEP_PCT {
             print_prediction(out, set, work, geometry, m)?;
@@ -546,7 +546,7 @@ fn f32_against_f64(
     } = storage;
     p64.compile_into(set)
         .map_err(|e| DemoError::Controller(ControllerError::Coefficients(e)))?;
-    *p32 = *f32_chain;
+    p32.copy_from(f32_chain);
     let modes = [InverseMode::MinimumDistance, InverseMode::Table9];
     let mut worst = 0.0f64;
     let mut compared = 0u32;

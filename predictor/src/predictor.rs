@@ -78,10 +78,9 @@ impl Saturation {
 /// on the firmware, [`ReferencePredictor`] (`f64`) is the reference the tests
 /// compare it with. Both run the same code.
 ///
-/// `Copy` (plain numbers, no handles): `*dst = *src` copies a compiled
-/// predictor in place, without the stack temporary that `clone_from` may
-/// build. It is large (1.9 KB in `f32`): pass it by reference.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// It is large (1.9 KB in `f32`): pass it by reference, and copy it with
+/// [`PredictorOf::copy_from`] where the stack is small.
+#[derive(Debug, Clone, PartialEq)]
 pub struct PredictorOf<T> {
     m_range: (T, T),
     m_center: T,
@@ -237,6 +236,30 @@ impl<T: Real> PredictorOf<T> {
             ));
         }
         Ok(())
+    }
+
+    /// Copies `other` into `self` field by field, in place: unlike
+    /// `self.clone_from(other)` (which may build the whole predictor as a
+    /// temporary on the stack first), nothing of the predictor's size is
+    /// put on the stack. Afterwards `*self == *other`.
+    pub fn copy_from(&mut self, other: &Self) {
+        self.m_range = other.m_range;
+        self.m_center = other.m_center;
+        self.m_inv_half = other.m_inv_half;
+        self.m_c0 = other.m_c0;
+        self.m_c1 = other.m_c1;
+        self.conservative_moisture = other.conservative_moisture;
+        self.y2 = other.y2;
+        self.y1 = other.y1;
+        self.center = other.center;
+        self.half = other.half;
+        self.c_pa = other.c_pa;
+        self.inverse = other.inverse;
+        self.table = other.table;
+        self.mode = other.mode;
+        self.speed_k = other.speed_k;
+        self.radius = other.radius;
+        self.safety = other.safety;
     }
 
     /// Sets the inverse mode in place ([`PredictorOf::with_mode`] without

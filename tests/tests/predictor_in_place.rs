@@ -1,6 +1,7 @@
 //! The in-place APIs (for firmware with a small stack) give exactly what the
 //! by-value ones give: `builtin::paper_into`, `Predictor::compile_into`,
-//! `Predictor::compile_blob_into`, `Predictor::set_mode`, and an
+//! `Predictor::compile_blob_into`, `Predictor::set_mode`,
+//! `Predictor::copy_from`, and an
 //! `unloaded` predictor rejects every moisture.
 
 use fertibond_predictor::{
@@ -130,6 +131,20 @@ fn unloaded_rejects_every_moisture() {
     for m in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
         assert!(matches!(p.predict(m, &GEOMETRY), Err(Error::NonFinite(_))));
     }
+}
+
+#[test]
+fn copy_from_copies_everything() {
+    let p = Predictor::new(&other_set()).expect("valid");
+    let mut q = Predictor::new(&builtin::paper()).expect("valid");
+    q.set_mode(InverseMode::Table9).expect("table");
+    assert_ne!(q, p);
+    q.copy_from(&p);
+    assert_eq!(q, p);
+    let mut u = ReferencePredictor::unloaded();
+    let r = ReferencePredictor::new(&other_set()).expect("valid");
+    u.copy_from(&r);
+    assert_eq!(u, r);
 }
 
 #[test]
