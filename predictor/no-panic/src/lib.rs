@@ -54,6 +54,34 @@ pub extern "C" fn fbnp_load_into(
 
 /// The strict chain.
 #[no_mangle]
+pub extern "C" fn fbnp_paper_into(set: &mut CoefficientSet) {
+    builtin::paper_into(set);
+}
+
+#[no_mangle]
+pub extern "C" fn fbnp_compile_into(set: &CoefficientSet, out: &mut Predictor) -> bool {
+    out.compile_into(set).is_ok()
+}
+
+#[no_mangle]
+pub extern "C" fn fbnp_compile_blob_into(
+    page: &[u8; 4096],
+    len: usize,
+    scratch: &mut CoefficientSet,
+    out: &mut Predictor,
+) -> bool {
+    match page.get(..len) {
+        Some(b) => out.compile_blob_into(b, scratch).is_ok(),
+        None => false,
+    }
+}
+
+#[no_mangle]
+pub extern "C" fn fbnp_copy_from(dst: &mut Predictor, src: &Predictor) {
+    dst.copy_from(src);
+}
+
+#[no_mangle]
 pub extern "C" fn fbnp_predict(
     p: &Predictor,
     moisture: f32,
