@@ -5,7 +5,7 @@
 //! exits non-zero when the logic misbehaves on the target.
 //!
 //! Output lines (one `key=value` per field, floats in shortest round-trip
-//! exponent form):
+//! exponent form, printed by [`crate::decimal`] with a small stack):
 //!
 //! - `PRED set=... mode=... moisture_pct=... max_load_N=... A_N_per_m3=...
 //!   B_N_per_m3=... C_Pa=... D_Pa=... E_mm=... displacement_at_peak_mm=...
@@ -25,6 +25,7 @@ use fertibond_predictor::{
 use crate::control::{
     Controller, ControllerConfig, ControllerError, DiscDrive, Fault, SetSource, Status,
 };
+use crate::decimal::{Sci32, Sci64};
 use crate::sensor::{ScriptedSensor, SensorFault};
 
 /// Moistures of the sweep, % (the paper's range 7.4 to 18.9 %, ends
@@ -52,7 +53,7 @@ pub const BLOBS: Blobs<'static> = Blobs {
 };
 
 /// The largest blob the demo copies to corrupt it, bytes.
-const COPY_CAPACITY: usize = 4096;
+pub const COPY_CAPACITY: usize = 4096;
 
 /// Why the demo stopped.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -97,19 +98,19 @@ impl fmt::Display for PredictionFields<'_> {
         let p = self.0;
         write!(
             f,
-            "max_load_N={:e} A_N_per_m3={:e} B_N_per_m3={:e} C_Pa={:e} D_Pa={:e} E_mm={:e} \
-             displacement_at_peak_mm={:e} surface_load_N={:e} impact_speed_limit_m_per_s={:e} \
-             disc_speed_limit_rpm={:e}",
-            p.max_load_n,
-            p.a_n_per_m3,
-            p.b_n_per_m3,
-            p.c_pa,
-            p.d_pa,
-            p.e_mm,
-            p.displacement_at_peak_mm,
-            p.surface_load_n,
-            p.impact_speed_limit_m_per_s,
-            p.disc_speed_limit_rpm
+            "max_load_N={} A_N_per_m3={} B_N_per_m3={} C_Pa={} D_Pa={} E_mm={} \
+             displacement_at_peak_mm={} surface_load_N={} impact_speed_limit_m_per_s={} \
+             disc_speed_limit_rpm={}",
+            Sci32(p.max_load_n),
+            Sci32(p.a_n_per_m3),
+            Sci32(p.b_n_per_m3),
+            Sci32(p.c_pa),
+            Sci32(p.d_pa),
+            Sci32(p.e_mm),
+            Sci32(p.displacement_at_peak_mm),
+            Sci32(p.surface_load_n),
+            Sci32(p.impact_speed_limit_m_per_s),
+            Sci32(p.disc_speed_limit_rpm)
         )
     }
 }
@@ -125,7 +126,10 @@ impl fmt::Display for ErrorFields {
             Error::OutOfRange { value, min, max } => {
                 write!(
                     f,
-                    "error=out-of-range value={value:e} min={min:e} max={max:e}"
+                    "error=out-of-range value={} min={} max={}",
+                    Sci64(value),
+                    Sci64(min),
+                    Sci64(max)
                 )
             }
             Error::Infeasible {
@@ -134,8 +138,10 @@ impl fmt::Display for ErrorFields {
                 reachable_max,
             } => write!(
                 f,
-                "error=infeasible target_N={target:e} reachable_min_N={reachable_min:e} \
-                 reachable_max_N={reachable_max:e}"
+                "error=infeasible target_N={} reachable_min_N={} reachable_max_N={}",
+                Sci64(target),
+                Sci64(reachable_min),
+                Sci64(reachable_max)
             ),
             Error::Blob(b) => write!(f, "error=blob-{}", blob_kind(b)),
             Error::InvalidModel(why) => write!(f, "error=invalid-model why={}", Token(why)),
@@ -205,8 +211,9 @@ pub fn print_prediction(
 ) -> fmt::Result {
     write!(
         out,
-        "PRED set={set} mode={} moisture_pct={moisture_pct:e} ",
-        mode_name(predictor.mode())
+        "PRED set={set} mode={} moisture_pct={} ",
+        mode_name(predictor.mode()),
+        Sci32(moisture_pct)
     )?;
     match predictor.predict(moisture_pct, geometry) {
         Ok(p) => writeln!(out, "{}", PredictionFields(&p)),
@@ -215,19 +222,23 @@ pub fn print_prediction(
 }
 
 /// Prints the sweep over [`SWEEP_PCT`] in every inverse mode the predictor
-/// supports.
+/// supports. `work` is storage for the Table-9 copy of `predictor` (its
+/// contents afterwards are unspecified).
 pub fn sweep(
     out: &mut impl Write,
     set: &str,
     predictor: &Predictor,
+    work: &mut Predictor,
     geometry: &SpreaderGeometry,
 ) -> fmt::Result {
     for m in SWEEP_PCT {
         print_prediction(out, set, predictor, geometry, m)?;
     }
-    if let Ok(table) = predictor.clone().with_mode(InverseMode::Table9) {
+    // A copy in place: `clone_from` may build a 1.9 KB temporary.
+    work.copy_from(predictor);
+    if work.set_mode(InverseMode::Table9).is_ok() {
         for m in SWEEP_PCT {
-            print_prediction(out, set, &table, geometry, m)?;
+            print_prediction(out, set, work, geometry, m)?;
         }
     }
     Ok(())
@@ -288,9 +299,9 @@ pub fn scenario() -> [f32; SCENARIO_LEN] {
 fn print_status(out: &mut impl Write, k: usize, st: &Status, source: SetSource) -> fmt::Result {
     writeln!(
         out,
-        "CTRL step={k} reading_pct={:e} limit_rpm={:e} fault={} clamped={} source={}",
-        st.reading_pct,
-        st.disc_speed_limit_rpm,
+        "CTRL step={k} reading_pct={} limit_rpm={} fault={} clamped={} source={}",
+        Sci32(st.reading_pct),
+        Sci32(st.disc_speed_limit_rpm),
         fault_kind(&st.fault),
         u8::from(st.parameters_clamped),
         source_name(source)
@@ -298,6 +309,8 @@ fn print_status(out: &mut impl Write, k: usize, st: &Status, source: SetSource) 
 }
 
 /// Runs the control loop over [`scenario`] and checks the fault handling.
+// Its own frame: inlined, its locals would add to every other step's.
+#[inline(never)]
 fn control_loop(out: &mut impl Write, c: &mut Controller) -> Result<(), DemoError> {
     let script = scenario();
     let mut sensor = ScriptedSensor::new(&script);
@@ -436,30 +449,33 @@ fn try_blob(
 
 /// Feeds the controller corrupted blobs (each must be rejected, the
 /// built-in set kept), then valid ones.
+// Its own frame: inlined, its locals would add to every other step's.
+#[inline(never)]
 fn blob_updates(
     out: &mut impl Write,
     c: &mut Controller,
     scratch: &mut CoefficientSet,
+    work: &mut Predictor,
+    buf: &mut [u8; COPY_CAPACITY],
     blobs: &Blobs<'_>,
 ) -> Result<(), DemoError> {
     let geometry = ControllerConfig::default().geometry;
     let n = blobs.paper.len();
     check(n > 20, "the paper blob has a payload")?;
 
-    let mut buf = [0u8; COPY_CAPACITY];
-    let flipped = corrupted(&mut buf, blobs.paper, |b| {
+    let flipped = corrupted(buf, blobs.paper, |b| {
         if let Some(x) = b.get_mut(n / 2) {
             *x ^= 0x10; // one bit of the payload
         }
     })?;
     try_blob(out, c, scratch, "bit-flip", flipped, false)?;
-    let magic = corrupted(&mut buf, blobs.paper, |b| {
+    let magic = corrupted(buf, blobs.paper, |b| {
         if let Some(x) = b.first_mut() {
             *x = b'X';
         }
     })?;
     try_blob(out, c, scratch, "bad-magic", magic, false)?;
-    let version = corrupted(&mut buf, blobs.paper, |b| {
+    let version = corrupted(buf, blobs.paper, |b| {
         if let Some(x) = b.get_mut(4) {
             *x = x.wrapping_add(1);
         }
@@ -475,9 +491,9 @@ fn blob_updates(
     )?;
 
     try_blob(out, c, scratch, "paper", blobs.paper, true)?;
-    sweep(out, "blob-paper", c.predictor(), &geometry)?;
+    sweep(out, "blob-paper", c.predictor(), work, &geometry)?;
     try_blob(out, c, scratch, "field", blobs.field, true)?;
-    sweep(out, "blob-field", c.predictor(), &geometry)?;
+    sweep(out, "blob-field", c.predictor(), work, &geometry)?;
     Ok(())
 }
 
@@ -513,23 +529,31 @@ fn worst_relative(p: &Prediction, r: &PredictionOf<f64>) -> f64 {
 /// Runs the `f64` reference chain (soft-float on the M4F) beside the `f32`
 /// one over the sweep, in both modes, and checks them within
 /// [`F32_VS_F64_RTOL`]: the numerics requirement, on the target itself.
+// Its own frame: inlined, its locals would add to every other step's.
+#[inline(never)]
 fn f32_against_f64(
     out: &mut impl Write,
     f32_chain: &Predictor,
+    storage: &mut Scratch,
     geometry: &SpreaderGeometry,
 ) -> Result<(), DemoError> {
-    let reference = ReferencePredictor::new(&builtin::paper())
+    builtin::paper_into(&mut storage.set);
+    let Scratch {
+        work: p32,
+        reference: p64,
+        set,
+        ..
+    } = storage;
+    p64.compile_into(set)
         .map_err(|e| DemoError::Controller(ControllerError::Coefficients(e)))?;
+    p32.copy_from(f32_chain);
     let modes = [InverseMode::MinimumDistance, InverseMode::Table9];
     let mut worst = 0.0f64;
     let mut compared = 0u32;
     for mode in modes {
-        let (Ok(p32), Ok(p64)) = (
-            f32_chain.clone().with_mode(mode),
-            reference.clone().with_mode(mode),
-        ) else {
+        if p32.set_mode(mode).is_err() || p64.set_mode(mode).is_err() {
             continue;
-        };
+        }
         for m in SWEEP_PCT {
             match (
                 p32.predict(m, geometry),
@@ -545,7 +569,12 @@ fn f32_against_f64(
             }
         }
     }
-    writeln!(out, "INFO f32_vs_f64 predictions={compared} worst_relative_difference={worst:e} tolerance={F32_VS_F64_RTOL:e}")?;
+    writeln!(
+        out,
+        "INFO f32_vs_f64 predictions={compared} worst_relative_difference={} tolerance={}",
+        Sci64(worst),
+        Sci64(F32_VS_F64_RTOL)
+    )?;
     check(
         compared >= SWEEP_PCT.len() as u32,
         "the f64 reference was compared",
@@ -556,29 +585,81 @@ fn f32_against_f64(
     )
 }
 
+/// Storage the demo works in, besides the controller (about 13 KB: keep it
+/// in a `static` on the target; [`Scratch::new`] is a `const fn`).
+#[derive(Debug)]
+pub struct Scratch {
+    /// What blob updates decode into and the built-in set is written into
+    /// (see [`Controller::load_coefficients`]).
+    pub set: CoefficientSet,
+    /// The `f32` predictor in another inverse mode (sweeps, the `f64`
+    /// comparison).
+    pub work: Predictor,
+    /// The `f64` reference chain.
+    pub reference: ReferencePredictor,
+    /// The copy of a blob that the demo corrupts.
+    pub blob_copy: [u8; COPY_CAPACITY],
+}
+
+impl Scratch {
+    /// Empty storage (every part is a placeholder until the demo fills it).
+    pub const fn new() -> Self {
+        Self {
+            set: CoefficientSet::empty(),
+            work: Predictor::unloaded(),
+            reference: ReferencePredictor::unloaded(),
+            blob_copy: [0; COPY_CAPACITY],
+        }
+    }
+}
+
+impl Default for Scratch {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// The whole demo: the sweep on the built-in set, the `f32` chain against
-/// the `f64` reference, the control loop, the blob updates. Prints as it goes; returns the first failed check.
+/// the `f64` reference, the control loop, the blob updates. Prints as it
+/// goes; returns the first failed check.
 ///
-/// `scratch` is the storage blob updates decode into (see
-/// [`Controller::load_coefficients`]); any set will do as its initial value.
+/// Works in place: `controller` is (re)initialised with the built-in set
+/// ([`Controller::init_builtin`]; any controller will do, e.g.
+/// [`Controller::unloaded`]) and `scratch` holds every large temporary, so
+/// the demo's own stack stays small.
 pub fn run(
     out: &mut impl Write,
     blobs: &Blobs<'_>,
-    scratch: &mut CoefficientSet,
+    controller: &mut Controller,
+    scratch: &mut Scratch,
 ) -> Result<(), DemoError> {
     let config = ControllerConfig::default();
-    let mut c = Controller::with_builtin(config).map_err(DemoError::Controller)?;
+    let c = controller;
+    c.init_builtin(config, &mut scratch.set)
+        .map_err(DemoError::Controller)?;
     writeln!(
         out,
-        "INFO geometry vane_entry_radius_m={:e} safety_factor={:e} fallback_rpm={:e}",
-        config.geometry.vane_entry_radius_m,
-        config.geometry.safety_factor,
-        c.fallback_rpm()
+        "INFO geometry vane_entry_radius_m={} safety_factor={} fallback_rpm={}",
+        Sci32(config.geometry.vane_entry_radius_m),
+        Sci32(config.geometry.safety_factor),
+        Sci32(c.fallback_rpm())
     )?;
-    sweep(out, "builtin", c.predictor(), &config.geometry)?;
-    f32_against_f64(out, c.predictor(), &config.geometry)?;
-    control_loop(out, &mut c)?;
-    blob_updates(out, &mut c, scratch, blobs)?;
+    sweep(
+        out,
+        "builtin",
+        c.predictor(),
+        &mut scratch.work,
+        &config.geometry,
+    )?;
+    f32_against_f64(out, c.predictor(), scratch, &config.geometry)?;
+    control_loop(out, c)?;
+    let Scratch {
+        set,
+        work,
+        blob_copy,
+        ..
+    } = scratch;
+    blob_updates(out, c, set, work, blob_copy, blobs)?;
     Ok(())
 }
 
@@ -592,7 +673,9 @@ mod tests {
     #[test]
     fn the_demo_passes_its_own_checks_on_the_host() {
         let mut out = String::new();
-        let r = run(&mut out, &BLOBS, &mut builtin::paper());
+        let mut c = Controller::unloaded();
+        let mut scratch = Scratch::new();
+        let r = run(&mut out, &BLOBS, &mut c, &mut scratch);
         assert_eq!(r, Ok(()), "demo output so far:\n{out}");
         let lines = |p: &str| out.lines().filter(|l| l.starts_with(p)).count();
         // 16 moistures × (min-distance + table9 if present) × 3 sets.
