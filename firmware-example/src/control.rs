@@ -1,0 +1,643 @@
+//! The spreader controller: one [`Controller::step`] per control period reads
+//! the moisture sensor, runs the predictor and commands the disc-speed limit.
+//!
+//! # Chain (per step)
+//!
+//! ```text
+//! reading ──monitor──▶ moisture M ──Eq. 12 form──▶ load F(M) ──inverse──▶ (A, B, D, E)
+//!                                          │
+//!                                          └──Hertz: v_c = K F^{5/6}──▶ n_max = 60 v_c / (2π S r)
+//! ```
+//!
+//! (the models and their sources are documented in `fertibond-predictor`).
+//!
+//! # Safe fallback
+//!
+//! Whenever the reading is not trusted (see [`crate::sensor`]) or the
+//! predictor fails, the controller commands the **fallback speed** and raises
+//! the fault flag. By default the fallback is the smallest disc-speed limit
+//! over the whole moisture validity range of the active set:
+//!
+//! ```text
+//! n_fallback = min(n_max(M_min), n_max(M_max))
+//! ```
+//!
+//! which is the exact minimum because `F(M)` is linear in `M` and `n_max`
+//! grows monotonically with `F` (`∝ F^{5/6}`). Whatever the true moisture,
+//! that speed does not crush pellets that the model would protect. An
+//! operator may set a lower fallback, never a higher one
+//! ([`ControllerError::UnsafeFallback`]).
+//!
+//! # Targets the bonding-parameter inverse cannot reach
+//!
+//! Near the wet end of the range (paper set: above about 18.3 % moisture,
+//! where Eq. 12 asks for less than the smallest load the Box-Behnken box
+//! reaches) the inverse returns `Infeasible`. The disc limit does not depend
+//! on the bonding parameters (only on the load), so it is still valid there:
+//! the controller then takes the saturating prediction, commands its disc
+//! limit and reports [`Status::parameters_clamped`]; that is not a fault.
+//!
+//! # Coefficient updates
+//!
+//! [`Controller::load_coefficients`] takes a blob (the bytes of a flash
+//! sector): it is decoded and checked by
+//! `CoefficientSet::from_blob` (magic, version, length, CRC-32, values),
+//! compiled, and must give a valid fallback for the configured geometry.
+//! Only then does it replace the active set; otherwise the controller keeps
+//! the set it had (the built-in one at power-up) and returns the reason.
+
+use core::fmt;
+
+use fertibond_predictor::{
+    builtin, CoefficientSet, Error, Prediction, Predictor, SpreaderGeometry,
+};
+
+use crate::sensor::{
+    InvalidMonitorConfig, MoistureSensor, MonitorConfig, SensorFault, SensorMonitor, Verdict,
+};
+
+/// The actuator: the disc drive's speed-limit input.
+pub trait DiscDrive {
+    /// Commands the highest allowed spinner-disc speed, rpm.
+    fn set_speed_limit_rpm(&mut self, rpm: f32);
+}
+
+/// Settings of the [`Controller`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerConfig {
+    /// The spreader: vane entry radius, m, and safety factor on the impact
+    /// speed, - (default: 0.10 m and 1.5).
+    pub geometry: SpreaderGeometry,
+    /// Sensor plausibility settings (default: [`MonitorConfig::default`]).
+    pub monitor: MonitorConfig,
+    /// Disc speed used while faulted, rpm (default: `None`, the smallest
+    /// disc limit over the moisture range; see the module docs). A value
+    /// above that minimum is rejected.
+    pub fallback_disc_speed_rpm: Option<f32>,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        Self {
+            geometry: SpreaderGeometry {
+                vane_entry_radius_m: 0.10,
+                safety_factor: 1.5,
+            },
+            monitor: MonitorConfig::default(),
+            fallback_disc_speed_rpm: None,
+        }
+    }
+}
+
+/// Why a controller could not be built or a coefficient set not installed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ControllerError {
+    /// The sensor monitor's settings are invalid.
+    Monitor(InvalidMonitorConfig),
+    /// The coefficient set (or blob) was rejected by the predictor.
+    Coefficients(Error),
+    /// The geometry lies outside what the coefficient set accepts.
+    Geometry(Error),
+    /// The configured fallback speed is not a positive finite number, or
+    /// exceeds the smallest disc limit over the moisture range.
+    UnsafeFallback {
+        /// The configured fallback, rpm.
+        configured_rpm: f32,
+        /// The highest safe fallback for this set and geometry, rpm.
+        safe_max_rpm: f32,
+    },
+}
+
+impl fmt::Display for ControllerError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ControllerError::Monitor(e) => write!(f, "{e}"),
+            ControllerError::Coefficients(e) => write!(f, "coefficient set rejected: {e}"),
+            ControllerError::Geometry(e) => write!(f, "spreader geometry rejected: {e}"),
+            ControllerError::UnsafeFallback {
+                configured_rpm,
+                safe_max_rpm,
+            } => write!(
+                f,
+                "fallback disc speed {configured_rpm} rpm is unsafe: it must be positive and at most {safe_max_rpm} rpm"
+            ),
+        }
+    }
+}
+
+/// Where the active coefficient set came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SetSource {
+    /// The set compiled into the firmware (`builtin::paper()`).
+    Builtin,
+    /// A blob accepted by [`Controller::load_coefficients`].
+    Blob,
+}
+
+/// Why the controller is on its fallback speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Fault {
+    /// The reading is not trusted.
+    Sensor(SensorFault),
+    /// The reading is plausible again, but not for long enough yet.
+    Recovering {
+        /// Good readings since the last fault.
+        good_so_far: u32,
+        /// Good readings needed.
+        needed: u32,
+    },
+    /// The predictor failed on a trusted reading.
+    Model(Error),
+}
+
+impl fmt::Display for Fault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Fault::Sensor(s) => write!(f, "{s}"),
+            Fault::Recovering {
+                good_so_far,
+                needed,
+            } => {
+                write!(
+                    f,
+                    "recovering from a sensor fault ({good_so_far}/{needed} good readings)"
+                )
+            }
+            Fault::Model(e) => write!(f, "predictor failed: {e}"),
+        }
+    }
+}
+
+/// The outcome of one [`Controller::step`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Status {
+    /// The raw sensor reading, moisture %.
+    pub reading_pct: f32,
+    /// The disc-speed limit commanded this step, rpm.
+    pub disc_speed_limit_rpm: f32,
+    /// `Some` while on the fallback speed: why. The fault flag is
+    /// `fault.is_some()` ([`Status::fault_flag`]).
+    pub fault: Option<Fault>,
+    /// The prediction behind the command (`None` on the fallback).
+    pub prediction: Option<Prediction>,
+    /// The load lay outside what the bonding-parameter inverse reaches, so
+    /// the parameters in `prediction` were clamped to the box edge (the disc
+    /// limit is unaffected; see the module docs).
+    pub parameters_clamped: bool,
+}
+
+impl Status {
+    /// The fault flag: true while the controller runs on its fallback speed.
+    pub fn fault_flag(&self) -> bool {
+        self.fault.is_some()
+    }
+}
+
+/// The spreader controller (see the module docs).
+#[derive(Debug, Clone)]
+pub struct Controller {
+    predictor: Predictor,
+    source: SetSource,
+    geometry: SpreaderGeometry,
+    fallback_rpm: f32,
+    configured_fallback: Option<f32>,
+    monitor: SensorMonitor,
+}
+
+/// The smallest disc limit over the moisture range (see the module docs).
+fn safe_fallback(p: &Predictor, g: &SpreaderGeometry) -> Result<f32, ControllerError> {
+    let (lo, hi) = p.moisture_range_pct();
+    let mut min = f32::INFINITY;
+    for m in [lo, hi] {
+        let (pred, sat) = p.predict_saturating(m, g);
+        if sat.geometry_clamped {
+            // `predict` names the bad geometry value; the saturating call
+            // only says that it clamped.
+            return Err(ControllerError::Geometry(match p.predict(m, g) {
+                Err(e) => e,
+                Ok(_) => Error::InvalidModel("geometry clamped"),
+            }));
+        }
+        let rpm = pred.disc_speed_limit_rpm;
+        if !(rpm.is_finite() && rpm > 0.0) {
+            return Err(ControllerError::Coefficients(Error::InvalidModel(
+                "disc-speed limit at the end of the moisture range is not positive",
+            )));
+        }
+        min = min.min(rpm);
+    }
+    Ok(min)
+}
+
+fn choose_fallback(configured: Option<f32>, safe_max_rpm: f32) -> Result<f32, ControllerError> {
+    match configured {
+        None => Ok(safe_max_rpm),
+        Some(rpm) if rpm.is_finite() && rpm > 0.0 && rpm <= safe_max_rpm => Ok(rpm),
+        Some(rpm) => Err(ControllerError::UnsafeFallback {
+            configured_rpm: rpm,
+            safe_max_rpm,
+        }),
+    }
+}
+
+impl Controller {
+    /// A controller running the built-in paper set.
+    pub fn with_builtin(config: ControllerConfig) -> Result<Self, ControllerError> {
+        let set = builtin::paper();
+        let mut c = Self::new(&set, config)?;
+        c.source = SetSource::Builtin;
+        Ok(c)
+    }
+
+    /// A controller running `set`, which counts as a [`SetSource::Blob`].
+    pub fn new(set: &CoefficientSet, config: ControllerConfig) -> Result<Self, ControllerError> {
+        let monitor = SensorMonitor::new(config.monitor).map_err(ControllerError::Monitor)?;
+        let predictor = Predictor::new(set).map_err(ControllerError::Coefficients)?;
+        let safe = safe_fallback(&predictor, &config.geometry)?;
+        let fallback_rpm = choose_fallback(config.fallback_disc_speed_rpm, safe)?;
+        Ok(Self {
+            predictor,
+            source: SetSource::Blob,
+            geometry: config.geometry,
+            fallback_rpm,
+            configured_fallback: config.fallback_disc_speed_rpm,
+            monitor,
+        })
+    }
+
+    /// Where the active coefficient set came from.
+    pub fn source(&self) -> SetSource {
+        self.source
+    }
+
+    /// The active compiled predictor.
+    pub fn predictor(&self) -> &Predictor {
+        &self.predictor
+    }
+
+    /// The disc speed commanded while faulted, rpm.
+    pub fn fallback_rpm(&self) -> f32 {
+        self.fallback_rpm
+    }
+
+    /// Installs the coefficient set in `blob` if it passes every check;
+    /// otherwise keeps the active set and says why. Sensor-monitor state is
+    /// kept either way.
+    pub fn load_coefficients(&mut self, blob: &[u8]) -> Result<(), ControllerError> {
+        // Borrow the decoded set where it lies: moving a 3 KiB set into a
+        // closure would cost another copy of it on the stack.
+        let decoded = CoefficientSet::from_blob(blob);
+        let predictor = match &decoded {
+            Ok(set) => Predictor::new(set),
+            Err(e) => Err(*e),
+        }
+        .map_err(ControllerError::Coefficients)?;
+        drop(decoded);
+        let safe = safe_fallback(&predictor, &self.geometry)?;
+        let fallback_rpm = choose_fallback(self.configured_fallback, safe)?;
+        self.predictor = predictor;
+        self.fallback_rpm = fallback_rpm;
+        self.source = SetSource::Blob;
+        Ok(())
+    }
+
+    /// One control period: read, judge, predict, command.
+    pub fn step(&mut self, sensor: &mut impl MoistureSensor, drive: &mut impl DiscDrive) -> Status {
+        let reading = sensor.read_moisture_pct();
+        let status = self.evaluate(reading);
+        drive.set_speed_limit_rpm(status.disc_speed_limit_rpm);
+        status
+    }
+
+    /// The decision for one reading, without the I/O (what
+    /// [`Controller::step`] commands).
+    pub fn evaluate(&mut self, reading_pct: f32) -> Status {
+        let (lo, hi) = self.predictor.moisture_range_pct();
+        let fallback = |fault| Status {
+            reading_pct,
+            disc_speed_limit_rpm: self.fallback_rpm,
+            fault: Some(fault),
+            prediction: None,
+            parameters_clamped: false,
+        };
+        let moisture = match self.monitor.check(reading_pct, lo, hi) {
+            Verdict::Good(m) => m,
+            Verdict::Fault(f) => return fallback(Fault::Sensor(f)),
+            Verdict::Recovering {
+                good_so_far,
+                needed,
+                ..
+            } => {
+                return fallback(Fault::Recovering {
+                    good_so_far,
+                    needed,
+                })
+            }
+        };
+        let (prediction, clamped) = match self.predictor.predict(moisture, &self.geometry) {
+            Ok(p) => (p, false),
+            Err(Error::Infeasible { .. }) => {
+                let (p, sat) = self.predictor.predict_saturating(moisture, &self.geometry);
+                if sat.moisture_clamped || sat.moisture_non_finite || sat.geometry_clamped {
+                    return fallback(Fault::Model(Error::InvalidModel(
+                        "saturating prediction clamped more than the inverse target",
+                    )));
+                }
+                (p, true)
+            }
+            Err(e) => return fallback(Fault::Model(e)),
+        };
+        let rpm = prediction.disc_speed_limit_rpm;
+        if !(rpm.is_finite() && rpm > 0.0) {
+            return fallback(Fault::Model(Error::NonFinite("disc-speed limit")));
+        }
+        Status {
+            reading_pct,
+            disc_speed_limit_rpm: rpm,
+            fault: None,
+            prediction: Some(prediction),
+            parameters_clamped: clamped,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::demo::BLOBS;
+    use crate::sensor::ScriptedSensor;
+
+    extern crate std;
+    use std::vec::Vec;
+
+    /// Relative agreement expected between two f32 evaluations of the same
+    /// formula that differ only in rounding (a few ulp).
+    const F32_RTOL: f32 = 1e-5;
+
+    fn close(a: f32, b: f32, rtol: f32) -> bool {
+        (a - b).abs() <= rtol * a.abs().max(b.abs())
+    }
+
+    #[derive(Default)]
+    struct Drive(Vec<f32>);
+
+    impl DiscDrive for Drive {
+        fn set_speed_limit_rpm(&mut self, rpm: f32) {
+            self.0.push(rpm);
+        }
+    }
+
+    fn controller() -> Controller {
+        Controller::with_builtin(ControllerConfig::default())
+            .expect("built-in set and defaults are valid")
+    }
+
+    /// A controller past its power-up recovery window.
+    fn warmed_up(m: f32) -> Controller {
+        let mut c = controller();
+        for k in 0..c.monitor.config().recovery_samples {
+            // Distinct values, so the warm-up cannot look stuck.
+            c.evaluate(m + 0.01 * k as f32);
+        }
+        c
+    }
+
+    fn moisture_grid(c: &Controller, n: usize) -> impl Iterator<Item = f32> {
+        let (lo, hi) = c.predictor().moisture_range_pct();
+        (0..=n).map(move |i| lo + (hi - lo) * i as f32 / n as f32)
+    }
+
+    #[test]
+    fn the_fallback_is_the_smallest_limit_over_the_whole_moisture_range() {
+        let c = controller();
+        let g = ControllerConfig::default().geometry;
+        let mut min = f32::INFINITY;
+        for m in moisture_grid(&c, 1000) {
+            let (p, sat) = c.predictor().predict_saturating(m, &g);
+            assert!(
+                !sat.moisture_clamped && !sat.geometry_clamped,
+                "moisture {m}"
+            );
+            assert!(
+                p.disc_speed_limit_rpm >= c.fallback_rpm(),
+                "moisture {m}: {} rpm",
+                p.disc_speed_limit_rpm
+            );
+            min = min.min(p.disc_speed_limit_rpm);
+        }
+        // The grid contains both ends, where the minimum lies.
+        assert_eq!(min, c.fallback_rpm());
+    }
+
+    #[test]
+    fn an_operator_may_lower_the_fallback_but_not_raise_it() {
+        let safe = controller().fallback_rpm();
+        let with = |rpm| {
+            Controller::with_builtin(ControllerConfig {
+                fallback_disc_speed_rpm: Some(rpm),
+                ..ControllerConfig::default()
+            })
+        };
+        assert_eq!(with(0.5 * safe).map(|c| c.fallback_rpm()), Ok(0.5 * safe));
+        assert_eq!(with(safe).map(|c| c.fallback_rpm()), Ok(safe));
+        for bad in [safe * 1.001, f32::NAN, f32::INFINITY, 0.0, -10.0] {
+            match with(bad) {
+                Err(ControllerError::UnsafeFallback {
+                    configured_rpm,
+                    safe_max_rpm,
+                }) => {
+                    assert!(configured_rpm.to_bits() == bad.to_bits());
+                    assert_eq!(safe_max_rpm, safe);
+                }
+                other => panic!("fallback {bad}: {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn bad_geometry_and_monitor_settings_are_rejected_with_the_value() {
+        let radius = |r| ControllerConfig {
+            geometry: SpreaderGeometry {
+                vane_entry_radius_m: r,
+                safety_factor: 1.5,
+            },
+            ..ControllerConfig::default()
+        };
+        match Controller::with_builtin(radius(5.0)) {
+            Err(ControllerError::Geometry(Error::OutOfRange { value, .. })) => {
+                assert_eq!(value, 5.0)
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(
+            Controller::with_builtin(radius(f32::NAN)),
+            Err(ControllerError::Geometry(Error::NonFinite(_)))
+        ));
+        let monitor = ControllerConfig {
+            monitor: MonitorConfig {
+                stuck_samples: 0,
+                ..MonitorConfig::default()
+            },
+            ..ControllerConfig::default()
+        };
+        assert!(matches!(
+            Controller::with_builtin(monitor),
+            Err(ControllerError::Monitor(InvalidMonitorConfig {
+                field: "stuck_samples",
+                ..
+            }))
+        ));
+    }
+
+    #[test]
+    fn a_trusted_reading_commands_the_predicted_limit() {
+        let mut c = warmed_up(12.0);
+        let g = ControllerConfig::default().geometry;
+        let mut drive = Drive::default();
+        for m in [8.0f32, 10.5, 12.0, 15.5, 18.0] {
+            let st = c.step(&mut ScriptedSensor::new(&[m]), &mut drive);
+            let expected = c.predictor().predict(m, &g).expect("feasible moisture");
+            assert_eq!(st.fault, None, "moisture {m}");
+            assert!(!st.fault_flag());
+            assert_eq!(st.prediction, Some(expected));
+            assert_eq!(st.disc_speed_limit_rpm, expected.disc_speed_limit_rpm);
+            assert_eq!(drive.0.last().copied(), Some(expected.disc_speed_limit_rpm));
+            assert!(!st.parameters_clamped);
+        }
+        // Wetter pellets are weaker (Eq. 12 slope < 0): the limit falls.
+        let limits: Vec<f32> = moisture_grid(&c, 50)
+            .map(|m| {
+                c.predictor()
+                    .predict_saturating(m, &g)
+                    .0
+                    .disc_speed_limit_rpm
+            })
+            .collect();
+        assert!(limits.windows(2).all(|w| w[1] < w[0]), "{limits:?}");
+    }
+
+    #[test]
+    fn every_sensor_fault_commands_the_fallback_and_raises_the_flag() {
+        for bad in [
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            7.3,
+            19.0,
+            -1.0,
+            1e30,
+        ] {
+            let mut c = warmed_up(12.0);
+            let mut drive = Drive::default();
+            let st = c.step(&mut ScriptedSensor::new(&[bad]), &mut drive);
+            assert!(st.fault_flag(), "reading {bad}");
+            assert!(
+                matches!(st.fault, Some(Fault::Sensor(_))),
+                "reading {bad}: {:?}",
+                st.fault
+            );
+            assert_eq!(st.disc_speed_limit_rpm, c.fallback_rpm());
+            assert_eq!(drive.0, [c.fallback_rpm()]);
+            assert_eq!(st.prediction, None);
+        }
+        // A frozen value: stuck after `stuck_samples` identical readings.
+        let mut c = warmed_up(12.0);
+        let n = c.monitor.config().stuck_samples;
+        let mut last = None;
+        for _ in 0..n {
+            last = Some(c.evaluate(13.3));
+        }
+        let st = last.expect("n >= 2");
+        assert!(
+            matches!(st.fault, Some(Fault::Sensor(SensorFault::Stuck { samples, .. })) if samples == n)
+        );
+        assert_eq!(st.disc_speed_limit_rpm, c.fallback_rpm());
+    }
+
+    #[test]
+    fn the_wet_end_beyond_the_inverse_keeps_a_valid_disc_limit() {
+        let mut c = warmed_up(17.0);
+        let g = ControllerConfig::default().geometry;
+        let (_, hi) = c.predictor().moisture_range_pct();
+        assert!(matches!(
+            c.predictor().predict(hi, &g),
+            Err(Error::Infeasible { .. })
+        ));
+        let st = c.evaluate(hi);
+        assert_eq!(st.fault, None);
+        assert!(st.parameters_clamped);
+        // The disc limit depends on the load only: the saturating chain's
+        // limit at the unclamped load (the fallback is exactly this one).
+        assert_eq!(st.disc_speed_limit_rpm, c.fallback_rpm());
+        // Continuous across the feasibility edge: a fine moisture scan
+        // shows no jump larger than the smooth slope allows.
+        let mut prev: Option<f32> = None;
+        let mut m = 17.5f32;
+        while m <= hi {
+            let rpm = c.evaluate(m).disc_speed_limit_rpm;
+            if let Some(p) = prev {
+                assert!((rpm - p).abs() < 0.5, "jump at {m} %: {p} -> {rpm} rpm");
+            }
+            prev = Some(rpm);
+            m += 0.01;
+        }
+    }
+
+    #[test]
+    fn every_single_bit_flip_of_the_blob_is_rejected_and_the_set_kept() {
+        let mut c = controller();
+        let g = ControllerConfig::default().geometry;
+        let before = c.predictor().predict(12.0, &g);
+        let mut blob = BLOBS.paper.to_vec();
+        for bit in 0..blob.len() * 8 {
+            blob[bit / 8] ^= 1 << (bit % 8);
+            assert!(
+                c.load_coefficients(&blob).is_err(),
+                "bit {bit} flipped was accepted"
+            );
+            blob[bit / 8] ^= 1 << (bit % 8);
+        }
+        assert_eq!(c.source(), SetSource::Builtin);
+        assert_eq!(c.predictor().predict(12.0, &g), before);
+        assert!(c.load_coefficients(BLOBS.invalid).is_err());
+        assert!(c.load_coefficients(&[]).is_err());
+        assert_eq!(c.source(), SetSource::Builtin);
+    }
+
+    #[test]
+    fn a_valid_blob_is_installed_and_changes_the_limit_as_hertz_says() {
+        let mut c = controller();
+        let g = ControllerConfig::default().geometry;
+        let paper = c.predictor().predict(12.0, &g).expect("feasible");
+        c.load_coefficients(BLOBS.paper)
+            .expect("the paper blob is valid");
+        assert_eq!(c.source(), SetSource::Blob);
+        assert_eq!(
+            c.predictor().predict(12.0, &g),
+            Ok(paper),
+            "blob of the built-in set"
+        );
+        c.load_coefficients(BLOBS.field)
+            .expect("the field blob is valid");
+        let field = c.predictor().predict(12.0, &g).expect("feasible");
+        // v_c = K F^(5/6) with K ∝ m^(-1/2): a 10 % heavier pellet at the
+        // same crushing load is 1.1^(-1/2) slower, and so is the disc.
+        let ratio = 1.1f32.powf(-0.5);
+        assert_eq!(field.max_load_n, paper.max_load_n);
+        assert!(close(
+            field.impact_speed_limit_m_per_s,
+            paper.impact_speed_limit_m_per_s * ratio,
+            F32_RTOL
+        ));
+        assert!(close(
+            field.disc_speed_limit_rpm,
+            paper.disc_speed_limit_rpm * ratio,
+            F32_RTOL
+        ));
+        assert!(close(
+            c.fallback_rpm(),
+            controller().fallback_rpm() * ratio,
+            F32_RTOL
+        ));
+    }
+}

@@ -1,0 +1,154 @@
+#!/usr/bin/env bash
+# Builds the spreader-controller firmware (firmware-example/) for the
+# Cortex-M4F, runs its control logic's unit tests on the host, boots it in
+# QEMU's mps2-an386 machine, and checks that the predictions it prints equal
+# the host predictor's to 1e-5 (relative). Then prints the benchmark figures
+# (instruction count under -icount, flash/RAM added by the predictor, stack
+# by painting); see firmware-example/README.md.
+#
+#   bash scripts/firmware.sh            # everything
+#   bash scripts/firmware.sh --figures  # only the benchmark figures
+#
+# A missing cross target or QEMU is reported with a loud SKIPPED line and
+# exit 0 (scripts/setup.sh installs both); anything else that fails, a
+# firmware that panics, hangs or prints different numbers, exits non-zero.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$(pwd)
+FW="$ROOT/firmware-example"
+TARGET=thumbv7em-none-eabihf
+RTOL=1e-5
+only_figures=0
+[ "${1:-}" = "--figures" ] && only_figures=1
+
+skip() {
+    echo "############ SKIPPED: firmware: $* ############"
+    exit 0
+}
+
+if ! command -v rustup >/dev/null 2>&1; then
+    skip "no rustup, cannot add the $TARGET target"
+fi
+if ! rustup target add "$TARGET" >/dev/null 2>&1; then
+    skip "rustup target add $TARGET failed"
+fi
+if ! command -v qemu-system-arm >/dev/null 2>&1; then
+    skip "qemu-system-arm not found (apt-get install -y qemu-system-arm)"
+fi
+
+HOST=$(rustc -vV | sed -n 's/^host: //p')
+FW_TARGET_DIR=${CARGO_TARGET_DIR:-$FW/target}
+ELF_DIR="$FW_TARGET_DIR/$TARGET/release"
+WORK=$(mktemp -d)
+trap 'rm -rf "$WORK"' EXIT
+
+qemu() { # qemu ELF [extra qemu args...]; prints the semihosting output
+    local elf=$1
+    shift
+    timeout 60 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
+        -semihosting-config enable=on,target=native "$@" -kernel "$elf"
+}
+
+cd "$FW"
+echo "== firmware: build for $TARGET (predictor with default features off)"
+cargo build --release --bins
+
+if [ $only_figures -eq 0 ]; then
+    # The firmware is its own workspace, outside the root's fmt and clippy.
+    echo "== firmware: rustfmt and clippy (target and host)"
+    cargo fmt --check
+    cargo clippy --release --bins -- -D warnings
+    cargo clippy --release --lib --tests --examples --target "$HOST" -- -D warnings
+    RUSTDOCFLAGS="-D warnings" cargo doc --release --quiet --no-deps --lib --target "$HOST"
+
+    echo "== firmware: control-logic unit tests on the host ($HOST)"
+    cargo test --release --lib --target "$HOST"
+
+    echo "== firmware: boot in QEMU mps2-an386"
+    set +e
+    qemu "$ELF_DIR/spreader-firmware" >"$WORK/firmware.txt" 2>&1
+    rc=$?
+    set -e
+    cat "$WORK/firmware.txt"
+    if [ $rc -ne 0 ]; then
+        echo "firmware: FAIL: QEMU exited with status $rc (124 = timed out after 60 s)"
+        exit 1
+    fi
+    if ! grep -q '^FIRMWARE OK$' "$WORK/firmware.txt"; then
+        echo "firmware: FAIL: the firmware did not print its closing 'FIRMWARE OK' line"
+        exit 1
+    fi
+
+    echo "== firmware: host reference (the predictor crate on $HOST)"
+    cargo run --release --quiet --example host_reference --target "$HOST" >"$WORK/host.txt"
+    echo "== firmware: compare firmware and host predictions (rtol $RTOL)"
+    awk -v rtol="$RTOL" -f "$FW/scripts/compare.awk" "$WORK/firmware.txt" "$WORK/host.txt"
+
+    # The same numbers from the user-facing host tool, `fertibond predict
+    # --json`, for every successful built-in prediction of the sweep.
+    echo "== firmware: compare firmware and \`fertibond predict --json\` (rtol $RTOL)"
+    (cd "$ROOT" && cargo build --release --quiet -p fertibond --bin fertibond)
+    cli="${CARGO_TARGET_DIR:-$ROOT/target}/release/fertibond"
+    grep '^PRED set=builtin ' "$WORK/firmware.txt" | grep -v ' error=' >"$WORK/fw-builtin.txt" || true
+    : >"$WORK/cli.txt"
+    while read -r _ _ mode_kv m_kv _; do
+        mode=${mode_kv#mode=}
+        m=${m_kv#moisture_pct=}
+        case $mode in
+        min-distance) cli_mode=minimum-distance ;;
+        table9) cli_mode=table9 ;;
+        *) echo "firmware: FAIL: unknown mode $mode"; exit 1 ;;
+        esac
+        "$cli" predict --moisture "$m" --mode "$cli_mode" --entry-radius-m 0.1 --safety-factor 1.5 --json \
+            | awk -v set=builtin -v mode="$mode" -v moisture="$m" -f "$FW/scripts/cli2pred.awk" >>"$WORK/cli.txt"
+    done <"$WORK/fw-builtin.txt"
+    awk -v rtol="$RTOL" -f "$FW/scripts/compare.awk" "$WORK/fw-builtin.txt" "$WORK/cli.txt"
+fi
+
+echo "== firmware: benchmark figures (QEMU -icount shift=8; arm-none-eabi-size)"
+set +e
+qemu "$ELF_DIR/bench" -icount shift=8 >"$WORK/bench.txt" 2>&1
+rc=$?
+set -e
+cat "$WORK/bench.txt"
+if [ $rc -ne 0 ] || ! grep -q '^BENCH OK$' "$WORK/bench.txt"; then
+    echo "firmware: FAIL: the bench firmware exited with status $rc"
+    exit 1
+fi
+if command -v arm-none-eabi-size >/dev/null 2>&1; then
+    bash "$FW/scripts/footprint.sh" "$ELF_DIR" | tee -a "$WORK/bench.txt"
+else
+    echo "############ SKIPPED: arm-none-eabi-size not found (apt-get install -y binutils-arm-none-eabi): no flash/RAM figures ############"
+fi
+
+# The targets of issue 4. Missing one is reported loudly; it fails the run
+# only with FIRMWARE_STRICT_TARGETS=1 (the figures are goals, the checks
+# above are correctness).
+echo "== firmware: figures against their targets"
+over=0
+target() { # target NAME LIMIT UNIT
+    local v
+    v=$(awk -v n="$1" '$1 == "FIGURE" && $2 == n { print $3 }' "$WORK/bench.txt")
+    if [ -z "$v" ]; then
+        printf '  %-36s %10s  (target <= %s %s)  NOT MEASURED\n' "$1" "-" "$2" "$3"
+        over=1
+    elif [ "$v" -le "$2" ]; then
+        printf '  %-36s %10s  (target <= %s %s)  ok\n' "$1" "$v" "$2" "$3"
+    else
+        printf '  %-36s %10s  (target <= %s %s)  ######## OVER TARGET ########\n' "$1" "$v" "$2" "$3"
+        over=1
+    fi
+}
+target instructions_predict_max 5000 instructions
+target instructions_controller_step_max 5000 instructions
+target flash_text_added_chain 16384 bytes
+target static_ram_added_chain 0 bytes
+target heap_bytes 0 bytes
+target stack_predict_max 2048 bytes
+target stack_controller_step_max 2048 bytes
+target stack_blob_update 2048 bytes
+if [ $over -ne 0 ] && [ "${FIRMWARE_STRICT_TARGETS:-0}" = "1" ]; then
+    echo "firmware: FAIL: a figure misses its target (FIRMWARE_STRICT_TARGETS=1)"
+    exit 1
+fi
+echo "== firmware: all checks passed"
