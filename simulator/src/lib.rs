@@ -12,11 +12,17 @@
 //! - [`dem`]: the bonded-particle engine and the uniaxial compression test.
 //! - [`plot`]: SVG/PNG figures (Pareto, residual diagnostics, curves).
 //! - [`export`]: the predictor's coefficient set, blob and generated module.
+//! - [`effects`]: the effect library (cohesion, bond softening/weakening,
+//!   pre-damage, swelling, rate) and its moisture laws.
+//! - [`discrepancy`]: the discrepancy workflow (`fertibond diagnose`,
+//!   `fertibond synth`).
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod dem;
+pub mod discrepancy;
 pub mod doe;
+pub mod effects;
 pub mod export;
 pub mod fit;
 pub mod plot;

@@ -8,6 +8,7 @@ mod design;
 mod fit;
 mod predict;
 mod simulate;
+mod synth;
 
 /// fertibond: moisture-aware bonded-DEM models of columnar organic-fertilizer pellets.
 #[derive(Debug, Parser)]
@@ -31,6 +32,8 @@ enum Command {
     Predict(predict::PredictArgs),
     /// Write a coefficient blob and a generated Rust module for the predictor.
     Export(predict::ExportArgs),
+    /// Make "measured" data with a hidden effect (or build the sensitivity cache).
+    Synth(Box<synth::SynthArgs>),
 }
 
 /// Runs the parsed command line.
@@ -42,6 +45,7 @@ pub fn run(opts: Opts) -> anyhow::Result<ExitCode> {
         Command::Bench(a) => simulate::bench(a),
         Command::Predict(a) => predict::run(a),
         Command::Export(a) => predict::export(a),
+        Command::Synth(a) => synth::run(*a),
     }
 }
 

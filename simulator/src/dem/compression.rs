@@ -468,6 +468,13 @@ impl CompressionTest {
         self
     }
 
+    /// Switches on linear cohesion between spheres (J/m^3, see
+    /// [`super::cohesion`]); used by the discrepancy workflow's effects.
+    pub fn with_cohesion(mut self, k_coh_j_per_m3: f64) -> Self {
+        self.system.params.pair_law.cohesion_j_per_m3 = k_coh_j_per_m3;
+        self
+    }
+
     /// The engine state.
     pub fn system(&self) -> &System {
         &self.system

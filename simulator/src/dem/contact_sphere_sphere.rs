@@ -84,6 +84,8 @@ pub struct HertzMindlin {
     pub tangential_damping: TangentialDamping,
     /// Rolling friction law.
     pub rolling_model: RollingModel,
+    /// Linear cohesion energy density (J/m^3), 0 = off (see `dem::cohesion`).
+    pub cohesion_j_per_m3: f64,
 }
 
 /// The result of one contact evaluation.
@@ -117,6 +119,7 @@ impl HertzMindlin {
             rolling_friction: coefficients.rolling_friction,
             tangential_damping,
             rolling_model: RollingModel::Epsd,
+            cohesion_j_per_m3: 0.0,
         }
     }
 
@@ -147,7 +150,9 @@ impl HertzMindlin {
             TangentialDamping::Edem => self.damping_factor * (s_t * m_star).sqrt(),
             TangentialDamping::NormalPrefactor => c_n,
         };
-        let f_n = f_el - c_n * v_n;
+        let f_n = f_el
+            - c_n * v_n
+            - super::cohesion::linear_cohesion_force(self.cohesion_j_per_m3, r_star, delta);
         // Turn the spring onto the current tangent plane, keeping its length.
         let old = vec3::norm2(*xi);
         if old > 0.0 {

@@ -31,6 +31,7 @@
 
 pub mod bench;
 pub mod bond;
+pub mod cohesion;
 pub mod compression;
 mod contact_sphere_sphere;
 mod contact_sphere_wall;
