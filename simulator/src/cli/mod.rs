@@ -5,6 +5,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod design;
+mod diagnose;
 mod fit;
 mod predict;
 mod simulate;
@@ -34,6 +35,8 @@ enum Command {
     Export(predict::ExportArgs),
     /// Make "measured" data with a hidden effect (or build the sensitivity cache).
     Synth(Box<synth::SynthArgs>),
+    /// Find where measurement and model disagree and name the missing effect.
+    Diagnose(Box<diagnose::DiagnoseArgs>),
 }
 
 /// Runs the parsed command line.
@@ -46,6 +49,7 @@ pub fn run(opts: Opts) -> anyhow::Result<ExitCode> {
         Command::Predict(a) => predict::run(a),
         Command::Export(a) => predict::export(a),
         Command::Synth(a) => synth::run(*a),
+        Command::Diagnose(a) => diagnose::run(*a),
     }
 }
 

@@ -7,7 +7,10 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::Args;
 
-use fertibond::discrepancy::campaign::{run_campaign, CampaignSpec};
+use fertibond::discrepancy::campaign::{run_campaign, CampaignSpec, SensitivityCache};
+use fertibond::discrepancy::model::{baseline_from_cache, Model};
+use fertibond::discrepancy::synth::{generate, to_csv, SynthSpec};
+use fertibond::effects::EffectKind;
 
 /// Arguments of `fertibond synth`.
 #[derive(Debug, Args)]
@@ -21,6 +24,9 @@ pub struct SynthArgs {
     /// Seed of the scatter (lengths, packing picks, noise, threshold).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Samples per moisture.
+    #[arg(long, default_value_t = 8)]
+    pub replicates: usize,
     /// Output CSV (measured-data format).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -35,6 +41,10 @@ pub struct SynthArgs {
     /// (`sensitivity.json`) and a baseline `model.json`.
     #[arg(long)]
     pub build_cache: Option<PathBuf>,
+    /// With `--build-cache`: do not run DEM; refit the surfaces from the
+    /// runs already in `DIR/sensitivity.json`.
+    #[arg(long)]
+    pub refit_only: bool,
     /// Campaign packing seeds (with `--build-cache`).
     #[arg(long, value_delimiter = ',', default_values_t = [1u64, 2])]
     pub campaign_seeds: Vec<u64>,
@@ -59,11 +69,23 @@ pub fn run(a: SynthArgs) -> anyhow::Result<ExitCode> {
         if !a.campaign_magnitudes.is_empty() {
             spec.magnitudes = a.campaign_magnitudes.clone();
         }
-        let n = fertibond::discrepancy::campaign::plan(&spec).len();
-        eprintln!("sensitivity campaign: {n} DEM runs");
-        let cache = run_campaign(&spec).context("running the sensitivity campaign")?;
         let path = dir.join("sensitivity.json");
+        let cache = if a.refit_only {
+            let old = SensitivityCache::read(&path)?;
+            SensitivityCache::from_runs(old.spec, old.runs, old.wall_time_s)
+        } else {
+            let n = fertibond::discrepancy::campaign::plan(&spec).len();
+            eprintln!("sensitivity campaign: {n} DEM runs");
+            run_campaign(&spec).context("running the sensitivity campaign")?
+        };
         cache.write(&path)?;
+        let mp = dir.join("model.json");
+        if mp.exists() {
+            println!("kept the existing {}", mp.display());
+        } else {
+            Model::write_file(&baseline_from_cache(&cache, "sensitivity.json"), dir)?;
+            println!("wrote {}", mp.display());
+        }
         let cpu: f64 = cache.runs.iter().map(|r| r.wall_time_s).sum();
         println!(
             "wrote {} ({} runs, {:.1} s wall, {:.1} s summed run time)",
@@ -74,5 +96,30 @@ pub fn run(a: SynthArgs) -> anyhow::Result<ExitCode> {
         );
         return Ok(ExitCode::SUCCESS);
     }
-    anyhow::bail!("synth data generation: not wired yet")
+    let out = a
+        .out
+        .as_ref()
+        .context("--out FILE.csv is required (or --build-cache DIR)")?;
+    anyhow::ensure!(
+        !a.curves,
+        "--curves: per-sample force-displacement curves are not implemented yet (the synthetic samples are built from the cached campaign's scalar responses)"
+    );
+    let effect = match a.effect.as_str() {
+        "none" => None,
+        s => Some(EffectKind::parse(s)?),
+    };
+    let model = Model::load(&a.model)
+        .with_context(|| format!("loading the model directory {}", a.model.display()))?;
+    let (rows, _truth) = generate(
+        &model,
+        &SynthSpec {
+            effect,
+            strength: a.strength,
+            seed: a.seed,
+            replicates: a.replicates,
+        },
+    )?;
+    std::fs::write(out, to_csv(&rows)).with_context(|| format!("writing {}", out.display()))?;
+    println!("wrote {} ({} samples)", out.display(), rows.len());
+    Ok(ExitCode::SUCCESS)
 }

@@ -1,1 +1,751 @@
-//! placeholder
+//! The diagnosis: residuals, structure, candidates, evidence, uncertainty,
+//! the augmented model and the gap before and after.
+//!
+//! **Residuals.** For sample `i` and response `k` (max load, displacement at
+//! max, initial stiffness; whichever the file has and the model predicts),
+//! `r_ik = ln(y_ik / Y_k(w_i, L_i))` against the current model.
+//!
+//! **Noise.** `sigma_k` is the pooled within-moisture standard deviation of
+//! `r_ik` (replicates at one moisture differ only by scatter), with
+//! `sum (n_g - 1)` degrees of freedom; without replicates it must be given
+//! (`noise_cv`), otherwise nothing is claimed.
+//!
+//! **Structure.** Along moisture: the group means against zero,
+//! `F = sum_g n_g rbar_g^2 / (G sigma^2)`, referred to F(G, df) (chi^2(G)
+//! when sigma is given). Along length: the slope of `r` on `L` after the
+//! moisture-group means are removed, a t test. Structured when a p-value
+//! is below 0.01 / (number of tests) (Bonferroni). The change point is the
+//! hinge `rbar_g = c max(0, w_g - w_0)` fitted to the most structured
+//! response's group means (least squares over `w_0` on a 0.05 % grid).
+//!
+//! **Candidates.** Each effect `e` predicts `r_ik = l_e,k(m(w_i))` through its
+//! cached surface and the threshold-linear law `m(w) = min(1, max(0,
+//! rate (w - w_0)))` (two parameters). Fitted by weighted least squares
+//! (`chi^2 = sum (r - l)^2 / sigma_k^2`) over a grid in `w_0` (0.1 %) and in
+//! the wettest magnitude (0.025), refined by golden-section search.
+//!
+//! **Score.** Held-out: 5-fold cross-validation over samples (deterministic
+//! folds); the score is the held-out chi^2 plus `k ln n` (BIC's penalty,
+//! `k` parameters, `n` residuals). The no-effect model has `k = 0`. The
+//! evidence of `e` is `score_none - score_e`, on the `2 ln` (likelihood
+//! ratio) scale of Kass & Raftery (1995).
+//!
+//! **Decision.** A candidate is named only when its evidence is at least
+//! 10 ("very strong", Kass & Raftery) and it beats every other candidate by
+//! at least 6 ("strong"); candidates with evidence >= 10 within 6 of the
+//! best are *tied*: the answer is `undetermined`, with the measurement that
+//! best separates the tied candidates' fitted predictions. Otherwise
+//! `none`. These thresholds are the published scale's, fixed before any
+//! test was run.
+//!
+//! **Uncertainty.** Bootstrap: samples resampled with replacement within
+//! each moisture group (`bootstrap` times), the winner refitted; the 2.5 and
+//! 97.5 percentiles of its parameters are reported.
+
+#![allow(clippy::needless_range_loop)] // k indexes parallel [_; 3] arrays
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use statrs::distribution::{ChiSquared, ContinuousCDF, FisherSnedecor, StudentsT};
+
+use super::campaign::{Response, Surface};
+use super::measured::Measured;
+use super::model::Model;
+use crate::effects::{Effect, EffectKind, MoistureLaw};
+
+/// Evidence to name a candidate (2 ln scale).
+pub const EVIDENCE_THRESHOLD: f64 = 10.0;
+/// Margin over the runner-up to name it alone (2 ln scale).
+pub const TIE_MARGIN: f64 = 6.0;
+/// Family-wise level of the structure tests.
+pub const STRUCTURE_ALPHA: f64 = 0.01;
+
+/// Options of a diagnosis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// Cross-validation folds (default 5).
+    pub folds: usize,
+    /// Bootstrap resamples (default 200).
+    pub bootstrap: usize,
+    /// Seed of folds and bootstrap (default 1).
+    pub seed: u64,
+    /// Relative noise level for data without replicates (-).
+    pub noise_cv: Option<f64>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            folds: 5,
+            bootstrap: 200,
+            seed: 1,
+            noise_cv: None,
+        }
+    }
+}
+
+/// One structure test.
+#[derive(Debug, Clone, Serialize)]
+pub struct StructureTest {
+    /// `moisture` or `length`.
+    pub covariate: String,
+    /// The response's column.
+    pub response: String,
+    /// The curve region.
+    pub region: String,
+    /// Test statistic.
+    pub statistic: f64,
+    /// p-value.
+    pub p_value: f64,
+}
+
+/// Where and how much they disagree.
+#[derive(Debug, Clone, Serialize)]
+pub struct Disagreement {
+    /// Whether the residuals are structured beyond noise.
+    pub structured: bool,
+    /// The covariate of the most significant test (`none` if unstructured).
+    pub covariate: String,
+    /// Its curve region / response.
+    pub region: String,
+    /// The change point (% moisture): disagreement grows above it.
+    pub change_point_pct: Option<f64>,
+    /// Size: the mean relative residual at the wettest moisture (fraction).
+    pub size: f64,
+    /// The hinge slope (relative residual per % above the change point).
+    pub slope_per_pct: Option<f64>,
+    /// All tests.
+    pub tests: Vec<StructureTest>,
+}
+
+/// One candidate's fit and score.
+#[derive(Debug, Clone, Serialize)]
+pub struct Candidate {
+    /// Effect name.
+    pub effect: String,
+    /// Fitted law on all data.
+    pub law: MoistureLaw,
+    /// Magnitude at the wettest moisture of the data.
+    pub wettest_magnitude: f64,
+    /// In-sample chi^2.
+    pub chi2: f64,
+    /// Held-out chi^2 (cross-validated).
+    pub cv_chi2: f64,
+    /// Parameters (2).
+    pub parameters: usize,
+    /// Score: `cv_chi2 + k ln n`.
+    pub score: f64,
+    /// Evidence against none: `score_none - score`.
+    pub evidence: f64,
+}
+
+/// The gap between model and data.
+#[derive(Debug, Clone, Serialize, Default)]
+pub struct Gap {
+    /// Mean relative error of the max load (fraction).
+    pub mean_relative_error: f64,
+    /// RMSE of the max load (N).
+    pub rmse_n: f64,
+    /// Mean relative error per response column (fraction).
+    pub per_region: Vec<(String, f64)>,
+    /// Mean relative error of the max load per moisture (%, fraction).
+    pub per_moisture: Vec<(f64, f64)>,
+}
+
+/// A 95 % interval.
+#[derive(Debug, Clone, Serialize)]
+pub struct Interval {
+    /// Point estimate.
+    pub estimate: f64,
+    /// 2.5 percentile.
+    pub lo: f64,
+    /// 97.5 percentile.
+    pub hi: f64,
+}
+
+/// The winner's parameters with bootstrap intervals.
+#[derive(Debug, Clone, Serialize)]
+pub struct Parameters {
+    /// Threshold w0 (%).
+    pub threshold_pct: Interval,
+    /// Rate (1/%).
+    pub rate_per_pct: Interval,
+    /// Magnitude at the wettest moisture (-).
+    pub wettest_magnitude: Interval,
+    /// Bootstrap resamples used.
+    pub resamples: usize,
+}
+
+/// The diagnosis.
+#[derive(Debug, Clone, Serialize)]
+pub struct Diagnosis {
+    /// A library name, `none` or `undetermined`.
+    pub effect: String,
+    /// Tied candidates (for `undetermined`).
+    pub tied: Vec<String>,
+    /// The measurement that would separate the tied candidates.
+    pub separating_measurement: Option<String>,
+    /// Why (one line).
+    pub reason: String,
+    /// Best evidence, thresholds.
+    pub evidence: serde_json::Value,
+    /// Ranked candidates.
+    pub candidates: Vec<Candidate>,
+    /// The named effect's parameters.
+    pub parameters: Option<Parameters>,
+    /// Noise level per response (log sd), `null` if unknown.
+    pub noise: Vec<(String, Option<f64>)>,
+    /// Where they disagree.
+    pub disagreement: Disagreement,
+    /// Gap of the current model.
+    pub gap_before: Gap,
+    /// Gap of the augmented model (the named effect, or for `undetermined`
+    /// the best tied candidate; equal to before for `none`).
+    pub gap_after: Gap,
+    /// The effect the augmented model carries.
+    #[serde(skip)]
+    pub augmented: Option<Effect>,
+    /// Per-sample residuals before/after of the max load (moisture, before, after).
+    #[serde(skip)]
+    pub residual_points: Vec<(f64, f64, f64)>,
+}
+
+struct Obs {
+    group: usize,
+    w: f64,
+    len: Option<f64>,
+    // per response: (log residual, baseline prediction, measured)
+    r: [Option<(f64, f64, f64)>; 3],
+}
+
+/// Group-level sums for fitting: per group, per response (n, sum r).
+#[derive(Clone)]
+struct Stats {
+    w: Vec<f64>,
+    n: Vec<[f64; 3]>,
+    s: Vec<[f64; 3]>,
+    ss: Vec<[f64; 3]>,
+}
+
+fn stats(obs: &[Obs], idx: &[usize], groups: usize, gw: &[f64]) -> Stats {
+    let mut st = Stats {
+        w: gw.to_vec(),
+        n: vec![[0.0; 3]; groups],
+        s: vec![[0.0; 3]; groups],
+        ss: vec![[0.0; 3]; groups],
+    };
+    for &i in idx {
+        let o = &obs[i];
+        for k in 0..3 {
+            if let Some((r, _, _)) = o.r[k] {
+                st.n[o.group][k] += 1.0;
+                st.s[o.group][k] += r;
+                st.ss[o.group][k] += r * r;
+            }
+        }
+    }
+    st
+}
+
+type Surfaces = [Option<Surface>; 3];
+
+fn chi2_of(st: &Stats, sur: &Surfaces, sig: &[f64; 3], law: &MoistureLaw) -> f64 {
+    let mut c = 0.0;
+    for g in 0..st.w.len() {
+        let m = law.magnitude(st.w[g]);
+        for k in 0..3 {
+            if st.n[g][k] == 0.0 || sig[k] <= 0.0 {
+                continue;
+            }
+            let l = sur[k].map(|s| s.eval(m)).unwrap_or(0.0);
+            // sum (r - l)^2 = ss - 2 l s + n l^2
+            c += (st.ss[g][k] - 2.0 * l * st.s[g][k] + st.n[g][k] * l * l) / (sig[k] * sig[k]);
+        }
+    }
+    c
+}
+
+fn law_of(w0: f64, mwet: f64, wmax: f64) -> MoistureLaw {
+    MoistureLaw {
+        threshold_pct: w0,
+        rate_per_pct: mwet / (wmax - w0).max(1e-6),
+    }
+}
+
+/// Fits (w0, wettest magnitude) by grid + golden section.
+fn fit_law(st: &Stats, sur: &Surfaces, sig: &[f64; 3]) -> (MoistureLaw, f64) {
+    let wmin = st.w.iter().cloned().fold(f64::INFINITY, f64::min);
+    let wmax = st.w.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let mut best = (law_of(wmin, 0.0, wmax), chi2_of(st, sur, sig, &law_of(wmin, 0.0, wmax)));
+    let mut w0 = wmin - 3.0;
+    while w0 < wmax - 0.05 {
+        for j in 1..=40 {
+            let law = law_of(w0, j as f64 * 0.025, wmax);
+            let c = chi2_of(st, sur, sig, &law);
+            if c < best.1 {
+                best = (law, c);
+            }
+        }
+        w0 += 0.1;
+    }
+    // golden refinement of the wettest magnitude at the best w0
+    let w0 = best.0.threshold_pct;
+    let mw = best.0.rate_per_pct * (wmax - w0);
+    let (mut a, mut b) = ((mw - 0.025).max(0.0), (mw + 0.025).min(1.0));
+    let gr = (5f64.sqrt() - 1.0) / 2.0;
+    for _ in 0..30 {
+        let c = b - gr * (b - a);
+        let d = a + gr * (b - a);
+        if chi2_of(st, sur, sig, &law_of(w0, c, wmax)) < chi2_of(st, sur, sig, &law_of(w0, d, wmax)) {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    let law = law_of(w0, 0.5 * (a + b), wmax);
+    let c = chi2_of(st, sur, sig, &law);
+    if c < best.1 {
+        (law, c)
+    } else {
+        best
+    }
+}
+
+fn pct(v: &mut [f64], q: f64) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let x = q * (v.len() - 1) as f64;
+    let (i, f) = (x.floor() as usize, x - x.floor());
+    if i + 1 < v.len() {
+        v[i] * (1.0 - f) + v[i + 1] * f
+    } else {
+        v[i]
+    }
+}
+
+fn gap(obs: &[Obs], groups: &[f64], adj: &dyn Fn(&Obs, usize) -> f64) -> Gap {
+    let mut g = Gap::default();
+    let mut per_k = [(0.0, 0usize); 3];
+    let mut per_w = vec![(0.0, 0usize); groups.len()];
+    let mut se = 0.0;
+    for o in obs {
+        for k in 0..3 {
+            if let Some((_, pred, y)) = o.r[k] {
+                let p = pred * adj(o, k).exp();
+                let e = (y / p - 1.0).abs();
+                per_k[k].0 += e;
+                per_k[k].1 += 1;
+                if k == 0 {
+                    se += (y - p).powi(2);
+                    per_w[o.group].0 += e;
+                    per_w[o.group].1 += 1;
+                }
+            }
+        }
+    }
+    let n0 = per_k[0].1.max(1) as f64;
+    g.mean_relative_error = per_k[0].0 / n0;
+    g.rmse_n = (se / n0).sqrt();
+    for r in Response::ALL {
+        let (s, n) = per_k[r.index()];
+        if n > 0 {
+            g.per_region.push((r.column().to_string(), s / n as f64));
+        }
+    }
+    for (gi, &(s, n)) in per_w.iter().enumerate() {
+        if n > 0 {
+            g.per_moisture.push((groups[gi], s / n as f64));
+        }
+    }
+    g
+}
+
+/// Runs the diagnosis of `data` against `model`.
+pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
+    let grp = data.groups();
+    let gw: Vec<f64> = grp.iter().map(|g| g.0).collect();
+    let mut obs: Vec<Obs> = Vec::new();
+    for (gi, (_, idx)) in grp.iter().enumerate() {
+        for &i in idx {
+            let s = &data.samples[i];
+            let mut r = [None; 3];
+            for resp in Response::ALL {
+                if let (Some(y), Some(p)) = (
+                    s.y[resp.index()],
+                    model.predict(resp, s.moisture_pct, s.length_mm),
+                ) {
+                    r[resp.index()] = Some(((y / p).ln(), p, y));
+                }
+            }
+            obs.push(Obs {
+                group: gi,
+                w: s.moisture_pct,
+                len: s.length_mm,
+                r,
+            });
+        }
+    }
+    let all: Vec<usize> = (0..obs.len()).collect();
+    let st = stats(&obs, &all, gw.len(), &gw);
+    // noise
+    let mut sig = [0.0; 3];
+    let mut dfw = [0.0; 3];
+    let mut noise = Vec::new();
+    for resp in Response::ALL {
+        let k = resp.index();
+        let (mut ssw, mut df) = (0.0, 0.0);
+        for g in 0..gw.len() {
+            let n = st.n[g][k];
+            if n > 1.0 {
+                ssw += st.ss[g][k] - st.s[g][k] * st.s[g][k] / n;
+                df += n - 1.0;
+            }
+        }
+        let present = st.n.iter().any(|n| n[k] > 0.0);
+        if df >= 2.0 {
+            sig[k] = (ssw / df).max(0.0).sqrt().max(1e-6);
+            dfw[k] = df;
+        } else if let (true, Some(cv)) = (present, opt.noise_cv) {
+            sig[k] = cv;
+        }
+        noise.push((
+            resp.column().to_string(),
+            (present && sig[k] > 0.0).then_some(sig[k]),
+        ));
+    }
+    // structure tests
+    let mut tests = Vec::new();
+    for resp in Response::ALL {
+        let k = resp.index();
+        if sig[k] <= 0.0 {
+            continue;
+        }
+        let g_used: Vec<usize> = (0..gw.len()).filter(|&g| st.n[g][k] > 0.0).collect();
+        let x2: f64 = g_used
+            .iter()
+            .map(|&g| st.s[g][k] * st.s[g][k] / st.n[g][k])
+            .sum::<f64>()
+            / (sig[k] * sig[k]);
+        let gcount = g_used.len() as f64;
+        let p = if dfw[k] >= 2.0 {
+            FisherSnedecor::new(gcount, dfw[k])
+                .map(|d| 1.0 - d.cdf(x2 / gcount))
+                .unwrap_or(f64::NAN)
+        } else {
+            ChiSquared::new(gcount)
+                .map(|d| 1.0 - d.cdf(x2))
+                .unwrap_or(f64::NAN)
+        };
+        tests.push(StructureTest {
+            covariate: "moisture".into(),
+            response: resp.column().into(),
+            region: resp.region().into(),
+            statistic: x2 / gcount,
+            p_value: p,
+        });
+        // length, within groups
+        let pts: Vec<(f64, f64)> = obs
+            .iter()
+            .filter_map(|o| {
+                let (r, _, _) = o.r[k]?;
+                let l = o.len?;
+                Some((l, r - st.s[o.group][k] / st.n[o.group][k]))
+            })
+            .collect();
+        if pts.len() > 3 && dfw[k] >= 3.0 {
+            let lm = pts.iter().map(|p| p.0).sum::<f64>() / pts.len() as f64;
+            let sxx: f64 = pts.iter().map(|p| (p.0 - lm).powi(2)).sum();
+            if sxx > 1e-9 {
+                let b = pts.iter().map(|p| (p.0 - lm) * p.1).sum::<f64>() / sxx;
+                let t = b / (sig[k] / sxx.sqrt());
+                let p = StudentsT::new(0.0, 1.0, dfw[k] - 1.0)
+                    .map(|d| 2.0 * (1.0 - d.cdf(t.abs())))
+                    .unwrap_or(f64::NAN);
+                tests.push(StructureTest {
+                    covariate: "length".into(),
+                    response: resp.column().into(),
+                    region: resp.region().into(),
+                    statistic: t,
+                    p_value: p,
+                });
+            }
+        }
+    }
+    let ntests = tests.len().max(1) as f64;
+    let most = tests
+        .iter()
+        .filter(|t| t.p_value.is_finite())
+        .min_by(|a, b| a.p_value.total_cmp(&b.p_value));
+    let structured = most.is_some_and(|t| t.p_value < STRUCTURE_ALPHA / ntests);
+    // change point on the most structured response (moisture hinge)
+    let kk = most
+        .and_then(|t| Response::ALL.iter().find(|r| r.column() == t.response))
+        .map(|r| r.index())
+        .unwrap_or(0);
+    let means: Vec<(f64, f64, f64)> = (0..gw.len())
+        .filter(|&g| st.n[g][kk] > 0.0)
+        .map(|g| (gw[g], st.s[g][kk] / st.n[g][kk], st.n[g][kk]))
+        .collect();
+    let mut hinge: Option<(f64, f64, f64)> = None; // (w0, c, sse)
+    if means.len() >= 3 {
+        let wlo = means[0].0;
+        let whi = means[means.len() - 1].0;
+        let mut w0 = wlo - 1.0;
+        while w0 < whi {
+            let (mut sxy, mut sxx) = (0.0, 0.0);
+            for &(w, r, n) in &means {
+                let x = (w - w0).max(0.0);
+                sxy += n * x * r;
+                sxx += n * x * x;
+            }
+            if sxx > 0.0 {
+                let c = sxy / sxx;
+                let sse: f64 = means
+                    .iter()
+                    .map(|&(w, r, n)| n * (r - c * (w - w0).max(0.0)).powi(2))
+                    .sum();
+                if hinge.is_none_or(|h| sse < h.2) {
+                    hinge = Some((w0, c, sse));
+                }
+            }
+            w0 += 0.05;
+        }
+    }
+    let size = means.last().map(|m| m.1.exp() - 1.0).unwrap_or(0.0);
+    let disagreement = Disagreement {
+        structured,
+        covariate: if structured {
+            most.map(|t| t.covariate.clone()).unwrap_or_default()
+        } else {
+            "none".into()
+        },
+        region: most.map(|t| t.region.clone()).unwrap_or_default(),
+        change_point_pct: hinge.map(|h| h.0),
+        size,
+        slope_per_pct: hinge.map(|h| h.1),
+        tests,
+    };
+    // candidates
+    let noise_known = sig.iter().zip(&st.n[0]).any(|(s, _)| *s > 0.0) && sig[0] > 0.0;
+    let nres: f64 = (0..3)
+        .filter(|&k| sig[k] > 0.0)
+        .map(|k| st.n.iter().map(|n| n[k]).sum::<f64>())
+        .sum();
+    let folds = opt.folds.clamp(2, obs.len().max(2));
+    let mut order: Vec<usize> = all.clone();
+    {
+        use rand::seq::SliceRandom;
+        let mut rng = ChaCha8Rng::seed_from_u64(opt.seed);
+        order.shuffle(&mut rng);
+    }
+    let fold_of: Vec<usize> = {
+        let mut f = vec![0; obs.len()];
+        for (pos, &i) in order.iter().enumerate() {
+            f[i] = pos % folds;
+        }
+        f
+    };
+    let none_law = MoistureLaw {
+        threshold_pct: 0.0,
+        rate_per_pct: 0.0,
+    };
+    let zero: Surfaces = [None; 3];
+    let score_none = chi2_of(&st, &zero, &sig, &none_law);
+    let mut cands: Vec<(EffectKind, Candidate)> = Vec::new();
+    let wmax = gw.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    if noise_known {
+        for e in EffectKind::ALL {
+            let Some(sur) = model.cache.surfaces(e).map(|s| s.surfaces) else {
+                continue;
+            };
+            let (law, chi2) = fit_law(&st, &sur, &sig);
+            let mut cv = 0.0;
+            for f in 0..folds {
+                let train: Vec<usize> = all.iter().cloned().filter(|&i| fold_of[i] != f).collect();
+                let test: Vec<usize> = all.iter().cloned().filter(|&i| fold_of[i] == f).collect();
+                let (l, _) = fit_law(&stats(&obs, &train, gw.len(), &gw), &sur, &sig);
+                cv += chi2_of(&stats(&obs, &test, gw.len(), &gw), &sur, &sig, &l);
+            }
+            let score = cv + 2.0 * nres.max(1.0).ln();
+            cands.push((
+                e,
+                Candidate {
+                    effect: e.name().into(),
+                    law,
+                    wettest_magnitude: law.magnitude(wmax),
+                    chi2,
+                    cv_chi2: cv,
+                    parameters: 2,
+                    score,
+                    evidence: score_none - score,
+                },
+            ));
+        }
+    }
+    cands.sort_by(|a, b| b.1.evidence.total_cmp(&a.1.evidence));
+    let best = cands.first().map(|c| c.1.evidence).unwrap_or(f64::NEG_INFINITY);
+    let tied: Vec<&(EffectKind, Candidate)> = cands
+        .iter()
+        .filter(|c| c.1.evidence >= EVIDENCE_THRESHOLD && best - c.1.evidence < TIE_MARGIN)
+        .collect();
+    let (effect, reason, augmented) = if !noise_known {
+        (
+            "none".to_string(),
+            "noise level unknown: no replicates at any moisture and no --noise-cv; no claim is made".to_string(),
+            None,
+        )
+    } else if best < EVIDENCE_THRESHOLD {
+        (
+            "none".to_string(),
+            format!(
+                "no missing effect found: best evidence {:.1} < threshold {EVIDENCE_THRESHOLD}",
+                best.max(-1e9)
+            ),
+            None,
+        )
+    } else if tied.len() > 1 {
+        (
+            "undetermined".to_string(),
+            format!(
+                "{} candidates within {TIE_MARGIN} of the best evidence {:.1}",
+                tied.len(),
+                best
+            ),
+            Some(Effect {
+                kind: tied[0].0,
+                law: tied[0].1.law,
+            }),
+        )
+    } else {
+        let (k, c) = &cands[0];
+        (
+            k.name().to_string(),
+            format!(
+                "evidence {:.1} >= {EVIDENCE_THRESHOLD}, ahead of the runner-up by {:.1} >= {TIE_MARGIN}",
+                c.evidence,
+                c.evidence - cands.get(1).map(|x| x.1.evidence).unwrap_or(0.0)
+            ),
+            Some(Effect { kind: *k, law: c.law }),
+        )
+    };
+    // separating measurement for ties
+    let separating = (tied.len() > 1).then(|| {
+        let mut scores: Vec<(Response, f64)> = Response::ALL
+            .iter()
+            .map(|&r| {
+                let mut d = 0.0_f64;
+                for a in &tied {
+                    for b in &tied {
+                        let sa = model.cache.surfaces(a.0).and_then(|s| s.surfaces[r.index()]);
+                        let sb = model.cache.surfaces(b.0).and_then(|s| s.surfaces[r.index()]);
+                        if let (Some(sa), Some(sb)) = (sa, sb) {
+                            let x: f64 = gw
+                                .iter()
+                                .map(|&w| (sa.eval(a.1.law.magnitude(w)) - sb.eval(b.1.law.magnitude(w))).abs())
+                                .fold(0.0, f64::max);
+                            d = d.max(x);
+                        }
+                    }
+                }
+                (r, d)
+            })
+            .collect();
+        scores.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let missing: Vec<&(Response, f64)> = scores.iter().filter(|(r, _)| !data.has(*r)).collect();
+        match missing.first() {
+            Some((r, d)) if *d > 0.02 => format!(
+                "{} ({}): the tied candidates' fitted predictions differ by up to {:.0} % there",
+                r.column(),
+                r.region(),
+                d * 100.0
+            ),
+            _ => "the post-peak curve (curve_csv): the measured responses do not separate them".to_string(),
+        }
+    });
+    // bootstrap
+    let parameters = match (&augmented, effect.as_str()) {
+        (Some(e), name) if name != "undetermined" => {
+            let sur = model.cache.surfaces(e.kind).map(|s| s.surfaces).unwrap_or(zero);
+            let mut rng = ChaCha8Rng::seed_from_u64(opt.seed ^ 0xb007);
+            let (mut t, mut r, mut m) = (Vec::new(), Vec::new(), Vec::new());
+            for _ in 0..opt.bootstrap {
+                let mut idx = Vec::with_capacity(obs.len());
+                // obs are stored group by group, so a group's samples are
+                // the positions start..start + n
+                let mut start = 0;
+                for (_, members) in &grp {
+                    let n = members.len();
+                    for _ in 0..n {
+                        idx.push(start + rng.gen_range(0..n));
+                    }
+                    start += n;
+                }
+                let (l, _) = fit_law(&stats(&obs, &idx, gw.len(), &gw), &sur, &sig);
+                t.push(l.threshold_pct);
+                r.push(l.rate_per_pct);
+                m.push(l.magnitude(wmax));
+            }
+            let iv = |est: f64, v: &mut Vec<f64>| Interval {
+                estimate: est,
+                lo: pct(v, 0.025),
+                hi: pct(v, 0.975),
+            };
+            Some(Parameters {
+                threshold_pct: iv(e.law.threshold_pct, &mut t),
+                rate_per_pct: iv(e.law.rate_per_pct, &mut r),
+                wettest_magnitude: iv(e.law.magnitude(wmax), &mut m),
+                resamples: opt.bootstrap,
+            })
+        }
+        _ => None,
+    };
+    let gap_before = gap(&obs, &gw, &|_, _| 0.0);
+    let adj = |o: &Obs, k: usize| -> f64 {
+        match &augmented {
+            Some(e) => model
+                .cache
+                .surfaces(e.kind)
+                .and_then(|s| s.surfaces[k])
+                .map(|s| s.eval(e.law.magnitude(o.w)))
+                .unwrap_or(0.0),
+            None => 0.0,
+        }
+    };
+    let gap_after = gap(&obs, &gw, &adj);
+    let residual_points = obs
+        .iter()
+        .filter_map(|o| {
+            let (_, p, y) = o.r[0]?;
+            Some((o.w, y / p - 1.0, y / (p * adj(o, 0).exp()) - 1.0))
+        })
+        .collect();
+    Diagnosis {
+        effect,
+        tied: if tied.len() > 1 {
+            tied.iter().map(|c| c.1.effect.clone()).collect()
+        } else {
+            Vec::new()
+        },
+        separating_measurement: separating,
+        reason,
+        evidence: serde_json::json!({
+            "score": if best.is_finite() { Some(best) } else { None },
+            "threshold": EVIDENCE_THRESHOLD,
+            "tie_margin": TIE_MARGIN,
+            "scale": "2 ln likelihood ratio (Kass & Raftery 1995): held-out chi^2 of none minus that of the candidate, BIC penalty k ln n",
+            "score_none": score_none,
+            "residuals": nres,
+        }),
+        candidates: cands.into_iter().map(|c| c.1).collect(),
+        parameters,
+        noise,
+        disagreement,
+        gap_before,
+        gap_after,
+        augmented,
+        residual_points,
+    }
+}

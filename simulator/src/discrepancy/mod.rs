@@ -15,9 +15,11 @@
 use std::path::Path;
 
 pub mod campaign;
+pub mod confusion;
 pub mod diagnose;
 pub mod measured;
 pub mod model;
+pub mod report;
 pub mod synth;
 
 /// Errors of the discrepancy workflow.

@@ -1,0 +1,138 @@
+//! `fertibond diagnose`: the discrepancy workflow.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::Args;
+
+use fertibond::discrepancy::diagnose::{diagnose, Options};
+use fertibond::discrepancy::measured::Measured;
+use fertibond::discrepancy::model::Model;
+use fertibond::discrepancy::{confusion, report};
+use fertibond::effects::EffectKind;
+
+/// Arguments of `fertibond diagnose`.
+#[derive(Debug, Args)]
+pub struct DiagnoseArgs {
+    /// Measured data (measured-data format, `data/README.md`).
+    #[arg(long, required_unless_present = "confusion_matrix")]
+    pub measured: Option<PathBuf>,
+    /// Model directory (`model.json` + sensitivity cache; docs/DISCREPANCY.md).
+    #[arg(long, default_value = "data/discrepancy/model")]
+    pub model: PathBuf,
+    /// Report directory: report.md, residuals.svg, diagnosis.json and the
+    /// augmented model (`model/`, with regenerated coefficients).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write the JSON summary here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Relative noise level (log sd) for data without replicates.
+    #[arg(long)]
+    pub noise_cv: Option<f64>,
+    /// Bootstrap resamples.
+    #[arg(long, default_value_t = 200)]
+    pub bootstrap: usize,
+    /// Seed of the cross-validation folds and the bootstrap.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Instead: run the full confusion matrix on synthetic data (every
+    /// effect and none, strengths 0.5 and 1, seeds 1..=N).
+    #[arg(long)]
+    pub confusion_matrix: bool,
+    /// Seeds per cell of the confusion matrix.
+    #[arg(long, default_value_t = 10)]
+    pub seeds: u64,
+    /// Effects of the confusion matrix (default: all).
+    #[arg(long, value_delimiter = ',')]
+    pub effects: Vec<EffectKind>,
+    /// Strengths of the confusion matrix.
+    #[arg(long, value_delimiter = ',', default_values_t = [0.5, 1.0])]
+    pub strengths: Vec<f64>,
+}
+
+/// Runs `fertibond diagnose`.
+pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
+    let model = Model::load(&a.model)
+        .with_context(|| format!("loading the model directory {}", a.model.display()))?;
+    if let Some(cv) = a.noise_cv {
+        anyhow::ensure!(
+            cv.is_finite() && cv > 0.0,
+            "--noise-cv = {cv}: must be finite and > 0"
+        );
+    }
+    let opt = Options {
+        bootstrap: a.bootstrap,
+        seed: a.seed,
+        noise_cv: a.noise_cv,
+        ..Options::default()
+    };
+    if a.confusion_matrix {
+        let effects = if a.effects.is_empty() {
+            EffectKind::ALL.to_vec()
+        } else {
+            a.effects.clone()
+        };
+        let seeds: Vec<u64> = (1..=a.seeds).collect();
+        let c = confusion::run(&model, &effects, &a.strengths, &seeds, 8, &opt)?;
+        print!("{}", c.table());
+        if let Some(p) = &a.json {
+            std::fs::write(p, serde_json::to_string_pretty(&c)?)
+                .with_context(|| format!("writing {}", p.display()))?;
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let path = a
+        .measured
+        .as_ref()
+        .context("--measured FILE is required")?;
+    let data = Measured::read(path)?;
+    let d = diagnose(&data, &model, &opt);
+    let js = report::json(&d);
+    println!("effect: {}  ({})", d.effect, d.reason);
+    if !d.tied.is_empty() {
+        println!(
+            "tied: {}; would separate them: {}",
+            d.tied.join(", "),
+            d.separating_measurement.as_deref().unwrap_or("-")
+        );
+    }
+    println!(
+        "disagreement: structured = {}, covariate {}, region {}, change point {}, size at the wettest moisture {:+.1} %",
+        d.disagreement.structured,
+        d.disagreement.covariate,
+        d.disagreement.region,
+        d.disagreement
+            .change_point_pct
+            .map(|w| format!("{w:.2} %"))
+            .unwrap_or_else(|| "-".into()),
+        100.0 * d.disagreement.size
+    );
+    for c in &d.candidates {
+        println!(
+            "  {:>15}: evidence {:8.1}  threshold {:6.2} %  wettest magnitude {:.3}",
+            c.effect, c.evidence, c.law.threshold_pct, c.wettest_magnitude
+        );
+    }
+    println!(
+        "gap (mean relative error of max load): before {:.2} %, after {:.2} %",
+        100.0 * d.gap_before.mean_relative_error,
+        100.0 * d.gap_after.mean_relative_error
+    );
+    if let Some(out) = &a.out {
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+        std::fs::write(out.join("report.md"), report::markdown(&d, &data.origin, &model))?;
+        fertibond::plot::save(&out.join("residuals.svg"), &report::residual_svg(&d))?;
+        std::fs::write(out.join("diagnosis.json"), serde_json::to_string_pretty(&js)?)?;
+        if let Some(dev) = report::write_augmented(&d, &model, out)? {
+            println!("regenerated predictor coefficients: moisture_load refitted (largest deviation {dev:.3} N)");
+        }
+        println!("report in {}", out.display());
+    }
+    if let Some(p) = &a.json {
+        std::fs::write(p, serde_json::to_string_pretty(&js)?)
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,161 @@
+//! The confusion matrix: synthetic data for every effect and for none, at
+//! several strengths and seeds, diagnosed with only the file and the
+//! baseline model.
+
+use serde::Serialize;
+
+use super::diagnose::{diagnose, Options};
+use super::measured::Measured;
+use super::model::Model;
+use super::synth::{generate, to_csv, SynthSpec};
+use super::DiscrepancyError;
+use crate::effects::EffectKind;
+
+/// One case.
+#[derive(Debug, Clone, Serialize)]
+pub struct Case {
+    /// Hidden effect (`none`).
+    pub truth: String,
+    /// Strength (magnitude at the wettest moisture).
+    pub strength: f64,
+    /// Scatter seed.
+    pub seed: u64,
+    /// The answer.
+    pub answer: String,
+    /// Tied candidates when undetermined.
+    pub tied: Vec<String>,
+    /// Gap before (mean relative error of max load).
+    pub gap_before: f64,
+    /// Gap after.
+    pub gap_after: f64,
+}
+
+/// The matrix and its summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct Confusion {
+    /// Every case.
+    pub cases: Vec<Case>,
+    /// Fraction of effect cases named right.
+    pub right_effect: f64,
+    /// Fraction of no-effect cases answered `none`.
+    pub right_none: f64,
+    /// Fraction of named-effect answers whose gap shrank by >= 50 %.
+    pub gap_halved: f64,
+    /// Wall time (s).
+    pub wall_time_s: f64,
+}
+
+/// Runs the matrix over `effects` x `strengths` x `seeds` plus `none` x
+/// `seeds`.
+pub fn run(
+    model: &Model,
+    effects: &[EffectKind],
+    strengths: &[f64],
+    seeds: &[u64],
+    replicates: usize,
+    opt: &Options,
+) -> Result<Confusion, DiscrepancyError> {
+    let start = std::time::Instant::now();
+    let mut jobs: Vec<(Option<EffectKind>, f64, u64)> = Vec::new();
+    for &s in seeds {
+        jobs.push((None, 0.0, s));
+    }
+    for &e in effects {
+        for &st in strengths {
+            for &s in seeds {
+                jobs.push((Some(e), st, s));
+            }
+        }
+    }
+    let one = |&(effect, strength, seed): &(Option<EffectKind>, f64, u64)| -> Result<Case, DiscrepancyError> {
+        let spec = SynthSpec {
+            effect,
+            strength,
+            seed,
+            replicates,
+        };
+        let (rows, _) = generate(model, &spec)?;
+        // through the file format, as a user would
+        let data = Measured::parse(&to_csv(&rows), "synth", None)?;
+        let d = diagnose(&data, model, &Options { seed: seed ^ 0xd1a9, ..opt.clone() });
+        Ok(Case {
+            truth: effect.map(|e| e.name().to_string()).unwrap_or_else(|| "none".into()),
+            strength,
+            seed,
+            answer: d.effect.clone(),
+            tied: d.tied.clone(),
+            gap_before: d.gap_before.mean_relative_error,
+            gap_after: d.gap_after.mean_relative_error,
+        })
+    };
+    #[cfg(feature = "parallel")]
+    let cases: Vec<Result<Case, DiscrepancyError>> = {
+        use rayon::prelude::*;
+        jobs.par_iter().map(one).collect()
+    };
+    #[cfg(not(feature = "parallel"))]
+    let cases: Vec<Result<Case, DiscrepancyError>> = jobs.iter().map(one).collect();
+    let cases = cases.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let frac = |num: usize, den: usize| if den == 0 { f64::NAN } else { num as f64 / den as f64 };
+    let eff: Vec<&Case> = cases.iter().filter(|c| c.truth != "none").collect();
+    let non: Vec<&Case> = cases.iter().filter(|c| c.truth == "none").collect();
+    let named: Vec<&Case> = cases
+        .iter()
+        .filter(|c| c.answer != "none" && c.answer != "undetermined")
+        .collect();
+    Ok(Confusion {
+        right_effect: frac(eff.iter().filter(|c| c.answer == c.truth).count(), eff.len()),
+        right_none: frac(non.iter().filter(|c| c.answer == "none").count(), non.len()),
+        gap_halved: frac(
+            named
+                .iter()
+                .filter(|c| c.gap_after <= 0.5 * c.gap_before)
+                .count(),
+            named.len(),
+        ),
+        wall_time_s: start.elapsed().as_secs_f64(),
+        cases,
+    })
+}
+
+impl Confusion {
+    /// The matrix as text: rows truth, columns answer.
+    pub fn table(&self) -> String {
+        let mut answers: Vec<String> = vec!["none".into()];
+        answers.extend(EffectKind::ALL.iter().map(|e| e.name().to_string()));
+        answers.push("undetermined".into());
+        let mut truths: Vec<String> = vec!["none".into()];
+        for c in &self.cases {
+            if !truths.contains(&c.truth) {
+                truths.push(c.truth.clone());
+            }
+        }
+        let short = |s: &str| s.chars().take(12).collect::<String>();
+        let mut s = format!("{:>15} |", "truth \\ answer");
+        for a in &answers {
+            s.push_str(&format!(" {:>12}", short(a)));
+        }
+        s.push('\n');
+        for t in &truths {
+            s.push_str(&format!("{:>15} |", short(t)));
+            for a in &answers {
+                let n = self
+                    .cases
+                    .iter()
+                    .filter(|c| &c.truth == t && &c.answer == a)
+                    .count();
+                s.push_str(&format!(" {n:>12}"));
+            }
+            s.push('\n');
+        }
+        s.push_str(&format!(
+            "right effect {:.1} %, none on no-effect data {:.1} %, gap halved when named {:.1} % ({} cases, {:.2} s)\n",
+            100.0 * self.right_effect,
+            100.0 * self.right_none,
+            100.0 * self.gap_halved,
+            self.cases.len(),
+            self.wall_time_s
+        ));
+        s
+    }
+}

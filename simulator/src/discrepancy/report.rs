@@ -1,0 +1,245 @@
+//! The before/after report, the residual plot, the augmented model and the
+//! regenerated predictor coefficients.
+
+use std::path::Path;
+
+use fertibond_predictor::{CodedQuadratic, Term, TermCoefficient};
+
+use super::campaign::Response;
+use super::diagnose::{Diagnosis, Gap};
+use super::model::Model;
+use super::DiscrepancyError;
+use crate::plot::{Chart, RefLine, Series};
+
+/// The residual plot: relative max-load residual against moisture, before
+/// and after.
+pub fn residual_svg(d: &Diagnosis) -> String {
+    let before: Vec<(f64, f64)> = d.residual_points.iter().map(|p| (p.0, 100.0 * p.1)).collect();
+    let after: Vec<(f64, f64)> = d
+        .residual_points
+        .iter()
+        .map(|p| (p.0 + 0.12, 100.0 * p.2))
+        .collect();
+    let mut c = Chart::new(
+        &format!("Max-load residuals before / after ({})", d.effect),
+        "moisture content (%)",
+        "relative residual (measured/model - 1, %)",
+    )
+    .with(Series::markers("before (current model)", before))
+    .with(Series::markers("after (augmented model)", after))
+    .with_ref(RefLine::Horizontal(0.0, "0".into()));
+    if let Some(w) = d.disagreement.change_point_pct {
+        if d.disagreement.structured {
+            c = c.with_ref(RefLine::Vertical(w, format!("change point {w:.2} %")));
+        }
+    }
+    c.render()
+}
+
+fn gap_rows(g: &Gap) -> String {
+    let mut s = format!(
+        "| mean relative error, max load | {:.2} % |\n| RMSE, max load | {:.2} N |\n",
+        100.0 * g.mean_relative_error,
+        g.rmse_n
+    );
+    for (r, v) in &g.per_region {
+        s.push_str(&format!("| mean relative error, `{r}` | {:.2} % |\n", 100.0 * v));
+    }
+    s
+}
+
+/// The markdown report.
+pub fn markdown(d: &Diagnosis, data_origin: &str, model: &Model) -> String {
+    let mut s = format!(
+        "# Discrepancy diagnosis\n\nData: `{data_origin}`. Model: `{}` ({}).\n\n## Answer: `{}`\n\n{}\n\n",
+        model.dir.display(),
+        model.file.name,
+        d.effect,
+        d.reason
+    );
+    if !d.tied.is_empty() {
+        s.push_str(&format!(
+            "Tied candidates: {}. Separating measurement: {}.\n\n",
+            d.tied.join(", "),
+            d.separating_measurement.as_deref().unwrap_or("-")
+        ));
+    }
+    s.push_str("## Noise (pooled replicate scatter, log sd)\n\n");
+    for (r, v) in &d.noise {
+        s.push_str(&format!(
+            "- `{r}`: {}\n",
+            v.map(|x| format!("{:.2} %", 100.0 * x))
+                .unwrap_or_else(|| "unknown".into())
+        ));
+    }
+    let g = &d.disagreement;
+    s.push_str(&format!(
+        "\n## Where they disagree\n\nStructured beyond noise: **{}** (family-wise level {}). Covariate: {}; region: {}; change point: {}; size at the wettest moisture: {:+.1} %.\n\n| covariate | response | region | statistic | p |\n| --- | --- | --- | --- | --- |\n",
+        g.structured,
+        super::diagnose::STRUCTURE_ALPHA,
+        g.covariate,
+        g.region,
+        g.change_point_pct
+            .map(|w| format!("above {w:.2} %"))
+            .unwrap_or_else(|| "-".into()),
+        100.0 * g.size
+    ));
+    for t in &g.tests {
+        s.push_str(&format!(
+            "| {} | `{}` | {} | {:.3} | {:.3e} |\n",
+            t.covariate, t.response, t.region, t.statistic, t.p_value
+        ));
+    }
+    s.push_str(&format!(
+        "\n## Candidates (held-out score, BIC penalty; evidence = score(none) - score; threshold {}, tie margin {})\n\n| effect | threshold (%) | wettest magnitude | chi2 | CV chi2 | evidence |\n| --- | --- | --- | --- | --- | --- |\n",
+        super::diagnose::EVIDENCE_THRESHOLD,
+        super::diagnose::TIE_MARGIN
+    ));
+    for c in &d.candidates {
+        s.push_str(&format!(
+            "| {} | {:.2} | {:.3} | {:.1} | {:.1} | {:.1} |\n",
+            c.effect, c.law.threshold_pct, c.wettest_magnitude, c.chi2, c.cv_chi2, c.evidence
+        ));
+    }
+    if let Some(p) = &d.parameters {
+        s.push_str(&format!(
+            "\n## Parameters (bootstrap, {} resamples, 95 %)\n\n- threshold: {:.2} % [{:.2}, {:.2}]\n- rate: {:.4} /% [{:.4}, {:.4}]\n- magnitude at the wettest moisture: {:.3} [{:.3}, {:.3}]\n",
+            p.resamples,
+            p.threshold_pct.estimate,
+            p.threshold_pct.lo,
+            p.threshold_pct.hi,
+            p.rate_per_pct.estimate,
+            p.rate_per_pct.lo,
+            p.rate_per_pct.hi,
+            p.wettest_magnitude.estimate,
+            p.wettest_magnitude.lo,
+            p.wettest_magnitude.hi
+        ));
+    }
+    s.push_str(&format!(
+        "\n## Gap before\n\n| measure | value |\n| --- | --- |\n{}\n## Gap after\n\n| measure | value |\n| --- | --- |\n{}\n## Per moisture (max load, mean relative error)\n\n| moisture (%) | before | after |\n| --- | --- | --- |\n",
+        gap_rows(&d.gap_before),
+        gap_rows(&d.gap_after)
+    ));
+    for (b, a) in d.gap_before.per_moisture.iter().zip(&d.gap_after.per_moisture) {
+        s.push_str(&format!(
+            "| {:.2} | {:.2} % | {:.2} % |\n",
+            b.0,
+            100.0 * b.1,
+            100.0 * a.1
+        ));
+    }
+    s.push_str("\n![residuals](residuals.svg)\n");
+    s
+}
+
+/// The JSON summary (keys `effect`, `evidence`, `parameters`, `gap_before`,
+/// `gap_after`, `disagreement` and more).
+pub fn json(d: &Diagnosis) -> serde_json::Value {
+    let mut v = serde_json::to_value(d).unwrap_or(serde_json::Value::Null);
+    if let Some(o) = v.as_object_mut() {
+        // gap_before / gap_after as the mean relative error of the max load
+        // (fractions), the full gaps beside them
+        o.insert("gap_before_detail".into(), o["gap_before"].clone());
+        o.insert("gap_after_detail".into(), o["gap_after"].clone());
+        o.insert(
+            "gap_before".into(),
+            serde_json::json!(d.gap_before.mean_relative_error),
+        );
+        o.insert(
+            "gap_after".into(),
+            serde_json::json!(d.gap_after.mean_relative_error),
+        );
+        if d.parameters.is_none() {
+            o.insert("parameters".into(), serde_json::json!({}));
+        }
+    }
+    v
+}
+
+/// Writes the augmented model directory `out/model` (the effect and its
+/// fitted law; the same sensitivity cache, copied) and, when the model
+/// names a coefficient set, regenerates its `moisture_load` from the
+/// augmented maximum-load law (a quadratic in coded moisture fitted by
+/// least squares at 61 points over the set's moisture range). Returns the
+/// largest deviation of that quadratic from the augmented law (N), if a set
+/// was regenerated.
+pub fn write_augmented(
+    d: &Diagnosis,
+    model: &Model,
+    out: &Path,
+) -> Result<Option<f64>, DiscrepancyError> {
+    let Some(e) = d.augmented else {
+        return Ok(None);
+    };
+    let dir = out.join("model");
+    let mut file = model.file.clone();
+    file.effect = Some(e);
+    file.name = format!("{} + {}", model.file.name, e.kind);
+    file.sensitivity = "sensitivity.json".into();
+    model.cache.write(&dir.join("sensitivity.json"))?;
+    let mut dev = None;
+    if let Some(cpath) = &model.file.coefficients {
+        let src = model.dir.join(cpath);
+        let text = std::fs::read_to_string(&src).map_err(|e| DiscrepancyError::io(&src, e))?;
+        let mut set = crate::export::json::from_str(&text, &src.display().to_string())
+            .map_err(|e| DiscrepancyError::Export(e.to_string()))?;
+        let aug = Model {
+            dir: model.dir.clone(),
+            file: file.clone(),
+            cache: model.cache.clone(),
+        };
+        let factors = set.moisture_load.factors().to_vec();
+        let coding = factors
+            .first()
+            .map(|f| f.coding)
+            .ok_or_else(|| DiscrepancyError::Export("moisture_load has no factor".into()))?;
+        let (lo, hi) = (set.moisture_range_pct.min, set.moisture_range_pct.max);
+        let pts: Vec<(f64, f64)> = (0..61)
+            .filter_map(|i| {
+                let w = lo + (hi - lo) * i as f64 / 60.0;
+                let y = aug.predict(Response::MaxLoad, w, None)?;
+                Some(((w - coding.center) / coding.half_range, y))
+            })
+            .collect();
+        // normal equations of y = c0 + c1 x + c2 x^2
+        let mut a = nalgebra::Matrix3::<f64>::zeros();
+        let mut b = nalgebra::Vector3::<f64>::zeros();
+        for &(x, y) in &pts {
+            let f = nalgebra::Vector3::new(1.0, x, x * x);
+            a += f * f.transpose();
+            b += f * y;
+        }
+        let c = a
+            .lu()
+            .solve(&b)
+            .ok_or_else(|| DiscrepancyError::Export("singular moisture fit".into()))?;
+        dev = Some(
+            pts.iter()
+                .map(|&(x, y)| (c[0] + c[1] * x + c[2] * x * x - y).abs())
+                .fold(0.0, f64::max),
+        );
+        let terms = [
+            TermCoefficient {
+                term: Term::Intercept,
+                value: c[0],
+            },
+            TermCoefficient {
+                term: Term::Linear(0),
+                value: c[1],
+            },
+            TermCoefficient {
+                term: Term::Square(0),
+                value: c[2],
+            },
+        ];
+        set.moisture_load = CodedQuadratic::new(&factors, &terms)
+            .map_err(|e| DiscrepancyError::Export(format!("{e:?}")))?;
+        let text = crate::export::json::to_string(&set)
+            .map_err(|e| DiscrepancyError::Export(e.to_string()))?;
+        super::write_atomic(&dir.join("coefficients.json"), text.as_bytes())?;
+        file.coefficients = Some("coefficients.json".into());
+    }
+    Model::write_file(&file, &dir)?;
+    Ok(dev)
+}
