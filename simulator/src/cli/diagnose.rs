@@ -83,10 +83,7 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
         }
         return Ok(ExitCode::SUCCESS);
     }
-    let path = a
-        .measured
-        .as_ref()
-        .context("--measured FILE is required")?;
+    let path = a.measured.as_ref().context("--measured FILE is required")?;
     let data = Measured::read(path)?;
     let d = diagnose(&data, &model, &opt);
     let js = report::json(&d);
@@ -122,9 +119,15 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
     );
     if let Some(out) = &a.out {
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-        std::fs::write(out.join("report.md"), report::markdown(&d, &data.origin, &model))?;
+        std::fs::write(
+            out.join("report.md"),
+            report::markdown(&d, &data.origin, &model),
+        )?;
         fertibond::plot::save(&out.join("residuals.svg"), &report::residual_svg(&d))?;
-        std::fs::write(out.join("diagnosis.json"), serde_json::to_string_pretty(&js)?)?;
+        std::fs::write(
+            out.join("diagnosis.json"),
+            serde_json::to_string_pretty(&js)?,
+        )?;
         if let Some(dev) = report::write_augmented(&d, &model, out)? {
             println!("regenerated predictor coefficients: moisture_load refitted (largest deviation {dev:.3} N)");
         }

@@ -387,7 +387,10 @@ mod tests {
             .map(|&m| (m, -0.3 * m + 0.1 * m * m))
             .collect();
         let s = fit_surface(&pts).unwrap();
-        assert!((s.b1 + 0.3).abs() < 1e-10 && (s.b2 - 0.1).abs() < 1e-10, "{s:?}");
+        assert!(
+            (s.b1 + 0.3).abs() < 1e-10 && (s.b2 - 0.1).abs() < 1e-10,
+            "{s:?}"
+        );
         assert!(s.residual_sd < 1e-10);
     }
 }

@@ -28,6 +28,12 @@ pub struct Case {
     pub gap_before: f64,
     /// Gap after.
     pub gap_after: f64,
+    /// The response where the disagreement was most structured.
+    pub region: String,
+    /// Its gap before (mean relative error of the moisture means).
+    pub region_gap_before: f64,
+    /// Its gap after.
+    pub region_gap_after: f64,
 }
 
 /// The matrix and its summary.
@@ -39,8 +45,13 @@ pub struct Confusion {
     pub right_effect: f64,
     /// Fraction of no-effect cases answered `none`.
     pub right_none: f64,
-    /// Fraction of named-effect answers whose gap shrank by >= 50 %.
+    /// Fraction of named-effect answers whose max-load gap shrank by >= 50 %.
     pub gap_halved: f64,
+    /// Fraction of named-effect answers whose gap in the region of the
+    /// disagreement shrank by >= 50 %.
+    pub region_gap_halved: f64,
+    /// Fraction of effect cases answered with a wrong library name.
+    pub wrong_name: f64,
     /// Wall time (s).
     pub wall_time_s: f64,
 }
@@ -78,6 +89,13 @@ pub fn run(
         // through the file format, as a user would
         let data = Measured::parse(&to_csv(&rows), "synth", None)?;
         let d = diagnose(&data, model, &Options { seed: seed ^ 0xd1a9, ..opt.clone() });
+        let region_gap = |g: &super::diagnose::Gap| {
+            g.per_region
+                .iter()
+                .find(|(r, _)| *r == d.disagreement.response)
+                .map(|x| x.1)
+                .unwrap_or(f64::NAN)
+        };
         Ok(Case {
             truth: effect.map(|e| e.name().to_string()).unwrap_or_else(|| "none".into()),
             strength,
@@ -86,6 +104,9 @@ pub fn run(
             tied: d.tied.clone(),
             gap_before: d.gap_before.mean_relative_error,
             gap_after: d.gap_after.mean_relative_error,
+            region_gap_before: region_gap(&d.gap_before),
+            region_gap_after: region_gap(&d.gap_after),
+            region: d.disagreement.response.clone(),
         })
     };
     #[cfg(feature = "parallel")]
@@ -96,7 +117,13 @@ pub fn run(
     #[cfg(not(feature = "parallel"))]
     let cases: Vec<Result<Case, DiscrepancyError>> = jobs.iter().map(one).collect();
     let cases = cases.into_iter().collect::<Result<Vec<_>, _>>()?;
-    let frac = |num: usize, den: usize| if den == 0 { f64::NAN } else { num as f64 / den as f64 };
+    let frac = |num: usize, den: usize| {
+        if den == 0 {
+            f64::NAN
+        } else {
+            num as f64 / den as f64
+        }
+    };
     let eff: Vec<&Case> = cases.iter().filter(|c| c.truth != "none").collect();
     let non: Vec<&Case> = cases.iter().filter(|c| c.truth == "none").collect();
     let named: Vec<&Case> = cases
@@ -104,7 +131,10 @@ pub fn run(
         .filter(|c| c.answer != "none" && c.answer != "undetermined")
         .collect();
     Ok(Confusion {
-        right_effect: frac(eff.iter().filter(|c| c.answer == c.truth).count(), eff.len()),
+        right_effect: frac(
+            eff.iter().filter(|c| c.answer == c.truth).count(),
+            eff.len(),
+        ),
         right_none: frac(non.iter().filter(|c| c.answer == "none").count(), non.len()),
         gap_halved: frac(
             named
@@ -112,6 +142,19 @@ pub fn run(
                 .filter(|c| c.gap_after <= 0.5 * c.gap_before)
                 .count(),
             named.len(),
+        ),
+        region_gap_halved: frac(
+            named
+                .iter()
+                .filter(|c| c.region_gap_after <= 0.5 * c.region_gap_before)
+                .count(),
+            named.len(),
+        ),
+        wrong_name: frac(
+            eff.iter()
+                .filter(|c| c.answer != c.truth && c.answer != "none" && c.answer != "undetermined")
+                .count(),
+            eff.len(),
         ),
         wall_time_s: start.elapsed().as_secs_f64(),
         cases,
@@ -149,10 +192,12 @@ impl Confusion {
             s.push('\n');
         }
         s.push_str(&format!(
-            "right effect {:.1} %, none on no-effect data {:.1} %, gap halved when named {:.1} % ({} cases, {:.2} s)\n",
+            "right effect {:.1} %, wrong effect named {:.1} %, none on no-effect data {:.1} %, when named: max-load gap halved {:.1} %, gap in the disagreeing region halved {:.1} % ({} cases, {:.2} s)\n",
             100.0 * self.right_effect,
+            100.0 * self.wrong_name,
             100.0 * self.right_none,
             100.0 * self.gap_halved,
+            100.0 * self.region_gap_halved,
             self.cases.len(),
             self.wall_time_s
         ));

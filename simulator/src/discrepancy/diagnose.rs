@@ -107,8 +107,10 @@ pub struct Disagreement {
     pub structured: bool,
     /// The covariate of the most significant test (`none` if unstructured).
     pub covariate: String,
-    /// Its curve region / response.
+    /// Its curve region.
     pub region: String,
+    /// Its response column.
+    pub response: String,
     /// The change point (% moisture): disagreement grows above it.
     pub change_point_pct: Option<f64>,
     /// Size: the mean relative residual at the wettest moisture (fraction).
@@ -140,14 +142,19 @@ pub struct Candidate {
     pub evidence: f64,
 }
 
-/// The gap between model and data.
+/// The gap between model and data. As in the paper (Figure 11), the
+/// relative error is that of the mean at each measured moisture,
+/// `|mean_i(y_i / Y_i) - 1|` (the ratio absorbs each sample's length),
+/// averaged over the moistures.
 #[derive(Debug, Clone, Serialize, Default)]
 pub struct Gap {
-    /// Mean relative error of the max load (fraction).
+    /// Mean over moistures of the relative error of the mean max load (fraction).
     pub mean_relative_error: f64,
+    /// Mean over samples of `|y / Y - 1|` of the max load (fraction; includes the scatter).
+    pub per_sample_mean_relative_error: f64,
     /// RMSE of the max load (N).
     pub rmse_n: f64,
-    /// Mean relative error per response column (fraction).
+    /// Mean relative error (of the moisture means) per response column (fraction).
     pub per_region: Vec<(String, f64)>,
     /// Mean relative error of the max load per moisture (%, fraction).
     pub per_moisture: Vec<(f64, f64)>,
@@ -277,7 +284,10 @@ fn law_of(w0: f64, mwet: f64, wmax: f64) -> MoistureLaw {
 fn fit_law(st: &Stats, sur: &Surfaces, sig: &[f64; 3]) -> (MoistureLaw, f64) {
     let wmin = st.w.iter().cloned().fold(f64::INFINITY, f64::min);
     let wmax = st.w.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let mut best = (law_of(wmin, 0.0, wmax), chi2_of(st, sur, sig, &law_of(wmin, 0.0, wmax)));
+    let mut best = (
+        law_of(wmin, 0.0, wmax),
+        chi2_of(st, sur, sig, &law_of(wmin, 0.0, wmax)),
+    );
     let mut w0 = wmin - 3.0;
     while w0 < wmax - 0.05 {
         for j in 1..=40 {
@@ -297,7 +307,8 @@ fn fit_law(st: &Stats, sur: &Surfaces, sig: &[f64; 3]) -> (MoistureLaw, f64) {
     for _ in 0..30 {
         let c = b - gr * (b - a);
         let d = a + gr * (b - a);
-        if chi2_of(st, sur, sig, &law_of(w0, c, wmax)) < chi2_of(st, sur, sig, &law_of(w0, d, wmax)) {
+        if chi2_of(st, sur, sig, &law_of(w0, c, wmax)) < chi2_of(st, sur, sig, &law_of(w0, d, wmax))
+        {
             b = d;
         } else {
             a = c;
@@ -328,36 +339,43 @@ fn pct(v: &mut [f64], q: f64) -> f64 {
 
 fn gap(obs: &[Obs], groups: &[f64], adj: &dyn Fn(&Obs, usize) -> f64) -> Gap {
     let mut g = Gap::default();
-    let mut per_k = [(0.0, 0usize); 3];
-    let mut per_w = vec![(0.0, 0usize); groups.len()];
-    let mut se = 0.0;
+    // per group and response: (sum of y/p, count)
+    let mut ratio = vec![[(0.0, 0usize); 3]; groups.len()];
+    let (mut se, mut abs_sum, mut n0) = (0.0, 0.0, 0usize);
     for o in obs {
         for k in 0..3 {
             if let Some((_, pred, y)) = o.r[k] {
                 let p = pred * adj(o, k).exp();
-                let e = (y / p - 1.0).abs();
-                per_k[k].0 += e;
-                per_k[k].1 += 1;
+                ratio[o.group][k].0 += y / p;
+                ratio[o.group][k].1 += 1;
                 if k == 0 {
                     se += (y - p).powi(2);
-                    per_w[o.group].0 += e;
-                    per_w[o.group].1 += 1;
+                    abs_sum += (y / p - 1.0).abs();
+                    n0 += 1;
                 }
             }
         }
     }
-    let n0 = per_k[0].1.max(1) as f64;
-    g.mean_relative_error = per_k[0].0 / n0;
-    g.rmse_n = (se / n0).sqrt();
+    let mean_err = |k: usize| -> Option<f64> {
+        let e: Vec<f64> = ratio
+            .iter()
+            .filter(|r| r[k].1 > 0)
+            .map(|r| (r[k].0 / r[k].1 as f64 - 1.0).abs())
+            .collect();
+        (!e.is_empty()).then(|| e.iter().sum::<f64>() / e.len() as f64)
+    };
+    g.mean_relative_error = mean_err(0).unwrap_or(f64::NAN);
+    g.per_sample_mean_relative_error = abs_sum / n0.max(1) as f64;
+    g.rmse_n = (se / n0.max(1) as f64).sqrt();
     for r in Response::ALL {
-        let (s, n) = per_k[r.index()];
-        if n > 0 {
-            g.per_region.push((r.column().to_string(), s / n as f64));
+        if let Some(e) = mean_err(r.index()) {
+            g.per_region.push((r.column().to_string(), e));
         }
     }
-    for (gi, &(s, n)) in per_w.iter().enumerate() {
-        if n > 0 {
-            g.per_moisture.push((groups[gi], s / n as f64));
+    for (gi, r) in ratio.iter().enumerate() {
+        if r[0].1 > 0 {
+            g.per_moisture
+                .push((groups[gi], (r[0].0 / r[0].1 as f64 - 1.0).abs()));
         }
     }
     g
@@ -523,6 +541,7 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
             "none".into()
         },
         region: most.map(|t| t.region.clone()).unwrap_or_default(),
+        response: most.map(|t| t.response.clone()).unwrap_or_default(),
         change_point_pct: hinge.map(|h| h.0),
         size,
         slope_per_pct: hinge.map(|h| h.1),
@@ -586,7 +605,10 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
         }
     }
     cands.sort_by(|a, b| b.1.evidence.total_cmp(&a.1.evidence));
-    let best = cands.first().map(|c| c.1.evidence).unwrap_or(f64::NEG_INFINITY);
+    let best = cands
+        .first()
+        .map(|c| c.1.evidence)
+        .unwrap_or(f64::NEG_INFINITY);
     let tied: Vec<&(EffectKind, Candidate)> = cands
         .iter()
         .filter(|c| c.1.evidence >= EVIDENCE_THRESHOLD && best - c.1.evidence < TIE_MARGIN)
@@ -639,12 +661,21 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
                 let mut d = 0.0_f64;
                 for a in &tied {
                     for b in &tied {
-                        let sa = model.cache.surfaces(a.0).and_then(|s| s.surfaces[r.index()]);
-                        let sb = model.cache.surfaces(b.0).and_then(|s| s.surfaces[r.index()]);
+                        let sa = model
+                            .cache
+                            .surfaces(a.0)
+                            .and_then(|s| s.surfaces[r.index()]);
+                        let sb = model
+                            .cache
+                            .surfaces(b.0)
+                            .and_then(|s| s.surfaces[r.index()]);
                         if let (Some(sa), Some(sb)) = (sa, sb) {
                             let x: f64 = gw
                                 .iter()
-                                .map(|&w| (sa.eval(a.1.law.magnitude(w)) - sb.eval(b.1.law.magnitude(w))).abs())
+                                .map(|&w| {
+                                    (sa.eval(a.1.law.magnitude(w)) - sb.eval(b.1.law.magnitude(w)))
+                                        .abs()
+                                })
                                 .fold(0.0, f64::max);
                             d = d.max(x);
                         }
@@ -662,13 +693,18 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
                 r.region(),
                 d * 100.0
             ),
-            _ => "the post-peak curve (curve_csv): the measured responses do not separate them".to_string(),
+            _ => "the post-peak curve (curve_csv): the measured responses do not separate them"
+                .to_string(),
         }
     });
     // bootstrap
     let parameters = match (&augmented, effect.as_str()) {
         (Some(e), name) if name != "undetermined" => {
-            let sur = model.cache.surfaces(e.kind).map(|s| s.surfaces).unwrap_or(zero);
+            let sur = model
+                .cache
+                .surfaces(e.kind)
+                .map(|s| s.surfaces)
+                .unwrap_or(zero);
             let mut rng = ChaCha8Rng::seed_from_u64(opt.seed ^ 0xb007);
             let (mut t, mut r, mut m) = (Vec::new(), Vec::new(), Vec::new());
             for _ in 0..opt.bootstrap {

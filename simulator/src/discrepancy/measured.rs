@@ -167,9 +167,7 @@ impl Measured {
             }
         }
         g.sort_by_key(|(k, _)| *k);
-        g.into_iter()
-            .map(|(k, v)| (k as f64 / 100.0, v))
-            .collect()
+        g.into_iter().map(|(k, v)| (k as f64 / 100.0, v)).collect()
     }
 }
 
@@ -181,7 +179,10 @@ mod tests {
     fn bad_rows_name_the_line_and_column() {
         let t = "sample_id,moisture_content_pct,max_load_N\n# note\na,12.4,80.1\nb,13,abc\n";
         let e = Measured::parse(t, "x.csv", None).unwrap_err().to_string();
-        assert!(e.contains("line 4") && e.contains("max_load_N") && e.contains("abc"), "{e}");
+        assert!(
+            e.contains("line 4") && e.contains("max_load_N") && e.contains("abc"),
+            "{e}"
+        );
         let t = "sample_id,moisture_content_pct,max_load_N\na,12.4,-3\n";
         let e = Measured::parse(t, "x.csv", None).unwrap_err().to_string();
         assert!(e.contains("line 2") && e.contains("-3"), "{e}");

@@ -120,7 +120,8 @@ impl Model {
     pub fn baseline(&self, r: Response, w_pct: f64, length_mm: Option<f64>) -> Option<f64> {
         let l = self.file.baseline[r.index()]?;
         let y = l.intercept + l.slope_per_pct * w_pct;
-        let ratio = length_mm.unwrap_or(self.file.reference_length_mm) / self.file.reference_length_mm;
+        let ratio =
+            length_mm.unwrap_or(self.file.reference_length_mm) / self.file.reference_length_mm;
         let y = y * ratio.powf(self.file.length_exponents[r.index()]);
         (y.is_finite() && y > 0.0).then_some(y)
     }

@@ -14,7 +14,11 @@ use crate::plot::{Chart, RefLine, Series};
 /// The residual plot: relative max-load residual against moisture, before
 /// and after.
 pub fn residual_svg(d: &Diagnosis) -> String {
-    let before: Vec<(f64, f64)> = d.residual_points.iter().map(|p| (p.0, 100.0 * p.1)).collect();
+    let before: Vec<(f64, f64)> = d
+        .residual_points
+        .iter()
+        .map(|p| (p.0, 100.0 * p.1))
+        .collect();
     let after: Vec<(f64, f64)> = d
         .residual_points
         .iter()
@@ -43,7 +47,10 @@ fn gap_rows(g: &Gap) -> String {
         g.rmse_n
     );
     for (r, v) in &g.per_region {
-        s.push_str(&format!("| mean relative error, `{r}` | {:.2} % |\n", 100.0 * v));
+        s.push_str(&format!(
+            "| mean relative error, `{r}` | {:.2} % |\n",
+            100.0 * v
+        ));
     }
     s
 }
@@ -121,7 +128,12 @@ pub fn markdown(d: &Diagnosis, data_origin: &str, model: &Model) -> String {
         gap_rows(&d.gap_before),
         gap_rows(&d.gap_after)
     ));
-    for (b, a) in d.gap_before.per_moisture.iter().zip(&d.gap_after.per_moisture) {
+    for (b, a) in d
+        .gap_before
+        .per_moisture
+        .iter()
+        .zip(&d.gap_after.per_moisture)
+    {
         s.push_str(&format!(
             "| {:.2} | {:.2} % | {:.2} % |\n",
             b.0,

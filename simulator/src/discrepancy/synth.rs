@@ -81,7 +81,11 @@ fn dem_log_ratio(
         .find(|x| x.effect.is_none() && x.seed == seed)?
         .get(r)?;
     let mut pts: Vec<(f64, f64)> = vec![(0.0, 0.0)];
-    for x in cache.runs.iter().filter(|x| x.effect == Some(e) && x.seed == seed) {
+    for x in cache
+        .runs
+        .iter()
+        .filter(|x| x.effect == Some(e) && x.seed == seed)
+    {
         pts.push((x.magnitude, (x.get(r)? / base).ln()));
     }
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -125,7 +129,8 @@ pub fn generate(
             why: "the sensitivity cache has no packing seeds".into(),
         });
     }
-    let mut rng = ChaCha8Rng::seed_from_u64(spec.seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ 0x51_7e);
+    let mut rng =
+        ChaCha8Rng::seed_from_u64(spec.seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ 0x51_7e);
     let threshold = rng.gen_range(11.5..15.5);
     let wmax = MOISTURES[MOISTURES.len() - 1];
     let effect = spec.effect.map(|kind| Effect {
@@ -147,7 +152,10 @@ pub fn generate(
     // per-seed no-effect deviation from the seed mean (log)
     let seed_dev = |seed: u64, r: Response| -> f64 {
         let mean = cache.baseline_mean[r.index()];
-        let run = cache.runs.iter().find(|x| x.effect.is_none() && x.seed == seed);
+        let run = cache
+            .runs
+            .iter()
+            .find(|x| x.effect.is_none() && x.seed == seed);
         match (mean, run.and_then(|x| x.get(r))) {
             (Some(m), Some(v)) => (v / m).ln(),
             _ => 0.0,

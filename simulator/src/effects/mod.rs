@@ -80,7 +80,17 @@ pub enum EffectError {
 
 /// The candidate effects.
 #[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, clap::ValueEnum,
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    Serialize,
+    Deserialize,
+    clap::ValueEnum,
 )]
 #[serde(rename_all = "snake_case")]
 #[value(rename_all = "snake_case")]
@@ -321,14 +331,23 @@ mod tests {
         let mut c = base.clone();
         apply_to_config(EffectKind::BondSoftening, 0.5, &mut c).unwrap();
         let f = 1.0 - 0.5 * SOFTENING_MAX;
-        assert!((c.bond.normal_stiffness_n_per_m3 / base.bond.normal_stiffness_n_per_m3 - f).abs() < 1e-12);
-        assert_eq!(c.bond.critical_normal_stress_pa, base.bond.critical_normal_stress_pa);
+        assert!(
+            (c.bond.normal_stiffness_n_per_m3 / base.bond.normal_stiffness_n_per_m3 - f).abs()
+                < 1e-12
+        );
+        assert_eq!(
+            c.bond.critical_normal_stress_pa,
+            base.bond.critical_normal_stress_pa
+        );
         let mut c = base.clone();
         apply_to_config(EffectKind::Swelling, 1.0, &mut c).unwrap();
         // mass conserved: rho * V constant
         let v0 = base.pellet.diameter_mm.powi(2) * base.pellet.length_mm;
         let v1 = c.pellet.diameter_mm.powi(2) * c.pellet.length_mm;
-        assert!((c.pellet.density_kg_per_m3 * v1 / (base.pellet.density_kg_per_m3 * v0) - 1.0).abs() < 1e-12);
+        assert!(
+            (c.pellet.density_kg_per_m3 * v1 / (base.pellet.density_kg_per_m3 * v0) - 1.0).abs()
+                < 1e-12
+        );
         assert!(apply_to_config(EffectKind::Rate, 1.5, &mut c).is_err());
     }
 

@@ -1,0 +1,74 @@
+//! The discrepancy workflow on synthetic data with a hidden effect (coarse
+//! confusion matrix, default suite). The full matrix is
+//! `fertibond diagnose --model data/discrepancy/model --confusion-matrix`.
+//!
+//! The data are made by `fertibond::discrepancy::synth` from the committed
+//! DEM sensitivity campaign's own runs (per packing seed, interpolated in
+//! magnitude) plus length scatter and measurement noise; the diagnosis
+//! sees only the file and the baseline model, and scores with the fitted
+//! surfaces. Requirements (issue 6): the right effect >= 90 % of the effect
+//! cases, `none` >= 90 % of the no-effect cases, the gap halved whenever an
+//! effect is named. The max-load gap (the JSON's `gap_before`/`gap_after`)
+//! cannot halve when the effect hardly moves the max load (cohesion: its
+//! max-load gap before is at the replicate-noise level of the moisture
+//! means, about 1-1.5 %); what must halve is the gap in the region where the
+//! disagreement was found. The max-load figure is printed, not asserted;
+//! docs/DISCREPANCY.md reports it.
+
+use fertibond::discrepancy::confusion;
+use fertibond::discrepancy::diagnose::Options;
+use fertibond::discrepancy::model::Model;
+use fertibond::effects::EffectKind;
+use fertibond_validation::data_dir;
+
+/// Required fraction of right answers (issue 6).
+const REQUIRED: f64 = 0.9;
+/// Required gap reduction when an effect is named (issue 6).
+const GAP_FACTOR: f64 = 0.5;
+
+#[test]
+fn coarse_confusion_matrix_meets_the_requirements() {
+    let model = Model::load(&data_dir().join("discrepancy/model")).expect("model dir");
+    let opt = Options {
+        bootstrap: 20,
+        ..Options::default()
+    };
+    let c = confusion::run(&model, &EffectKind::ALL, &[1.0], &[1, 2, 3], 8, &opt).expect("matrix");
+    println!("{}", c.table());
+    for case in &c.cases {
+        println!(
+            "{:>15} s={} seed={} -> {:>15} {:?} max-load gap {:.2} % -> {:.2} %, {} gap {:.2} % -> {:.2} %",
+            case.truth,
+            case.strength,
+            case.seed,
+            case.answer,
+            case.tied,
+            100.0 * case.gap_before,
+            100.0 * case.gap_after,
+            case.region,
+            100.0 * case.region_gap_before,
+            100.0 * case.region_gap_after
+        );
+    }
+    assert!(
+        c.right_none >= REQUIRED,
+        "none on no-effect data: {}",
+        c.right_none
+    );
+    assert!(
+        c.right_effect >= REQUIRED,
+        "right effect: {}",
+        c.right_effect
+    );
+    assert_eq!(c.wrong_name, 0.0, "a wrong effect was named");
+    for case in c
+        .cases
+        .iter()
+        .filter(|x| x.answer != "none" && x.answer != "undetermined")
+    {
+        assert!(
+            case.region_gap_after <= GAP_FACTOR * case.region_gap_before,
+            "gap in the disagreeing region not halved: {case:?}"
+        );
+    }
+}

@@ -1,0 +1,120 @@
+//! The diagnosis's parts: the reader's errors, the structure test's false
+//! alarms on pure noise, the paper's Table 9, and the augmented model.
+
+use fertibond::discrepancy::diagnose::{diagnose, Options};
+use fertibond::discrepancy::measured::Measured;
+use fertibond::discrepancy::model::Model;
+use fertibond::discrepancy::report;
+use fertibond::discrepancy::synth::{generate, to_csv, SynthSpec};
+use fertibond::effects::EffectKind;
+use fertibond_validation::data_dir;
+
+fn model() -> Model {
+    Model::load(&data_dir().join("discrepancy/model")).expect("model dir")
+}
+
+#[test]
+fn synthetic_file_names_no_effect_and_has_only_measurement_columns() {
+    let m = model();
+    let (rows, truth) = generate(
+        &m,
+        &SynthSpec {
+            effect: Some(EffectKind::PreDamage),
+            strength: 1.0,
+            seed: 5,
+            replicates: 4,
+        },
+    )
+    .unwrap();
+    assert!(truth.effect.is_some());
+    let csv = to_csv(&rows);
+    let header = csv.lines().next().unwrap();
+    assert_eq!(
+        header,
+        "sample_id,moisture_content_pct,length_mm,max_load_N,displacement_at_max_mm,initial_stiffness_N_per_mm"
+    );
+    for name in EffectKind::ALL {
+        assert!(!csv.contains(name.name()));
+    }
+    for r in &rows {
+        assert!((6.0..15.0).contains(&r.length_mm));
+    }
+}
+
+#[test]
+fn structure_test_false_alarm_rate_on_pure_noise_is_near_its_level() {
+    // 40 no-effect data sets: the family-wise level is 1 %, so more than
+    // 4 structured verdicts (p < 1e-3 under the binomial) would mean the
+    // test is miscalibrated.
+    let m = model();
+    let mut alarms = 0;
+    for seed in 100..140 {
+        let (rows, _) = generate(
+            &m,
+            &SynthSpec {
+                effect: None,
+                strength: 0.0,
+                seed,
+                replicates: 8,
+            },
+        )
+        .unwrap();
+        let d = Measured::parse(&to_csv(&rows), "synth", None).unwrap();
+        let dg = diagnose(
+            &d,
+            &m,
+            &Options {
+                bootstrap: 0,
+                ..Options::default()
+            },
+        );
+        if dg.disagreement.structured {
+            alarms += 1;
+        }
+    }
+    assert!(alarms <= 4, "{alarms} false alarms in 40");
+}
+
+#[test]
+fn paper_table9_without_replicates_claims_nothing() {
+    let paper = Model::load(&data_dir().join("discrepancy/paper-model")).expect("paper model");
+    let d = Measured::read(&data_dir().join("measured/table9_max_load.csv")).unwrap();
+    let dg = diagnose(&d, &paper, &Options::default());
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&report::json(&dg)).unwrap()
+    );
+    assert_eq!(dg.effect, "none");
+    assert!(dg.reason.contains("noise level unknown"), "{}", dg.reason);
+    // Eq. 12 against Table 9: the gap is the paper's own fit residual
+    assert!(dg.gap_before.mean_relative_error < 0.02);
+}
+
+#[test]
+fn augmented_model_reproduces_the_diagnosis_and_regenerates_coefficients() {
+    let m = model();
+    let (rows, _) = generate(
+        &m,
+        &SynthSpec {
+            effect: Some(EffectKind::BondWeakening),
+            strength: 1.0,
+            seed: 9,
+            replicates: 8,
+        },
+    )
+    .unwrap();
+    let d = Measured::parse(&to_csv(&rows), "synth", None).unwrap();
+    let dg = diagnose(&d, &m, &Options::default());
+    assert_ne!(dg.effect, "none", "{}", dg.reason);
+    let dir = tempfile::tempdir().unwrap();
+    let mut mm = m.clone();
+    mm.file.coefficients = Some("../../coefficients/paper.json".into());
+    let dev = report::write_augmented(&dg, &mm, dir.path()).unwrap();
+    let aug = Model::load(&dir.path().join("model")).unwrap();
+    assert!(aug.file.effect.is_some());
+    // the augmented model has no disagreement left that is worth an effect
+    let again = diagnose(&d, &aug, &Options::default());
+    assert_eq!(again.effect, "none", "{}", again.reason);
+    assert!(dev.is_some());
+    assert!(dir.path().join("model/coefficients.json").exists());
+}
