@@ -45,8 +45,11 @@ trap 'rm -rf "$WORK"' EXIT
 qemu() { # qemu ELF [extra qemu args...]; prints the semihosting output
     local elf=$1
     shift
+    # stdin from /dev/null: -nographic attaches the monitor to stdio, and
+    # QEMU refuses to start on a closed stdin (or stops on a terminal it
+    # does not own under `timeout`).
     timeout 60 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
-        -semihosting-config enable=on,target=native "$@" -kernel "$elf"
+        -semihosting-config enable=on,target=native "$@" -kernel "$elf" </dev/null
 }
 
 cd "$FW"
@@ -76,6 +79,28 @@ if [ $only_figures -eq 0 ]; then
     fi
     if ! grep -q '^FIRMWARE OK$' "$WORK/firmware.txt"; then
         echo "firmware: FAIL: the firmware did not print its closing 'FIRMWARE OK' line"
+        exit 1
+    fi
+
+    echo "== firmware: a panic must exit QEMU non-zero (panic-check)"
+    set +e
+    qemu "$ELF_DIR/panic-check" >"$WORK/panic.txt" 2>&1
+    rc=$?
+    set -e
+    cat "$WORK/panic.txt"
+    if [ $rc -eq 0 ] || [ $rc -eq 124 ] || ! grep -q 'panicked at' "$WORK/panic.txt"; then
+        echo "firmware: FAIL: a panic gave QEMU status $rc (want non-zero, not the 124 of a hang) and no panic message"
+        exit 1
+    fi
+
+    echo "== firmware: a HardFault must exit QEMU non-zero (hardfault-check)"
+    set +e
+    qemu "$ELF_DIR/hardfault-check" >"$WORK/fault.txt" 2>&1
+    rc=$?
+    set -e
+    cat "$WORK/fault.txt"
+    if [ $rc -eq 0 ] || [ $rc -eq 124 ] || ! grep -q '^HARDFAULT' "$WORK/fault.txt"; then
+        echo "firmware: FAIL: a HardFault gave QEMU status $rc (want non-zero, not the 124 of a hang) and no HARDFAULT line"
         exit 1
     fi
 
@@ -117,6 +142,10 @@ if [ $rc -ne 0 ] || ! grep -q '^BENCH OK$' "$WORK/bench.txt"; then
 fi
 if command -v arm-none-eabi-size >/dev/null 2>&1; then
     bash "$FW/scripts/footprint.sh" "$ELF_DIR" | tee -a "$WORK/bench.txt"
+    # The exact count from an instruction trace (the SysTick figures above
+    # include a few dozen instructions of measurement wrapper).
+    bash "$FW/scripts/trace_count.sh" | tee -a "$WORK/bench.txt" \
+        || echo "############ WARNING: trace_count.sh failed: no exact trace count ############"
 else
     echo "############ SKIPPED: arm-none-eabi-size not found (apt-get install -y binutils-arm-none-eabi): no flash/RAM figures ############"
 fi
@@ -140,8 +169,10 @@ target() { # target NAME LIMIT UNIT
     fi
 }
 target instructions_predict_max 5000 instructions
+target instructions_predict_trace_max 5000 instructions
 target instructions_controller_step_max 5000 instructions
 target flash_text_added_chain 16384 bytes
+target flash_text_added_blob 16384 bytes
 target static_ram_added_chain 0 bytes
 target heap_bytes 0 bytes
 target stack_predict_max 2048 bytes

@@ -1,11 +1,14 @@
 //! The uniaxial compression test of the paper (section 2.3.3, Figure 7).
 //!
 //! The pellet lies between two steel plates (planes with normal z), each
-//! touching it at the start (plane at the extreme sphere centre +/- R). The
+//! touching it at the start (plane at the extreme sphere surface). The
 //! bottom plate is fixed; the top plate descends at constant speed. The
-//! paper loads at 30 mm/min; we accelerate to a quasi-static default of
-//! 50 mm/s (the peer deck's 0.05 m/s), chosen by the convergence study in
-//! `VALIDATION.md` (halving the speed moves the peak by less than 2 %).
+//! paper loads at 30 mm/min; we accelerate to 50 mm/s (the peer deck's
+//! 0.05 m/s). The speed study in `VALIDATION.md` found 50 -> 25 mm/s moves
+//! the default pellet's peak by 3-4.5 % and 25 -> 12.5 mm/s by 1.2 %: the
+//! issue's 2 % criterion is not yet shown for the 50 mm/s default. The
+//! plates' orientation is fixed (normal z); the pellet's is set by
+//! `pellet.orientation`.
 //!
 //! Every `output_every_mm` of travel a row of the force-displacement curve
 //! is recorded: top and bottom plate loads, intact and broken bonds, and the
@@ -23,6 +26,36 @@
 //! deck's rule) when the load averaged over each `chunk_mm` of travel falls
 //! below `stop_load_fraction` of the largest such average at least
 //! `stop_past_peak_mm` beyond it, or at `max_travel_mm`.
+
+//!
+//! A config file for `fertibond simulate --config run.toml` sets any subset
+//! of the keys below (the rest keep their defaults; unknown keys are
+//! refused):
+//!
+//! ```toml
+//! threads = 1
+//! [pellet]
+//! sphere_radius_mm = 0.5
+//! packing = "random"            # or "fcc", or { lammps = "init_r05.data" }
+//! seed = 1
+//! orientation = "side"          # or "axial"
+//! [bond]                        # A, B, C, D, E of the paper
+//! normal_stiffness_n_per_m3 = 3.36e10
+//! shear_stiffness_n_per_m3 = 2.24e10
+//! critical_normal_stress_pa = 2.0e7
+//! critical_shear_stress_pa = 3.6e6
+//! bond_radius_mm = 0.30
+//! criterion = "separate"        # or "summed" (LAMMPS)
+//! [contact]
+//! hertz_between_bonded = true
+//! rolling_model = "epsd"        # or "edem_cdt"
+//! pellet_pellet = { restitution = 0.265, friction = 0.82, rolling_friction = 0.11 }
+//! [loading]
+//! plate_speed_mm_per_s = 50.0
+//! max_travel_mm = 3.0
+//! [time]
+//! timestep_fraction = 0.05
+//! ```
 
 use std::path::{Path, PathBuf};
 
@@ -116,8 +149,9 @@ impl Default for LoadingConfig {
 #[serde(deny_unknown_fields, default)]
 pub struct TimeConfig {
     /// Step as a fraction of the critical time (-) (default: 0.05). The paper
-    /// uses 10 %; halving 10 % to 5 % moved the default pellet's peak by 4.2 %,
-    /// 5 % to 2.5 % by 0.3 % (VALIDATION.md), hence 5 %.
+    /// uses 10 %; on the default pellet halving 10 % to 5 % moved the peak by
+    /// 4.9 % and 5 % to 2.5 % by 3.4 % (seed 1; 0.8 % with seed 2), see
+    /// VALIDATION.md.
     pub timestep_fraction: f64,
     /// A fixed step (s), overriding the fraction (default: none).
     pub timestep_s: Option<f64>,
@@ -439,7 +473,13 @@ impl CompressionTest {
             .iter()
             .map(|&(i, j)| {
                 let d = vec3::sub(p.pos[j as usize], p.pos[i as usize]);
-                Bond::new(i, j, vec3::scale(d, 1.0 / vec3::norm(d)))
+                Bond::with_radii(
+                    i,
+                    j,
+                    vec3::scale(d, 1.0 / vec3::norm(d)),
+                    p.radius[i as usize],
+                    p.radius[j as usize],
+                )
             })
             .collect();
         let rmax = p.radius.iter().cloned().fold(0.0, f64::max);
@@ -702,5 +742,21 @@ mod tests {
         let c: CompressionConfig = toml::from_str(ok).unwrap();
         assert_eq!(c.bond.normal_stiffness_n_per_m3, 3.0e10);
         assert_eq!(c.pellet, PelletConfig::default());
+    }
+
+    #[test]
+    fn the_documented_config_example_parses() {
+        let doc = include_str!("compression.rs");
+        let start = doc.find("//! ```toml").unwrap();
+        let end = start + doc[start..].find("//! ```\n").unwrap();
+        let toml_text: String = doc[start..end]
+            .lines()
+            .skip(1)
+            .map(|l| l.trim_start_matches("//!").trim_start_matches(' '))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let c: CompressionConfig = toml::from_str(&toml_text).unwrap();
+        assert_eq!(c.bond, BondParams::default());
+        assert!(c.validate().is_ok());
     }
 }
