@@ -71,7 +71,9 @@ pub fn markdown(d: &Diagnosis, data_origin: &str, model: &Model) -> String {
             d.separating_measurement.as_deref().unwrap_or("-")
         ));
     }
-    s.push_str("## Noise (pooled replicate scatter, log sd)\n\n");
+    s.push_str(
+        "## Noise (log sd: pooled replicate scatter, or `--noise-cv` without replicates)\n\n",
+    );
     for (r, v) in &d.noise {
         s.push_str(&format!(
             "- `{r}`: {}\n",
