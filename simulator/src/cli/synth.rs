@@ -1,0 +1,125 @@
+//! `fertibond synth`: "measured" data with a hidden effect, and the
+//! sensitivity campaign that builds the cache it and `diagnose` use.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::Args;
+
+use fertibond::discrepancy::campaign::{run_campaign, CampaignSpec, SensitivityCache};
+use fertibond::discrepancy::model::{baseline_from_cache, Model};
+use fertibond::discrepancy::synth::{generate, to_csv, SynthSpec};
+use fertibond::effects::EffectKind;
+
+/// Arguments of `fertibond synth`.
+#[derive(Debug, Args)]
+pub struct SynthArgs {
+    /// Effect hidden in the data: a library name or `none`.
+    #[arg(long, default_value = "none")]
+    pub effect: String,
+    /// Effect magnitude reached at the wettest moisture (-, in [0, 1]).
+    #[arg(long, default_value_t = 1.0)]
+    pub strength: f64,
+    /// Seed of the scatter (lengths, packing picks, noise, threshold).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Samples per moisture.
+    #[arg(long, default_value_t = 8)]
+    pub replicates: usize,
+    /// Output CSV (measured-data format).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Model directory whose baseline and sensitivity cache are used.
+    #[arg(long, default_value = "data/discrepancy/model")]
+    pub model: PathBuf,
+    /// Also write each sample's force-displacement curve (a CSV per sample
+    /// beside the output, named in a `curve_csv` column).
+    #[arg(long)]
+    pub curves: bool,
+    /// Instead: run the sensitivity campaign and write the cache here
+    /// (`sensitivity.json`) and a baseline `model.json`.
+    #[arg(long)]
+    pub build_cache: Option<PathBuf>,
+    /// With `--build-cache`: do not run DEM; refit the surfaces from the
+    /// runs already in `DIR/sensitivity.json`.
+    #[arg(long)]
+    pub refit_only: bool,
+    /// Campaign packing seeds (with `--build-cache`).
+    #[arg(long, value_delimiter = ',', default_values_t = [1u64, 2])]
+    pub campaign_seeds: Vec<u64>,
+    /// Campaign effects (with `--build-cache`; default all).
+    #[arg(long, value_delimiter = ',')]
+    pub campaign_effects: Vec<fertibond::effects::EffectKind>,
+    /// Campaign magnitudes (with `--build-cache`).
+    #[arg(long, value_delimiter = ',')]
+    pub campaign_magnitudes: Vec<f64>,
+}
+
+/// Runs `fertibond synth`.
+pub fn run(a: SynthArgs) -> anyhow::Result<ExitCode> {
+    if let Some(dir) = &a.build_cache {
+        let mut spec = CampaignSpec {
+            seeds: a.campaign_seeds.clone(),
+            ..CampaignSpec::default()
+        };
+        if !a.campaign_effects.is_empty() {
+            spec.effects = a.campaign_effects.clone();
+        }
+        if !a.campaign_magnitudes.is_empty() {
+            spec.magnitudes = a.campaign_magnitudes.clone();
+        }
+        let path = dir.join("sensitivity.json");
+        let cache = if a.refit_only {
+            let old = SensitivityCache::read(&path)?;
+            SensitivityCache::from_runs(old.spec, old.runs, old.wall_time_s)
+        } else {
+            let n = fertibond::discrepancy::campaign::plan(&spec).len();
+            eprintln!("sensitivity campaign: {n} DEM runs");
+            run_campaign(&spec).context("running the sensitivity campaign")?
+        };
+        cache.write(&path)?;
+        let mp = dir.join("model.json");
+        if mp.exists() {
+            println!("kept the existing {}", mp.display());
+        } else {
+            Model::write_file(&baseline_from_cache(&cache, "sensitivity.json"), dir)?;
+            println!("wrote {}", mp.display());
+        }
+        let cpu: f64 = cache.runs.iter().map(|r| r.wall_time_s).sum();
+        println!(
+            "wrote {} ({} runs, {:.1} s wall, {:.1} s summed run time)",
+            path.display(),
+            cache.runs.len(),
+            cache.wall_time_s,
+            cpu
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    let out = a
+        .out
+        .as_ref()
+        .context("--out FILE.csv is required (or --build-cache DIR)")?;
+    anyhow::ensure!(
+        !a.curves,
+        "--curves: per-sample force-displacement curves are not implemented yet (the synthetic samples are built from the cached campaign's scalar responses)"
+    );
+    let effect = match a.effect.as_str() {
+        "none" => None,
+        s => Some(EffectKind::parse(s)?),
+    };
+    let model = Model::load(&a.model)
+        .with_context(|| format!("loading the model directory {}", a.model.display()))?;
+    let (rows, _truth) = generate(
+        &model,
+        &SynthSpec {
+            effect,
+            strength: a.strength,
+            seed: a.seed,
+            replicates: a.replicates,
+        },
+    )?;
+    std::fs::write(out, to_csv(&rows)).with_context(|| format!("writing {}", out.display()))?;
+    println!("wrote {} ({} samples)", out.display(), rows.len());
+    Ok(ExitCode::SUCCESS)
+}
