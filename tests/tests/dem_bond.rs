@@ -292,3 +292,45 @@ fn rigid_rotation_leaves_the_bond_unstressed() {
         b.f_n
     );
 }
+
+/// The peer deck passes `C I/R_B` and `D J/R_B` into the slots
+/// `bpm/rotational` reads as the twist and bending limits: under pure
+/// bending its rule breaks at `D J/R_B`, the textbook sum at `C I/R_B`.
+#[test]
+fn peer_deck_rule_swaps_the_torque_limits() {
+    let p = BondParams {
+        criterion: BreakCriterion::Summed,
+        ..BondParams::default()
+    };
+    let summed = BondLaw::new(&p);
+    let deck = BondLaw::new(&BondParams {
+        criterion: BreakCriterion::SummedPeerDeck,
+        ..p
+    });
+    let rb = summed.radius;
+    let bend_limit_deck = p.critical_shear_stress_pa * summed.j_moment / rb;
+    let bend_limit = p.critical_normal_stress_pa * summed.i_moment / rb;
+    assert!(bend_limit_deck < bend_limit);
+    let mut b = Bond::new(0, 1, [1.0, 0.0, 0.0]);
+    for (m, summed_fails, deck_fails) in [
+        (0.99 * bend_limit_deck, false, false),
+        (1.01 * bend_limit_deck, false, true),
+        (1.01 * bend_limit, true, true),
+    ] {
+        b.m_t = [0.0, m, 0.0];
+        b.m_n = 0.0;
+        assert_eq!(summed.fails(&b), summed_fails, "bending {m}");
+        assert_eq!(deck.fails(&b), deck_fails, "bending {m}");
+    }
+    // twist: the deck's limit is C I/R_B, the textbook one D J/R_B
+    b.m_t = [0.0; 3];
+    for (m, summed_fails, deck_fails) in [
+        (0.99 * bend_limit_deck, false, false),
+        (1.01 * bend_limit_deck, true, false),
+        (1.01 * bend_limit, true, true),
+    ] {
+        b.m_n = m;
+        assert_eq!(summed.fails(&b), summed_fails, "twist {m}");
+        assert_eq!(deck.fails(&b), deck_fails, "twist {m}");
+    }
+}

@@ -9,6 +9,9 @@ use fertibond::dem::{lammps_io, packing, CompressionConfig, CompressionTest, Pee
 const STIFFNESS_TOL: f64 = 0.03;
 /// Peak load against the peer (the issue: 5 %).
 const PEAK_TOL: f64 = 0.05;
+/// Travel at the first bond break against the peer (relative); the peer's
+/// CSV samples every 2.5 um (0.2 % of 1.0875 mm), ours every 5 um.
+const FIRST_BREAK_TOL: f64 = 0.03;
 
 fn peer_data(name: &str) -> PathBuf {
     fertibond_validation::data_dir()
@@ -73,9 +76,9 @@ fn peer_stiffness(curve: &[fertibond::dem::CurveRow], peak: f64) -> f64 {
 }
 
 #[test]
-fn peer_preset_matches_lammps_initial_stiffness_r05() {
+fn peer_preset_matches_lammps_initial_stiffness_and_first_break_r05() {
     let mut c = CompressionConfig::lammps_peer(PeerStructure::R05, peer_data("init_r05.data"));
-    c.loading.max_travel_mm = 0.75;
+    c.loading.max_travel_mm = 1.12;
     let r = CompressionTest::new(c).unwrap().run(&mut ()).unwrap();
     // the peer's rule, with the peer's peak (98.42 N) fixing the 20-60 % window
     let k = peer_stiffness(&r.curve, 98.42);
@@ -86,6 +89,15 @@ fn peer_preset_matches_lammps_initial_stiffness_r05() {
         (r.curve[1].load_top_n - 0.1343421).abs() < 1e-5,
         "{}",
         r.curve[1].load_top_n
+    );
+    // the peer's first bond break (`results/fd_r05_np1.csv`: 1087 bonds at
+    // 1.0875 mm); with the deck's torque limits (`BreakCriterion::SummedPeerDeck`); under
+    // the textbook summed rule ours breaks first at 1.2075 mm (+11 %)
+    let fb = r.first_break_mm.expect("no bond broke by 1.12 mm");
+    eprintln!("first bond break {fb:.4} mm (LAMMPS 1.0875)");
+    assert!(
+        ((fb - 1.0875) / 1.0875).abs() < FIRST_BREAK_TOL,
+        "first break {fb} mm"
     );
 }
 

@@ -105,6 +105,8 @@ pub enum Criterion {
     Separate,
     /// LAMMPS: the four ratios summed.
     Summed,
+    /// The summed rule with the peer deck's swapped torque limits.
+    SummedPeerDeck,
 }
 
 /// Arguments of `fertibond bench`.
@@ -168,6 +170,7 @@ fn config_from(args: &SimulateArgs) -> anyhow::Result<CompressionConfig> {
         b.criterion = match c {
             Criterion::Separate => BreakCriterion::Separate,
             Criterion::Summed => BreakCriterion::Summed,
+            Criterion::SummedPeerDeck => BreakCriterion::SummedPeerDeck,
         };
     }
     if let Some(v) = a.hertz_between_bonded {

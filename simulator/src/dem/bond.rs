@@ -38,6 +38,16 @@
 //! `sigma > C` or `tau > D`. [`BreakCriterion::Summed`] is LAMMPS's
 //! `bpm/rotational` rule `F_n^T/(C A) + |F_t|/(D A) + |M_t|/(C I/R_B) +
 //! |M_n|/(D J/R_B) >= 1`, for comparison with the peer.
+//! [`BreakCriterion::SummedPeerDeck`] is the same sum with the two torque
+//! limits as the peer deck `../shared/peers/lammps/in.pellet` actually sets
+//! them: its `bond_coeff` line passes `C I/R_B` then `D J/R_B` into the
+//! slots that `bpm/rotational` reads as the twist limit `Tct` then the
+//! bending limit `Tcb` (LAMMPS `BondBPMRotational::coeff`), so the deck
+//! breaks on `|M_t|/(D J/R_B) + |M_n|/(C I/R_B)`. For R_B = 0.3 mm that
+//! makes its bending limit 2.78 times lower (1.53e-4 instead of 4.24e-4
+//! N m) and its twist limit 2.78 times higher. The peer preset uses this
+//! rule because it must model what the deck computes (see
+//! `VALIDATION.md`).
 //!
 //! A broken bond carries no load; its spheres then interact by contact only.
 //!
@@ -65,6 +75,10 @@ pub enum BreakCriterion {
     Separate,
     /// LAMMPS bpm/rotational: the four ratios summed, `>= 1`.
     Summed,
+    /// The summed rule with the torque limits swapped as the peer deck
+    /// `in.pellet` passes them: bending limit `D J/R_B`, twist limit
+    /// `C I/R_B`.
+    SummedPeerDeck,
 }
 
 /// The bonding parameters of the paper (factors A-E) and options.
@@ -220,6 +234,13 @@ impl BondLaw {
                     + vec3::norm(b.f_t) * self.inv[4]
                     + vec3::norm(b.m_t) * self.inv[5]
                     + b.m_n.abs() * self.inv[6];
+                ratio >= s
+            }
+            BreakCriterion::SummedPeerDeck => {
+                let ratio = -b.f_n * self.inv[3]
+                    + vec3::norm(b.f_t) * self.inv[4]
+                    + vec3::norm(b.m_t) * self.inv[6]
+                    + b.m_n.abs() * self.inv[5];
                 ratio >= s
             }
         }

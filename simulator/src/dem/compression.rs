@@ -45,7 +45,7 @@
 //! critical_normal_stress_pa = 2.0e7
 //! critical_shear_stress_pa = 3.6e6
 //! bond_radius_mm = 0.30
-//! criterion = "separate"        # or "summed" (LAMMPS)
+//! criterion = "separate"        # or "summed" (LAMMPS), "summed_peer_deck"
 //! [contact]
 //! hertz_between_bonded = true
 //! rolling_model = "epsd"        # or "edem_cdt"
@@ -212,7 +212,9 @@ impl CompressionConfig {
     /// data file): its contact values (E = 1e8 Pa, nu = 0.25, e = 0.5,
     /// mu = 0.5, no rolling friction, rigid platens, normal damping prefactor
     /// reused tangentially), no Hertz between bonded spheres, the summed
-    /// break criterion, particle density 1000 kg/m^3 and the deck's steps.
+    /// break criterion with the deck's torque limits
+    /// ([`BreakCriterion::SummedPeerDeck`]), particle density 1000 kg/m^3
+    /// and the deck's steps.
     pub fn lammps_peer(which: PeerStructure, data: PathBuf) -> Self {
         let mut cfg = Self::default();
         cfg.pellet.packing = Packing::Lammps(data);
@@ -241,7 +243,7 @@ impl CompressionConfig {
             hertz_between_bonded: false,
             rolling_model: RollingModel::Epsd,
         };
-        cfg.bond.criterion = BreakCriterion::Summed;
+        cfg.bond.criterion = BreakCriterion::SummedPeerDeck;
         cfg.time.timestep_s = Some(match which {
             PeerStructure::R05 => 2e-7,
             PeerStructure::R03 => 1e-7,
