@@ -121,6 +121,63 @@ pub struct BenchArgs {
     /// Thread counts to measure.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     threads: Vec<usize>,
+    /// LAMMPS binary (`lmp`) to time on the peer structures in the same
+    /// run, one rank, same time step and steps (default: the environment
+    /// variable `FERTIBOND_LMP`; neither given: LAMMPS is not measured).
+    #[arg(long)]
+    lammps: Option<PathBuf>,
+}
+
+/// Times the peer deck `in.pellet` (next to the data directory) in LAMMPS
+/// for `steps` steps on one rank; returns (seconds, particle-steps/s) from
+/// its "Loop time of T on P procs for N steps with M atoms" lines.
+fn lammps_measure(
+    lmp: &std::path::Path,
+    peer_data: &std::path::Path,
+    which: PeerStructure,
+    steps: u64,
+) -> anyhow::Result<(f64, f64)> {
+    let deck = peer_data
+        .join("../in.pellet")
+        .canonicalize()
+        .with_context(|| format!("peer deck in.pellet next to {}", peer_data.display()))?;
+    let (r, dt) = match which {
+        PeerStructure::R05 => ("0.5e-3", "2e-7"),
+        PeerStructure::R03 => ("0.3e-3", "1e-7"),
+    };
+    let dir = std::env::temp_dir().join(format!("fertibond-bench-lammps-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let out = std::process::Command::new(lmp)
+        .current_dir(&dir)
+        .args(["-in"])
+        .arg(&deck)
+        .args(["-var", "tag", "bench", "-var", "R", r, "-var", "dt", dt])
+        .args(["-var", "nrun", &steps.to_string(), "-log", "none"])
+        .output()
+        .with_context(|| format!("running LAMMPS `{}`", lmp.display()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = out?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    if !out.status.success() {
+        let tail: String = text.lines().rev().take(5).collect::<Vec<_>>().join(" | ");
+        anyhow::bail!("LAMMPS `{}` failed ({}): {tail}", lmp.display(), out.status);
+    }
+    let (mut seconds, mut particle_steps) = (0.0, 0.0);
+    for line in text.lines() {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        // Loop time of T on P procs for N steps with M atoms
+        if w.len() >= 13 && line.starts_with("Loop time of ") {
+            let t: f64 = w[3].parse().context("LAMMPS loop time")?;
+            let n: f64 = w[8].parse().context("LAMMPS loop steps")?;
+            let m: f64 = w[11].parse().context("LAMMPS loop atoms")?;
+            seconds += t;
+            particle_steps += n * m;
+        }
+    }
+    if seconds <= 0.0 {
+        anyhow::bail!("LAMMPS `{}` printed no loop time", lmp.display());
+    }
+    Ok((seconds, particle_steps / seconds))
 }
 
 fn peer_file(dir: &std::path::Path, which: PeerStructure) -> PathBuf {
@@ -288,10 +345,18 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
         ),
         ("default pellet", CompressionConfig::default()),
     ];
+    let lmp = a
+        .lammps
+        .clone()
+        .or_else(|| std::env::var_os("FERTIBOND_LMP").map(PathBuf::from));
+    let mut ours_1t = Vec::new();
     println!("case,threads,spheres,bonds,dt_s,steps,seconds,particle_steps_per_s,bond_steps_per_s");
     for (name, cfg) in cases {
         for &t in &a.threads {
             let f = bench::measure(name, cfg.clone(), t, a.steps)?;
+            if t == 1 {
+                ours_1t.push((name, f.particle_steps_per_s));
+            }
             println!(
                 "{},{},{},{},{:.3e},{},{:.3},{:.4e},{:.4e}",
                 f.case,
@@ -306,6 +371,22 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
             );
         }
     }
-    println!("(LAMMPS is not measured: it is not installed here; its figures from the peer README: 1.17-1.23 M particle-steps/s at R=0.5 and 1.04-1.05 M at R=0.3 on one core)");
+    let Some(lmp) = lmp else {
+        println!("(LAMMPS is not measured: give --lammps PATH or set FERTIBOND_LMP; the peer README's figures: 1.17-1.23 M particle-steps/s at R=0.5 and 1.04-1.05 M at R=0.3 on one core)");
+        return Ok(ExitCode::SUCCESS);
+    };
+    println!("case,lammps_ranks,steps,lammps_seconds,lammps_particle_steps_per_s,ours_1_thread_over_lammps");
+    for (name, which) in [
+        ("peer R=0.5 mm", PeerStructure::R05),
+        ("peer R=0.3 mm", PeerStructure::R03),
+    ] {
+        let (sec, ps) = lammps_measure(&lmp, &a.peer_data, which, a.steps)?;
+        let ratio = ours_1t
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, o)| format!("{:.2}", o / ps))
+            .unwrap_or_else(|| "-".to_string());
+        println!("{name},1,{},{sec:.3},{ps:.4e},{ratio}", a.steps);
+    }
     Ok(ExitCode::SUCCESS)
 }
