@@ -102,6 +102,10 @@ fn peer_preset_matches_lammps_initial_stiffness_and_first_break_r05() {
 }
 
 /// `cargo test --release -p fertibond-validation --test dem_peer -- --ignored`
+///
+/// Fails today (see `VALIDATION.md`): on R = 0.5 the first local maximum
+/// agrees (99.17 N at 1.15 mm) but the peer collapses at about 1.28 mm and
+/// ours carries load on to Y2 = 119.1 N at 1.67 mm.
 #[test]
 #[ignore = "full peer runs: ~15 s (R = 0.5) and several minutes (R = 0.3)"]
 fn peer_preset_matches_lammps_peak() {
