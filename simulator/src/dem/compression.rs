@@ -4,8 +4,9 @@
 //! touching it at the start (plane at the extreme sphere surface). The
 //! bottom plate is fixed; the top plate descends at constant speed. The
 //! paper loads at 30 mm/min; we accelerate to 50 mm/s (the peer deck's
-//! 0.05 m/s). The speed study in `VALIDATION.md` found 50 -> 25 mm/s moves
-//! the default pellet's peak by 3-4.5 % and 25 -> 12.5 mm/s by 1.2 %: the
+//! 0.05 m/s). The speed study in `VALIDATION.md` (seed 1, default dt:
+//! 108.4 / 114.8 / 111.4 N at 50 / 25 / 12.5 mm/s) is non-monotone and
+//! dominated by the packing's fracture-sequence sensitivity, so the
 //! issue's 2 % criterion is not yet shown for the 50 mm/s default. The
 //! plates' orientation is fixed (normal z); the pellet's is set by
 //! `pellet.orientation`.
