@@ -49,9 +49,9 @@ impl Term {
     pub fn basis(&self, x: &[f64]) -> f64 {
         match *self {
             Term::Intercept => 1.0,
-            Term::Linear(i) => x[i as usize],
-            Term::Interaction(i, j) => x[i as usize] * x[j as usize],
-            Term::Square(i) => x[i as usize] * x[i as usize],
+            Term::Linear(i) => at(x, i),
+            Term::Interaction(i, j) => at(x, i) * at(x, j),
+            Term::Square(i) => at(x, i) * at(x, i),
         }
     }
 
@@ -62,6 +62,21 @@ impl Term {
             Term::Linear(i) | Term::Square(i) => Some(i),
             Term::Interaction(i, j) => Some(i.max(j)),
         }
+    }
+}
+
+/// `x[i]`, or NaN when `x` is too short (never a panic: a malformed call
+/// poisons the result instead).
+#[inline]
+fn at(x: &[f64], i: u8) -> f64 {
+    x.get(i as usize).copied().unwrap_or(f64::NAN)
+}
+
+/// Adds `v` to `g[i]` when that slot exists.
+#[inline]
+fn add_at(g: &mut [f64], i: u8, v: f64) {
+    if let Some(s) = g.get_mut(i as usize) {
+        *s += v;
     }
 }
 
@@ -128,6 +143,24 @@ impl CodedQuadratic {
         Ok(model)
     }
 
+    /// Builds a model from parts known to be valid (the generated built-in
+    /// coefficient modules). Entries past the fixed capacities are dropped;
+    /// callers run [`CodedQuadratic::validate`] in their tests.
+    pub(crate) fn from_trusted(factors: &[CodedFactor], terms: &[TermCoefficient]) -> Self {
+        let mut f = heapless::Vec::new();
+        for factor in factors {
+            let _ = f.push(factor.clone());
+        }
+        let mut t = heapless::Vec::new();
+        for tc in terms {
+            let _ = t.push(*tc);
+        }
+        Self {
+            factors: f,
+            terms: t,
+        }
+    }
+
     /// Re-checks the invariants of [`CodedQuadratic::new`] (use after
     /// deserializing, which bypasses the constructor).
     pub fn validate(&self) -> Result<(), Error> {
@@ -147,7 +180,7 @@ impl CodedQuadratic {
                     ));
                 }
             }
-            if self.terms[..n].iter().any(|o| o.term == tc.term) {
+            if self.terms.iter().take(n).any(|o| o.term == tc.term) {
                 return Err(Error::InvalidModel("term listed twice"));
             }
         }
@@ -203,13 +236,13 @@ impl CodedQuadratic {
             });
         }
         let mut x = [0.0f64; MAX_FACTORS];
-        for (k, (a, f)) in actual.iter().zip(self.factors.iter()).enumerate() {
+        for (slot, (a, f)) in x.iter_mut().zip(actual.iter().zip(self.factors.iter())) {
             if !a.is_finite() {
                 return Err(Error::NonFinite("actual input"));
             }
-            x[k] = f.coding.code(*a);
+            *slot = f.coding.code(*a);
         }
-        self.eval_coded(&x[..self.factors.len()])
+        self.eval_coded(x.get(..self.factors.len()).unwrap_or(&[]))
     }
 
     /// The gradient with respect to the coded inputs, written into `grad`
@@ -226,12 +259,12 @@ impl CodedQuadratic {
         for t in &self.terms {
             match t.term {
                 Term::Intercept => {}
-                Term::Linear(i) => grad[i as usize] += t.value,
+                Term::Linear(i) => add_at(grad, i, t.value),
                 Term::Interaction(i, j) => {
-                    grad[i as usize] += t.value * x[j as usize];
-                    grad[j as usize] += t.value * x[i as usize];
+                    add_at(grad, i, t.value * at(x, j));
+                    add_at(grad, j, t.value * at(x, i));
                 }
-                Term::Square(i) => grad[i as usize] += 2.0 * t.value * x[i as usize],
+                Term::Square(i) => add_at(grad, i, 2.0 * t.value * at(x, i)),
             }
         }
         Ok(())
