@@ -12,11 +12,15 @@
 //! - [`dem`]: the bonded-particle engine and the uniaxial compression test.
 //! - [`plot`]: SVG/PNG figures (Pareto, residual diagnostics, curves).
 //! - [`export`]: the predictor's coefficient set, blob and generated module.
+//! - [`campaign`]: resumable, parallel campaigns of simulations on disk.
+//! - [`regen`]: `fertibond regenerate`, the calibration chain end to end.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod campaign;
 pub mod dem;
 pub mod doe;
 pub mod export;
 pub mod fit;
 pub mod plot;
+pub mod regen;

@@ -4,9 +4,11 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod campaign;
 mod design;
 mod fit;
 mod predict;
+mod regenerate;
 mod simulate;
 
 /// fertibond: moisture-aware bonded-DEM models of columnar organic-fertilizer pellets.
@@ -31,6 +33,10 @@ enum Command {
     Predict(predict::PredictArgs),
     /// Write a coefficient blob and a generated Rust module for the predictor.
     Export(predict::ExportArgs),
+    /// Regenerate the paper's models from our own simulations, end to end.
+    Regenerate(regenerate::RegenerateArgs),
+    /// Plan, run, collect or script campaigns of simulations.
+    Campaign(campaign::CampaignArgs),
 }
 
 /// Runs the parsed command line.
@@ -42,6 +48,8 @@ pub fn run(opts: Opts) -> anyhow::Result<ExitCode> {
         Command::Bench(a) => simulate::bench(a),
         Command::Predict(a) => predict::run(a),
         Command::Export(a) => predict::export(a),
+        Command::Regenerate(a) => regenerate::run(a),
+        Command::Campaign(a) => campaign::run(a),
     }
 }
 

@@ -1,0 +1,147 @@
+//! `fertibond regenerate`: the paper's calibration chain, end to end, from
+//! our own simulations.
+//!
+//! # Stages (each a resumable [`crate::campaign`] under `DIR/campaigns/`)
+//!
+//! 1. **Screening.** The 12-run Plackett-Burman design over A..E at Table 3's
+//!    levels (`data/paper-simulation/table3_pb_levels.csv`), one compression
+//!    simulation per run giving Y1 (travel at peak, mm) and Y2 (peak load,
+//!    N). First-order fit `Y = b0 + Σ b_i x_i` on coded factors, its ANOVA,
+//!    and the factors with `p < alpha` (default 0.05) are significant.
+//! 2. **Steepest ascent.** The textbook path (Montgomery §11.2) from the
+//!    design centre: the significant factors move `Δx_i = b_i/|b_max| · 0.5`
+//!    coded units per step, the others stay at their centre; ascent if the
+//!    centre's predicted Y2 lies below the target (80.1 N at 12.4 %, the
+//!    paper's; or the measured load nearest 12.4 %), descent otherwise. The
+//!    path is simulated up to two steps past where the screening model
+//!    predicts the target (at most 8 steps, stopping before a factor would
+//!    become non-positive or E would exceed the sphere radius); the step
+//!    whose simulated Y2 is nearest the target is kept.
+//! 3. **Box-Behnken** in A, B, D, E (the predictor's four parameters, which
+//!    are the paper's significant factors) around that step, with half
+//!    ranges equal to the path's step per factor (a factor that did not move
+//!    gets half its screening half range), C held at the step's value, and 5
+//!    centre points. The centre points use 5 different packing seeds, so the
+//!    pure error is the packing scatter; every other run uses the design
+//!    pellet. Full quadratic, backward-reduced model (alpha out 0.1,
+//!    hierarchical), ANOVA and fit statistics.
+//! 4. **Moisture model.** `max_load = c0 + c1 M` by least squares on every
+//!    measured sample (the paper's Eq. 12, `Y = -2.9 M + 116.193`).
+//! 5. **Parameters per moisture** by the predictor's inverse rule
+//!    (`fertibond_predictor`, minimum-distance path from the box centre) on
+//!    the full quadratic Y2 surface, at each measured moisture's mean load
+//!    (as the paper's Table 9). Targets outside the surface's reach are
+//!    clamped and flagged.
+//! 6. **Validation.** Each moisture's parameters simulated on `replicates`
+//!    pellets with packing seeds `seed + 1 ..= seed + n` (none of them the
+//!    calibration pellet). Relative error `|Ȳ_sim − Ȳ_meas| / Ȳ_meas` per
+//!    moisture and its mean (paper Fig. 11: 1.98 %). The run also states its
+//!    own uncertainty per moisture: `U = t_{0.975, n−1} · sqrt(s²/n + MSE_BBD)`
+//!    (replicate scatter of the mean plus the response surface's residual
+//!    variance), and checks whether the measured load lies within `Ȳ_sim ± U`.
+//! 7. **Export.** The regenerated coefficient set (name `regenerated`) as
+//!    JSON, blob and generated Rust module under `DIR/coefficients/`.
+//!
+//! `DIR/report.md` and the SVG figures are written by [`report`];
+//! `DIR/regeneration.json` holds every number of the report.
+//!
+//! # Resolutions
+//!
+//! See [`Resolution`]: `quick` (CI; coarse but real), `full` and `smoke`
+//! (the campaign machinery's tests only: not physical).
+
+pub mod inputs;
+mod pipeline;
+pub mod report;
+
+use serde::{Deserialize, Serialize};
+
+pub use pipeline::{
+    plan_screening, regenerate, AscentStep, AscentSummary, BbdSummary, Factor5, PbSummary,
+    RegenError, RegenOptions, Regeneration, RunRow, ScreeningFactor, StageTime, ValidationRow,
+};
+
+/// Numerical resolution of every simulation of a regeneration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Resolution {
+    /// Name (`quick`, `full`, `smoke`).
+    pub name: String,
+    /// Sphere radius (mm). Must be at least the largest bond radius E.
+    pub sphere_radius_mm: f64,
+    /// Top-plate speed (mm/s).
+    pub plate_speed_mm_per_s: f64,
+    /// Largest plate travel (mm).
+    pub max_travel_mm: f64,
+    /// Curve sampling interval (mm).
+    pub output_every_mm: f64,
+    /// Time step as a fraction of the critical time (-).
+    pub timestep_fraction: f64,
+    /// Pellet length (mm).
+    pub length_mm: f64,
+    /// Validation replicates per moisture (different packing seeds).
+    pub replicates: usize,
+}
+
+impl Resolution {
+    /// `--quick`: the DEM engine's default pellet (R = 0.5 mm, about 300
+    /// spheres, 6 mm x 10 mm), the plate at 100 mm/s instead of 50 (the
+    /// engine's convergence study: halving 50 mm/s moves the peak by < 2 %;
+    /// measured here: default pellet at the BBD centre 102.8 N at 50 mm/s,
+    /// 100.2 N at 100 mm/s, -2.5 %), travel capped at 2.5 mm (peaks in the
+    /// paper lie at 1.0-2.1 mm), the paper's 10 % time step, 3 validation
+    /// replicates. About 6 s per run on one core.
+    pub fn quick() -> Self {
+        Resolution {
+            name: "quick".into(),
+            sphere_radius_mm: 0.5,
+            plate_speed_mm_per_s: 100.0,
+            max_travel_mm: 2.5,
+            output_every_mm: 0.0025,
+            timestep_fraction: 0.1,
+            length_mm: 10.0,
+            replicates: 3,
+        }
+    }
+
+    /// `--full`: R = 0.4 mm spheres (about twice as many), the engine's
+    /// quasi-static 50 mm/s, 3 mm travel, 5 validation replicates.
+    pub fn full() -> Self {
+        Resolution {
+            name: "full".into(),
+            sphere_radius_mm: 0.4,
+            plate_speed_mm_per_s: 50.0,
+            max_travel_mm: 3.0,
+            output_every_mm: 0.0025,
+            timestep_fraction: 0.1,
+            length_mm: 10.0,
+            replicates: 5,
+        }
+    }
+
+    /// `smoke`: for testing the campaign machinery only (a 4 mm long pellet,
+    /// the plate at 400 mm/s, 1 mm travel, under a second per run). Its
+    /// loads are not physical results.
+    pub fn smoke() -> Self {
+        Resolution {
+            name: "smoke".into(),
+            sphere_radius_mm: 0.5,
+            plate_speed_mm_per_s: 400.0,
+            max_travel_mm: 1.0,
+            output_every_mm: 0.01,
+            timestep_fraction: 0.1,
+            length_mm: 4.0,
+            replicates: 2,
+        }
+    }
+
+    /// By name.
+    pub fn named(name: &str) -> Option<Self> {
+        match name {
+            "quick" => Some(Self::quick()),
+            "full" => Some(Self::full()),
+            "smoke" => Some(Self::smoke()),
+            _ => None,
+        }
+    }
+}

@@ -1,0 +1,1257 @@
+//! The stages of `fertibond regenerate` (see the module docs of
+//! [`crate::regen`]).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use fertibond_predictor::{CoefficientSet, ParameterKnot, ReferencePredictor, Term};
+use serde::Serialize;
+
+use super::inputs::{ContactChoice, InputError, MaterialFile, Measured};
+use super::Resolution;
+use crate::campaign::{self, CampaignError, FactorValue, RunRecord, RunSpec, RunStatus};
+use crate::dem::CompressionConfig;
+use crate::doe::{self, DesignError};
+use crate::export::{self, ExportError};
+use crate::fit::{self, FitError, FitReport, FitSettings, FittedModel, ModelKind, RunData};
+
+/// The five bonding factors, in the paper's order.
+pub const FACTORS: [&str; 5] = ["A", "B", "C", "D", "E"];
+/// The predictor's four parameters (indices into [`FACTORS`]).
+const ABDE: [usize; 4] = [0, 1, 3, 4];
+/// Coded step of the largest-effect factor per steepest-ascent step.
+pub const ASCENT_BASE_STEP: f64 = 0.5;
+/// Most steepest-ascent steps simulated.
+pub const ASCENT_MAX_STEPS: usize = 8;
+/// Centre points of the Box-Behnken design.
+pub const BBD_CENTRE_POINTS: usize = 5;
+/// Backward elimination's alpha out for the reduced BBD model.
+pub const REDUCE_ALPHA_OUT: f64 = 0.1;
+
+/// Five factor values A (N/m^3), B (N/m^3), C (Pa), D (Pa), E (mm).
+pub type Factor5 = [f64; 5];
+
+/// Everything that can stop a regeneration.
+#[derive(Debug, thiserror::Error)]
+pub enum RegenError {
+    /// A user file is wrong.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The campaign machinery failed.
+    #[error(transparent)]
+    Campaign(#[from] CampaignError),
+    /// A design could not be built.
+    #[error("building the {stage} design")]
+    Design {
+        /// Which stage.
+        stage: &'static str,
+        /// The cause.
+        source: DesignError,
+    },
+    /// A fit failed.
+    #[error("fitting {what}")]
+    Fit {
+        /// Which model.
+        what: String,
+        /// The cause.
+        source: FitError,
+    },
+    /// Exporting or compiling the coefficient set failed.
+    #[error("building the regenerated coefficient set")]
+    Export(#[from] ExportError),
+    /// The predictor refused the regenerated set.
+    #[error("the predictor refused the regenerated set ({what}): {source}")]
+    Predictor {
+        /// Where.
+        what: String,
+        /// The cause.
+        source: fertibond_predictor::Error,
+    },
+    /// Too few runs succeeded to go on.
+    #[error("{stage}: only {ok} of {total} runs succeeded; failed runs: {failed}")]
+    TooManyFailures {
+        /// Which stage.
+        stage: &'static str,
+        /// Successful runs.
+        ok: usize,
+        /// All runs.
+        total: usize,
+        /// Ids and errors of the failed runs.
+        failed: String,
+    },
+    /// A setting is out of range.
+    #[error("invalid setting {name} = {value}: {why}")]
+    Setting {
+        /// The option.
+        name: &'static str,
+        /// Its value.
+        value: String,
+        /// The limit.
+        why: &'static str,
+    },
+    /// Writing an output failed.
+    #[error("cannot write {path}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// `--plan-only`: a stage has been planned and waits for its runs.
+    #[error("stage {stage} planned in {dir}: {pending} runs to do (`fertibond campaign run-one`, or `campaign slurm`); rerun `regenerate` afterwards")]
+    Planned {
+        /// Which stage.
+        stage: &'static str,
+        /// Its campaign directory.
+        dir: PathBuf,
+        /// Runs without a result.
+        pending: usize,
+    },
+}
+
+fn fit_err(what: impl Into<String>) -> impl FnOnce(FitError) -> RegenError {
+    let what = what.into();
+    move |source| RegenError::Fit { what, source }
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RegenError + '_ {
+    move |source| RegenError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Options of a regeneration (the CLI's flags, checked).
+#[derive(Debug, Clone)]
+pub struct RegenOptions {
+    /// Output directory.
+    pub out: PathBuf,
+    /// The repository's `data/` directory (Table 3 levels, defaults, paper tables).
+    pub data_dir: PathBuf,
+    /// Measured-data CSV (default: `data/measured/table9_max_load.csv`).
+    pub measured: Option<PathBuf>,
+    /// Material TOML (default: Tables 1 and 2 from `data/measured/`).
+    pub material: Option<PathBuf>,
+    /// Packing seed of the design pellet; validation uses `seed + 1 ..`.
+    pub seed: u64,
+    /// The resolution.
+    pub resolution: Resolution,
+    /// Significance level of the screening (default 0.05).
+    pub alpha: f64,
+    /// Moisture (%) whose measured load is the steepest-ascent target (default 12.4).
+    pub target_moisture_pct: f64,
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+    /// Replan campaigns whose settings changed.
+    pub force: bool,
+    /// No progress bars or stage lines.
+    pub quiet: bool,
+    /// Plan the next stage and stop instead of running it in-process.
+    pub plan_only: bool,
+}
+
+/// Wall time of one stage.
+#[derive(Debug, Clone, Serialize)]
+pub struct StageTime {
+    /// Stage name.
+    pub stage: String,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+    /// Simulations in the stage (0 for fits).
+    pub runs: usize,
+    /// Of which run now (the rest were found finished).
+    pub runs_now: usize,
+}
+
+/// One factor of the screening.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScreeningFactor {
+    /// A..E.
+    pub name: String,
+    /// Coded coefficient for Y2 (N per coded unit); the effect is twice it.
+    pub y2_coefficient: f64,
+    /// Its p value.
+    pub y2_p: Option<f64>,
+    /// Coded coefficient for Y1 (mm).
+    pub y1_coefficient: f64,
+    /// Its p value.
+    pub y1_p: Option<f64>,
+    /// `y2_p < alpha`.
+    pub significant: bool,
+}
+
+/// The screening stage.
+#[derive(Debug, Clone, Serialize)]
+pub struct PbSummary {
+    /// Per factor.
+    pub factors: Vec<ScreeningFactor>,
+    /// The significance level used.
+    pub alpha: f64,
+    /// Y2 fit report.
+    pub y2: FitReport,
+    /// Y1 fit report.
+    pub y1: FitReport,
+    /// Run table: id, factors, Y1, Y2 (None: failed).
+    pub runs: Vec<RunRow>,
+}
+
+/// One simulated run in a summary table.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunRow {
+    /// Run id.
+    pub id: String,
+    /// A, B, C, D, E.
+    pub factors: Factor5,
+    /// Packing seed.
+    pub seed: u64,
+    /// Y1 (mm), None if failed.
+    pub y1_mm: Option<f64>,
+    /// Y2 (N), None if failed.
+    pub y2_n: Option<f64>,
+    /// The error of a failed run.
+    pub error: Option<String>,
+}
+
+/// One step of the steepest-ascent path.
+#[derive(Debug, Clone, Serialize)]
+pub struct AscentStep {
+    /// Step number (0: the centre).
+    pub k: usize,
+    /// Coded A..E.
+    pub coded: Factor5,
+    /// Actual A..E.
+    pub actual: Factor5,
+    /// The screening model's prediction (N).
+    pub predicted_y2_n: f64,
+    /// Simulated Y2 (N), None if failed.
+    pub y2_n: Option<f64>,
+    /// Simulated Y1 (mm).
+    pub y1_mm: Option<f64>,
+}
+
+/// The steepest-ascent stage.
+#[derive(Debug, Clone, Serialize)]
+pub struct AscentSummary {
+    /// Target load (N).
+    pub target_n: f64,
+    /// Ascent (true) or descent.
+    pub ascent: bool,
+    /// Coded step per factor.
+    pub step_coded: Factor5,
+    /// Actual step per factor.
+    pub step_actual: Factor5,
+    /// The path.
+    pub steps: Vec<AscentStep>,
+    /// The chosen step (nearest the target).
+    pub chosen: usize,
+    /// Why the path is shorter than planned, if it is.
+    pub truncated: Option<String>,
+}
+
+/// The Box-Behnken stage.
+#[derive(Debug, Clone, Serialize)]
+pub struct BbdSummary {
+    /// Centre A, B, D, E.
+    pub centre: [f64; 4],
+    /// Half ranges of A, B, D, E.
+    pub half_range: [f64; 4],
+    /// C held at (Pa).
+    pub c_pa: f64,
+    /// Full quadratic for Y2.
+    pub y2_full: FitReport,
+    /// Reduced model for Y2.
+    pub y2_reduced: FitReport,
+    /// Full quadratic for Y1.
+    pub y1_full: FitReport,
+    /// Runs.
+    pub runs: Vec<RunRow>,
+}
+
+/// One validated moisture.
+#[derive(Debug, Clone, Serialize)]
+pub struct ValidationRow {
+    /// Moisture (%).
+    pub moisture_content_pct: f64,
+    /// Measured mean load (N).
+    pub measured_n: f64,
+    /// Measured standard deviation (N), if replicated.
+    pub measured_sd_n: Option<f64>,
+    /// The regenerated line's load at this moisture (N).
+    pub line_n: f64,
+    /// Target given to the inverse rule (N).
+    pub target_n: f64,
+    /// Whether the target had to be clamped into the surface's reach.
+    pub clamped: bool,
+    /// Solved A, B, D, E.
+    pub params: [f64; 4],
+    /// Y2 of the surface at those parameters (N).
+    pub surface_n: f64,
+    /// Simulated loads per replicate (None: failed).
+    pub simulated_n: Vec<Option<f64>>,
+    /// Their seeds.
+    pub seeds: Vec<u64>,
+    /// Mean of the successful replicates (N).
+    pub simulated_mean_n: f64,
+    /// Their standard deviation (N).
+    pub simulated_sd_n: Option<f64>,
+    /// `|mean - measured| / measured` (-).
+    pub relative_error: f64,
+    /// The stated 95 % uncertainty U (N).
+    pub stated_u95_n: Option<f64>,
+    /// Whether the measured load lies within mean ± U.
+    pub within_u95: Option<bool>,
+}
+
+/// The whole regeneration.
+#[derive(Debug, Clone, Serialize)]
+pub struct Regeneration {
+    /// The resolution.
+    pub resolution: Resolution,
+    /// Packing seed.
+    pub seed: u64,
+    /// Measured-data file.
+    pub measured_file: String,
+    /// Material file (or the default tables).
+    pub material_file: String,
+    /// Pellet material.
+    pub material: MaterialFile,
+    /// Contact coefficients used.
+    pub contact: ContactChoice,
+    /// Screening.
+    pub screening: PbSummary,
+    /// Steepest ascent.
+    pub ascent: AscentSummary,
+    /// Box-Behnken.
+    pub bbd: BbdSummary,
+    /// Moisture model report.
+    pub moisture_model: FitReport,
+    /// Its intercept c0 (N) and slope c1 (N per %): `Y = c0 + c1 M`.
+    pub moisture_line: (f64, f64),
+    /// Validation per moisture.
+    pub validation: Vec<ValidationRow>,
+    /// Mean relative error over the moistures (-).
+    pub mean_relative_error: f64,
+    /// Written coefficient files.
+    pub coefficient_files: Vec<String>,
+    /// Stage times.
+    pub stage_times: Vec<StageTime>,
+    /// Every failed run, with its error.
+    pub failed_runs: Vec<(String, String)>,
+}
+
+/// Fitted models kept for the figures.
+pub(crate) struct Models {
+    pub pb_y2: FittedModel,
+    pub bbd_y2_reduced: FittedModel,
+}
+
+struct Builder {
+    res: Resolution,
+    material: MaterialFile,
+    choice: ContactChoice,
+}
+
+struct Ctx<'a> {
+    opts: &'a RegenOptions,
+    b: Builder,
+    times: Vec<StageTime>,
+    failed: Vec<(String, String)>,
+}
+
+#[derive(Serialize)]
+struct StageSettings<'a> {
+    stage: &'a str,
+    resolution: &'a Resolution,
+    seed: u64,
+    material: &'a MaterialFile,
+}
+
+impl Builder {
+    fn config(&self, f: &Factor5, seed: u64) -> CompressionConfig {
+        let r = &self.res;
+        let mut c = CompressionConfig::paper(f[0], f[1], f[2], f[3], f[4]);
+        c.pellet.sphere_radius_mm = r.sphere_radius_mm;
+        c.pellet.length_mm = r.length_mm;
+        c.pellet.seed = seed;
+        c.pellet.density_kg_per_m3 = self.material.pellet.density_kg_per_m3;
+        c.contact.pellet = self.material.dem_material();
+        c.contact.pellet_pellet = self.choice.pellet_pellet;
+        c.contact.pellet_plate = self.choice.pellet_plate;
+        c.loading.plate_speed_mm_per_s = r.plate_speed_mm_per_s;
+        c.loading.max_travel_mm = r.max_travel_mm;
+        c.loading.output_every_mm = r.output_every_mm;
+        c.time.timestep_fraction = r.timestep_fraction;
+        c
+    }
+
+    fn spec(&self, id: String, f: &Factor5, coded: Option<&[f64]>, seed: u64) -> RunSpec {
+        RunSpec {
+            id,
+            factors: FACTORS
+                .iter()
+                .enumerate()
+                .map(|(i, n)| FactorValue {
+                    name: (*n).to_string(),
+                    coded: coded.and_then(|c| c.get(i).copied()),
+                    actual: f[i],
+                })
+                .collect(),
+            config: self.config(f, seed),
+        }
+    }
+
+    fn screening_specs(
+        &self,
+        lo: &Factor5,
+        hi: &Factor5,
+        seed: u64,
+    ) -> Result<Vec<RunSpec>, RegenError> {
+        let pb = doe::plackett_burman(12, 5).map_err(|source| RegenError::Design {
+            stage: "screening",
+            source,
+        })?;
+        Ok((0..pb.runs())
+            .map(|r| {
+                let x = pb.coded_run(r);
+                let mut f = [0.0; 5];
+                for k in 0..5 {
+                    f[k] = 0.5 * (lo[k] + hi[k]) + x[k] * 0.5 * (hi[k] - lo[k]);
+                }
+                self.spec(format!("pb-{:02}", r + 1), &f, Some(x), seed)
+            })
+            .collect())
+    }
+}
+
+impl Ctx<'_> {
+    fn spec(&self, id: String, f: &Factor5, coded: Option<&[f64]>, seed: u64) -> RunSpec {
+        self.b.spec(id, f, coded, seed)
+    }
+
+    fn say(&self, msg: &str) {
+        if !self.opts.quiet {
+            eprintln!("{msg}");
+        }
+    }
+
+    fn stage(
+        &mut self,
+        name: &'static str,
+        specs: Vec<RunSpec>,
+    ) -> Result<Vec<(RunSpec, RunRecord)>, RegenError> {
+        let t0 = Instant::now();
+        let dir = self.opts.out.join("campaigns").join(name);
+        let settings = StageSettings {
+            stage: name,
+            resolution: &self.b.res,
+            seed: self.opts.seed,
+            material: &self.b.material,
+        };
+        let c = campaign::plan_with(&dir, name, &settings, &specs, self.opts.force)?;
+        let pending = c.pending()?.len();
+        if self.opts.plan_only && pending > 0 {
+            campaign::collect(&c)?;
+            std::fs::write(
+                dir.join("slurm.sh"),
+                campaign::slurm_script(&c, &campaign::SlurmOptions::default()),
+            )
+            .map_err(io_err(&dir))?;
+            return Err(RegenError::Planned {
+                stage: name,
+                dir,
+                pending,
+            });
+        }
+        let now = c.run_pending(self.opts.threads, self.opts.quiet)?;
+        campaign::collect(&c)?;
+        let recs = c.complete_records()?;
+        for (_, r) in &recs {
+            if r.status == RunStatus::Failed {
+                let e = r.error.clone().unwrap_or_default();
+                self.say(&format!("  run {} FAILED: {e}", r.id));
+                self.failed.push((r.id.clone(), e));
+            }
+        }
+        let secs = t0.elapsed().as_secs_f64();
+        self.say(&format!(
+            "stage {name}: {} runs ({now} run now) in {secs:.1} s",
+            recs.len()
+        ));
+        self.times.push(StageTime {
+            stage: name.into(),
+            seconds: secs,
+            runs: recs.len(),
+            runs_now: now,
+        });
+        Ok(recs)
+    }
+
+    fn timed<T>(
+        &mut self,
+        name: &str,
+        f: impl FnOnce(&mut Self) -> Result<T, RegenError>,
+    ) -> Result<T, RegenError> {
+        let t0 = Instant::now();
+        let v = f(self)?;
+        let secs = t0.elapsed().as_secs_f64();
+        self.say(&format!("stage {name}: {secs:.2} s"));
+        self.times.push(StageTime {
+            stage: name.into(),
+            seconds: secs,
+            runs: 0,
+            runs_now: 0,
+        });
+        Ok(v)
+    }
+}
+
+fn factors_of(s: &RunSpec) -> Factor5 {
+    let b = &s.config.bond;
+    [
+        b.normal_stiffness_n_per_m3,
+        b.shear_stiffness_n_per_m3,
+        b.critical_normal_stress_pa,
+        b.critical_shear_stress_pa,
+        b.bond_radius_mm,
+    ]
+}
+
+fn rows(recs: &[(RunSpec, RunRecord)]) -> Vec<RunRow> {
+    recs.iter()
+        .map(|(s, r)| RunRow {
+            id: s.id.clone(),
+            factors: factors_of(s),
+            seed: s.config.pellet.seed,
+            y1_mm: r.y1(),
+            y2_n: r.y2(),
+            error: r.error.clone(),
+        })
+        .collect()
+}
+
+fn require_ok(
+    stage: &'static str,
+    recs: &[(RunSpec, RunRecord)],
+    min_ok: usize,
+) -> Result<(), RegenError> {
+    let ok = recs.iter().filter(|(_, r)| r.y2().is_some()).count();
+    if ok < min_ok {
+        let failed = recs
+            .iter()
+            .filter(|(_, r)| r.y2().is_none())
+            .map(|(_, r)| format!("{} ({})", r.id, r.error.as_deref().unwrap_or("?")))
+            .collect::<Vec<_>>()
+            .join("; ");
+        return Err(RegenError::TooManyFailures {
+            stage,
+            ok,
+            total: recs.len(),
+            failed,
+        });
+    }
+    Ok(())
+}
+
+fn fit_runs(
+    what: &str,
+    names: &[&str],
+    idx: &[usize],
+    recs: &[(RunSpec, RunRecord)],
+    y1: bool,
+    kind: ModelKind,
+) -> Result<(FitSettings, RunData, FittedModel), RegenError> {
+    let mut x = Vec::new();
+    let mut y = Vec::new();
+    for (s, r) in recs {
+        let v = if y1 { r.y1() } else { r.y2() };
+        if let Some(v) = v {
+            let f = factors_of(s);
+            x.push(idx.iter().map(|&i| f[i]).collect());
+            y.push(v);
+        }
+    }
+    let resp = if y1 { "Y1" } else { "Y2" };
+    let data = RunData::from_rows(names, resp, x, y).map_err(fit_err(what))?;
+    let settings = FitSettings::new(kind);
+    let model = settings.fit(&data).map_err(fit_err(what))?;
+    Ok((settings, data, model))
+}
+
+fn read_levels(data_dir: &Path) -> Result<(Factor5, Factor5), RegenError> {
+    let path = data_dir.join("paper-simulation/table3_pb_levels.csv");
+    let text = std::fs::read_to_string(&path).map_err(|source| InputError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    let mut lo = [f64::NAN; 5];
+    let mut hi = [f64::NAN; 5];
+    let cols = ["A_N_per_m3", "B_N_per_m3", "C_Pa", "D_Pa", "E_mm"];
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let header: Vec<String> = rdr
+        .headers()
+        .map_err(|e| bad(&path, 1, "header", &e.to_string()))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| bad(&path, 0, "row", &e.to_string()))?;
+        let line = rec.position().map_or(0, |p| p.line());
+        let get = |name: &str| -> Result<f64, RegenError> {
+            let i = header
+                .iter()
+                .position(|h| h == name)
+                .ok_or_else(|| bad(&path, 1, name, "missing column"))?;
+            let s = rec.get(i).unwrap_or("");
+            s.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| bad(&path, line, name, &format!("{s:?} is not a number")))
+        };
+        let level = get("level")?;
+        let target = if level < 0.0 { &mut lo } else { &mut hi };
+        for (k, c) in cols.iter().enumerate() {
+            target[k] = get(c)?;
+        }
+    }
+    for k in 0..5 {
+        if !(lo[k].is_finite() && hi[k].is_finite() && lo[k] > 0.0 && hi[k] > lo[k]) {
+            return Err(bad(
+                &path,
+                0,
+                cols[k],
+                "needs a -1 and a +1 row with 0 < low < high",
+            ));
+        }
+    }
+    Ok((lo, hi))
+}
+
+fn bad(path: &Path, line: u64, field: &str, msg: &str) -> RegenError {
+    RegenError::Input(InputError::Field {
+        path: path.to_path_buf(),
+        line,
+        field: field.into(),
+        message: msg.into(),
+    })
+}
+
+fn mean_sd(v: &[f64]) -> (f64, Option<f64>) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let sd =
+        (v.len() > 1).then(|| (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt());
+    (m, sd)
+}
+
+fn t975(df: usize) -> Option<f64> {
+    use statrs::distribution::{ContinuousCDF, StudentsT};
+    if df == 0 {
+        return None;
+    }
+    StudentsT::new(0.0, 1.0, df as f64)
+        .ok()
+        .map(|t| t.inverse_cdf(0.975))
+}
+
+/// Runs the whole chain and writes `DIR/regeneration.json`, `DIR/report.md`,
+/// the figures and the coefficient files.
+pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
+    if !(opts.alpha > 0.0 && opts.alpha < 1.0) {
+        return Err(RegenError::Setting {
+            name: "alpha",
+            value: opts.alpha.to_string(),
+            why: "must lie in (0, 1)",
+        });
+    }
+    if opts.resolution.replicates == 0 {
+        return Err(RegenError::Setting {
+            name: "replicates",
+            value: "0".into(),
+            why: "must be at least 1",
+        });
+    }
+    let t_all = Instant::now();
+    let measured_path = opts
+        .measured
+        .clone()
+        .unwrap_or_else(|| opts.data_dir.join("measured/table9_max_load.csv"));
+    let measured = Measured::read(&measured_path)?;
+    let (material, material_file) = load_material(&opts.data_dir, opts.material.as_deref())?;
+    let choice = material.choice(Path::new(&material_file))?;
+    let (lo, hi) = read_levels(&opts.data_dir)?;
+    if hi[4] > opts.resolution.sphere_radius_mm {
+        return Err(RegenError::Setting {
+            name: "sphere_radius_mm",
+            value: opts.resolution.sphere_radius_mm.to_string(),
+            why: "must be at least the largest bond radius E of Table 3",
+        });
+    }
+    std::fs::create_dir_all(&opts.out).map_err(io_err(&opts.out))?;
+    let mut ctx = Ctx {
+        opts,
+        b: Builder {
+            res: opts.resolution.clone(),
+            material: material.clone(),
+            choice,
+        },
+        times: Vec::new(),
+        failed: Vec::new(),
+    };
+
+    // 1. Plackett-Burman screening.
+    let specs = ctx.b.screening_specs(&lo, &hi, opts.seed)?;
+    let pb_recs = ctx.stage("screening", specs)?;
+    require_ok("screening", &pb_recs, 7)?;
+    let (pb_y2_model, pb_y1_model) = ctx.timed("screening-fit", |_| {
+        let (_, _, m2) = fit_runs(
+            "the screening model of Y2",
+            &FACTORS,
+            &[0, 1, 2, 3, 4],
+            &pb_recs,
+            false,
+            ModelKind::Linear,
+        )?;
+        let (_, _, m1) = fit_runs(
+            "the screening model of Y1",
+            &FACTORS,
+            &[0, 1, 2, 3, 4],
+            &pb_recs,
+            true,
+            ModelKind::Linear,
+        )?;
+        Ok((m2, m1))
+    })?;
+    let coef = |m: &FittedModel, i: usize| m.coded(Term::Linear(i as u8));
+    let pval = |m: &FittedModel, i: usize| {
+        m.coefficients
+            .iter()
+            .find(|c| c.term == Term::Linear(i as u8))
+            .and_then(|c| c.p)
+    };
+    let screening_factors: Vec<ScreeningFactor> = (0..5)
+        .map(|i| ScreeningFactor {
+            name: FACTORS[i].into(),
+            y2_coefficient: coef(&pb_y2_model, i),
+            y2_p: pval(&pb_y2_model, i),
+            y1_coefficient: coef(&pb_y1_model, i),
+            y1_p: pval(&pb_y1_model, i),
+            significant: pval(&pb_y2_model, i).is_some_and(|p| p < opts.alpha),
+        })
+        .collect();
+    let screening = PbSummary {
+        factors: screening_factors.clone(),
+        alpha: opts.alpha,
+        y2: FitReport::new(&pb_y2_model, &[]),
+        y1: FitReport::new(&pb_y1_model, &[]),
+        runs: rows(&pb_recs),
+    };
+
+    // 2. Steepest ascent toward the target.
+    let levels = measured.levels();
+    let target_level = levels
+        .iter()
+        .min_by(|a, b| {
+            (a.moisture_content_pct - opts.target_moisture_pct)
+                .abs()
+                .total_cmp(&(b.moisture_content_pct - opts.target_moisture_pct).abs())
+        })
+        .copied()
+        .ok_or_else(|| bad(&measured_path, 0, "moisture_content_pct", "no samples"))?;
+    let target = target_level.mean_load_n;
+    let any_sig = screening_factors.iter().any(|f| f.significant);
+    let b: Vec<f64> = screening_factors
+        .iter()
+        .map(|f| {
+            if f.significant || !any_sig {
+                f.y2_coefficient
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let codings: Vec<_> = pb_y2_model.factors.iter().map(|f| f.coding).collect();
+    let centre_pred = pb_y2_model.predict_coded(&[0.0; 5]);
+    let ascent = target > centre_pred;
+    let path = doe::steepest::textbook(
+        &b,
+        &codings,
+        None,
+        ASCENT_BASE_STEP,
+        None,
+        ASCENT_MAX_STEPS,
+        ascent,
+    )
+    .map_err(|source| RegenError::Design {
+        stage: "steepest-ascent",
+        source,
+    })?;
+    let r_sphere = opts.resolution.sphere_radius_mm;
+    let mut n_steps = 0;
+    let mut truncated = None;
+    let mut crossed_at = None;
+    for k in 0..=ASCENT_MAX_STEPS {
+        let a = &path.actual[k];
+        if a.iter().any(|v| *v <= 0.0) || a[4] > r_sphere {
+            truncated = Some(format!(
+                "step {k} would set a factor <= 0 or E = {:.4} mm > sphere radius {r_sphere} mm",
+                a[4]
+            ));
+            break;
+        }
+        n_steps = k;
+        let p = pb_y2_model.predict_coded(&path.coded[k]);
+        if crossed_at.is_none() && ((ascent && p >= target) || (!ascent && p <= target)) {
+            crossed_at = Some(k);
+        }
+        if crossed_at.is_some_and(|c| k >= c + 2) {
+            break;
+        }
+    }
+    let mut specs = Vec::new();
+    for k in 0..=n_steps {
+        let mut f = [0.0; 5];
+        f.copy_from_slice(&path.actual[k]);
+        specs.push(ctx.spec(format!("sa-{k:02}"), &f, Some(&path.coded[k]), opts.seed));
+    }
+    let sa_recs = ctx.stage("steepest-ascent", specs)?;
+    require_ok("steepest-ascent", &sa_recs, 1)?;
+    let steps: Vec<AscentStep> = sa_recs
+        .iter()
+        .enumerate()
+        .map(|(k, (s, r))| {
+            let mut coded = [0.0; 5];
+            coded.copy_from_slice(&path.coded[k]);
+            AscentStep {
+                k,
+                coded,
+                actual: factors_of(s),
+                predicted_y2_n: pb_y2_model.predict_coded(&path.coded[k]),
+                y2_n: r.y2(),
+                y1_mm: r.y1(),
+            }
+        })
+        .collect();
+    let chosen = steps
+        .iter()
+        .filter_map(|s| s.y2_n.map(|y| (s.k, (y - target).abs())))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(k, _)| k)
+        .unwrap_or(0);
+    let mut step_coded = [0.0; 5];
+    step_coded.copy_from_slice(&path.step_coded);
+    let mut step_actual = [0.0; 5];
+    step_actual.copy_from_slice(&path.step_actual);
+    let ascent_summary = AscentSummary {
+        target_n: target,
+        ascent,
+        step_coded,
+        step_actual,
+        steps: steps.clone(),
+        chosen,
+        truncated,
+    };
+
+    // 3. Box-Behnken in A, B, D, E around the chosen step.
+    let landed = steps[chosen].actual;
+    let mut centre = [0.0; 4];
+    let mut half = [0.0; 4];
+    for (q, &i) in ABDE.iter().enumerate() {
+        centre[q] = landed[i];
+        let mut h = step_actual[i].abs();
+        if h == 0.0 {
+            h = ASCENT_BASE_STEP * 0.5 * (hi[i] - lo[i]);
+        }
+        h = h.min(0.5 * centre[q]);
+        if i == 4 {
+            h = h.min(r_sphere - centre[q]).max(0.25 * h);
+        }
+        half[q] = h;
+    }
+    let c_pa = landed[2];
+    let bbd = doe::box_behnken(4, BBD_CENTRE_POINTS).map_err(|source| RegenError::Design {
+        stage: "box-behnken",
+        source,
+    })?;
+    let mut specs = Vec::new();
+    let mut centre_count = 0;
+    for r in 0..bbd.runs() {
+        let x = bbd.coded_run(r);
+        let mut f = [0.0; 5];
+        f[2] = c_pa;
+        let mut coded5 = [0.0; 5];
+        for (q, &i) in ABDE.iter().enumerate() {
+            f[i] = centre[q] + x[q] * half[q];
+            coded5[i] = x[q];
+        }
+        // Centre replicates on different packings (the first one on the
+        // design pellet), so that pure error is the packing scatter.
+        let seed = if x.iter().all(|v| *v == 0.0) {
+            centre_count += 1;
+            if centre_count == 1 {
+                opts.seed
+            } else {
+                opts.seed + 100 + centre_count
+            }
+        } else {
+            opts.seed
+        };
+        specs.push(ctx.spec(format!("bbd-{:02}", r + 1), &f, Some(&coded5), seed));
+    }
+    let bbd_recs = ctx.stage("box-behnken", specs)?;
+    require_ok("box-behnken", &bbd_recs, 16)?;
+    let names4 = ["A", "B", "D", "E"];
+    let (full2, red2, full1) = ctx.timed("box-behnken-fit", |_| {
+        let (set2, data2, full2) = fit_runs(
+            "the Box-Behnken quadratic of Y2",
+            &names4,
+            &ABDE,
+            &bbd_recs,
+            false,
+            ModelKind::Quadratic,
+        )?;
+        let (red2, removed) = fit::reduce(&set2, &data2, REDUCE_ALPHA_OUT, true)
+            .map_err(fit_err("the reduced Box-Behnken model of Y2"))?;
+        let (_, _, full1) = fit_runs(
+            "the Box-Behnken quadratic of Y1",
+            &names4,
+            &ABDE,
+            &bbd_recs,
+            true,
+            ModelKind::Quadratic,
+        )?;
+        Ok((full2, (red2, removed), full1))
+    })?;
+    let bbd_summary = BbdSummary {
+        centre,
+        half_range: half,
+        c_pa,
+        y2_full: FitReport::new(&full2, &[]),
+        y2_reduced: FitReport::new(&red2.0, &red2.1),
+        y1_full: FitReport::new(&full1, &[]),
+        runs: rows(&bbd_recs),
+    };
+
+    // 4-5. Moisture model, coefficient set, inverse rule.
+    let model_dir = opts.out.join("model");
+    std::fs::create_dir_all(&model_dir).map_err(io_err(&model_dir))?;
+    let (moisture_model, mut set, line) = ctx.timed("moisture-model-and-inverse", |_| {
+        let mdata = RunData::from_rows(
+            &["moisture"],
+            "max_load",
+            measured
+                .samples
+                .iter()
+                .map(|s| vec![s.moisture_content_pct])
+                .collect(),
+            measured.samples.iter().map(|s| s.max_load_n).collect(),
+        )
+        .map_err(fit_err("the moisture model"))?;
+        let mm = FitSettings::new(ModelKind::Linear)
+            .fit(&mdata)
+            .map_err(fit_err("the moisture model"))?;
+        let act = mm.actual_coefficients();
+        let c0 = act
+            .iter()
+            .find(|(t, _)| *t == Term::Intercept)
+            .map_or(f64::NAN, |v| v.1);
+        let c1 = act
+            .iter()
+            .find(|(t, _)| *t == Term::Linear(0))
+            .map_or(f64::NAN, |v| v.1);
+        let set = build_set(
+            &model_dir,
+            &opts.data_dir,
+            &bbd_recs,
+            &measured,
+            &material,
+            c_pa,
+        )?;
+        Ok((mm, set, (c0, c1)))
+    })?;
+    let pred = ReferencePredictor::new(&set).map_err(|source| RegenError::Predictor {
+        what: "compiling".into(),
+        source,
+    })?;
+    let (reach_lo, reach_hi) = pred.reachable_load_n();
+    let mut knots: Vec<(f64, f64, bool, [f64; 4])> = Vec::new();
+    for l in &levels {
+        let t = l.mean_load_n;
+        let tc = t.clamp(reach_lo, reach_hi);
+        let x = pred
+            .parameters_for_load(tc)
+            .map_err(|source| RegenError::Predictor {
+                what: format!("inverse rule at {} %", l.moisture_content_pct),
+                source,
+            })?;
+        let mut p = [0.0; 4];
+        for (q, f) in set.max_load.factors().iter().enumerate().take(4) {
+            p[q] = f.coding.decode(x[q]);
+        }
+        knots.push((l.moisture_content_pct, tc, tc != t, p));
+    }
+    let mut table = heapless::Vec::new();
+    for (m, _, _, p) in &knots {
+        let _ = table.push(ParameterKnot {
+            moisture_pct: *m,
+            params: *p,
+        });
+    }
+    set.table = table;
+    let pred = ReferencePredictor::new(&set).map_err(|source| RegenError::Predictor {
+        what: "compiling with the regenerated knots".into(),
+        source,
+    })?;
+
+    // 6. Validation with replicates on fresh packings.
+    let n_rep = opts.resolution.replicates;
+    let mut specs = Vec::new();
+    for (j, (_, _, _, p)) in knots.iter().enumerate() {
+        for r in 1..=n_rep {
+            let f = [p[0], p[1], c_pa, p[2], p[3]];
+            specs.push(ctx.spec(
+                format!("val-{:02}-r{r}", j + 1),
+                &f,
+                None,
+                opts.seed + r as u64,
+            ));
+        }
+    }
+    let val_recs = ctx.stage("validation", specs)?;
+    let mse = full2.stats.mse;
+    let mut validation = Vec::new();
+    for (j, (m, tc, clamped, p)) in knots.iter().enumerate() {
+        let lvl = levels[j];
+        let reps: Vec<&(RunSpec, RunRecord)> =
+            val_recs[j * n_rep..(j + 1) * n_rep].iter().collect();
+        let sims: Vec<Option<f64>> = reps.iter().map(|(_, r)| r.y2()).collect();
+        let ok: Vec<f64> = sims.iter().flatten().copied().collect();
+        let (mean, sd) = if ok.is_empty() {
+            (f64::NAN, None)
+        } else {
+            mean_sd(&ok)
+        };
+        let u = match (sd, t975(ok.len().saturating_sub(1))) {
+            (Some(sd), Some(t)) => Some(t * (sd * sd / ok.len() as f64 + mse).sqrt()),
+            _ => None,
+        };
+        let coded: Vec<f64> = set
+            .max_load
+            .factors()
+            .iter()
+            .zip(p)
+            .map(|(f, v)| f.coding.code(*v))
+            .collect();
+        let mut xc = [0.0; 4];
+        xc.copy_from_slice(&coded);
+        validation.push(ValidationRow {
+            moisture_content_pct: *m,
+            measured_n: lvl.mean_load_n,
+            measured_sd_n: lvl.sd_load_n,
+            line_n: pred.max_load_n(*m).unwrap_or(f64::NAN),
+            target_n: *tc,
+            clamped: *clamped,
+            params: *p,
+            surface_n: pred.surface_load_n(&xc),
+            simulated_n: sims,
+            seeds: reps.iter().map(|(s, _)| s.config.pellet.seed).collect(),
+            simulated_mean_n: mean,
+            simulated_sd_n: sd,
+            relative_error: (mean - lvl.mean_load_n).abs() / lvl.mean_load_n,
+            stated_u95_n: u,
+            within_u95: u.map(|u| (mean - lvl.mean_load_n).abs() <= u),
+        });
+    }
+    let errs: Vec<f64> = validation
+        .iter()
+        .map(|v| v.relative_error)
+        .filter(|e| e.is_finite())
+        .collect();
+    let mean_relative_error = if errs.is_empty() {
+        f64::NAN
+    } else {
+        errs.iter().sum::<f64>() / errs.len() as f64
+    };
+
+    // 7. Export.
+    let coefficient_files = ctx.timed("export", |_| {
+        export_set(&opts.out.join("coefficients"), &set)
+    })?;
+
+    let mut regen = Regeneration {
+        resolution: opts.resolution.clone(),
+        seed: opts.seed,
+        measured_file: measured_path.display().to_string(),
+        material_file,
+        material,
+        contact: choice,
+        screening,
+        ascent: ascent_summary,
+        bbd: bbd_summary,
+        moisture_model: FitReport::new(&moisture_model, &[]),
+        moisture_line: line,
+        validation,
+        mean_relative_error,
+        coefficient_files,
+        stage_times: ctx.times,
+        failed_runs: ctx.failed,
+    };
+    let models = Models {
+        pb_y2: pb_y2_model,
+        bbd_y2_reduced: red2.0,
+    };
+    let t0 = Instant::now();
+    super::report::write(&opts.out, &opts.data_dir, &mut regen, &models)?;
+    let secs = t0.elapsed().as_secs_f64();
+    regen.stage_times.push(StageTime {
+        stage: "report".into(),
+        seconds: secs,
+        runs: 0,
+        runs_now: 0,
+    });
+    regen.stage_times.push(StageTime {
+        stage: "total".into(),
+        seconds: t_all.elapsed().as_secs_f64(),
+        runs: regen.stage_times.iter().map(|s| s.runs).sum(),
+        runs_now: regen.stage_times.iter().map(|s| s.runs_now).sum(),
+    });
+    if !opts.quiet {
+        eprintln!("stage report: {secs:.2} s");
+        eprintln!("total: {:.1} s", t_all.elapsed().as_secs_f64());
+    }
+    let json_path = opts.out.join("regeneration.json");
+    let text = serde_json::to_string_pretty(&regen).map_err(|e| RegenError::Io {
+        path: json_path.clone(),
+        source: std::io::Error::other(e),
+    })?;
+    campaign::store::atomic_write(&json_path, text.as_bytes())?;
+    Ok(regen)
+}
+
+fn load_material(
+    data_dir: &Path,
+    material: Option<&Path>,
+) -> Result<(MaterialFile, String), RegenError> {
+    Ok(match material {
+        Some(p) => (MaterialFile::read(p)?, p.display().to_string()),
+        None => (
+            MaterialFile::from_data_dir(data_dir)?,
+            "data/measured/table1_intrinsic.csv + table2_contact_ranges.csv".into(),
+        ),
+    })
+}
+
+/// Plans the screening stage of a regeneration into `dir` (what
+/// `fertibond campaign plan` does): the same specs and settings hash as the
+/// `screening` campaign of `regenerate` with the same options.
+pub fn plan_screening(
+    dir: &Path,
+    data_dir: &Path,
+    material: Option<&Path>,
+    res: &Resolution,
+    seed: u64,
+    force: bool,
+) -> Result<campaign::Campaign, RegenError> {
+    let (material, name) = load_material(data_dir, material)?;
+    let choice = material.choice(Path::new(&name))?;
+    let (lo, hi) = read_levels(data_dir)?;
+    let b = Builder {
+        res: res.clone(),
+        material,
+        choice,
+    };
+    let specs = b.screening_specs(&lo, &hi, seed)?;
+    let settings = StageSettings {
+        stage: "screening",
+        resolution: res,
+        seed,
+        material: &b.material,
+    };
+    Ok(campaign::plan_with(
+        dir,
+        "screening",
+        &settings,
+        &specs,
+        force,
+    )?)
+}
+
+fn build_set(
+    dir: &Path,
+    data_dir: &Path,
+    bbd: &[(RunSpec, RunRecord)],
+    measured: &Measured,
+    material: &MaterialFile,
+    c_pa: f64,
+) -> Result<CoefficientSet, RegenError> {
+    let mut t7 = String::from("run,A_N_per_m3,B_N_per_m3,D_Pa,E_mm,Y1_displacement_mm,Y2_load_N\n");
+    let mut k = 0;
+    for (s, r) in bbd {
+        if let (Some(y1), Some(y2)) = (r.y1(), r.y2()) {
+            k += 1;
+            let f = factors_of(s);
+            t7.push_str(&format!(
+                "{k},{},{},{},{},{y1},{y2}\n",
+                f[0], f[1], f[3], f[4]
+            ));
+        }
+    }
+    let bbd_path = dir.join("bbd_runs.csv");
+    std::fs::write(&bbd_path, t7).map_err(io_err(&bbd_path))?;
+    let mut ms = String::from("sample_id,moisture_content_pct,max_load_N\n");
+    for s in &measured.samples {
+        ms.push_str(&format!(
+            "{},{},{}\n",
+            s.sample_id.replace(',', ";"),
+            s.moisture_content_pct,
+            s.max_load_n
+        ));
+    }
+    let m_path = dir.join("measured.csv");
+    std::fs::write(&m_path, ms).map_err(io_err(&m_path))?;
+    let p = &material.pellet;
+    let t1 = format!(
+        "material,poisson_ratio,elastic_modulus_MPa,elastic_modulus_Pa,density_kg_per_m3\npellet,{},{},{},{}\n",
+        p.poisson_ratio,
+        p.youngs_modulus_pa / 1e6,
+        p.youngs_modulus_pa,
+        p.density_kg_per_m3
+    );
+    let t1_path = dir.join("intrinsic.csv");
+    std::fs::write(&t1_path, t1).map_err(io_err(&t1_path))?;
+    let src = export::regenerate::PaperSources {
+        bbd_runs: bbd_path,
+        max_load: m_path,
+        // Placeholder knots (replaced by the inverse rule's); only read so
+        // that the set is complete.
+        table9: data_dir.join("paper-simulation/table9_solver_parameters.csv"),
+        intrinsic: t1_path,
+    };
+    let mut set = export::regenerate::from_sources(&src, "regenerated")?;
+    set.fixed_c_pa = c_pa;
+    Ok(set)
+}
+
+fn export_set(dir: &Path, set: &CoefficientSet) -> Result<Vec<String>, RegenError> {
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let json = export::json::to_string(set)?;
+    let blob = export::blob::to_bytes(set)?;
+    let provenance = vec![
+        "Regenerate: cargo run --release -p fertibond -- regenerate --quick --out DIR".to_string(),
+        "(DIR/coefficients/regenerated.rs). Sources: fertibond's own DEM campaigns (Plackett-Burman,".into(),
+        "steepest ascent, Box-Behnken) and the measured loads; see DIR/report.md.".into(),
+    ];
+    let rust = export::rust::module(set, "REGENERATED", &provenance);
+    let mut out = Vec::new();
+    for (name, bytes) in [
+        ("regenerated.json", json.into_bytes()),
+        ("regenerated.blob", blob),
+        ("regenerated.rs", rust.into_bytes()),
+    ] {
+        let p = dir.join(name);
+        campaign::store::atomic_write(&p, &bytes)?;
+        out.push(p.display().to_string());
+    }
+    Ok(out)
+}

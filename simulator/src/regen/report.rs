@@ -1,0 +1,519 @@
+//! `DIR/report.md` and its SVG figures.
+//!
+//! Figures (all SVG, drawn with [`crate::plot`] and [`crate::fit::plots`]):
+//! `fig_curves.svg` (force-displacement curves), `fig_pareto_screening_y2.svg`
+//! (Pareto chart of the screening's |t|), `bbd_y2_reduced_*.svg` (residual
+//! diagnostics of the reduced Box-Behnken model), `fig_moisture.svg`
+//! (maximum load vs moisture with its line, paper Fig. 10),
+//! `fig_validation.svg` (simulated vs measured with the stated 95 % band,
+//! paper Fig. 11).
+//!
+//! The paper's own numbers come from `data/paper-simulation/`: its Table 4
+//! and Table 7 runs are refitted with the same fit engine (so signs and R²
+//! are compared like with like), Table 5's printed p values and Table 9's
+//! parameters are read as printed.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use super::pipeline::{Models, RegenError, Regeneration, FACTORS};
+use crate::campaign;
+use crate::fit::{self, FitSettings, ModelKind};
+use crate::plot::{Chart, RefLine, Series};
+
+/// The paper's significant factors for Y2 (Table 5).
+pub const PAPER_SIGNIFICANT_Y2: [&str; 4] = ["A", "B", "D", "E"];
+/// The paper's mean validation error (Fig. 11), %.
+pub const PAPER_MEAN_ERROR_PCT: f64 = 1.98;
+
+fn save(dir: &Path, name: &str, svg: &str) -> Result<(), RegenError> {
+    let p = dir.join(name);
+    crate::plot::save(&p, svg).map_err(|source| RegenError::Io { path: p, source })
+}
+
+fn sign(v: f64) -> &'static str {
+    if v > 0.0 {
+        "+"
+    } else if v < 0.0 {
+        "-"
+    } else {
+        "0"
+    }
+}
+
+fn opt(v: Option<f64>, prec: usize) -> String {
+    v.map_or("-".into(), |v| format!("{v:.prec$}"))
+}
+
+fn fmt_p(p: Option<f64>) -> String {
+    match p {
+        Some(p) if p < 1e-4 => "<0.0001".into(),
+        Some(p) => format!("{p:.4}"),
+        None => "-".into(),
+    }
+}
+
+struct PaperRow {
+    cells: Vec<String>,
+}
+
+fn read_table(path: &Path) -> Option<(Vec<String>, Vec<PaperRow>)> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let header = rdr.headers().ok()?.iter().map(str::to_string).collect();
+    let rows = rdr
+        .records()
+        .flatten()
+        .map(|r| PaperRow {
+            cells: r.iter().map(str::to_string).collect(),
+        })
+        .collect();
+    Some((header, rows))
+}
+
+fn cell<'a>(h: &[String], r: &'a PaperRow, name: &str) -> Option<&'a str> {
+    let i = h.iter().position(|c| c == name)?;
+    r.cells.get(i).map(String::as_str)
+}
+
+/// Writes the report and figures into `out`.
+pub(crate) fn write(
+    out: &Path,
+    data_dir: &Path,
+    g: &mut Regeneration,
+    m: &Models,
+) -> Result<(), RegenError> {
+    let mut md = String::new();
+    let res = &g.resolution;
+    let _ = writeln!(md, "# fertibond regeneration report\n");
+    let _ = writeln!(
+        md,
+        "Resolution `{}`: sphere radius {} mm, pellet {} mm long, plate {} mm/s, travel <= {} mm, \
+         time step {} of critical, {} validation replicates; packing seed {}. Measured data: `{}`. \
+         Material: `{}`.\n",
+        res.name,
+        res.sphere_radius_mm,
+        res.length_mm,
+        res.plate_speed_mm_per_s,
+        res.max_travel_mm,
+        res.timestep_fraction,
+        res.replicates,
+        g.seed,
+        g.measured_file,
+        g.material_file
+    );
+    let c = &g.contact;
+    let _ = writeln!(
+        md,
+        "Contact coefficients (midpoints of the Table 2 range intersections): pellet-pellet e = {:.4}, \
+         mu = {:.4}, mu_r = {:.4}; pellet-steel e = {:.4}, mu = {:.4}, mu_r = {:.4}.\n",
+        c.pellet_pellet.restitution,
+        c.pellet_pellet.friction,
+        c.pellet_pellet.rolling_friction,
+        c.pellet_plate.restitution,
+        c.pellet_plate.friction,
+        c.pellet_plate.rolling_friction
+    );
+
+    // Stage times.
+    let _ = writeln!(
+        md,
+        "## Stage times (wall clock)\n\n| stage | runs (run now) | s |\n|---|---|---|"
+    );
+    for t in &g.stage_times {
+        let _ = writeln!(
+            md,
+            "| {} | {} ({}) | {:.1} |",
+            t.stage, t.runs, t.runs_now, t.seconds
+        );
+    }
+    if g.failed_runs.is_empty() {
+        let _ = writeln!(md, "\nNo run failed.\n");
+    } else {
+        let _ = writeln!(
+            md,
+            "\n**Failed runs** (excluded from the fits, listed in each campaign's results.csv):\n"
+        );
+        for (id, e) in &g.failed_runs {
+            let _ = writeln!(md, "- `{id}`: {e}");
+        }
+        md.push('\n');
+    }
+
+    // Screening vs Table 4/5.
+    let paper_pb = fit::fit_csv_full(
+        &data_dir.join("paper-simulation/table4_pb_runs.csv"),
+        "Y2",
+        &FACTORS,
+        &FitSettings::new(ModelKind::Linear),
+    )
+    .ok();
+    let t5 = read_table(&data_dir.join("paper-simulation/table5_pb_anova_paper.csv"));
+    let _ = writeln!(
+        md,
+        "## 1. Plackett-Burman screening (paper Tables 4 and 5)\n\n\
+         Y2 first-order model, coded coefficients (N per coded unit) and p values, alpha = {}. \
+         Paper columns: its Table 4 refitted by our fit engine (coefficient) and its Table 5 as printed (p).\n\n\
+         | factor | ours: coef | ours: p | ours: significant | paper: coef | paper: p (Table 5) | paper: significant | sign agrees |\n|---|---|---|---|---|---|---|---|",
+        g.screening.alpha
+    );
+    let mut sig_ours = Vec::new();
+    let mut sign_agree = 0;
+    for (i, f) in g.screening.factors.iter().enumerate() {
+        let pc = paper_pb
+            .as_ref()
+            .map(|pm| pm.coded(fertibond_predictor::Term::Linear(i as u8)));
+        let pp = t5.as_ref().and_then(|(h, rows)| {
+            rows.iter()
+                .find(|r| r.cells.first().map(String::as_str) == Some(f.name.as_str()))
+                .and_then(|r| cell(h, r, "Y2_p").map(str::to_string))
+        });
+        let paper_sig = PAPER_SIGNIFICANT_Y2.contains(&f.name.as_str());
+        let agree = pc.map(|pc| sign(pc) == sign(f.y2_coefficient));
+        if agree == Some(true) {
+            sign_agree += 1;
+        }
+        if f.significant {
+            sig_ours.push(f.name.clone());
+        }
+        let _ = writeln!(
+            md,
+            "| {} | {:.3} | {} | {} | {} | {} | {} | {} |",
+            f.name,
+            f.y2_coefficient,
+            fmt_p(f.y2_p),
+            if f.significant { "yes" } else { "no" },
+            opt(pc, 3),
+            pp.unwrap_or_else(|| "-".into()),
+            if paper_sig { "yes" } else { "no" },
+            match agree {
+                Some(true) => "yes",
+                Some(false) => "**no**",
+                None => "-",
+            }
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nScreening R² (Y2) = {:.4}; Y1 coefficients: {}.\n",
+        g.screening.y2.r2,
+        g.screening
+            .factors
+            .iter()
+            .map(|f| format!(
+                "{} {:+.4} mm (p {})",
+                f.name,
+                f.y1_coefficient,
+                fmt_p(f.y1_p)
+            ))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let paper_set: Vec<String> = PAPER_SIGNIFICANT_Y2.iter().map(|s| s.to_string()).collect();
+    let _ = writeln!(
+        md,
+        "**Significant factors for Y2**: ours {{{}}}, paper {{{}}}: {}. Effect signs agree for {sign_agree} of 5 factors.\n",
+        sig_ours.join(", "),
+        paper_set.join(", "),
+        if sig_ours == paper_set { "**match**" } else { "**differ**" }
+    );
+    let _ = writeln!(md, "Runs (Y1 mm, Y2 N):\n\n| run | A | B | C | D | E | Y1 | Y2 |\n|---|---|---|---|---|---|---|---|");
+    for r in &g.screening.runs {
+        let f = r.factors;
+        let _ = writeln!(
+            md,
+            "| {} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.3} | {} | {} |",
+            r.id,
+            f[0],
+            f[1],
+            f[2],
+            f[3],
+            f[4],
+            opt(r.y1_mm, 3),
+            opt(r.y2_n, 2)
+        );
+    }
+    save(
+        out,
+        "fig_pareto_screening_y2.svg",
+        &fit::plots::pareto(&m.pb_y2, g.screening.alpha),
+    )?;
+    let _ = writeln!(md, "\n![Pareto chart](fig_pareto_screening_y2.svg)\n");
+
+    // Steepest ascent vs Table 6.
+    let a = &g.ascent;
+    let _ = writeln!(
+        md,
+        "## 2. Steepest {} (paper Table 6)\n\nTarget {:.2} N. Coded step per factor: {}. {}\n\n\
+         | step | A | B | C | D | E | predicted Y2 | simulated Y2 | Y1 |\n|---|---|---|---|---|---|---|---|---|",
+        if a.ascent { "ascent" } else { "descent" },
+        a.target_n,
+        FACTORS
+            .iter()
+            .zip(a.step_coded)
+            .map(|(n, s)| format!("{n} {s:+.3}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        a.truncated.clone().unwrap_or_default()
+    );
+    for s in &a.steps {
+        let f = s.actual;
+        let _ = writeln!(
+            md,
+            "| {}{} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.4} | {:.2} | {} | {} |",
+            s.k,
+            if s.k == a.chosen { " (chosen)" } else { "" },
+            f[0],
+            f[1],
+            f[2],
+            f[3],
+            f[4],
+            s.predicted_y2_n,
+            opt(s.y2_n, 2),
+            opt(s.y1_mm, 3)
+        );
+    }
+    let landed = a
+        .steps
+        .get(a.chosen)
+        .map(|s| s.actual)
+        .unwrap_or([f64::NAN; 5]);
+    let _ = writeln!(
+        md,
+        "\n**Where it lands**: ours A = {:.3e}, B = {:.3e}, C = {:.3e}, D = {:.3e}, E = {:.4}; \
+         the paper's step 3: A = 3.36e10, B = 2.24e10, D = 3.6e6, E = 0.30 (79.40 N), C at 2.0e7.\n",
+        landed[0], landed[1], landed[2], landed[3], landed[4]
+    );
+    if let Some((h, rows)) =
+        read_table(&data_dir.join("paper-simulation/table6_steepest_ascent.csv"))
+    {
+        let _ = writeln!(
+            md,
+            "Paper Table 6 as printed:\n\n| {} |\n|{}",
+            h.join(" | "),
+            "---|".repeat(h.len())
+        );
+        for r in rows {
+            let _ = writeln!(md, "| {} |", r.cells.join(" | "));
+        }
+        md.push('\n');
+    }
+
+    // BBD vs Table 7/8.
+    let b = &g.bbd;
+    let paper_bbd = fit::fit_csv_full(
+        &data_dir.join("paper-simulation/table7_bbd_runs.csv"),
+        "Y2",
+        &["A", "B", "D", "E"],
+        &FitSettings::new(ModelKind::Quadratic),
+    )
+    .ok();
+    let _ = writeln!(
+        md,
+        "## 3. Box-Behnken (paper Tables 7 and 8)\n\nCentre A = {:.3e}, B = {:.3e}, D = {:.3e}, E = {:.4}; half ranges {:.3e}, {:.3e}, {:.3e}, {:.4}; C = {:.3e} Pa.\n\n\
+         | statistic (Y2) | ours: full | ours: reduced | paper (Table 7 refitted, full) |\n|---|---|---|---|\n\
+         | R² | {:.4} | {:.4} | {} |\n| adj R² | {:.4} | {:.4} | {} |\n| pred R² | {} | {} | {} |\n| std dev (N) | {:.3} | {:.3} | {} |\n| terms | {} | {} | {} |\n",
+        b.centre[0], b.centre[1], b.centre[2], b.centre[3],
+        b.half_range[0], b.half_range[1], b.half_range[2], b.half_range[3],
+        b.c_pa,
+        b.y2_full.r2, b.y2_reduced.r2, opt(paper_bbd.as_ref().map(|p| p.stats.r2), 4),
+        b.y2_full.adj_r2, b.y2_reduced.adj_r2, opt(paper_bbd.as_ref().map(|p| p.stats.adj_r2), 4),
+        opt(b.y2_full.pred_r2, 4), opt(b.y2_reduced.pred_r2, 4), opt(paper_bbd.as_ref().and_then(|p| p.stats.pred_r2), 4),
+        b.y2_full.std_dev, b.y2_reduced.std_dev, opt(paper_bbd.as_ref().map(|p| p.stats.std_dev), 3),
+        b.y2_full.terms.len(), b.y2_reduced.terms.len(), paper_bbd.as_ref().map_or(0, |p| p.coefficients.len()),
+    );
+    let _ = writeln!(
+        md,
+        "Reduced model terms: {}. Dropped (p at removal): {}.\n",
+        b.y2_reduced.terms.join(", "),
+        b.y2_reduced
+            .removed
+            .iter()
+            .map(|r| format!("{} ({:.3})", r.term, r.p))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let _ = writeln!(md, "Full-model ANOVA for Y2, ours vs the paper's Table 7 refitted:\n\n| source | ours: F | ours: p | paper: F | paper: p |\n|---|---|---|---|---|");
+    for row in &b.y2_full.anova {
+        let pr = paper_bbd.as_ref().and_then(|p| p.anova_row(&row.term));
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} |",
+            row.term,
+            opt(row.f, 2),
+            fmt_p(row.p),
+            opt(pr.and_then(|r| r.f), 2),
+            fmt_p(pr.and_then(|r| r.p))
+        );
+    }
+    let written =
+        fit::plots::write_all(&m.bbd_y2_reduced, out, "bbd_y2_reduced").map_err(|source| {
+            RegenError::Io {
+                path: out.to_path_buf(),
+                source,
+            }
+        })?;
+    md.push_str("\nResidual diagnostics of the reduced model:\n\n");
+    for p in written {
+        if let Some(n) = p.file_name() {
+            let _ = writeln!(md, "![{0}]({0})", n.to_string_lossy());
+        }
+    }
+    md.push('\n');
+
+    // Moisture model.
+    let (c0, c1) = g.moisture_line;
+    let _ = writeln!(
+        md,
+        "## 4. Moisture model (paper Eq. 12, Fig. 10)\n\nOurs: Y = {c1:.4} M + {c0:.3} (R² = {:.4}, {} samples); paper: Y = -2.9 M + 116.193.\n\n![max load vs moisture](fig_moisture.svg)\n",
+        g.moisture_model.r2, g.moisture_model.runs
+    );
+    let pts: Vec<(f64, f64)> = g
+        .validation
+        .iter()
+        .map(|v| (v.moisture_content_pct, v.measured_n))
+        .collect();
+    let (mlo, mhi) = pts
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.0), b.max(p.0))
+        });
+    let chart = Chart::new(
+        "Maximum load vs moisture",
+        "moisture content (%)",
+        "maximum load (N)",
+    )
+    .with(Series::markers("measured (mean per moisture)", pts))
+    .with(Series::line(
+        &format!("fit Y = {c1:.3} M + {c0:.2}"),
+        vec![(mlo, c0 + c1 * mlo), (mhi, c0 + c1 * mhi)],
+    ))
+    .with(Series::line(
+        "paper Eq. 12",
+        vec![(mlo, 116.193 - 2.9 * mlo), (mhi, 116.193 - 2.9 * mhi)],
+    ));
+    save(out, "fig_moisture.svg", &chart.render())?;
+
+    // Parameters and validation vs Table 9.
+    let t9 = read_table(&data_dir.join("paper-simulation/table9_solver_parameters.csv"));
+    let _ = writeln!(
+        md,
+        "## 5-6. Parameters per moisture and validation (paper Table 9, Fig. 11)\n\n\
+         U = t(0.975, n-1) sqrt(s²/n + MSE_BBD) is the run's stated 95 % uncertainty of the simulated mean.\n\n\
+         | moisture % | measured N | target N | A | B | D | E | surface N | simulated N (replicates) | mean N | rel. error % | U N | within U | paper A | paper B | paper D | paper E |\n|{}",
+        "---|".repeat(17)
+    );
+    for v in &g.validation {
+        let paper = t9.as_ref().and_then(|(h, rows)| {
+            rows.iter()
+                .find(|r| {
+                    cell(h, r, "moisture_content_pct").and_then(|s| s.parse::<f64>().ok())
+                        == Some(v.moisture_content_pct)
+                })
+                .map(|r| {
+                    ["A_N_per_m3", "B_N_per_m3", "D_Pa", "E_mm"]
+                        .map(|c| cell(h, r, c).unwrap_or("-").to_string())
+                })
+        });
+        let p = v.params;
+        let pp = paper.unwrap_or_else(|| ["-".into(), "-".into(), "-".into(), "-".into()]);
+        let _ = writeln!(
+            md,
+            "| {} | {:.2} | {:.2}{} | {:.3e} | {:.3e} | {:.3e} | {:.4} | {:.2} | {} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} |",
+            v.moisture_content_pct,
+            v.measured_n,
+            v.target_n,
+            if v.clamped { " (clamped)" } else { "" },
+            p[0], p[1], p[2], p[3],
+            v.surface_n,
+            v.simulated_n.iter().map(|s| opt(*s, 2)).collect::<Vec<_>>().join(", "),
+            v.simulated_mean_n,
+            100.0 * v.relative_error,
+            opt(v.stated_u95_n, 2),
+            match v.within_u95 { Some(true) => "yes", Some(false) => "**no**", None => "-" },
+            pp[0], pp[1], pp[2], pp[3]
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\n**Mean relative error**: ours {:.2} %, paper {PAPER_MEAN_ERROR_PCT} % (Fig. 11).\n\n![validation](fig_validation.svg)\n",
+        100.0 * g.mean_relative_error
+    );
+    let mut chart = Chart::new(
+        "Simulated vs measured maximum load",
+        "measured (N)",
+        "simulated (N)",
+    )
+    .with_ref(RefLine::Diagonal)
+    .with(Series::markers(
+        "simulated mean",
+        g.validation
+            .iter()
+            .map(|v| (v.measured_n, v.simulated_mean_n))
+            .collect(),
+    ));
+    let mut sorted: Vec<_> = g
+        .validation
+        .iter()
+        .filter(|v| v.stated_u95_n.is_some())
+        .collect();
+    sorted.sort_by(|a, b| a.measured_n.total_cmp(&b.measured_n));
+    if !sorted.is_empty() {
+        chart = chart
+            .with(Series::line(
+                "mean + U (95 %)",
+                sorted
+                    .iter()
+                    .map(|v| {
+                        (
+                            v.measured_n,
+                            v.simulated_mean_n + v.stated_u95_n.unwrap_or(0.0),
+                        )
+                    })
+                    .collect(),
+            ))
+            .with(Series::line(
+                "mean - U (95 %)",
+                sorted
+                    .iter()
+                    .map(|v| {
+                        (
+                            v.measured_n,
+                            v.simulated_mean_n - v.stated_u95_n.unwrap_or(0.0),
+                        )
+                    })
+                    .collect(),
+            ));
+    }
+    save(out, "fig_validation.svg", &chart.render())?;
+
+    // Curves.
+    let mut chart = Chart::new(
+        "Force-displacement curves",
+        "plate travel (mm)",
+        "top-plate load (N)",
+    );
+    let chosen = format!("sa-{:02}", g.ascent.chosen);
+    let mut curves: Vec<(String, String)> = vec![("steepest-ascent".into(), chosen)];
+    for j in 0..g.validation.len() {
+        curves.push(("validation".into(), format!("val-{:02}-r1", j + 1)));
+    }
+    for (stage, id) in &curves {
+        if let Ok(pts) = campaign::read_curve(&out.join("campaigns").join(stage), id) {
+            chart = chart.with(Series::line(id, pts));
+        }
+    }
+    save(out, "fig_curves.svg", &chart.render())?;
+    let _ = writeln!(md, "## Force-displacement curves\n\nThe chosen steepest-ascent step and the first validation replicate of each moisture.\n\n![curves](fig_curves.svg)\n");
+
+    let _ = writeln!(md, "## Coefficient set\n\nThe regenerated set (`regenerated`), for the predictor's second built-in set:\n");
+    for f in &g.coefficient_files {
+        let _ = writeln!(md, "- `{f}`");
+    }
+    let _ = writeln!(md, "\nEvery number above is in `regeneration.json`; every run's spec, result and curve under `campaigns/`.");
+    let p = out.join("report.md");
+    campaign::store::atomic_write(&p, md.as_bytes())?;
+    Ok(())
+}
