@@ -233,10 +233,7 @@ impl Measured {
                 max_load_n: num(c_y, "max_load_N", 0.0, 1e6)?,
                 displacement_at_max_mm: opt(c_d, "displacement_at_max_mm", 1e3)?,
                 length_mm: opt(c_l, "length_mm", 1e3)?,
-                curve: c_c
-                    .map(|c| get(c))
-                    .filter(|s| !s.is_empty())
-                    .map(PathBuf::from),
+                curve: c_c.map(get).filter(|s| !s.is_empty()).map(PathBuf::from),
                 line,
             });
         }

@@ -10,11 +10,14 @@
 //!    and the factors with `p < alpha` (default 0.05) are significant.
 //! 2. **Steepest ascent.** The textbook path (Montgomery §11.2) from the
 //!    design centre: the significant factors move `Δx_i = b_i/|b_max| · 0.5`
-//!    coded units per step, the others stay at their centre; ascent if the
-//!    centre's predicted Y2 lies below the target (80.1 N at 12.4 %, the
-//!    paper's; or the measured load nearest 12.4 %), descent otherwise. The
-//!    path is simulated up to two steps past where the screening model
-//!    predicts the target (at most 8 steps, stopping before a factor would
+//!    coded units per step, the others stay at their centre. The centre is
+//!    simulated first (campaign `steepest-centre`); ascent if its Y2 lies
+//!    below the target (the measured load nearest `--target-moisture`,
+//!    default 12.4 %: 80.1 N for the paper's data), descent otherwise. (The
+//!    first-order model's intercept is not used for this: curvature biases
+//!    it.) The path is simulated up to two steps past where the screening
+//!    model, shifted to pass through the simulated centre, predicts the
+//!    target (at most 8 steps, stopping before a factor would
 //!    become non-positive or E would exceed the sphere radius); the step
 //!    whose simulated Y2 is nearest the target is kept.
 //! 3. **Box-Behnken** in A, B, D, E (the predictor's four parameters, which
@@ -119,18 +122,18 @@ impl Resolution {
         }
     }
 
-    /// `smoke`: for testing the campaign machinery only (a 4 mm long pellet,
-    /// the plate at 400 mm/s, 1 mm travel, under a second per run). Its
+    /// `smoke`: for testing the campaign machinery only (the default pellet,
+    /// the plate at 400 mm/s, 0.6 mm travel, about a second per run). Its
     /// loads are not physical results.
     pub fn smoke() -> Self {
         Resolution {
             name: "smoke".into(),
             sphere_radius_mm: 0.5,
             plate_speed_mm_per_s: 400.0,
-            max_travel_mm: 1.0,
+            max_travel_mm: 0.6,
             output_every_mm: 0.01,
             timestep_fraction: 0.1,
-            length_mm: 4.0,
+            length_mm: 10.0,
             replicates: 2,
         }
     }

@@ -54,7 +54,7 @@ pub enum RegenError {
         /// Which model.
         what: String,
         /// The cause.
-        source: FitError,
+        source: Box<FitError>,
     },
     /// Exporting or compiling the coefficient set failed.
     #[error("building the regenerated coefficient set")]
@@ -111,7 +111,10 @@ pub enum RegenError {
 
 fn fit_err(what: impl Into<String>) -> impl FnOnce(FitError) -> RegenError {
     let what = what.into();
-    move |source| RegenError::Fit { what, source }
+    move |source| RegenError::Fit {
+        what,
+        source: Box::new(source),
+    }
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RegenError + '_ {
@@ -331,6 +334,11 @@ pub struct Regeneration {
     pub validation: Vec<ValidationRow>,
     /// Mean relative error over the moistures (-).
     pub mean_relative_error: f64,
+    /// How the parameters per moisture were solved.
+    pub inverse_rule: String,
+    /// Why the predictor refused the regenerated surfaces, if it did (the
+    /// set is then written for inspection but is not a valid built-in set).
+    pub predictor_refusal: Option<String>,
     /// Written coefficient files.
     pub coefficient_files: Vec<String>,
     /// Stage times.
@@ -772,8 +780,19 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         })
         .collect();
     let codings: Vec<_> = pb_y2_model.factors.iter().map(|f| f.coding).collect();
+    // The centre is simulated first: its load, not the first-order model's
+    // intercept (biased by curvature), decides ascent or descent, and the
+    // model's predictions along the path are shifted to pass through it.
     let centre_pred = pb_y2_model.predict_coded(&[0.0; 5]);
-    let ascent = target > centre_pred;
+    let mut mid = [0.0; 5];
+    for k in 0..5 {
+        mid[k] = 0.5 * (lo[k] + hi[k]);
+    }
+    let centre_spec = ctx.spec("sa-00".into(), &mid, Some(&[0.0; 5]), opts.seed);
+    let centre_recs = ctx.stage("steepest-centre", vec![centre_spec])?;
+    let y_centre = centre_recs.first().and_then(|(_, r)| r.y2());
+    let shift = y_centre.map_or(0.0, |y| y - centre_pred);
+    let ascent = target > centre_pred + shift;
     let path = doe::steepest::textbook(
         &b,
         &codings,
@@ -801,7 +820,7 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
             break;
         }
         n_steps = k;
-        let p = pb_y2_model.predict_coded(&path.coded[k]);
+        let p = pb_y2_model.predict_coded(&path.coded[k]) + shift;
         if crossed_at.is_none() && ((ascent && p >= target) || (!ascent && p <= target)) {
             crossed_at = Some(k);
         }
@@ -810,12 +829,15 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         }
     }
     let mut specs = Vec::new();
-    for k in 0..=n_steps {
+    for k in 1..=n_steps {
         let mut f = [0.0; 5];
         f.copy_from_slice(&path.actual[k]);
         specs.push(ctx.spec(format!("sa-{k:02}"), &f, Some(&path.coded[k]), opts.seed));
     }
-    let sa_recs = ctx.stage("steepest-ascent", specs)?;
+    let mut sa_recs = centre_recs;
+    if !specs.is_empty() {
+        sa_recs.extend(ctx.stage("steepest-ascent", specs)?);
+    }
     require_ok("steepest-ascent", &sa_recs, 1)?;
     let steps: Vec<AscentStep> = sa_recs
         .iter()
@@ -827,7 +849,7 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
                 k,
                 coded,
                 actual: factors_of(s),
-                predicted_y2_n: pb_y2_model.predict_coded(&path.coded[k]),
+                predicted_y2_n: pb_y2_model.predict_coded(&path.coded[k]) + shift,
                 y2_n: r.y2(),
                 y1_mm: r.y1(),
             }
@@ -936,7 +958,7 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
     // 4-5. Moisture model, coefficient set, inverse rule.
     let model_dir = opts.out.join("model");
     std::fs::create_dir_all(&model_dir).map_err(io_err(&model_dir))?;
-    let (moisture_model, mut set, line) = ctx.timed("moisture-model-and-inverse", |_| {
+    let (moisture_model, line) = ctx.timed("moisture-model", |_| {
         let mdata = RunData::from_rows(
             &["moisture"],
             "max_load",
@@ -960,36 +982,94 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
             .iter()
             .find(|(t, _)| *t == Term::Linear(0))
             .map_or(f64::NAN, |v| v.1);
-        let set = build_set(
-            &model_dir,
-            &opts.data_dir,
-            &bbd_recs,
-            &measured,
-            &material,
-            c_pa,
-        )?;
-        Ok((mm, set, (c0, c1)))
+        Ok((mm, (c0, c1)))
     })?;
-    let pred = ReferencePredictor::new(&set).map_err(|source| RegenError::Predictor {
-        what: "compiling".into(),
-        source,
-    })?;
-    let (reach_lo, reach_hi) = pred.reachable_load_n();
+    let t_inv = Instant::now();
+    write_tables(&model_dir, &bbd_recs, &measured)?;
+    let mut set = export::paper_set(&opts.data_dir)?;
+    set.name = fertibond_predictor::FactorName::new();
+    let _ = set.name.push_str("regenerated");
+    let to_q = |m: &FittedModel, what: &str| m.to_coded_quadratic().map_err(fit_err(what));
+    set.moisture_load = to_q(&moisture_model, "the moisture model")?;
+    set.max_load = to_q(&full2, "the Box-Behnken quadratic of Y2")?;
+    set.displacement = to_q(&full1, "the Box-Behnken quadratic of Y1")?;
+    let (m_lo, m_hi) = levels
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), l| {
+            (a.min(l.moisture_content_pct), b.max(l.moisture_content_pct))
+        });
+    set.moisture_range_pct = fertibond_predictor::Range {
+        min: m_lo,
+        max: m_hi,
+    };
+    set.fixed_c_pa = c_pa;
+    set.pellet.density_kg_per_m3 = material.pellet.density_kg_per_m3;
+    set.pellet.youngs_modulus_pa = material.pellet.youngs_modulus_pa;
+    set.pellet.poisson_ratio = material.pellet.poisson_ratio;
+    // The predictor's inverse rule needs Y2 strictly monotone along its
+    // path; if the full quadratic is not, try the reduced model, and if
+    // neither is, solve with the fit engine's target solver (minimum coded
+    // distance from the box centre) and say so.
+    let mut inverse_rule = "predictor minimum-distance rule on the full quadratic".to_string();
+    let mut predictor_refusal = None;
+    let mut pred = match ReferencePredictor::new(&set) {
+        Ok(p) => Some(p),
+        Err(e_full) => {
+            let mut s2 = set.clone();
+            s2.max_load = to_q(&red2.0, "the reduced Box-Behnken model of Y2")?;
+            match ReferencePredictor::new(&s2) {
+                Ok(p) => {
+                    inverse_rule = format!(
+                        "predictor minimum-distance rule on the reduced model (the full quadratic was refused: {e_full})"
+                    );
+                    set = s2;
+                    Some(p)
+                }
+                Err(e_red) => {
+                    inverse_rule = "fit engine target solver on the full quadratic (minimum coded distance from the centre)".into();
+                    predictor_refusal =
+                        Some(format!("full quadratic: {e_full}; reduced model: {e_red}"));
+                    None
+                }
+            }
+        }
+    };
+    ctx.say(&format!("inverse: {inverse_rule}"));
     let mut knots: Vec<(f64, f64, bool, [f64; 4])> = Vec::new();
     for l in &levels {
         let t = l.mean_load_n;
-        let tc = t.clamp(reach_lo, reach_hi);
-        let x = pred
-            .parameters_for_load(tc)
-            .map_err(|source| RegenError::Predictor {
-                what: format!("inverse rule at {} %", l.moisture_content_pct),
-                source,
-            })?;
-        let mut p = [0.0; 4];
-        for (q, f) in set.max_load.factors().iter().enumerate().take(4) {
-            p[q] = f.coding.decode(x[q]);
-        }
-        knots.push((l.moisture_content_pct, tc, tc != t, p));
+        let p4 = match &pred {
+            Some(pred) => {
+                let (reach_lo, reach_hi) = pred.reachable_load_n();
+                let tc = t.clamp(reach_lo, reach_hi);
+                let x = pred
+                    .parameters_for_load(tc)
+                    .map_err(|source| RegenError::Predictor {
+                        what: format!("inverse rule at {} %", l.moisture_content_pct),
+                        source,
+                    })?;
+                let mut p = [0.0; 4];
+                for (q, f) in set.max_load.factors().iter().enumerate().take(4) {
+                    p[q] = f.coding.decode(x[q]);
+                }
+                (tc, p)
+            }
+            None => {
+                let sol = solve_clamped(&full2, t).map_err(fit_err("the target solver"))?;
+                let mut p = [0.0; 4];
+                for (q, v) in sol.actual.iter().enumerate().take(4) {
+                    p[q] = *v;
+                }
+                (sol.predicted, p)
+            }
+        };
+        let (tc, p) = p4;
+        knots.push((
+            l.moisture_content_pct,
+            tc,
+            (tc - t).abs() > 1e-6 * t.abs().max(1.0),
+            p,
+        ));
     }
     let mut table = heapless::Vec::new();
     for (m, _, _, p) in &knots {
@@ -999,10 +1079,22 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         });
     }
     set.table = table;
-    let pred = ReferencePredictor::new(&set).map_err(|source| RegenError::Predictor {
-        what: "compiling with the regenerated knots".into(),
-        source,
-    })?;
+    if pred.is_some() {
+        pred = Some(
+            ReferencePredictor::new(&set).map_err(|source| RegenError::Predictor {
+                what: "compiling with the regenerated knots".into(),
+                source,
+            })?,
+        );
+    }
+    let secs = t_inv.elapsed().as_secs_f64();
+    ctx.say(&format!("stage inverse: {secs:.2} s"));
+    ctx.times.push(StageTime {
+        stage: "inverse".into(),
+        seconds: secs,
+        runs: 0,
+        runs_now: 0,
+    });
 
     // 6. Validation with replicates on fresh packings.
     let n_rep = opts.resolution.replicates;
@@ -1049,11 +1141,14 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
             moisture_content_pct: *m,
             measured_n: lvl.mean_load_n,
             measured_sd_n: lvl.sd_load_n,
-            line_n: pred.max_load_n(*m).unwrap_or(f64::NAN),
+            line_n: line.0 + line.1 * *m,
             target_n: *tc,
             clamped: *clamped,
             params: *p,
-            surface_n: pred.surface_load_n(&xc),
+            surface_n: match &pred {
+                Some(p) => p.surface_load_n(&xc),
+                None => full2.predict_coded(&coded),
+            },
             simulated_n: sims,
             seeds: reps.iter().map(|(s, _)| s.config.pellet.seed).collect(),
             simulated_mean_n: mean,
@@ -1093,6 +1188,8 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         moisture_line: line,
         validation,
         mean_relative_error,
+        inverse_rule,
+        predictor_refusal,
         coefficient_files,
         stage_times: ctx.times,
         failed_runs: ctx.failed,
@@ -1177,14 +1274,36 @@ pub fn plan_screening(
     )?)
 }
 
-fn build_set(
+/// The target solver, with an unreachable target moved toward the centre's
+/// prediction (bisection, 40 halvings) to the nearest reachable load.
+fn solve_clamped(model: &FittedModel, target: f64) -> Result<fit::TargetSolution, FitError> {
+    let opts = fit::TargetOptions::default();
+    match fit::solve_target(model, target, &opts) {
+        Ok(s) => Ok(s),
+        Err(e) => {
+            let centre = model.predict_coded(&vec![0.0; model.factors.len()]);
+            let (mut ok, mut bad) = (centre, target);
+            let mut best = fit::solve_target(model, ok, &opts).map_err(|_| e)?;
+            for _ in 0..40 {
+                let mid = 0.5 * (ok + bad);
+                match fit::solve_target(model, mid, &opts) {
+                    Ok(s) => {
+                        ok = mid;
+                        best = s;
+                    }
+                    Err(_) => bad = mid,
+                }
+            }
+            Ok(best)
+        }
+    }
+}
+
+fn write_tables(
     dir: &Path,
-    data_dir: &Path,
     bbd: &[(RunSpec, RunRecord)],
     measured: &Measured,
-    material: &MaterialFile,
-    c_pa: f64,
-) -> Result<CoefficientSet, RegenError> {
+) -> Result<(), RegenError> {
     let mut t7 = String::from("run,A_N_per_m3,B_N_per_m3,D_Pa,E_mm,Y1_displacement_mm,Y2_load_N\n");
     let mut k = 0;
     for (s, r) in bbd {
@@ -1209,34 +1328,15 @@ fn build_set(
         ));
     }
     let m_path = dir.join("measured.csv");
-    std::fs::write(&m_path, ms).map_err(io_err(&m_path))?;
-    let p = &material.pellet;
-    let t1 = format!(
-        "material,poisson_ratio,elastic_modulus_MPa,elastic_modulus_Pa,density_kg_per_m3\npellet,{},{},{},{}\n",
-        p.poisson_ratio,
-        p.youngs_modulus_pa / 1e6,
-        p.youngs_modulus_pa,
-        p.density_kg_per_m3
-    );
-    let t1_path = dir.join("intrinsic.csv");
-    std::fs::write(&t1_path, t1).map_err(io_err(&t1_path))?;
-    let src = export::regenerate::PaperSources {
-        bbd_runs: bbd_path,
-        max_load: m_path,
-        // Placeholder knots (replaced by the inverse rule's); only read so
-        // that the set is complete.
-        table9: data_dir.join("paper-simulation/table9_solver_parameters.csv"),
-        intrinsic: t1_path,
-    };
-    let mut set = export::regenerate::from_sources(&src, "regenerated")?;
-    set.fixed_c_pa = c_pa;
-    Ok(set)
+    std::fs::write(&m_path, ms).map_err(io_err(&m_path))
 }
 
 fn export_set(dir: &Path, set: &CoefficientSet) -> Result<Vec<String>, RegenError> {
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     let json = export::json::to_string(set)?;
-    let blob = export::blob::to_bytes(set)?;
+    // The blob encoder validates the set; a set the predictor refuses gets
+    // no blob (the report says why).
+    let blob = export::blob::to_bytes(set).ok();
     let provenance = vec![
         "Regenerate: cargo run --release -p fertibond -- regenerate --quick --out DIR".to_string(),
         "(DIR/coefficients/regenerated.rs). Sources: fertibond's own DEM campaigns (Plackett-Burman,".into(),
@@ -1245,10 +1345,11 @@ fn export_set(dir: &Path, set: &CoefficientSet) -> Result<Vec<String>, RegenErro
     let rust = export::rust::module(set, "REGENERATED", &provenance);
     let mut out = Vec::new();
     for (name, bytes) in [
-        ("regenerated.json", json.into_bytes()),
+        ("regenerated.json", Some(json.into_bytes())),
         ("regenerated.blob", blob),
-        ("regenerated.rs", rust.into_bytes()),
+        ("regenerated.rs", Some(rust.into_bytes())),
     ] {
+        let Some(bytes) = bytes else { continue };
         let p = dir.join(name);
         campaign::store::atomic_write(&p, &bytes)?;
         out.push(p.display().to_string());

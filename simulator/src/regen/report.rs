@@ -496,7 +496,12 @@ pub(crate) fn write(
         "top-plate load (N)",
     );
     let chosen = format!("sa-{:02}", g.ascent.chosen);
-    let mut curves: Vec<(String, String)> = vec![("steepest-ascent".into(), chosen)];
+    let sa_stage = if g.ascent.chosen == 0 {
+        "steepest-centre"
+    } else {
+        "steepest-ascent"
+    };
+    let mut curves: Vec<(String, String)> = vec![(sa_stage.into(), chosen)];
     for j in 0..g.validation.len() {
         curves.push(("validation".into(), format!("val-{:02}-r1", j + 1)));
     }
@@ -508,7 +513,18 @@ pub(crate) fn write(
     save(out, "fig_curves.svg", &chart.render())?;
     let _ = writeln!(md, "## Force-displacement curves\n\nThe chosen steepest-ascent step and the first validation replicate of each moisture.\n\n![curves](fig_curves.svg)\n");
 
-    let _ = writeln!(md, "## Coefficient set\n\nThe regenerated set (`regenerated`), for the predictor's second built-in set:\n");
+    let _ = writeln!(
+        md,
+        "## Coefficient set\n\nParameters per moisture solved by the {}.\n",
+        g.inverse_rule
+    );
+    if let Some(r) = &g.predictor_refusal {
+        let _ = writeln!(md, "**The predictor refuses these surfaces** ({r}), so the set below is written for inspection only (no blob) and cannot become a built-in set as it stands.\n");
+    }
+    let _ = writeln!(
+        md,
+        "The regenerated set (`regenerated`), for the predictor's second built-in set:\n"
+    );
     for f in &g.coefficient_files {
         let _ = writeln!(md, "- `{f}`");
     }

@@ -1,0 +1,132 @@
+//! The validation suite on a `--quick` regeneration's output: Table 9's
+//! loads within the error the run measures and states, the contact
+//! parameters inside Table 2's ranges, the regenerated coefficient set
+//! evaluated at Table 9's moistures next to the measured loads.
+//!
+//! The regeneration itself takes minutes, so it runs once, outside the test
+//! harness, and these tests read its output:
+//!
+//! ```text
+//! ./target/release/fertibond regenerate --quick --out target/regen-quick
+//! FERTIBOND_REGEN_DIR=target/regen-quick cargo test --release -p fertibond-validation --test regen_quick -- --ignored
+//! ```
+//!
+//! Without `FERTIBOND_REGEN_DIR` the tests fail (they are `#[ignore]`d in the
+//! default suite, never silently passed).
+
+use std::path::PathBuf;
+
+use fertibond::export;
+use fertibond_predictor::ReferencePredictor;
+use fertibond_validation::data_file;
+use serde_json::Value;
+
+fn output() -> (PathBuf, Value) {
+    let dir = PathBuf::from(
+        std::env::var("FERTIBOND_REGEN_DIR")
+            .expect("set FERTIBOND_REGEN_DIR to a `regenerate --quick` output directory"),
+    );
+    let text = std::fs::read_to_string(dir.join("regeneration.json")).expect("regeneration.json");
+    (dir, serde_json::from_str(&text).expect("JSON"))
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+#[test]
+#[ignore = "needs a --quick regeneration: see the module docs"]
+fn table9_loads_within_the_stated_error() {
+    let (_, g) = output();
+    assert_eq!(g["resolution"]["name"], "quick");
+    let table9 = std::fs::read_to_string(data_file("measured/table9_max_load.csv")).unwrap();
+    let rows = g["validation"].as_array().unwrap();
+    assert_eq!(rows.len(), table9.lines().count() - 1);
+    for v in rows {
+        let (m, meas, sim) = (
+            f(&v["moisture_content_pct"]),
+            f(&v["measured_n"]),
+            f(&v["simulated_mean_n"]),
+        );
+        let u = f(&v["stated_u95_n"]);
+        assert!(u.is_finite() && u > 0.0, "{m} %: no stated error");
+        assert!(
+            (sim - meas).abs() <= u,
+            "{m} %: simulated {sim:.2} N vs measured {meas:.2} N, stated U95 {u:.2} N"
+        );
+        assert!(
+            table9.contains(&format!("{meas:.2}")),
+            "{meas} not a Table 9 load"
+        );
+    }
+}
+
+#[test]
+#[ignore = "needs a --quick regeneration: see the module docs"]
+fn contact_parameters_used_lie_in_table2_ranges() {
+    let (_, g) = output();
+    let c = &g["contact"];
+    let used = [
+        ("ff_restitution", f(&c["pellet_pellet"]["restitution"])),
+        ("ff_static_friction", f(&c["pellet_pellet"]["friction"])),
+        (
+            "ff_rolling_friction",
+            f(&c["pellet_pellet"]["rolling_friction"]),
+        ),
+        ("fs_restitution", f(&c["pellet_plate"]["restitution"])),
+        ("fs_static_friction", f(&c["pellet_plate"]["friction"])),
+        (
+            "fs_rolling_friction",
+            f(&c["pellet_plate"]["rolling_friction"]),
+        ),
+    ];
+    let t2 = std::fs::read_to_string(data_file("measured/table2_contact_ranges.csv")).unwrap();
+    let mut lines = t2.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for line in lines {
+        let cells: Vec<f64> = line.split(',').map(|s| s.parse().unwrap()).collect();
+        for (name, v) in used {
+            let lo = cells[header
+                .iter()
+                .position(|h| *h == format!("{name}_min"))
+                .unwrap()];
+            let hi = cells[header
+                .iter()
+                .position(|h| *h == format!("{name}_max"))
+                .unwrap()];
+            assert!(
+                v >= lo && v <= hi,
+                "{name} = {v} outside [{lo}, {hi}] at {} %",
+                cells[0]
+            );
+        }
+    }
+}
+
+#[test]
+#[ignore = "needs a --quick regeneration: see the module docs"]
+fn regenerated_set_at_table9_moistures() {
+    let (dir, g) = output();
+    let json = std::fs::read_to_string(dir.join("coefficients/regenerated.json")).unwrap();
+    let set = export::json::from_str(&json, "regenerated.json").unwrap();
+    let p = ReferencePredictor::new(&set).unwrap();
+    // Its line is the least-squares line of the measured loads (Eq. 12
+    // refitted): within 1.2 N of each (the refit's largest residual).
+    for v in g["validation"].as_array().unwrap() {
+        let m = f(&v["moisture_content_pct"]);
+        let line = p.max_load_n(m).unwrap();
+        let meas = f(&v["measured_n"]);
+        eprintln!(
+            "{m} %: regenerated line {line:.2} N, measured {meas:.2} N, simulated {:.2} N",
+            f(&v["simulated_mean_n"])
+        );
+        assert!((line - meas).abs() < 1.2, "{m} %: {line} vs {meas}");
+    }
+    // Every solved parameter set lies inside the Box-Behnken box.
+    for v in g["validation"].as_array().unwrap() {
+        for (k, fac) in set.max_load.factors().iter().enumerate() {
+            let x = fac.coding.code(f(&v["params"][k]));
+            assert!(x.abs() <= 1.0 + 1e-9, "coded {x}");
+        }
+    }
+}

@@ -1,0 +1,126 @@
+//! The whole `regenerate` chain at the `smoke` resolution (a 4 mm pellet at
+//! 400 mm/s: the machinery, not physics): every stage runs, the report,
+//! figures and coefficient files are written and read back, stage times are
+//! printed, and a second invocation resumes without running anything.
+
+use std::process::Command;
+
+use fertibond::export;
+use fertibond_validation::data_dir;
+
+fn bin() -> std::path::PathBuf {
+    // The binary of this workspace's release build (the test command builds
+    // it with `cargo test --workspace --release`).
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/release/fertibond")
+}
+
+#[test]
+fn smoke_regeneration_writes_everything_and_resumes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("regen");
+    let run = || {
+        Command::new(bin())
+            .args([
+                "regenerate",
+                "--resolution",
+                "smoke",
+                "--threads",
+                "2",
+                "--out",
+            ])
+            .arg(&out)
+            .arg("--data")
+            .arg(data_dir())
+            .output()
+            .expect("fertibond binary (cargo build --release -p fertibond)")
+    };
+    let first = run();
+    let stderr = String::from_utf8_lossy(&first.stderr).to_string();
+    assert!(first.status.success(), "{stderr}");
+    for stage in [
+        "screening",
+        "steepest-ascent",
+        "box-behnken",
+        "validation",
+        "export",
+        "total",
+    ] {
+        assert!(
+            stderr.contains(&format!("stage {stage}")) || stderr.contains(stage),
+            "{stage}: {stderr}"
+        );
+    }
+    for f in [
+        "report.md",
+        "regeneration.json",
+        "fig_curves.svg",
+        "fig_pareto_screening_y2.svg",
+        "fig_moisture.svg",
+        "fig_validation.svg",
+        "campaigns/screening/results.csv",
+        "campaigns/box-behnken/results.csv",
+        "coefficients/regenerated.rs",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for needle in [
+        "Table 5",
+        "Table 6",
+        "Table 7",
+        "Table 9",
+        "Mean relative error",
+    ] {
+        assert!(report.contains(needle), "{needle}");
+    }
+    let g: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("regeneration.json")).unwrap())
+            .unwrap();
+    assert_eq!(g["screening"]["runs"].as_array().unwrap().len(), 12);
+    assert_eq!(g["bbd"]["runs"].as_array().unwrap().len(), 29);
+    assert_eq!(g["validation"].as_array().unwrap().len(), 5);
+    // The exported set reads back through the predictor's own checks, and
+    // its blob decodes to the same set.
+    let json = std::fs::read_to_string(out.join("coefficients/regenerated.json")).unwrap();
+    let set = export::json::from_str(&json, "regenerated.json").unwrap();
+    let blob = std::fs::read(out.join("coefficients/regenerated.blob")).unwrap();
+    assert_eq!(
+        export::blob::from_bytes(&blob, "regenerated.blob").unwrap(),
+        set
+    );
+    assert_eq!(set.name.as_str(), "regenerated");
+    assert_eq!(set.table.len(), 5);
+
+    // Resume: nothing left to run, same results.
+    let before = std::fs::read_to_string(out.join("campaigns/validation/results.csv")).unwrap();
+    let second = run();
+    let stderr2 = String::from_utf8_lossy(&second.stderr).to_string();
+    assert!(second.status.success(), "{stderr2}");
+    assert!(stderr2.contains("(0 run now)"), "{stderr2}");
+    assert!(!stderr2.contains("run now) in") || !stderr2.contains("(1 run now)"));
+    let after = std::fs::read_to_string(out.join("campaigns/validation/results.csv")).unwrap();
+    assert_eq!(before, after);
+    assert_eq!(
+        json,
+        std::fs::read_to_string(out.join("coefficients/regenerated.json")).unwrap()
+    );
+
+    // Another seed into the same directory is refused.
+    let third = Command::new(bin())
+        .args([
+            "regenerate",
+            "--resolution",
+            "smoke",
+            "--seed",
+            "9",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .arg("--data")
+        .arg(data_dir())
+        .output()
+        .unwrap();
+    assert!(!third.status.success());
+    assert!(String::from_utf8_lossy(&third.stderr).contains("other settings"));
+}
