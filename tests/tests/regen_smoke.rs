@@ -59,7 +59,7 @@ fn smoke_regeneration_writes_everything_and_resumes() {
         "fig_validation.svg",
         "campaigns/screening/results.csv",
         "campaigns/box-behnken/results.csv",
-        "coefficients/regenerated.rs",
+        "coefficients/regenerated.json",
     ] {
         assert!(out.join(f).exists(), "{f} missing");
     }
@@ -79,17 +79,29 @@ fn smoke_regeneration_writes_everything_and_resumes() {
     assert_eq!(g["screening"]["runs"].as_array().unwrap().len(), 12);
     assert_eq!(g["bbd"]["runs"].as_array().unwrap().len(), 29);
     assert_eq!(g["validation"].as_array().unwrap().len(), 5);
-    // The exported set reads back through the predictor's own checks, and
-    // its blob decodes to the same set.
+    // The exported set: if the run says the predictor accepted its
+    // surfaces, the JSON reads back through the predictor's own checks and
+    // the blob decodes to the same set; if it says the predictor refused
+    // them, the JSON is there for inspection, no blob is written, and the
+    // report says so.
     let json = std::fs::read_to_string(out.join("coefficients/regenerated.json")).unwrap();
-    let set = export::json::from_str(&json, "regenerated.json").unwrap();
-    let blob = std::fs::read(out.join("coefficients/regenerated.blob")).unwrap();
-    assert_eq!(
-        export::blob::from_bytes(&blob, "regenerated.blob").unwrap(),
-        set
-    );
-    assert_eq!(set.name.as_str(), "regenerated");
-    assert_eq!(set.table.len(), 5);
+    let blob_path = out.join("coefficients/regenerated.blob");
+    if g["predictor_refusal"].is_null() {
+        let set = export::json::from_str(&json, "regenerated.json").unwrap();
+        let blob = std::fs::read(&blob_path).unwrap();
+        assert_eq!(
+            export::blob::from_bytes(&blob, "regenerated.blob").unwrap(),
+            set
+        );
+        assert_eq!(set.name.as_str(), "regenerated");
+        assert_eq!(set.table.len(), 5);
+        assert!(out.join("coefficients/regenerated.rs").exists());
+    } else {
+        assert!(export::json::from_str(&json, "regenerated.json").is_err());
+        assert!(!blob_path.exists());
+        assert!(!out.join("coefficients/regenerated.rs").exists());
+        assert!(report.contains("The predictor refuses these surfaces"));
+    }
 
     // Resume: nothing left to run, same results.
     let before = std::fs::read_to_string(out.join("campaigns/validation/results.csv")).unwrap();

@@ -123,14 +123,14 @@ impl Resolution {
     }
 
     /// `smoke`: for testing the campaign machinery only (the default pellet,
-    /// the plate at 400 mm/s, 0.6 mm travel, about a second per run). Its
+    /// the plate at 400 mm/s, 0.3 mm travel, about a second per run). Its
     /// loads are not physical results.
     pub fn smoke() -> Self {
         Resolution {
             name: "smoke".into(),
             sphere_radius_mm: 0.5,
             plate_speed_mm_per_s: 400.0,
-            max_travel_mm: 0.6,
+            max_travel_mm: 0.3,
             output_every_mm: 0.01,
             timestep_fraction: 0.1,
             length_mm: 10.0,

@@ -164,6 +164,9 @@ pub struct StageTime {
     pub runs: usize,
     /// Of which run now (the rest were found finished).
     pub runs_now: usize,
+    /// Sum of the runs' own wall times (s), as stored in their results: the
+    /// stage's cost on one core, also after a resume.
+    pub run_seconds_sum: f64,
 }
 
 /// One factor of the screening.
@@ -490,6 +493,7 @@ impl Ctx<'_> {
             seconds: secs,
             runs: recs.len(),
             runs_now: now,
+            run_seconds_sum: recs.iter().map(|(_, r)| r.wall_time_s).sum(),
         });
         Ok(recs)
     }
@@ -508,6 +512,7 @@ impl Ctx<'_> {
             seconds: secs,
             runs: 0,
             runs_now: 0,
+            run_seconds_sum: 0.0,
         });
         Ok(v)
     }
@@ -1017,15 +1022,23 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         Err(e_full) => {
             let mut s2 = set.clone();
             s2.max_load = to_q(&red2.0, "the reduced Box-Behnken model of Y2")?;
-            match ReferencePredictor::new(&s2) {
-                Ok(p) => {
+            let anchored = find_anchor(&set);
+            match (anchored, ReferencePredictor::new(&s2)) {
+                (Some((anchor, s3, p)), _) => {
                     inverse_rule = format!(
-                        "predictor minimum-distance rule on the reduced model (the full quadratic was refused: {e_full})"
+                        "predictor minimum-distance rule on the full quadratic from anchor {anchor:?} (coded; the nearest grid anchor whose path is monotone: from the centre it was refused: {e_full})"
+                    );
+                    set = s3;
+                    Some(p)
+                }
+                (None, Ok(p)) => {
+                    inverse_rule = format!(
+                        "predictor minimum-distance rule on the reduced model (the full quadratic was refused from every anchor: {e_full})"
                     );
                     set = s2;
                     Some(p)
                 }
-                Err(e_red) => {
+                (None, Err(e_red)) => {
                     inverse_rule = "fit engine target solver on the full quadratic (minimum coded distance from the centre)".into();
                     predictor_refusal =
                         Some(format!("full quadratic: {e_full}; reduced model: {e_red}"));
@@ -1094,6 +1107,7 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         seconds: secs,
         runs: 0,
         runs_now: 0,
+        run_seconds_sum: 0.0,
     });
 
     // 6. Validation with replicates on fresh packings.
@@ -1171,7 +1185,11 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
 
     // 7. Export.
     let coefficient_files = ctx.timed("export", |_| {
-        export_set(&opts.out.join("coefficients"), &set)
+        export_set(
+            &opts.out.join("coefficients"),
+            &set,
+            predictor_refusal.is_some(),
+        )
     })?;
 
     let mut regen = Regeneration {
@@ -1206,12 +1224,14 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         seconds: secs,
         runs: 0,
         runs_now: 0,
+        run_seconds_sum: 0.0,
     });
     regen.stage_times.push(StageTime {
         stage: "total".into(),
         seconds: t_all.elapsed().as_secs_f64(),
         runs: regen.stage_times.iter().map(|s| s.runs).sum(),
         runs_now: regen.stage_times.iter().map(|s| s.runs_now).sum(),
+        run_seconds_sum: regen.stage_times.iter().map(|s| s.run_seconds_sum).sum(),
     });
     if !opts.quiet {
         eprintln!("stage report: {secs:.2} s");
@@ -1299,6 +1319,32 @@ fn solve_clamped(model: &FittedModel, target: f64) -> Result<fit::TargetSolution
     }
 }
 
+/// Anchor grid for the inverse rule: every coded point of
+/// `{-0.5, 0, 0.5}^4`, nearest the centre first (ties in lexicographic
+/// order). The first anchor from which the predictor accepts the set wins.
+fn find_anchor(set: &CoefficientSet) -> Option<([f64; 4], CoefficientSet, ReferencePredictor)> {
+    let levels = [-0.5, 0.0, 0.5];
+    let mut anchors = Vec::new();
+    for a in levels {
+        for b in levels {
+            for d in levels {
+                for e in levels {
+                    anchors.push([a, b, d, e]);
+                }
+            }
+        }
+    }
+    anchors.sort_by(|x, y| {
+        let n = |v: &[f64; 4]| v.iter().map(|c| c * c).sum::<f64>();
+        n(x).total_cmp(&n(y))
+    });
+    anchors.into_iter().find_map(|anchor| {
+        let mut s = set.clone();
+        s.inverse.anchor_coded = anchor;
+        ReferencePredictor::new(&s).ok().map(|p| (anchor, s, p))
+    })
+}
+
 fn write_tables(
     dir: &Path,
     bbd: &[(RunSpec, RunRecord)],
@@ -1331,12 +1377,16 @@ fn write_tables(
     std::fs::write(&m_path, ms).map_err(io_err(&m_path))
 }
 
-fn export_set(dir: &Path, set: &CoefficientSet) -> Result<Vec<String>, RegenError> {
+fn export_set(dir: &Path, set: &CoefficientSet, refused: bool) -> Result<Vec<String>, RegenError> {
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     let json = export::json::to_string(set)?;
-    // The blob encoder validates the set; a set the predictor refuses gets
-    // no blob (the report says why).
-    let blob = export::blob::to_bytes(set).ok();
+    // A set the predictor refuses gets no blob and no Rust module (it must
+    // not pass for a usable built-in set); stale ones are removed.
+    let blob = if refused {
+        None
+    } else {
+        Some(export::blob::to_bytes(set)?)
+    };
     let provenance = vec![
         "Regenerate: cargo run --release -p fertibond -- regenerate --quick --out DIR".to_string(),
         "(DIR/coefficients/regenerated.rs). Sources: fertibond's own DEM campaigns (Plackett-Burman,".into(),
@@ -1347,9 +1397,12 @@ fn export_set(dir: &Path, set: &CoefficientSet) -> Result<Vec<String>, RegenErro
     for (name, bytes) in [
         ("regenerated.json", Some(json.into_bytes())),
         ("regenerated.blob", blob),
-        ("regenerated.rs", Some(rust.into_bytes())),
+        ("regenerated.rs", (!refused).then(|| rust.into_bytes())),
     ] {
-        let Some(bytes) = bytes else { continue };
+        let Some(bytes) = bytes else {
+            let _ = std::fs::remove_file(dir.join(name));
+            continue;
+        };
         let p = dir.join(name);
         campaign::store::atomic_write(&p, &bytes)?;
         out.push(p.display().to_string());

@@ -120,7 +120,7 @@ pub(crate) fn write(
     // Stage times.
     let _ = writeln!(
         md,
-        "## Stage times (wall clock)\n\n| stage | runs (run now) | s |\n|---|---|---|"
+        "## Stage times\n\nWall clock of this invocation (a resumed stage costs ~0 s) and the sum of the runs' own wall times (the stage's cost on one core, kept across resumes).\n\n| stage | runs (run now) | wall s | sum of run s |\n|---|---|---|---|"
     );
     for t in &g.stage_times {
         let _ = writeln!(
