@@ -4,7 +4,7 @@
 //! the thread count does not change the results; changed settings are
 //! refused unless `--force`.
 //!
-//! The runs use the `smoke` resolution (the default pellet at 400 mm/s, 0.6 mm travel, well
+//! The runs use the `smoke` resolution (the default pellet at 400 mm/s, 0.3 mm travel, well
 //! under a second each): these tests are about the machinery, not physics.
 
 use std::path::{Path, PathBuf};

@@ -67,7 +67,7 @@ fn contact_parameters_lie_inside_every_table2_range() {
         c.pellet_plate.friction,
         c.pellet_plate.rolling_friction,
     ];
-    assert_eq!(m.contact.len(), 4);
+    assert_eq!(m.contact.len(), 5, "Table 2 has five moisture rows");
     for row in &m.contact {
         let ranges = [
             row.ff_restitution,
