@@ -37,15 +37,19 @@ if ! command -v qemu-system-arm >/dev/null 2>&1; then
 fi
 
 HOST=$(rustc -vV | sed -n 's/^host: //p')
-ELF_DIR="$FW/target/$TARGET/release"
+FW_TARGET_DIR=${CARGO_TARGET_DIR:-$FW/target}
+ELF_DIR="$FW_TARGET_DIR/$TARGET/release"
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 
 qemu() { # qemu ELF [extra qemu args...]; prints the semihosting output
     local elf=$1
     shift
+    # stdin from /dev/null: -nographic attaches the monitor to stdio, and
+    # QEMU refuses to start on a closed stdin (or stops on a terminal it
+    # does not own under `timeout`).
     timeout 60 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
-        -semihosting-config enable=on,target=native "$@" -kernel "$elf"
+        -semihosting-config enable=on,target=native "$@" -kernel "$elf" </dev/null
 }
 
 cd "$FW"
@@ -58,6 +62,7 @@ if [ $only_figures -eq 0 ]; then
     cargo fmt --check
     cargo clippy --release --bins -- -D warnings
     cargo clippy --release --lib --tests --examples --target "$HOST" -- -D warnings
+    RUSTDOCFLAGS="-D warnings" cargo doc --release --quiet --no-deps --lib --target "$HOST"
 
     echo "== firmware: control-logic unit tests on the host ($HOST)"
     cargo test --release --lib --target "$HOST"
@@ -77,6 +82,28 @@ if [ $only_figures -eq 0 ]; then
         exit 1
     fi
 
+    echo "== firmware: a panic must exit QEMU non-zero (panic-check)"
+    set +e
+    qemu "$ELF_DIR/panic-check" >"$WORK/panic.txt" 2>&1
+    rc=$?
+    set -e
+    cat "$WORK/panic.txt"
+    if [ $rc -eq 0 ] || [ $rc -eq 124 ] || ! grep -q 'panicked at' "$WORK/panic.txt"; then
+        echo "firmware: FAIL: a panic gave QEMU status $rc (want non-zero, not the 124 of a hang) and no panic message"
+        exit 1
+    fi
+
+    echo "== firmware: a HardFault must exit QEMU non-zero (hardfault-check)"
+    set +e
+    qemu "$ELF_DIR/hardfault-check" >"$WORK/fault.txt" 2>&1
+    rc=$?
+    set -e
+    cat "$WORK/fault.txt"
+    if [ $rc -eq 0 ] || [ $rc -eq 124 ] || ! grep -q '^HARDFAULT' "$WORK/fault.txt"; then
+        echo "firmware: FAIL: a HardFault gave QEMU status $rc (want non-zero, not the 124 of a hang) and no HARDFAULT line"
+        exit 1
+    fi
+
     echo "== firmware: host reference (the predictor crate on $HOST)"
     cargo run --release --quiet --example host_reference --target "$HOST" >"$WORK/host.txt"
     echo "== firmware: compare firmware and host predictions (rtol $RTOL)"
@@ -86,7 +113,7 @@ if [ $only_figures -eq 0 ]; then
     # --json`, for every successful built-in prediction of the sweep.
     echo "== firmware: compare firmware and \`fertibond predict --json\` (rtol $RTOL)"
     (cd "$ROOT" && cargo build --release --quiet -p fertibond --bin fertibond)
-    cli="$ROOT/target/release/fertibond"
+    cli="${CARGO_TARGET_DIR:-$ROOT/target}/release/fertibond"
     grep '^PRED set=builtin ' "$WORK/firmware.txt" | grep -v ' error=' >"$WORK/fw-builtin.txt" || true
     : >"$WORK/cli.txt"
     while read -r _ _ mode_kv m_kv _; do
@@ -115,6 +142,10 @@ if [ $rc -ne 0 ] || ! grep -q '^BENCH OK$' "$WORK/bench.txt"; then
 fi
 if command -v arm-none-eabi-size >/dev/null 2>&1; then
     bash "$FW/scripts/footprint.sh" "$ELF_DIR" | tee -a "$WORK/bench.txt"
+    # The exact count from an instruction trace (the SysTick figures above
+    # include a few dozen instructions of measurement wrapper).
+    bash "$FW/scripts/trace_count.sh" | tee -a "$WORK/bench.txt" \
+        || echo "############ WARNING: trace_count.sh failed: no exact trace count ############"
 else
     echo "############ SKIPPED: arm-none-eabi-size not found (apt-get install -y binutils-arm-none-eabi): no flash/RAM figures ############"
 fi
@@ -138,8 +169,10 @@ target() { # target NAME LIMIT UNIT
     fi
 }
 target instructions_predict_max 5000 instructions
+target instructions_predict_trace_max 5000 instructions
 target instructions_controller_step_max 5000 instructions
 target flash_text_added_chain 16384 bytes
+target flash_text_added_blob 16384 bytes
 target static_ram_added_chain 0 bytes
 target heap_bytes 0 bytes
 target stack_predict_max 2048 bytes

@@ -4,7 +4,9 @@
 //!
 //! Panics go to `panic-semihosting` (feature `exit`): the message is printed
 //! and QEMU exits with a non-zero status, so a panic can never pass for a
-//! successful run. HardFaults end the same way (see [`hard_fault`]).
+//! successful run. HardFaults print the stacked frame and exit the same way
+//! (see [`hard_fault`]). The `panic-check` and `hardfault-check` binaries
+//! prove both in every `scripts/firmware.sh` run.
 
 #![allow(dead_code)] // each binary uses a different part of the board
 

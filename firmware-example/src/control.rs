@@ -23,26 +23,30 @@
 //! ```
 //!
 //! which is the exact minimum because `F(M)` is linear in `M` and `n_max`
-//! grows monotonically with `F` (`∝ F^{5/6}`). Whatever the true moisture,
-//! that speed does not crush pellets that the model would protect. An
-//! operator may set a lower fallback, never a higher one
-//! ([`ControllerError::UnsafeFallback`]).
+//! grows monotonically with `F` (`∝ F^{5/6}`). Whatever the true moisture
+//! inside the validity range, that speed does not crush pellets that the
+//! model would protect. Pellets wetter than the range (a sensor reading high
+//! because it is right) are weaker still and outside what the model covers:
+//! where that can happen, configure a lower fallback. An operator may set a
+//! lower fallback, never a higher one ([`ControllerError::UnsafeFallback`]).
 //!
 //! # Targets the bonding-parameter inverse cannot reach
 //!
-//! Near the wet end of the range (paper set: above about 18.3 % moisture,
-//! where Eq. 12 asks for less than the smallest load the Box-Behnken box
-//! reaches) the inverse returns `Infeasible`. The disc limit does not depend
-//! on the bonding parameters (only on the load), so it is still valid there:
-//! the controller then takes the saturating prediction, commands its disc
-//! limit and reports [`Status::parameters_clamped`]; that is not a fault.
+//! Near the wet end of the range (paper set: above about 18.1 % moisture,
+//! where the moisture-load line, Eq. 12 form, asks for less than the
+//! smallest load the Box-Behnken box reaches) the inverse returns
+//! `Infeasible`. The disc limit does not depend on the bonding parameters
+//! (only on the load), so it is still valid there: the controller then takes
+//! the saturating prediction, commands its disc limit and reports
+//! [`Status::parameters_clamped`]; that is not a fault.
 //!
 //! # Coefficient updates
 //!
 //! [`Controller::load_coefficients`] takes a blob (the bytes of a flash
-//! sector): it is decoded and checked by
-//! `CoefficientSet::from_blob` (magic, version, length, CRC-32, values),
-//! compiled, and must give a valid fallback for the configured geometry.
+//! sector): it is decoded in place into caller-owned scratch storage and
+//! checked by `Predictor::from_blob_into` (magic, version, length, CRC-32,
+//! values), compiled, and must give a valid fallback for the configured
+//! geometry.
 //! Only then does it replace the active set; otherwise the controller keeps
 //! the set it had (the built-in one at power-up) and returns the reason.
 
@@ -243,26 +247,40 @@ fn choose_fallback(configured: Option<f32>, safe_max_rpm: f32) -> Result<f32, Co
 impl Controller {
     /// A controller running the built-in paper set.
     pub fn with_builtin(config: ControllerConfig) -> Result<Self, ControllerError> {
-        let set = builtin::paper();
-        let mut c = Self::new(&set, config)?;
-        c.source = SetSource::Builtin;
-        Ok(c)
+        Self::build(&builtin::paper(), config, SetSource::Builtin)
     }
 
     /// A controller running `set`, which counts as a [`SetSource::Blob`].
     pub fn new(set: &CoefficientSet, config: ControllerConfig) -> Result<Self, ControllerError> {
+        Self::build(set, config, SetSource::Blob)
+    }
+
+    fn build(
+        set: &CoefficientSet,
+        config: ControllerConfig,
+        source: SetSource,
+    ) -> Result<Self, ControllerError> {
         let monitor = SensorMonitor::new(config.monitor).map_err(ControllerError::Monitor)?;
-        let predictor = Predictor::new(set).map_err(ControllerError::Coefficients)?;
-        let safe = safe_fallback(&predictor, &config.geometry)?;
-        let fallback_rpm = choose_fallback(config.fallback_disc_speed_rpm, safe)?;
-        Ok(Self {
-            predictor,
-            source: SetSource::Blob,
-            geometry: config.geometry,
-            fallback_rpm,
-            configured_fallback: config.fallback_disc_speed_rpm,
-            monitor,
-        })
+        // As in `load_coefficients`: check the compiled predictor where it
+        // lies and move it once, into the result.
+        let candidate = Predictor::new(set);
+        let fallback_rpm = match &candidate {
+            Ok(p) => choose_fallback(
+                config.fallback_disc_speed_rpm,
+                safe_fallback(p, &config.geometry)?,
+            )?,
+            Err(e) => return Err(ControllerError::Coefficients(*e)),
+        };
+        candidate
+            .map(|predictor| Self {
+                predictor,
+                source,
+                geometry: config.geometry,
+                fallback_rpm,
+                configured_fallback: config.fallback_disc_speed_rpm,
+                monitor,
+            })
+            .map_err(ControllerError::Coefficients)
     }
 
     /// Where the active coefficient set came from.
@@ -283,15 +301,29 @@ impl Controller {
     /// Installs the coefficient set in `blob` if it passes every check;
     /// otherwise keeps the active set and says why. Sensor-monitor state is
     /// kept either way.
-    pub fn load_coefficients(&mut self, blob: &[u8]) -> Result<(), ControllerError> {
-        let predictor = CoefficientSet::from_blob(blob)
-            .and_then(|set| Predictor::new(&set))
-            .map_err(ControllerError::Coefficients)?;
-        let safe = safe_fallback(&predictor, &self.geometry)?;
-        let fallback_rpm = choose_fallback(self.configured_fallback, safe)?;
-        self.predictor = predictor;
-        self.fallback_rpm = fallback_rpm;
-        self.source = SetSource::Blob;
+    ///
+    /// `scratch` is caller-owned storage for the decoded set (3.3 KB): the
+    /// blob is decoded into it in place (`Predictor::from_blob_into`), so
+    /// the set never sits on the stack, and a firmware can keep the scratch
+    /// in a static. Its contents afterwards are unspecified (a valid set or
+    /// a partly decoded one); the active predictor never depends on it.
+    pub fn load_coefficients(
+        &mut self,
+        blob: &[u8],
+        scratch: &mut CoefficientSet,
+    ) -> Result<(), ControllerError> {
+        // Checked where it lies, then moved once into place: unwrapping
+        // first would give the 1.9 KB predictor a second stack slot.
+        let candidate = Predictor::from_blob_into(blob, scratch);
+        let fallback_rpm = match &candidate {
+            Ok(p) => choose_fallback(self.configured_fallback, safe_fallback(p, &self.geometry)?)?,
+            Err(e) => return Err(ControllerError::Coefficients(*e)),
+        };
+        if let Ok(p) = candidate {
+            self.predictor = p;
+            self.fallback_rpm = fallback_rpm;
+            self.source = SetSource::Blob;
+        }
         Ok(())
     }
 
@@ -579,6 +611,7 @@ mod tests {
 
     #[test]
     fn every_single_bit_flip_of_the_blob_is_rejected_and_the_set_kept() {
+        let mut scratch = builtin::paper();
         let mut c = controller();
         let g = ControllerConfig::default().geometry;
         let before = c.predictor().predict(12.0, &g);
@@ -586,24 +619,25 @@ mod tests {
         for bit in 0..blob.len() * 8 {
             blob[bit / 8] ^= 1 << (bit % 8);
             assert!(
-                c.load_coefficients(&blob).is_err(),
+                c.load_coefficients(&blob, &mut scratch).is_err(),
                 "bit {bit} flipped was accepted"
             );
             blob[bit / 8] ^= 1 << (bit % 8);
         }
         assert_eq!(c.source(), SetSource::Builtin);
         assert_eq!(c.predictor().predict(12.0, &g), before);
-        assert!(c.load_coefficients(BLOBS.invalid).is_err());
-        assert!(c.load_coefficients(&[]).is_err());
+        assert!(c.load_coefficients(BLOBS.invalid, &mut scratch).is_err());
+        assert!(c.load_coefficients(&[], &mut scratch).is_err());
         assert_eq!(c.source(), SetSource::Builtin);
     }
 
     #[test]
     fn a_valid_blob_is_installed_and_changes_the_limit_as_hertz_says() {
+        let mut scratch = builtin::paper();
         let mut c = controller();
         let g = ControllerConfig::default().geometry;
         let paper = c.predictor().predict(12.0, &g).expect("feasible");
-        c.load_coefficients(BLOBS.paper)
+        c.load_coefficients(BLOBS.paper, &mut scratch)
             .expect("the paper blob is valid");
         assert_eq!(c.source(), SetSource::Blob);
         assert_eq!(
@@ -611,7 +645,7 @@ mod tests {
             Ok(paper),
             "blob of the built-in set"
         );
-        c.load_coefficients(BLOBS.field)
+        c.load_coefficients(BLOBS.field, &mut scratch)
             .expect("the field blob is valid");
         let field = c.predictor().predict(12.0, &g).expect("feasible");
         // v_c = K F^(5/6) with K ∝ m^(-1/2): a 10 % heavier pellet at the
@@ -633,5 +667,91 @@ mod tests {
             controller().fallback_rpm() * ratio,
             F32_RTOL
         ));
+    }
+
+    /// A small deterministic generator (xorshift32) for the no-panic sweeps.
+    fn xorshift(state: &mut u32) -> u32 {
+        *state ^= *state << 13;
+        *state ^= *state >> 17;
+        *state ^= *state << 5;
+        *state
+    }
+
+    #[test]
+    fn any_f32_reading_gives_a_positive_finite_command_and_never_panics() {
+        let mut c = warmed_up(12.0);
+        let (lo, hi) = c.predictor().moisture_range_pct();
+        let mut state = 0x1234_5678;
+        let special = [
+            f32::NAN,
+            -f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            0.0,
+            -0.0,
+            f32::MIN_POSITIVE,
+            f32::MAX,
+            f32::MIN,
+            lo,
+            hi,
+        ];
+        for k in 0..200_000u32 {
+            let x = match special.get(k as usize) {
+                Some(&x) => x,
+                // Alternate raw bit patterns with plausible readings, so the
+                // monitor also leaves its faults and runs the predictor.
+                None if k % 2 == 0 => f32::from_bits(xorshift(&mut state)),
+                None => lo + (hi - lo) * (xorshift(&mut state) as f32 / u32::MAX as f32),
+            };
+            let st = c.evaluate(x);
+            assert!(
+                st.disc_speed_limit_rpm.is_finite() && st.disc_speed_limit_rpm > 0.0,
+                "reading {x:e}: {st:?}"
+            );
+            assert!(st.disc_speed_limit_rpm >= c.fallback_rpm(), "reading {x:e}");
+            assert_eq!(st.fault.is_some(), st.prediction.is_none(), "reading {x:e}");
+            if !(x >= lo && x <= hi) {
+                assert!(st.fault_flag(), "implausible reading {x:e} was trusted");
+            }
+        }
+    }
+
+    #[test]
+    fn arbitrary_bytes_and_every_truncation_are_rejected_without_panic() {
+        let mut scratch = builtin::paper();
+        let mut c = controller();
+        let mut state = 0x9E37_79B9;
+        for _ in 0..2_000 {
+            let len = (xorshift(&mut state) % 1200) as usize;
+            let bytes: Vec<u8> = (0..len).map(|_| xorshift(&mut state) as u8).collect();
+            assert!(c.load_coefficients(&bytes, &mut scratch).is_err());
+        }
+        // Random payloads behind a valid header and under a correct CRC-32,
+        // so the postcard decoder and the validation see garbage too.
+        let header = &BLOBS.paper[..12];
+        for _ in 0..2_000 {
+            let mut bytes = header.to_vec();
+            bytes.extend((0..BLOBS.paper.len() - 16).map(|_| xorshift(&mut state) as u8));
+            let crc = fertibond_predictor::crc32(&bytes);
+            bytes.extend_from_slice(&crc.to_le_bytes());
+            assert_eq!(bytes.len(), BLOBS.paper.len());
+            match c.load_coefficients(&bytes, &mut scratch) {
+                Err(ControllerError::Coefficients(Error::Blob(
+                    fertibond_predictor::BlobError::Crc { .. },
+                ))) => {
+                    panic!("the CRC was meant to match: the decoder was not reached")
+                }
+                Err(_) => {}
+                Ok(()) => panic!("random payload accepted"),
+            }
+        }
+        for n in 0..BLOBS.paper.len() {
+            assert!(
+                c.load_coefficients(&BLOBS.paper[..n], &mut scratch)
+                    .is_err(),
+                "truncated to {n} bytes"
+            );
+        }
+        assert_eq!(c.source(), SetSource::Builtin);
     }
 }

@@ -17,7 +17,10 @@
 
 use core::fmt::{self, Write};
 
-use fertibond_predictor::{BlobError, Error, InverseMode, Prediction, Predictor, SpreaderGeometry};
+use fertibond_predictor::{
+    builtin, BlobError, CoefficientSet, Error, InverseMode, Prediction, PredictionOf, Predictor,
+    ReferencePredictor, SpreaderGeometry,
+};
 
 use crate::control::{
     Controller, ControllerConfig, ControllerError, DiscDrive, Fault, SetSource, Status,
@@ -301,6 +304,12 @@ fn control_loop(out: &mut impl Write, c: &mut Controller) -> Result<(), DemoErro
     let mut drive = Drive::default();
     let fallback = c.fallback_rpm();
     let (lo, hi) = c.predictor().moisture_range_pct();
+    let geometry = ControllerConfig::default().geometry;
+    let infeasible =
+        |p: &Predictor, m: f32| matches!(p.predict(m, &geometry), Err(Error::Infeasible { .. }));
+    // The paper set cannot reach the wet end's loads (about 18.1 to 18.9 %); a set
+    // that can would simply never clamp.
+    let expect_clamped = script.iter().any(|&m| infeasible(c.predictor(), m));
     let mut saw = [false; 5]; // non-finite, out-of-range, stuck, recovering, clamped
     for k in 0..script.len() {
         let st = c.step(&mut sensor, &mut drive);
@@ -349,13 +358,17 @@ fn control_loop(out: &mut impl Write, c: &mut Controller) -> Result<(), DemoErro
                     st.disc_speed_limit_rpm >= fallback,
                     "the fallback is the smallest limit",
                 )?;
+                check(
+                    st.parameters_clamped == infeasible(c.predictor(), st.reading_pct),
+                    "parameters are clamped exactly where the inverse is infeasible",
+                )?;
                 saw[4] |= st.parameters_clamped;
             }
         }
     }
     check(
-        saw == [true; 5],
-        "the scenario exercised every fault and the clamped wet end",
+        saw == [true, true, true, true, expect_clamped],
+        "the scenario exercised every fault (and the clamped wet end where the set has one)",
     )
 }
 
@@ -376,6 +389,7 @@ fn corrupted<'b>(
 fn try_blob(
     out: &mut impl Write,
     c: &mut Controller,
+    scratch: &mut CoefficientSet,
     case: &str,
     blob: &[u8],
     expect_accept: bool,
@@ -384,7 +398,7 @@ fn try_blob(
     let probe = c
         .predictor()
         .predict(12.0, &ControllerConfig::default().geometry);
-    let result = c.load_coefficients(blob);
+    let result = c.load_coefficients(blob, scratch);
     write!(out, "BLOB case={case} result=")?;
     match &result {
         Ok(()) => writeln!(out, "accepted source={}", source_name(c.source()))?,
@@ -425,6 +439,7 @@ fn try_blob(
 fn blob_updates(
     out: &mut impl Write,
     c: &mut Controller,
+    scratch: &mut CoefficientSet,
     blobs: &Blobs<'_>,
 ) -> Result<(), DemoError> {
     let geometry = ControllerConfig::default().geometry;
@@ -437,38 +452,120 @@ fn blob_updates(
             *x ^= 0x10; // one bit of the payload
         }
     })?;
-    try_blob(out, c, "bit-flip", flipped, false)?;
+    try_blob(out, c, scratch, "bit-flip", flipped, false)?;
     let magic = corrupted(&mut buf, blobs.paper, |b| {
         if let Some(x) = b.first_mut() {
             *x = b'X';
         }
     })?;
-    try_blob(out, c, "bad-magic", magic, false)?;
+    try_blob(out, c, scratch, "bad-magic", magic, false)?;
     let version = corrupted(&mut buf, blobs.paper, |b| {
         if let Some(x) = b.get_mut(4) {
             *x = x.wrapping_add(1);
         }
     })?;
-    try_blob(out, c, "bad-version", version, false)?;
+    try_blob(out, c, scratch, "bad-version", version, false)?;
     let truncated = blobs.paper.get(..n - 7).unwrap_or(&[]);
-    try_blob(out, c, "truncated", truncated, false)?;
-    try_blob(out, c, "empty", &[], false)?;
-    try_blob(out, c, "impossible-range", blobs.invalid, false)?;
+    try_blob(out, c, scratch, "truncated", truncated, false)?;
+    try_blob(out, c, scratch, "empty", &[], false)?;
+    try_blob(out, c, scratch, "impossible-range", blobs.invalid, false)?;
     check(
         c.source() == SetSource::Builtin,
         "still on the built-in set",
     )?;
 
-    try_blob(out, c, "paper", blobs.paper, true)?;
+    try_blob(out, c, scratch, "paper", blobs.paper, true)?;
     sweep(out, "blob-paper", c.predictor(), &geometry)?;
-    try_blob(out, c, "field", blobs.field, true)?;
+    try_blob(out, c, scratch, "field", blobs.field, true)?;
     sweep(out, "blob-field", c.predictor(), &geometry)?;
     Ok(())
 }
 
-/// The whole demo: the sweep on the built-in set, the control loop, the blob
-/// updates. Prints as it goes; returns the first failed check.
-pub fn run(out: &mut impl Write, blobs: &Blobs<'_>) -> Result<(), DemoError> {
+/// Largest relative difference allowed between the firmware's `f32` chain
+/// and the `f64` reference (issue 4's numerics requirement).
+pub const F32_VS_F64_RTOL: f64 = 1e-4;
+
+/// Largest relative difference, over every output, between an `f32` and an
+/// `f64` prediction.
+fn worst_relative(p: &Prediction, r: &PredictionOf<f64>) -> f64 {
+    let pairs = [
+        (p.max_load_n, r.max_load_n),
+        (p.a_n_per_m3, r.a_n_per_m3),
+        (p.b_n_per_m3, r.b_n_per_m3),
+        (p.c_pa, r.c_pa),
+        (p.d_pa, r.d_pa),
+        (p.e_mm, r.e_mm),
+        (p.displacement_at_peak_mm, r.displacement_at_peak_mm),
+        (p.surface_load_n, r.surface_load_n),
+        (p.impact_speed_limit_m_per_s, r.impact_speed_limit_m_per_s),
+        (p.disc_speed_limit_rpm, r.disc_speed_limit_rpm),
+    ];
+    pairs.iter().fold(0.0, |w, &(a, b)| {
+        let d = (f64::from(a) - b).abs() / b.abs().max(f64::MIN_POSITIVE);
+        if d > w || d.is_nan() {
+            d
+        } else {
+            w
+        }
+    })
+}
+
+/// Runs the `f64` reference chain (soft-float on the M4F) beside the `f32`
+/// one over the sweep, in both modes, and checks them within
+/// [`F32_VS_F64_RTOL`]: the numerics requirement, on the target itself.
+fn f32_against_f64(
+    out: &mut impl Write,
+    f32_chain: &Predictor,
+    geometry: &SpreaderGeometry,
+) -> Result<(), DemoError> {
+    let reference = ReferencePredictor::new(&builtin::paper())
+        .map_err(|e| DemoError::Controller(ControllerError::Coefficients(e)))?;
+    let modes = [InverseMode::MinimumDistance, InverseMode::Table9];
+    let mut worst = 0.0f64;
+    let mut compared = 0u32;
+    for mode in modes {
+        let (Ok(p32), Ok(p64)) = (
+            f32_chain.clone().with_mode(mode),
+            reference.clone().with_mode(mode),
+        ) else {
+            continue;
+        };
+        for m in SWEEP_PCT {
+            match (
+                p32.predict(m, geometry),
+                p64.predict(f64::from(m), geometry),
+            ) {
+                (Ok(a), Ok(b)) => {
+                    worst = worst.max(worst_relative(&a, &b));
+                    compared += 1;
+                }
+                // Both must agree on feasibility too.
+                (Err(_), Err(_)) => {}
+                _ => return Err(DemoError::Check("f32 and f64 chains agree on feasibility")),
+            }
+        }
+    }
+    writeln!(out, "INFO f32_vs_f64 predictions={compared} worst_relative_difference={worst:e} tolerance={F32_VS_F64_RTOL:e}")?;
+    check(
+        compared >= SWEEP_PCT.len() as u32,
+        "the f64 reference was compared",
+    )?;
+    check(
+        worst <= F32_VS_F64_RTOL,
+        "f32 chain within 1e-4 of the f64 reference",
+    )
+}
+
+/// The whole demo: the sweep on the built-in set, the `f32` chain against
+/// the `f64` reference, the control loop, the blob updates. Prints as it goes; returns the first failed check.
+///
+/// `scratch` is the storage blob updates decode into (see
+/// [`Controller::load_coefficients`]); any set will do as its initial value.
+pub fn run(
+    out: &mut impl Write,
+    blobs: &Blobs<'_>,
+    scratch: &mut CoefficientSet,
+) -> Result<(), DemoError> {
     let config = ControllerConfig::default();
     let mut c = Controller::with_builtin(config).map_err(DemoError::Controller)?;
     writeln!(
@@ -479,8 +576,9 @@ pub fn run(out: &mut impl Write, blobs: &Blobs<'_>) -> Result<(), DemoError> {
         c.fallback_rpm()
     )?;
     sweep(out, "builtin", c.predictor(), &config.geometry)?;
+    f32_against_f64(out, c.predictor(), &config.geometry)?;
     control_loop(out, &mut c)?;
-    blob_updates(out, &mut c, blobs)?;
+    blob_updates(out, &mut c, scratch, blobs)?;
     Ok(())
 }
 
@@ -494,13 +592,24 @@ mod tests {
     #[test]
     fn the_demo_passes_its_own_checks_on_the_host() {
         let mut out = String::new();
-        let r = run(&mut out, &BLOBS);
+        let r = run(&mut out, &BLOBS, &mut builtin::paper());
         assert_eq!(r, Ok(()), "demo output so far:\n{out}");
         let lines = |p: &str| out.lines().filter(|l| l.starts_with(p)).count();
         // 16 moistures × (min-distance + table9 if present) × 3 sets.
         assert!(lines("PRED ") >= 3 * SWEEP_PCT.len(), "{out}");
         assert_eq!(lines("CTRL "), scenario().len());
         assert_eq!(lines("BLOB "), 8);
+    }
+
+    #[test]
+    fn the_scenario_reaches_the_wet_end_the_paper_inverse_cannot() {
+        let c = Controller::with_builtin(ControllerConfig::default()).expect("defaults");
+        let g = ControllerConfig::default().geometry;
+        let n = scenario()
+            .iter()
+            .filter(|&&m| matches!(c.predictor().predict(m, &g), Err(Error::Infeasible { .. })))
+            .count();
+        assert!(n >= 2, "{n} wet-end readings");
     }
 
     #[test]

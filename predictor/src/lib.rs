@@ -11,8 +11,8 @@
 //!    the type the simulator's fit engine emits), fitted to Table 7, with C
 //!    fixed at 20 MPa; valid in the design box (coded `[-1, +1]⁴`);
 //! 3. **load → bonding parameters**: the clamped-gradient minimum-distance
-//!    rule (module `inverse`, math in [`InverseMode::MinimumDistance`]'s
-//!    module docs below) or PCHIP interpolation of Table 9
+//!    rule ([`InverseMode::MinimumDistance`], math below) or PCHIP
+//!    interpolation of Table 9
 //!    ([`InverseMode::Table9`]);
 //! 4. **spreader guidance**: the Hertz impact speed at which a pellet reaches
 //!    its crushing load on a steel vane, and the disc-speed limit.
@@ -25,23 +25,37 @@
 //!
 //! ## The inverse rule
 //!
-//! Four unknowns and one equation: we return the point of the path
-//! `x(λ) = clamp(x0 + λ ∇Y2(x0), -1, 1)` where `Y2(x(λ)) = target` (`x0`: the
-//! anchor, default the design centre). For a linear surface this is exactly
-//! the point of smallest coded distance from `x0` on the level set inside the
-//! box; for the quadratic it is the first-order version of that rule. Between
-//! clamping breakpoints `Y2` is a quadratic in λ, solved in closed form; the
-//! set is rejected unless `Y2` is strictly monotone along the path, which
-//! makes the result unique and continuous in moisture. Unreachable targets
-//! give [`Error::Infeasible`]; [`Predictor::predict_saturating`] clamps them
-//! and says so.
+//! Four unknowns and one equation: we return the point where a fixed path
+//! through the box meets the level set `Y2 = target`. The path leaves the
+//! anchor `x0` (default: the design centre) along `±∇Y2(x0)`, freezes each
+//! coordinate that reaches a face, and re-aims along the projected gradient
+//! wherever the ascent rate would drop below a quarter of its segment-start
+//! value, so Y2 is strictly monotone along it: the answer is unique, inside
+//! the box and continuous in moisture. For a linear surface it is exactly
+//! `clamp(x0 + λ ∇Y2(x0))`, the point of smallest coded distance from `x0` on
+//! the level set inside the box; for the quadratic it is the first-order
+//! version of that rule. On each straight segment Y2 is a quadratic in the
+//! path parameter, solved in closed form. Unreachable targets give
+//! [`Error::Infeasible`]; [`Predictor::predict_saturating`] clamps them and
+//! says so.
+//!
+//! ## Dependencies and numerics
+//!
+//! `libm` (square root), `heapless` (fixed-capacity lists), `serde` without
+//! default features and `postcard` (the blob). The inverse needs no linear
+//! solve, so `nalgebra` is not used. The set is compiled in the predictor's
+//! own float type: on the Cortex-M4F everything is hardware `f32`; the cube
+//! root is a pure-`f32` Newton iteration because libm's `cbrtf` works in
+//! soft `f64` there.
 //!
 //! ## No panics
 //!
 //! Outside tests the crate denies `clippy::indexing_slicing`,
 //! `clippy::unwrap_used`, `clippy::expect_used`, `clippy::panic`,
 //! `clippy::unreachable`, `clippy::todo` and `clippy::unimplemented`, and
-//! integer arithmetic on untrusted sizes uses checked/saturating forms;
+//! integer arithmetic on untrusted sizes uses checked/saturating forms.
+//! `tests/tests/predictor_no_panic.rs` links the firmware surface for
+//! thumbv7em with LTO and fails if any `core::panicking` symbol survives;
 //! proptests in `tests/tests/predictor_*.rs` feed every public function
 //! arbitrary `f32`s and bytes.
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
@@ -76,6 +90,7 @@ mod surface;
 pub use blob::{crc32, BLOB_HEADER_LEN, BLOB_MAGIC, BLOB_TRAILER_LEN, MAX_BLOB_LEN};
 pub use coding::{CodedFactor, FactorCoding, FactorName, MAX_FACTORS};
 pub use error::{BlobError, Error};
+pub use inverse::MAX_SEGMENTS;
 pub use predictor::{
     Prediction, PredictionOf, Predictor, PredictorOf, ReferencePredictor, Saturation,
     SpreaderGeometry,

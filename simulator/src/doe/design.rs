@@ -141,10 +141,45 @@ impl Design {
         &self.points[self.run_order[r]][..self.factors]
     }
 
-    /// Writes the design as CSV, in run order: `run`, `std_order`, then
-    /// `coded_<name>` per factor (and `coded_dummy<k>`), then the actual
-    /// value in each factor's column. The seed, if any, is written in a
-    /// leading `# seed = N` comment line (the fit's reader skips `#` lines).
+    /// The real factors' actual settings of every run, in run order (the
+    /// points to simulate), decoded through each factor's coding.
+    pub fn actual_runs(&self, factors: &[DesignFactor]) -> Result<Vec<Vec<f64>>, DesignError> {
+        if factors.len() != self.factors {
+            return Err(DesignError::Mismatch(format!(
+                "{} factors given for a {}-factor {} design",
+                factors.len(),
+                self.factors,
+                self.kind
+            )));
+        }
+        Ok((0..self.runs())
+            .map(|r| {
+                self.coded_run(r)
+                    .iter()
+                    .zip(factors)
+                    .map(|(c, f)| tidy(f.coding.decode(*c)))
+                    .collect()
+            })
+            .collect())
+    }
+
+    /// Codes actual settings (one row per run, one value per factor) with
+    /// the factors' codings.
+    pub fn code_rows(rows: &[Vec<f64>], factors: &[DesignFactor]) -> Vec<Vec<f64>> {
+        rows.iter()
+            .map(|r| {
+                r.iter()
+                    .zip(factors)
+                    .map(|(a, f)| f.coding.code(*a))
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Writes the design as CSV, in run order: `run`, `std_order`
+    /// (1-based), `seed` (the randomisation seed on every row, empty for
+    /// standard order), then `coded_<name>` per factor (and
+    /// `coded_dummy<k>`), then the actual value in each factor's column.
     pub fn write_csv<W: Write>(
         &self,
         mut w: W,
@@ -158,15 +193,12 @@ impl Design {
                 self.kind
             )));
         }
-        writeln!(
-            w,
-            "# design = {}, runs = {}, seed = {}",
-            self.kind,
-            self.runs(),
-            self.seed
-                .map_or("none (standard order)".to_string(), |s| s.to_string())
-        )?;
-        let mut head = vec!["run".to_string(), "std_order".to_string()];
+        let seed = self.seed.map_or(String::new(), |s| s.to_string());
+        let mut head = vec![
+            "run".to_string(),
+            "std_order".to_string(),
+            "seed".to_string(),
+        ];
         head.extend(factors.iter().map(|f| format!("coded_{}", f.name)));
         head.extend((1..=self.dummies).map(|k| format!("coded_dummy{k}")));
         head.extend(factors.iter().map(|f| f.column.clone()));
@@ -174,13 +206,13 @@ impl Design {
         for r in 0..self.runs() {
             let s = self.run_order[r];
             let p = &self.points[s];
-            let mut row = vec![(r + 1).to_string(), (s + 1).to_string()];
+            let mut row = vec![(r + 1).to_string(), (s + 1).to_string(), seed.clone()];
             row.extend(p.iter().map(|v| fmt_coded(*v)));
             row.extend(
                 factors
                     .iter()
                     .zip(p)
-                    .map(|(f, v)| format!("{}", f.coding.decode(*v))),
+                    .map(|(f, v)| format!("{}", tidy(f.coding.decode(*v)))),
             );
             writeln!(w, "{}", row.join(","))?;
         }
