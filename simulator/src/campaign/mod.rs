@@ -49,7 +49,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::dem::{CompressionConfig, CompressionTest, StopReason};
+use crate::dem::{CompressionConfig, CompressionTest};
 
 pub use error::CampaignError;
 
@@ -137,7 +137,7 @@ pub struct RunRecord {
     pub initial_stiffness_n_per_mm: Option<f64>,
     /// Travel at the first broken bond (mm).
     pub first_break_mm: Option<f64>,
-    /// Why the run stopped (`load_dropped` or `max_travel`).
+    /// Why the run stopped (the DEM engine's `StopReason`, snake_case).
     pub stop_reason: Option<String>,
     /// Time steps taken.
     pub steps: Option<u64>,
@@ -522,13 +522,10 @@ fn execute(rd: &Path, spec: &RunSpec) -> Result<RunRecord, CampaignError> {
             rec.displacement_at_peak_mm = Some(r.displacement_at_peak_mm);
             rec.initial_stiffness_n_per_mm = r.initial_stiffness_n_per_mm;
             rec.first_break_mm = r.first_break_mm;
-            rec.stop_reason = Some(
-                match r.stop_reason {
-                    StopReason::LoadDropped => "load_dropped",
-                    StopReason::MaxTravel => "max_travel",
-                }
-                .into(),
-            );
+            // The engine's own snake_case name (`load_dropped`, ...).
+            rec.stop_reason = serde_json::to_value(r.stop_reason)
+                .ok()
+                .and_then(|v| v.as_str().map(str::to_string));
             rec.steps = Some(r.steps);
             rec.spheres = Some(r.pellet.spheres);
             rec.bonds = Some(r.pellet.bonds);
