@@ -1008,6 +1008,9 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         max: m_hi,
     };
     set.fixed_c_pa = c_pa;
+    // The template's Table-9 knots lie in the paper's box, not ours: none
+    // until the inverse rule has solved ours.
+    set.table = heapless::Vec::new();
     set.pellet.density_kg_per_m3 = material.pellet.density_kg_per_m3;
     set.pellet.youngs_modulus_pa = material.pellet.youngs_modulus_pa;
     set.pellet.poisson_ratio = material.pellet.poisson_ratio;

@@ -125,8 +125,8 @@ pub(crate) fn write(
     for t in &g.stage_times {
         let _ = writeln!(
             md,
-            "| {} | {} ({}) | {:.1} |",
-            t.stage, t.runs, t.runs_now, t.seconds
+            "| {} | {} ({}) | {:.1} | {:.1} |",
+            t.stage, t.runs, t.runs_now, t.seconds, t.run_seconds_sum
         );
     }
     if g.failed_runs.is_empty() {
