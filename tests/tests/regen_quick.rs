@@ -25,6 +25,15 @@ fn output() -> (PathBuf, Value) {
         std::env::var("FERTIBOND_REGEN_DIR")
             .expect("set FERTIBOND_REGEN_DIR to a `regenerate --quick` output directory"),
     );
+    // A relative path is relative to the workspace root (where the
+    // documented command runs), not to this crate's directory.
+    let dir = if dir.is_relative() {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("..")
+            .join(dir)
+    } else {
+        dir
+    };
     let text = std::fs::read_to_string(dir.join("regeneration.json")).expect("regeneration.json");
     (dir, serde_json::from_str(&text).expect("JSON"))
 }
