@@ -24,7 +24,8 @@
 //!    are the paper's significant factors) around that step, with half
 //!    ranges equal to the path's step per factor (a factor that did not move
 //!    gets half its screening half range), C held at the step's value, and 5
-//!    centre points. The centre points use 5 different packing seeds, so the
+//!    centre points. The centre points use 5 different packing seeds (`seed`,
+//!    then `seed + 102 ..= seed + 105`), so the
 //!    pure error is the packing scatter; every other run uses the design
 //!    pellet. Full quadratic, backward-reduced model (alpha out 0.1,
 //!    hierarchical), ANOVA and fit statistics.
