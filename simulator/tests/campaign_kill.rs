@@ -213,3 +213,41 @@ fn changed_settings_are_refused_unless_forced() {
     let v: serde_json::Value = serde_json::from_str(&spec).unwrap();
     assert_eq!(v["config"]["pellet"]["seed"], 2);
 }
+
+#[test]
+fn campaign_plan_is_the_screening_stage_of_regenerate() {
+    let tmp = tempfile::tempdir().unwrap();
+    let planned = tmp.path().join("planned");
+    assert!(plan(&planned, "5", false).status.success());
+    let regen = tmp.path().join("regen");
+    let data = data_dir();
+    let out = fertibond(&[
+        "regenerate",
+        "--resolution",
+        "smoke",
+        "--seed",
+        "5",
+        "--plan-only",
+        "--quiet",
+        "--data",
+        data.to_str().unwrap(),
+        "--out",
+        regen.to_str().unwrap(),
+    ]);
+    // --plan-only stops after planning the first stage with pending runs.
+    assert_eq!(
+        out.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stage = regen.join("campaigns/screening");
+    assert!(stage.join("slurm.sh").exists());
+    for f in ["settings.hash", "design.csv", "runs/pb-07/spec.json"] {
+        assert_eq!(
+            std::fs::read(planned.join(f)).unwrap(),
+            std::fs::read(stage.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+}
