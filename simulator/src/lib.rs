@@ -16,9 +16,12 @@
 //!   pre-damage, swelling, rate) and its moisture laws.
 //! - [`discrepancy`]: the discrepancy workflow (`fertibond diagnose`,
 //!   `fertibond synth`).
+//! - [`campaign`]: resumable, parallel campaigns of simulations on disk.
+//! - [`regen`]: `fertibond regenerate`, the calibration chain end to end.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod campaign;
 pub mod dem;
 pub mod discrepancy;
 pub mod doe;
@@ -26,3 +29,4 @@ pub mod effects;
 pub mod export;
 pub mod fit;
 pub mod plot;
+pub mod regen;

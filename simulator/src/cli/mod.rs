@@ -4,10 +4,12 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod campaign;
 mod design;
 mod diagnose;
 mod fit;
 mod predict;
+mod regenerate;
 mod simulate;
 mod synth;
 
@@ -37,6 +39,10 @@ enum Command {
     Synth(Box<synth::SynthArgs>),
     /// Find where measurement and model disagree and name the missing effect.
     Diagnose(Box<diagnose::DiagnoseArgs>),
+    /// Regenerate the paper's models from our own simulations, end to end.
+    Regenerate(regenerate::RegenerateArgs),
+    /// Plan, run, collect or script campaigns of simulations.
+    Campaign(campaign::CampaignArgs),
 }
 
 /// Runs the parsed command line.
@@ -50,6 +56,8 @@ pub fn run(opts: Opts) -> anyhow::Result<ExitCode> {
         Command::Export(a) => predict::export(a),
         Command::Synth(a) => synth::run(*a),
         Command::Diagnose(a) => diagnose::run(*a),
+        Command::Regenerate(a) => regenerate::run(a),
+        Command::Campaign(a) => campaign::run(a),
     }
 }
 
