@@ -16,7 +16,14 @@ else
     echo "############ SKIPPED: thumbv7em-none-eabihf target not installed ############"
 fi
 
-if [ -x scripts/firmware.sh ]; then
+if [ -f scripts/firmware.sh ]; then
     echo "== firmware under QEMU"
     bash scripts/firmware.sh
 fi
+
+echo "== regeneration, quick resolution (the main job), and the validation suite on its output"
+rm -rf target/regen-quick
+start_regen=$(date +%s)
+./target/release/fertibond regenerate --quick --out target/regen-quick --quiet
+echo "regenerate --quick took $(( $(date +%s) - start_regen )) s"
+FERTIBOND_REGEN_DIR=target/regen-quick cargo test --release -p fertibond-validation --test regen_quick -- --ignored
