@@ -319,25 +319,30 @@ impl Bond {
     }
 
     /// Advances the bond by one step (the particles hold the new positions
-    /// and the half-step velocities) and writes its output.
-    #[inline]
-    pub(crate) fn update(&mut self, law: &BondLaw, p: &super::particles::Particles, dt: f64) {
+    /// and the half-step velocities) and writes its output, given the
+    /// block-staged geometry `g` (see [`update_bonds`]).
+    #[inline(always)]
+    fn update_staged(
+        &mut self,
+        law: &BondLaw,
+        p: &super::particles::Particles,
+        dt: f64,
+        g: &Staged,
+    ) {
         self.broke_now = false;
         if !self.intact {
             return;
         }
         let (i, j) = (self.i as usize, self.j as usize);
-        let d = vec3::sub(p.pos[j], p.pos[i]);
-        let dist = vec3::norm(d);
-        let n = vec3::scale(d, 1.0 / dist);
+        let dist = g.dist;
+        let n = g.n;
         let li = dist * self.frac_i;
         let lj = dist - li;
         // frame rotation of the stored shear force and bending moment
         let wi = p.omega[i];
         let wj = p.omega[j];
-        let spin = 0.5 * vec3::dot(vec3::add(wi, wj), n) * dt;
-        let tilt = vec3::Rotation::between(self.n_prev, n);
-        let twist = vec3::Cayley::about(n, spin);
+        let tilt = vec3::Rotation::from_parts(vec3::cross(self.n_prev, n), g.c, g.inv_tilt);
+        let twist = vec3::Cayley::from_parts(g.h, g.s_twist);
         let ft = twist.apply(tilt.apply(self.f_t));
         let mt = twist.apply(tilt.apply(self.m_t));
         // remove round-off normal components
@@ -387,5 +392,94 @@ impl Bond {
         self.out_f_j = f;
         self.out_t_j = vec3::sub(m, vec3::scale(nxf, lj));
         self.out_t_i = vec3::sub(vec3::scale(m, -1.0), vec3::scale(nxf, li));
+    }
+}
+
+/// Bonds are updated in blocks of this many.
+const BLOCK: usize = 16;
+
+/// Geometry of one bond computed in the staged pass of a block.
+#[derive(Clone, Copy, Default)]
+struct Staged {
+    n: V3,
+    dist: f64,
+    c: f64,
+    inv_tilt: f64,
+    h: V3,
+    s_twist: f64,
+}
+
+/// Advances `bonds` by one step (the equations are in the module docs), in blocks of 16: the end-sphere data of a block is first
+/// gathered into small buffers and its divisions and square roots (centre
+/// distance, unit normal, the tilt rotation's `1/(1+c)`, the twist's Cayley
+/// factor) run in straight loops the compiler vectorises; then each bond
+/// finishes its update. Every bond performs exactly the same floating-point
+/// operations in the same order as a bond-by-bond update, so the results
+/// are bitwise the same.
+pub(crate) fn update_bonds(
+    bonds: &mut [Bond],
+    law: &BondLaw,
+    p: &super::particles::Particles,
+    dt: f64,
+) {
+    for blk in bonds.chunks_mut(BLOCK) {
+        let mut dx = [[1.0f64; BLOCK]; 3];
+        let mut np = [[0.0f64; BLOCK]; 3];
+        let mut ws = [[0.0f64; BLOCK]; 3];
+        for (k, b) in blk.iter().enumerate() {
+            let (i, j) = (b.i as usize, b.j as usize);
+            let (pi, pj) = (p.pos[i], p.pos[j]);
+            let (wi, wj) = (p.omega[i], p.omega[j]);
+            for c in 0..3 {
+                dx[c][k] = pj[c] - pi[c];
+                np[c][k] = b.n_prev[c];
+                ws[c][k] = wi[c] + wj[c];
+            }
+        }
+        let mut out = [Staged::default(); BLOCK];
+        let mut dist = [0.0f64; BLOCK];
+        let mut inv_d = [0.0f64; BLOCK];
+        for k in 0..BLOCK {
+            dist[k] = (dx[0][k] * dx[0][k] + dx[1][k] * dx[1][k] + dx[2][k] * dx[2][k]).sqrt();
+            inv_d[k] = 1.0 / dist[k];
+        }
+        let mut n = [[0.0f64; BLOCK]; 3];
+        let mut cc = [0.0f64; BLOCK];
+        let mut inv_t = [0.0f64; BLOCK];
+        let mut hh = [[0.0f64; BLOCK]; 3];
+        let mut st = [0.0f64; BLOCK];
+        for k in 0..BLOCK {
+            let (n0, n1, n2) = (
+                dx[0][k] * inv_d[k],
+                dx[1][k] * inv_d[k],
+                dx[2][k] * inv_d[k],
+            );
+            n[0][k] = n0;
+            n[1][k] = n1;
+            n[2][k] = n2;
+            let c = np[0][k] * n0 + np[1][k] * n1 + np[2][k] * n2;
+            cc[k] = c;
+            inv_t[k] = 1.0 / (1.0 + c).max(1e-12);
+            let spin = 0.5 * (ws[0][k] * n0 + ws[1][k] * n1 + ws[2][k] * n2) * dt;
+            let half = 0.5 * spin;
+            let (h0, h1, h2) = (n0 * half, n1 * half, n2 * half);
+            hh[0][k] = h0;
+            hh[1][k] = h1;
+            hh[2][k] = h2;
+            st[k] = 2.0 / (1.0 + (h0 * h0 + h1 * h1 + h2 * h2));
+        }
+        for (k, o) in out.iter_mut().enumerate().take(blk.len()) {
+            *o = Staged {
+                n: [n[0][k], n[1][k], n[2][k]],
+                dist: dist[k],
+                c: cc[k],
+                inv_tilt: inv_t[k],
+                h: [hh[0][k], hh[1][k], hh[2][k]],
+                s_twist: st[k],
+            };
+        }
+        for (b, g) in blk.iter_mut().zip(&out) {
+            b.update_staged(law, p, dt, g);
+        }
     }
 }

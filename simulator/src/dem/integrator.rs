@@ -28,7 +28,7 @@ use std::collections::HashMap;
 #[cfg(feature = "parallel")]
 use rayon::prelude::*;
 
-use super::bond::{Bond, BondLaw};
+use super::bond::{update_bonds, Bond, BondLaw};
 use super::contact_sphere_sphere::{HertzMindlin, PairContact};
 use super::contact_sphere_wall::{Wall, WallSlot};
 use super::error::DemError;
@@ -205,11 +205,7 @@ impl System {
         let par = self.params.parallel;
         // 1. bonds
         let bonds = &mut self.bonds;
-        let run_bonds = |c: &mut [Bond]| {
-            for b in c {
-                b.update(&law, p, dt);
-            }
-        };
+        let run_bonds = |c: &mut [Bond]| update_bonds(c, &law, p, dt);
         #[cfg(feature = "parallel")]
         if par {
             {

@@ -61,7 +61,9 @@ pub(crate) struct Rotation {
 }
 
 impl Rotation {
-    #[inline(always)]
+    /// The reference constructor (the bond update stages these parts per
+    /// block and uses [`Rotation::from_parts`]).
+    #[cfg(test)]
     pub fn between(from: V3, to: V3) -> Self {
         let c = dot(from, to);
         Rotation {
@@ -69,6 +71,12 @@ impl Rotation {
             c,
             inv: 1.0 / (1.0 + c).max(1e-12),
         }
+    }
+    /// From precomputed `a = from x to`, `c = from.to` and
+    /// `inv = 1 / max(1 + c, 1e-12)`.
+    #[inline(always)]
+    pub fn from_parts(a: V3, c: f64, inv: f64) -> Self {
+        Rotation { a, c, inv }
     }
     #[inline(always)]
     pub fn apply(&self, v: V3) -> V3 {
@@ -92,7 +100,9 @@ pub(crate) struct Cayley {
 }
 
 impl Cayley {
-    #[inline(always)]
+    /// The reference constructor (the bond update stages these parts per
+    /// block and uses [`Cayley::from_parts`]).
+    #[cfg(test)]
     pub fn about(n: V3, theta: f64) -> Self {
         let h = scale(n, 0.5 * theta);
         Cayley {
@@ -100,9 +110,34 @@ impl Cayley {
             s: 2.0 / (1.0 + norm2(h)),
         }
     }
+    /// From precomputed `h = n theta/2` and `s = 2 / (1 + |h|^2)`.
+    #[inline(always)]
+    pub fn from_parts(h: V3, s: f64) -> Self {
+        Cayley { h, s }
+    }
     #[inline(always)]
     pub fn apply(&self, v: V3) -> V3 {
         let w = add(v, cross(self.h, v));
         add(v, scale(cross(self.h, w), self.s))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn staged_rotations_match_the_reference_constructors_bitwise() {
+        let from = [0.6, 0.0, 0.8];
+        let to = [0.0, 0.6, 0.8];
+        let v = [1.25, -0.5, 0.125];
+        let c = dot(from, to);
+        let r = Rotation::from_parts(cross(from, to), c, 1.0 / (1.0 + c).max(1e-12));
+        let r0 = Rotation::between(from, to);
+        assert_eq!(r.apply(v).map(f64::to_bits), r0.apply(v).map(f64::to_bits));
+        let h = scale(to, 0.5 * 0.3);
+        let q = Cayley::from_parts(h, 2.0 / (1.0 + norm2(h)));
+        let q0 = Cayley::about(to, 0.3);
+        assert_eq!(q.apply(v).map(f64::to_bits), q0.apply(v).map(f64::to_bits));
     }
 }
