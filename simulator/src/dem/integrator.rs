@@ -48,6 +48,15 @@ fn chunk_for(len: usize) -> usize {
     (len / (2 * rayon::current_num_threads())).max(MIN_CHUNK)
 }
 
+/// The constants of one wall that its slot pass reads.
+#[derive(Clone, Copy)]
+struct WallConsts {
+    law: HertzMindlin,
+    point: V3,
+    normal: V3,
+    velocity: V3,
+}
+
 /// Run-time options of the engine.
 #[derive(Debug, Clone, Copy)]
 pub struct EngineParams {
@@ -203,21 +212,79 @@ impl System {
         let p = &self.particles;
         #[cfg(feature = "parallel")]
         let par = self.params.parallel;
-        // 1. bonds
-        let bonds = &mut self.bonds;
+        // 1. bonds and 3. walls (independent of each other)
         let run_bonds = |c: &mut [Bond]| update_bonds(c, &law, p, dt);
+        let run_wall = |w: WallConsts, base: usize, c: &mut [WallSlot]| {
+            for (o, s) in c.iter_mut().enumerate() {
+                let k = base + o;
+                let (f, t, e) = Wall::contact(
+                    &w.law,
+                    w.point,
+                    w.normal,
+                    w.velocity,
+                    p.pos[k],
+                    p.vel[k],
+                    p.omega[k],
+                    p.radius[k],
+                    p.mass[k],
+                    p.inertia[k],
+                    &mut s.xi,
+                    &mut s.m_r,
+                    dt,
+                );
+                s.f = f;
+                s.t = t;
+                s.energy = e;
+            }
+        };
+        let consts: Vec<WallConsts> = self
+            .walls
+            .iter()
+            .map(|w| WallConsts {
+                law: w.law,
+                point: w.point,
+                normal: w.normal,
+                velocity: w.velocity,
+            })
+            .collect();
         #[cfg(feature = "parallel")]
-        if par {
-            {
-                let ch = chunk_for(bonds.len());
-                bonds.par_chunks_mut(ch).for_each(run_bonds);
+        let threads = if par { rayon::current_num_threads() } else { 1 };
+        #[cfg(not(feature = "parallel"))]
+        let threads = 1;
+        if threads <= 1 {
+            run_bonds(&mut self.bonds);
+            for (w, c) in self.walls.iter_mut().zip(&consts) {
+                run_wall(*c, 0, &mut w.slots);
             }
         } else {
-            run_bonds(bonds);
+            // One fork-join for both passes: part t takes the t-th share of
+            // the bonds and of every wall's slots.
+            #[cfg(feature = "parallel")]
+            {
+                let bch = self.bonds.len().div_ceil(threads).max(1);
+                let n = p.len();
+                let sch = n.div_ceil(threads).max(1);
+                let mut parts: Vec<(&mut [Bond], Vec<(usize, &mut [WallSlot])>)> = self
+                    .bonds
+                    .chunks_mut(bch)
+                    .map(|c| (c, Vec::new()))
+                    .collect();
+                parts.resize_with(threads.max(parts.len()), || (&mut [][..], Vec::new()));
+                for w in self.walls.iter_mut() {
+                    for (t, c) in w.slots.chunks_mut(sch).enumerate() {
+                        parts[t].1.push((t * sch, c));
+                    }
+                }
+                parts.par_iter_mut().for_each(|(bonds, walls)| {
+                    run_bonds(bonds);
+                    for (wi, (base, c)) in walls.iter_mut().enumerate() {
+                        run_wall(consts[wi], *base, c);
+                    }
+                });
+            }
         }
-        #[cfg(not(feature = "parallel"))]
-        run_bonds(bonds);
-        // 2. pairs
+        // 2. pairs (after the bonds: a bond broken this step no longer
+        // excludes its pair)
         let pl = self.params.pair_law;
         let hb = self.params.hertz_between_bonded;
         let bonds = &self.bonds;
@@ -228,55 +295,14 @@ impl System {
             }
         };
         #[cfg(feature = "parallel")]
-        if par {
-            {
-                let ch = chunk_for(self.pairs.len());
-                self.pairs.par_chunks_mut(ch).for_each(run_pairs);
-            }
+        if threads > 1 && self.pairs.len() >= 2 * MIN_CHUNK {
+            let ch = chunk_for(self.pairs.len());
+            self.pairs.par_chunks_mut(ch).for_each(run_pairs);
         } else {
             run_pairs(&mut self.pairs);
         }
         #[cfg(not(feature = "parallel"))]
         run_pairs(&mut self.pairs);
-        // 3. walls
-        for w in &mut self.walls {
-            let (wl, wp, wn, wv) = (w.law, w.point, w.normal, w.velocity);
-            let run_wall = |base: usize, c: &mut [WallSlot]| {
-                for (o, s) in c.iter_mut().enumerate() {
-                    let k = base + o;
-                    let (f, t, e) = Wall::contact(
-                        &wl,
-                        wp,
-                        wn,
-                        wv,
-                        p.pos[k],
-                        p.vel[k],
-                        p.omega[k],
-                        p.radius[k],
-                        p.mass[k],
-                        p.inertia[k],
-                        &mut s.xi,
-                        &mut s.m_r,
-                        dt,
-                    );
-                    s.f = f;
-                    s.t = t;
-                    s.energy = e;
-                }
-            };
-            #[cfg(feature = "parallel")]
-            if par {
-                let ch = chunk_for(w.slots.len());
-                w.slots
-                    .par_chunks_mut(ch)
-                    .enumerate()
-                    .for_each(|(ci, c)| run_wall(ci * ch, c));
-            } else {
-                run_wall(0, &mut w.slots);
-            }
-            #[cfg(not(feature = "parallel"))]
-            run_wall(0, &mut w.slots);
-        }
         // 4. fixed-order reduction
         let p = &mut self.particles;
         for f in p.force.iter_mut() {
