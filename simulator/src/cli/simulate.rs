@@ -90,7 +90,7 @@ pub struct Overrides {
     /// Fixed time step (s).
     #[arg(long)]
     timestep_s: Option<f64>,
-    /// Threads inside the run (0: all).
+    /// Threads inside the run (0 or 1: serial, the default; more: a rayon pool of that size).
     #[arg(long)]
     threads: Option<usize>,
     /// Write VTK frames every this much travel (mm).

@@ -17,6 +17,14 @@
 //! `(i, j)`, walls by sphere index). Results are therefore bitwise identical
 //! for any number of threads.
 //!
+//! **Threads.** A run is serial unless `threads > 1` (campaigns parallelise
+//! across runs instead). With a pool, each step makes one fork-join in
+//! which thread t updates the t-th share of the bonds and of every wall's
+//! slots, and the pair pass runs in parallel only when it has at least
+//! `2 MIN_CHUNK` (512) pairs; the reduction and the Verlet kicks stay
+//! serial. On the small peer systems this split gains little (see
+//! `VALIDATION.md`, Speed).
+//!
 //! **Divergence** is checked every [`HEALTH_INTERVAL`] steps and at the end
 //! of a run: a non-finite position, velocity or spin; a sphere faster than
 //! `max_speed`; a sphere whose centre has passed through a wall or left a
