@@ -56,6 +56,11 @@ fn chunk_for(len: usize) -> usize {
     (len / (2 * rayon::current_num_threads())).max(MIN_CHUNK)
 }
 
+/// One thread's share of a step's bond and wall-slot passes: its bonds and,
+/// per wall, the index of its first sphere and its slots.
+#[cfg(feature = "parallel")]
+type Share<'a> = (&'a mut [Bond], Vec<(usize, &'a mut [WallSlot])>);
+
 /// The constants of one wall that its slot pass reads.
 #[derive(Clone, Copy)]
 struct WallConsts {
@@ -272,7 +277,7 @@ impl System {
                 let bch = self.bonds.len().div_ceil(threads).max(1);
                 let n = p.len();
                 let sch = n.div_ceil(threads).max(1);
-                let mut parts: Vec<(&mut [Bond], Vec<(usize, &mut [WallSlot])>)> = self
+                let mut parts: Vec<Share<'_>> = self
                     .bonds
                     .chunks_mut(bch)
                     .map(|c| (c, Vec::new()))
