@@ -21,7 +21,7 @@ if [ -f scripts/firmware.sh ]; then
     bash scripts/firmware.sh
 fi
 
-echo "== regeneration, quick resolution (the main job), and the validation suite on its output"
+echo "== regeneration, quick resolution (the main job), the validation suite on its output, and the drift check against the committed and built-in simulation set"
 rm -rf target/regen-quick
 start_regen=$(date +%s)
 ./target/release/fertibond regenerate --quick --out target/regen-quick --quiet

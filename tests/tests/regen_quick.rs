@@ -159,3 +159,55 @@ fn regenerated_set_at_table9_moistures() {
         }
     }
 }
+
+/// The drift check: the pipeline is deterministic (same seed, same inputs:
+/// bit-identical results), so a fresh `--quick` regeneration (seed 1, the
+/// default `data/`) must reproduce, byte for byte, the committed copy in
+/// `data/coefficients/regenerated/` and the predictor's built-in
+/// `simulation` set. It fails when the pipeline's numerics, the DEM engine
+/// or the inputs change without the committed set being refreshed (copy
+/// `DIR/coefficients/regenerated.*` to `data/coefficients/regenerated/` and
+/// `regenerated.rs` to `predictor/src/builtin/simulation.rs`).
+#[test]
+#[ignore = "needs a --quick regeneration: see the module docs"]
+fn regenerated_set_equals_the_committed_and_builtin_simulation_set() {
+    let (dir, g) = output();
+    assert_eq!(g["resolution"]["name"], "quick");
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let committed = root.join("data/coefficients/regenerated");
+    let read = |p: PathBuf| std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    let fresh = dir.join("coefficients");
+    for f in ["regenerated.json", "regenerated.blob", "regenerated.rs"] {
+        assert!(
+            read(fresh.join(f)) == read(committed.join(f)),
+            "{f}: the fresh regeneration differs from data/coefficients/regenerated/{f}"
+        );
+    }
+    assert!(
+        read(fresh.join("regenerated.rs"))
+            == read(root.join("predictor/src/builtin/simulation.rs")),
+        "predictor/src/builtin/simulation.rs differs from the fresh regenerated.rs"
+    );
+    let builtin = fertibond_predictor::builtin::simulation().expect("the built-in simulation set");
+    assert_eq!(
+        fertibond_predictor::builtin::by_name("simulation").as_ref(),
+        Some(&builtin)
+    );
+    let json = String::from_utf8(read(fresh.join("regenerated.json"))).expect("UTF-8");
+    let set: CoefficientSet = serde_json::from_str(&json).expect("JSON");
+    assert!(
+        set == builtin,
+        "the fresh JSON set differs from builtin::simulation()"
+    );
+    assert_eq!(
+        fertibond::export::json::to_string(&builtin).expect("JSON"),
+        json,
+        "builtin::simulation() does not serialise to the fresh JSON"
+    );
+    assert!(
+        fertibond::export::blob::to_bytes(&builtin).expect("blob")
+            == read(fresh.join("regenerated.blob")),
+        "builtin::simulation() does not encode to the fresh blob"
+    );
+    ReferencePredictor::new(&builtin).expect("the predictor accepts the built-in simulation set");
+}

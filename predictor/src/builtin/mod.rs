@@ -4,8 +4,13 @@
 //!   `fertibond export --set paper` (the module `paper.rs` is generated, never
 //!   edited by hand; a test in `tests/tests/export_regeneration.rs` proves it
 //!   equals a fresh regeneration).
-//! - [`simulation`]: the slot for the set that fertibond's own DEM campaign
-//!   will regenerate. It is empty (`None`) until that campaign exists.
+//! - [`simulation`]: the set regenerated from fertibond's own DEM campaigns
+//!   by `fertibond regenerate --quick` (seed 1, the default `data/` inputs;
+//!   its name inside is `regenerated`). The module `simulation.rs` is a
+//!   verbatim copy of that run's `coefficients/regenerated.rs`, also kept as
+//!   `data/coefficients/regenerated/regenerated.rs`; the CI step of
+//!   `scripts/test.sh` regenerates it and `tests/tests/regen_quick.rs`
+//!   proves the fresh set equals this one bit for bit.
 
 use crate::set::{
     CoefficientSet, GeometryLimits, InverseSettings, ParameterKnot, PelletProperties, Range,
@@ -15,6 +20,8 @@ use crate::{CodedFactor, CodedQuadratic, FactorName, TermCoefficient};
 
 #[rustfmt::skip]
 mod paper;
+#[rustfmt::skip]
+mod simulation;
 
 /// A set in the const-friendly shape the generated modules use.
 #[doc(hidden)]
@@ -120,10 +127,13 @@ pub fn paper_into(out: &mut CoefficientSet) {
     paper::PAPER.assemble_into(out);
 }
 
-/// The set fertibond's own simulations will regenerate: `None` until the
-/// DEM calibration campaign produces it.
+/// The set regenerated from fertibond's own simulations (`fertibond
+/// regenerate --quick`, seed 1): the Box-Behnken Y2 and Y1 quadratics of
+/// its DEM campaign, the least-squares line of the measured loads and the
+/// knots solved per moisture. Always `Some`; the `Option` is the slot's
+/// historical signature.
 pub fn simulation() -> Option<CoefficientSet> {
-    None
+    Some(simulation::REGENERATED.assemble())
 }
 
 /// A built-in set by name (`paper`, `simulation`).
