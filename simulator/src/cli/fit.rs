@@ -206,38 +206,38 @@ fn anova_text(m: &FittedModel, label: &str) -> String {
     let st = &m.stats;
     let opt = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.4}"));
     let _ = writeln!(s);
-    let _ = writeln!(
-        s,
-        "{:<10} {:>12}   {:<15} {:>10}",
-        "Std. Dev.",
-        fmt_g(st.std_dev),
-        "R²",
-        format!("{:.4}", st.r2)
-    );
-    let _ = writeln!(
-        s,
-        "{:<10} {:>12}   {:<15} {:>10}",
-        "Mean",
-        fmt_g(st.mean),
-        "Adjusted R²",
-        format!("{:.4}", st.adj_r2)
-    );
-    let _ = writeln!(
-        s,
-        "{:<10} {:>12}   {:<15} {:>10}",
-        "C.V. %",
-        opt(st.cv_percent),
-        "Predicted R²",
-        opt(st.pred_r2)
-    );
-    let _ = writeln!(
-        s,
-        "{:<10} {:>12}   {:<15} {:>10}",
-        "PRESS",
-        opt(st.press),
-        "Adeq Precision",
-        opt(st.adeq_precision)
-    );
+    let summary = [
+        (
+            "Std. Dev.",
+            fmt_g(st.std_dev),
+            "R²",
+            format!("{:.4}", st.r2),
+        ),
+        (
+            "Mean",
+            fmt_g(st.mean),
+            "Adjusted R²",
+            format!("{:.4}", st.adj_r2),
+        ),
+        (
+            "C.V. %",
+            opt(st.cv_percent),
+            "Predicted R²",
+            opt(st.pred_r2),
+        ),
+        (
+            "PRESS",
+            opt(st.press),
+            "Adeq Precision",
+            opt(st.adeq_precision),
+        ),
+    ];
+    for (left, left_value, right, right_value) in summary {
+        let _ = writeln!(
+            s,
+            "{left:<10} {left_value:>12}   {right:<15} {right_value:>10}"
+        );
+    }
     let _ = writeln!(s);
     let _ = writeln!(
         s,
