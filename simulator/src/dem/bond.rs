@@ -272,9 +272,7 @@ pub struct Bond {
     pub(crate) n_prev: V3,
     /// `R_i / (R_i + R_j)`: the contact point's share of the centre distance.
     pub(crate) frac_i: f64,
-    pub(crate) out_f_j: V3,
-    pub(crate) out_t_i: V3,
-    pub(crate) out_t_j: V3,
+    /// Whether the bond broke in the last step (set by [`update_bonds`]).
     pub(crate) broke_now: bool,
 }
 
@@ -299,9 +297,6 @@ impl Bond {
             strength_scale: 1.0,
             n_prev: n,
             frac_i: r_i / (r_i + r_j),
-            out_f_j: vec3::ZERO,
-            out_t_i: vec3::ZERO,
-            out_t_j: vec3::ZERO,
             broke_now: false,
         }
     }
@@ -317,39 +312,443 @@ impl Bond {
             + self.m_n * self.m_n / (law.k_twist * s)
             + vec3::norm2(self.m_t) / (law.k_bend * s))
     }
+}
 
-    /// Advances the bond by one step (the particles hold the new positions
-    /// and the half-step velocities) and writes its output, given the
-    /// block-staged geometry `g` (see [`update_bonds`]).
-    #[inline(always)]
-    fn update_staged(
-        &mut self,
-        law: &BondLaw,
-        p: &super::particles::Particles,
-        dt: f64,
-        g: &Staged,
-    ) {
-        self.broke_now = false;
-        if !self.intact {
-            return;
+/// One bond's output of a step, written by [`update_bonds`]: the force on
+/// sphere j (on i it is the negative) and the torques on i and j. A bond
+/// that is broken, or broke in this step, is not `live` and adds nothing.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct BondOut {
+    pub f_j: V3,
+    pub t_i: V3,
+    pub t_j: V3,
+    pub i: u32,
+    pub j: u32,
+    pub live: bool,
+}
+
+/// Bonds are updated in blocks of this many.
+const BLOCK: usize = 16;
+
+/// One value per bond of a block.
+type Lane = [f64; BLOCK];
+
+/// The sphere data a bond update reads (split from
+/// [`super::particles::Particles`] so that the forces can be written at the
+/// same time).
+#[derive(Clone, Copy)]
+pub(crate) struct Ends<'a> {
+    pub pos: &'a [V3],
+    pub vel: &'a [V3],
+    pub omega: &'a [V3],
+    pub mass: &'a [f64],
+    pub inertia: &'a [f64],
+}
+
+impl<'a> Ends<'a> {
+    /// All of `p`.
+    pub fn of(p: &'a super::particles::Particles) -> Self {
+        Ends {
+            pos: &p.pos,
+            vel: &p.vel,
+            omega: &p.omega,
+            mass: &p.mass,
+            inertia: &p.inertia,
         }
-        let (i, j) = (self.i as usize, self.j as usize);
-        let dist = g.dist;
-        let n = g.n;
-        let li = dist * self.frac_i;
+    }
+}
+
+/// Where [`update_bonds`] puts each bond's output.
+pub(crate) trait BondSink {
+    /// Bond `k` (between spheres `i` and `j`) holds: force `f_j` on j (on i
+    /// it is `-f_j`), torques `t_i`, `t_j`. Called in bond order.
+    fn live(&mut self, k: usize, i: usize, j: usize, f_j: V3, t_i: V3, t_j: V3);
+    /// Bond `k` is broken or broke in this step: it adds nothing.
+    fn dead(&mut self, k: usize);
+}
+
+/// Adds each bond's output straight onto the spheres' force and torque, in
+/// bond order: for every sphere the contributions arrive in the same order
+/// as a separate reduction pass over the bonds would add them.
+pub(crate) struct Accumulate<'a> {
+    pub force: &'a mut [V3],
+    pub torque: &'a mut [V3],
+}
+
+impl BondSink for Accumulate<'_> {
+    #[inline(always)]
+    fn live(&mut self, _k: usize, i: usize, j: usize, f_j: V3, t_i: V3, t_j: V3) {
+        self.force[j] = vec3::add(self.force[j], f_j);
+        self.force[i] = vec3::sub(self.force[i], f_j);
+        self.torque[i] = vec3::add(self.torque[i], t_i);
+        self.torque[j] = vec3::add(self.torque[j], t_j);
+    }
+    #[inline(always)]
+    fn dead(&mut self, _k: usize) {}
+}
+
+/// Stores each bond's output (index `k` relative to the slice's first
+/// bond), for a reduction after a parallel pass.
+impl BondSink for [BondOut] {
+    #[inline(always)]
+    fn live(&mut self, k: usize, i: usize, j: usize, f_j: V3, t_i: V3, t_j: V3) {
+        self[k] = BondOut {
+            f_j,
+            t_i,
+            t_j,
+            i: i as u32,
+            j: j as u32,
+            live: true,
+        };
+    }
+    #[inline(always)]
+    fn dead(&mut self, k: usize) {
+        self[k].live = false;
+    }
+}
+
+/// Advances `bonds` by one step (the equations are in the module docs) and
+/// hands each bond's output to `sink`, in bond order; returns the number of
+/// bonds that broke in this step (their `broke_now` is set).
+///
+/// **Layout.** Bonds go in blocks of 16. A block first copies its bonds'
+/// state and its end spheres' positions, velocities and spins into small
+/// per-component arrays (structure of arrays, reused from block to block);
+/// one straight, branch-free loop then runs the whole update for the 16
+/// lanes (the compiler vectorises it), a second loop applies the failure
+/// rule, and a last loop writes the new state back, leaving broken bonds
+/// untouched, and emits the outputs. Every bond performs exactly the same
+/// floating-point operations in the same order as the bond-by-bond
+/// reference (`reference_update` in the tests), so the results are bitwise
+/// the same; only the work of broken bonds (and of the padding lanes of the
+/// last block) is done and thrown away.
+pub(crate) fn update_bonds<S: BondSink + ?Sized>(
+    bonds: &mut [Bond],
+    sink: &mut S,
+    law: &BondLaw,
+    p: Ends<'_>,
+    dt: f64,
+) -> usize {
+    let mut scratch = Scratch::new();
+    let mut broke = 0;
+    for (b, blk) in bonds.chunks_mut(BLOCK).enumerate() {
+        broke += if law.damping_ratio > 0.0 {
+            update_block::<true, S>(blk, b * BLOCK, sink, law, p, dt, &mut scratch)
+        } else {
+            update_block::<false, S>(blk, b * BLOCK, sink, law, p, dt, &mut scratch)
+        };
+    }
+    broke
+}
+
+/// The per-lane arrays of one block, reused across blocks (lanes past the
+/// end of a short last block keep earlier, finite values).
+struct Scratch {
+    dx: [Lane; 3],
+    vi: [Lane; 3],
+    vj: [Lane; 3],
+    wi: [Lane; 3],
+    wj: [Lane; 3],
+    np: [Lane; 3],
+    ft0: [Lane; 3],
+    mt0: [Lane; 3],
+    fn0: Lane,
+    mn0: Lane,
+    frac: Lane,
+    ks: Lane,
+    mi: Lane,
+    mj: Lane,
+    ii: Lane,
+    ij: Lane,
+    n_o: [Lane; 3],
+    ft1: [Lane; 3],
+    mt1: [Lane; 3],
+    fn1: Lane,
+    mn1: Lane,
+    ftn: Lane,
+    mtn: Lane,
+    of: [Lane; 3],
+    oti: [Lane; 3],
+    otj: [Lane; 3],
+    fail: [bool; BLOCK],
+}
+
+impl Scratch {
+    fn new() -> Self {
+        const Z: [Lane; 3] = [[0.0; BLOCK]; 3];
+        const O: Lane = [1.0; BLOCK];
+        Scratch {
+            // unit centre offset and masses in unused lanes: no 0/0
+            dx: [O; 3],
+            vi: Z,
+            vj: Z,
+            wi: Z,
+            wj: Z,
+            np: Z,
+            ft0: Z,
+            mt0: Z,
+            fn0: [0.0; BLOCK],
+            mn0: [0.0; BLOCK],
+            frac: [0.5; BLOCK],
+            ks: O,
+            mi: O,
+            mj: O,
+            ii: O,
+            ij: O,
+            n_o: Z,
+            ft1: Z,
+            mt1: Z,
+            fn1: [0.0; BLOCK],
+            mn1: [0.0; BLOCK],
+            ftn: [0.0; BLOCK],
+            mtn: [0.0; BLOCK],
+            of: Z,
+            oti: Z,
+            otj: Z,
+            fail: [false; BLOCK],
+        }
+    }
+}
+
+/// Reads component `c` of a per-component array at lane `k` as a vector.
+#[inline(always)]
+fn at(a: &[Lane; 3], k: usize) -> V3 {
+    [a[0][k], a[1][k], a[2][k]]
+}
+
+/// Writes vector `v` into lane `k` of a per-component array.
+#[inline(always)]
+fn put(a: &mut [Lane; 3], k: usize, v: V3) {
+    a[0][k] = v[0];
+    a[1][k] = v[1];
+    a[2][k] = v[2];
+}
+
+/// One block of [`update_bonds`] (at most [`BLOCK`] bonds); `DAMP` selects
+/// the optional viscous bond damping.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn update_block<const DAMP: bool, S: BondSink + ?Sized>(
+    blk: &mut [Bond],
+    first: usize,
+    sink: &mut S,
+    law: &BondLaw,
+    p: Ends<'_>,
+    dt: f64,
+    sc: &mut Scratch,
+) -> usize {
+    let Scratch {
+        dx,
+        vi,
+        vj,
+        wi,
+        wj,
+        np,
+        ft0,
+        mt0,
+        fn0,
+        mn0,
+        frac,
+        ks,
+        mi,
+        mj,
+        ii,
+        ij,
+        n_o,
+        ft1,
+        mt1,
+        fn1,
+        mn1,
+        ftn,
+        mtn,
+        of,
+        oti,
+        otj,
+        fail,
+    } = sc;
+    // 1. gather
+    for (k, b) in blk.iter().enumerate() {
+        let (i, j) = (b.i as usize, b.j as usize);
+        let d = vec3::sub(p.pos[j], p.pos[i]);
+        put(dx, k, d);
+        put(vi, k, p.vel[i]);
+        put(vj, k, p.vel[j]);
+        put(wi, k, p.omega[i]);
+        put(wj, k, p.omega[j]);
+        put(np, k, b.n_prev);
+        put(ft0, k, b.f_t);
+        put(mt0, k, b.m_t);
+        fn0[k] = b.f_n;
+        mn0[k] = b.m_n;
+        frac[k] = b.frac_i;
+        ks[k] = b.stiffness_scale;
+        if DAMP {
+            (mi[k], mj[k]) = (p.mass[i], p.mass[j]);
+            (ii[k], ij[k]) = (p.inertia[i], p.inertia[j]);
+        }
+    }
+    // 2. the update, all lanes, no branches
+    for k in 0..BLOCK {
+        let d = at(dx, k);
+        // centre distance and unit normal i -> j
+        let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let inv_d = 1.0 / dist;
+        let n = [d[0] * inv_d, d[1] * inv_d, d[2] * inv_d];
+        let n_prev = at(np, k);
+        let (wiv, wjv) = (at(wi, k), at(wj, k));
+        // frame rotation: tilt n_prev -> n, then twist about n by the
+        // mean spin (omega_i + omega_j)/2 . n dt
+        let c = n_prev[0] * n[0] + n_prev[1] * n[1] + n_prev[2] * n[2];
+        let inv_tilt = 1.0 / (1.0 + c).max(1e-12);
+        let ws = vec3::add(wiv, wjv);
+        let spin = 0.5 * (ws[0] * n[0] + ws[1] * n[1] + ws[2] * n[2]) * dt;
+        let half = 0.5 * spin;
+        let h = [n[0] * half, n[1] * half, n[2] * half];
+        let s_twist = 2.0 / (1.0 + (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]));
+        let li = dist * frac[k];
         let lj = dist - li;
-        // frame rotation of the stored shear force and bending moment
-        let wi = p.omega[i];
-        let wj = p.omega[j];
-        let tilt = vec3::Rotation::from_parts(vec3::cross(self.n_prev, n), g.c, g.inv_tilt);
-        let twist = vec3::Cayley::from_parts(g.h, g.s_twist);
-        let ft = twist.apply(tilt.apply(self.f_t));
-        let mt = twist.apply(tilt.apply(self.m_t));
+        let tilt = vec3::Rotation::from_parts(vec3::cross(n_prev, n), c, inv_tilt);
+        let twist = vec3::Cayley::from_parts(h, s_twist);
+        let ft = twist.apply(tilt.apply(at(ft0, k)));
+        let mt = twist.apply(tilt.apply(at(mt0, k)));
         // remove round-off normal components
         let ft = vec3::sub(ft, vec3::scale(n, vec3::dot(ft, n)));
         let mt = vec3::sub(mt, vec3::scale(n, vec3::dot(mt, n)));
-        self.n_prev = n;
-        // relative motion
+        // relative motion of the contact point
+        let vci = vec3::add(at(vi, k), vec3::cross(wiv, vec3::scale(n, li)));
+        let vcj = vec3::add(at(vj, k), vec3::cross(wjv, vec3::scale(n, -lj)));
+        let v = vec3::sub(vcj, vci);
+        let v_n = vec3::dot(v, n);
+        let v_t = vec3::sub(v, vec3::scale(n, v_n));
+        let w = vec3::sub(wjv, wiv);
+        let w_n = vec3::dot(w, n);
+        let w_t = vec3::sub(w, vec3::scale(n, w_n));
+        // increments
+        let s = ks[k];
+        let f_n = fn0[k] - law.k_n * s * v_n * dt;
+        let f_t = vec3::sub(ft, vec3::scale(v_t, law.k_t * s * dt));
+        let m_n = mn0[k] - law.k_twist * s * w_n * dt;
+        let m_t = vec3::sub(mt, vec3::scale(w_t, law.k_bend * s * dt));
+        put(n_o, k, n);
+        fn1[k] = f_n;
+        mn1[k] = m_n;
+        put(ft1, k, f_t);
+        put(mt1, k, m_t);
+        ftn[k] = vec3::norm(f_t);
+        mtn[k] = vec3::norm(m_t);
+        // output (used only if the bond holds)
+        let mut f = vec3::add(vec3::scale(n, f_n), f_t);
+        let mut m = vec3::add(vec3::scale(n, m_n), m_t);
+        if DAMP {
+            let z2 = 2.0 * law.damping_ratio;
+            let m_star = mi[k] * mj[k] / (mi[k] + mj[k]);
+            let i_star = ii[k] * ij[k] / (ii[k] + ij[k]);
+            let gn = z2 * (law.k_n * s * m_star).sqrt();
+            let gt = z2 * (law.k_t * s * m_star).sqrt();
+            let gtw = z2 * (law.k_twist * s * i_star).sqrt();
+            let gb = z2 * (law.k_bend * s * i_star).sqrt();
+            f = vec3::sub(f, vec3::add(vec3::scale(n, gn * v_n), vec3::scale(v_t, gt)));
+            m = vec3::sub(
+                m,
+                vec3::add(vec3::scale(n, gtw * w_n), vec3::scale(w_t, gb)),
+            );
+        }
+        // torques: on j, M + (-l_j n) x F; on i, -M + (l_i n) x (-F)
+        let nxf = vec3::cross(n, f);
+        put(of, k, f);
+        put(otj, k, vec3::sub(m, vec3::scale(nxf, lj)));
+        put(
+            oti,
+            k,
+            vec3::sub(vec3::scale(m, -1.0), vec3::scale(nxf, li)),
+        );
+    }
+    // 3. the failure rule (the same expressions as `BondLaw::fails`)
+    let inv = &law.inv;
+    match law.criterion {
+        BreakCriterion::Separate => {
+            for (k, b) in blk.iter().enumerate() {
+                let s = b.strength_scale;
+                let sigma = -fn1[k] * inv[0] + mtn[k] * inv[1];
+                let tau = ftn[k] * inv[0] + mn1[k].abs() * inv[2];
+                fail[k] = sigma > law.sigma_c * s || tau > law.tau_c * s;
+            }
+        }
+        BreakCriterion::Summed => {
+            for (k, b) in blk.iter().enumerate() {
+                let ratio =
+                    -fn1[k] * inv[3] + ftn[k] * inv[4] + mtn[k] * inv[5] + mn1[k].abs() * inv[6];
+                fail[k] = ratio >= b.strength_scale;
+            }
+        }
+        BreakCriterion::SummedPeerDeck => {
+            for (k, b) in blk.iter().enumerate() {
+                let ratio =
+                    -fn1[k] * inv[3] + ftn[k] * inv[4] + mtn[k] * inv[6] + mn1[k].abs() * inv[5];
+                fail[k] = ratio >= b.strength_scale;
+            }
+        }
+    }
+    // 4. write back (broken bonds keep their state) and emit
+    let mut broke = 0;
+    for (k, b) in blk.iter_mut().enumerate() {
+        b.broke_now = false;
+        if !b.intact {
+            sink.dead(first + k);
+            continue;
+        }
+        b.n_prev = at(n_o, k);
+        b.f_n = fn1[k];
+        b.f_t = at(ft1, k);
+        b.m_n = mn1[k];
+        b.m_t = at(mt1, k);
+        if fail[k] {
+            b.intact = false;
+            b.broke_now = true;
+            broke += 1;
+            sink.dead(first + k);
+            continue;
+        }
+        sink.live(
+            first + k,
+            b.i as usize,
+            b.j as usize,
+            at(of, k),
+            at(oti, k),
+            at(otj, k),
+        );
+    }
+    broke
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::particles::Particles;
+
+    /// The bond-by-bond update as it stood before the block layout (each
+    /// bond computes its own geometry): the reference the blocks must match
+    /// bit for bit. Returns the output, `None` when the bond is or becomes
+    /// broken.
+    fn reference_update(b: &mut Bond, law: &BondLaw, p: &Particles, dt: f64) -> Option<BondOut> {
+        b.broke_now = false;
+        if !b.intact {
+            return None;
+        }
+        let (i, j) = (b.i as usize, b.j as usize);
+        let d = vec3::sub(p.pos[j], p.pos[i]);
+        let dist = vec3::norm(d);
+        let n = vec3::scale(d, 1.0 / dist);
+        let li = dist * b.frac_i;
+        let lj = dist - li;
+        let (wi, wj) = (p.omega[i], p.omega[j]);
+        let tilt = vec3::Rotation::between(b.n_prev, n);
+        let twist = vec3::Cayley::about(n, 0.5 * vec3::dot(vec3::add(wi, wj), n) * dt);
+        let ft = twist.apply(tilt.apply(b.f_t));
+        let mt = twist.apply(tilt.apply(b.m_t));
+        let ft = vec3::sub(ft, vec3::scale(n, vec3::dot(ft, n)));
+        let mt = vec3::sub(mt, vec3::scale(n, vec3::dot(mt, n)));
+        b.n_prev = n;
         let vci = vec3::add(p.vel[i], vec3::cross(wi, vec3::scale(n, li)));
         let vcj = vec3::add(p.vel[j], vec3::cross(wj, vec3::scale(n, -lj)));
         let v = vec3::sub(vcj, vci);
@@ -358,21 +757,18 @@ impl Bond {
         let w = vec3::sub(wj, wi);
         let w_n = vec3::dot(w, n);
         let w_t = vec3::sub(w, vec3::scale(n, w_n));
-        let s = self.stiffness_scale;
-        self.f_n -= law.k_n * s * v_n * dt;
-        self.f_t = vec3::sub(ft, vec3::scale(v_t, law.k_t * s * dt));
-        self.m_n -= law.k_twist * s * w_n * dt;
-        self.m_t = vec3::sub(mt, vec3::scale(w_t, law.k_bend * s * dt));
-        if law.fails(self) {
-            self.intact = false;
-            self.broke_now = true;
-            self.out_f_j = vec3::ZERO;
-            self.out_t_i = vec3::ZERO;
-            self.out_t_j = vec3::ZERO;
-            return;
+        let s = b.stiffness_scale;
+        b.f_n -= law.k_n * s * v_n * dt;
+        b.f_t = vec3::sub(ft, vec3::scale(v_t, law.k_t * s * dt));
+        b.m_n -= law.k_twist * s * w_n * dt;
+        b.m_t = vec3::sub(mt, vec3::scale(w_t, law.k_bend * s * dt));
+        if law.fails(b) {
+            b.intact = false;
+            b.broke_now = true;
+            return None;
         }
-        let mut f = vec3::add(vec3::scale(n, self.f_n), self.f_t);
-        let mut m = vec3::add(vec3::scale(n, self.m_n), self.m_t);
+        let mut f = vec3::add(vec3::scale(n, b.f_n), b.f_t);
+        let mut m = vec3::add(vec3::scale(n, b.m_n), b.m_t);
         if law.damping_ratio > 0.0 {
             let z2 = 2.0 * law.damping_ratio;
             let m_star = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
@@ -387,99 +783,108 @@ impl Bond {
                 vec3::add(vec3::scale(n, gtw * w_n), vec3::scale(w_t, gb)),
             );
         }
-        // torques: on j, M + (-l_j n) x F; on i, -M + (l_i n) x (-F)
         let nxf = vec3::cross(n, f);
-        self.out_f_j = f;
-        self.out_t_j = vec3::sub(m, vec3::scale(nxf, lj));
-        self.out_t_i = vec3::sub(vec3::scale(m, -1.0), vec3::scale(nxf, li));
+        Some(BondOut {
+            f_j: f,
+            t_j: vec3::sub(m, vec3::scale(nxf, lj)),
+            t_i: vec3::sub(vec3::scale(m, -1.0), vec3::scale(nxf, li)),
+            i: b.i,
+            j: b.j,
+            live: true,
+        })
     }
-}
 
-/// Bonds are updated in blocks of this many.
-const BLOCK: usize = 16;
+    fn bits(v: V3) -> [u64; 3] {
+        v.map(f64::to_bits)
+    }
 
-/// Geometry of one bond computed in the staged pass of a block.
-#[derive(Clone, Copy, Default)]
-struct Staged {
-    n: V3,
-    dist: f64,
-    c: f64,
-    inv_tilt: f64,
-    h: V3,
-    s_twist: f64,
-}
-
-/// Advances `bonds` by one step (the equations are in the module docs), in blocks of 16: the end-sphere data of a block is first
-/// gathered into small buffers and its divisions and square roots (centre
-/// distance, unit normal, the tilt rotation's `1/(1+c)`, the twist's Cayley
-/// factor) run in straight loops the compiler vectorises; then each bond
-/// finishes its update. Every bond performs exactly the same floating-point
-/// operations in the same order as a bond-by-bond update, so the results
-/// are bitwise the same.
-pub(crate) fn update_bonds(
-    bonds: &mut [Bond],
-    law: &BondLaw,
-    p: &super::particles::Particles,
-    dt: f64,
-) {
-    for blk in bonds.chunks_mut(BLOCK) {
-        let mut dx = [[1.0f64; BLOCK]; 3];
-        let mut np = [[0.0f64; BLOCK]; 3];
-        let mut ws = [[0.0f64; BLOCK]; 3];
-        for (k, b) in blk.iter().enumerate() {
-            let (i, j) = (b.i as usize, b.j as usize);
-            let (pi, pj) = (p.pos[i], p.pos[j]);
-            let (wi, wj) = (p.omega[i], p.omega[j]);
-            for c in 0..3 {
-                dx[c][k] = pj[c] - pi[c];
-                np[c][k] = b.n_prev[c];
-                ws[c][k] = wi[c] + wj[c];
+    #[test]
+    fn block_update_matches_the_bond_by_bond_reference_bitwise() {
+        // a small deterministic generator (no dependency)
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut u = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut p = Particles::default();
+        for _ in 0..30 {
+            p.push(
+                [1e-3 * u(), 1e-3 * u(), 1e-3 * u()],
+                2e-4 * (1.0 + 0.2 * u()),
+                1500.0,
+            )
+            .unwrap();
+        }
+        for k in 0..p.len() {
+            p.vel[k] = [1e-2 * u(), 1e-2 * u(), 1e-2 * u()];
+            p.omega[k] = [50.0 * u(), 50.0 * u(), 50.0 * u()];
+        }
+        // 37 bonds: two full blocks and a partial one; some already broken,
+        // some weak enough to break now
+        let mut bonds = Vec::new();
+        for k in 0..37u32 {
+            let (i, j) = (k % 30, (k * 7 + 3) % 30);
+            let (i, j) = if i == j { (i, (j + 1) % 30) } else { (i, j) };
+            let d = vec3::sub(p.pos[j as usize], p.pos[i as usize]);
+            let n = vec3::scale(d, 1.0 / vec3::norm(d));
+            let n_prev = vec3::add(n, [0.05 * u(), 0.05 * u(), 0.05 * u()]);
+            let mut b = Bond::with_radii(
+                i,
+                j,
+                vec3::scale(n_prev, 1.0 / vec3::norm(n_prev)),
+                p.radius[i as usize],
+                p.radius[j as usize],
+            );
+            b.f_n = 0.5 * u();
+            b.f_t = [0.1 * u(), 0.1 * u(), 0.1 * u()];
+            b.m_n = 1e-5 * u();
+            b.m_t = [1e-5 * u(), 1e-5 * u(), 1e-5 * u()];
+            b.stiffness_scale = 1.0 + 0.3 * u();
+            b.strength_scale = if k % 5 == 0 { 1e-3 } else { 1.0 + 0.3 * u() };
+            b.intact = k % 11 != 4;
+            bonds.push(b);
+        }
+        let mut broke_any = 0;
+        for criterion in [
+            BreakCriterion::Separate,
+            BreakCriterion::Summed,
+            BreakCriterion::SummedPeerDeck,
+        ] {
+            for damping_ratio in [0.0, 0.3] {
+                let law = BondLaw::new(&BondParams {
+                    criterion,
+                    damping_ratio,
+                    ..BondParams::default()
+                });
+                let dt = 1e-7;
+                let mut a = bonds.clone();
+                let mut out = vec![BondOut::default(); a.len()];
+                let broke = update_bonds(&mut a, &mut out[..], &law, Ends::of(&p), dt);
+                let mut r = bonds.clone();
+                let mut broke_ref = 0;
+                for (k, b) in r.iter_mut().enumerate() {
+                    let o = reference_update(b, &law, &p, dt);
+                    broke_ref += b.broke_now as usize;
+                    let x = &a[k];
+                    assert_eq!((x.intact, x.broke_now), (b.intact, b.broke_now), "bond {k}");
+                    assert_eq!(x.f_n.to_bits(), b.f_n.to_bits(), "bond {k}");
+                    assert_eq!(x.m_n.to_bits(), b.m_n.to_bits(), "bond {k}");
+                    assert_eq!(bits(x.f_t), bits(b.f_t), "bond {k}");
+                    assert_eq!(bits(x.m_t), bits(b.m_t), "bond {k}");
+                    assert_eq!(bits(x.n_prev), bits(b.n_prev), "bond {k}");
+                    assert_eq!(out[k].live, o.is_some(), "bond {k}");
+                    if let Some(o) = o {
+                        assert_eq!(bits(out[k].f_j), bits(o.f_j), "bond {k}");
+                        assert_eq!(bits(out[k].t_i), bits(o.t_i), "bond {k}");
+                        assert_eq!(bits(out[k].t_j), bits(o.t_j), "bond {k}");
+                    }
+                }
+                assert_eq!(broke, broke_ref);
+                broke_any += broke;
             }
         }
-        let mut out = [Staged::default(); BLOCK];
-        let mut dist = [0.0f64; BLOCK];
-        let mut inv_d = [0.0f64; BLOCK];
-        for k in 0..BLOCK {
-            dist[k] = (dx[0][k] * dx[0][k] + dx[1][k] * dx[1][k] + dx[2][k] * dx[2][k]).sqrt();
-            inv_d[k] = 1.0 / dist[k];
-        }
-        let mut n = [[0.0f64; BLOCK]; 3];
-        let mut cc = [0.0f64; BLOCK];
-        let mut inv_t = [0.0f64; BLOCK];
-        let mut hh = [[0.0f64; BLOCK]; 3];
-        let mut st = [0.0f64; BLOCK];
-        for k in 0..BLOCK {
-            let (n0, n1, n2) = (
-                dx[0][k] * inv_d[k],
-                dx[1][k] * inv_d[k],
-                dx[2][k] * inv_d[k],
-            );
-            n[0][k] = n0;
-            n[1][k] = n1;
-            n[2][k] = n2;
-            let c = np[0][k] * n0 + np[1][k] * n1 + np[2][k] * n2;
-            cc[k] = c;
-            inv_t[k] = 1.0 / (1.0 + c).max(1e-12);
-            let spin = 0.5 * (ws[0][k] * n0 + ws[1][k] * n1 + ws[2][k] * n2) * dt;
-            let half = 0.5 * spin;
-            let (h0, h1, h2) = (n0 * half, n1 * half, n2 * half);
-            hh[0][k] = h0;
-            hh[1][k] = h1;
-            hh[2][k] = h2;
-            st[k] = 2.0 / (1.0 + (h0 * h0 + h1 * h1 + h2 * h2));
-        }
-        for (k, o) in out.iter_mut().enumerate().take(blk.len()) {
-            *o = Staged {
-                n: [n[0][k], n[1][k], n[2][k]],
-                dist: dist[k],
-                c: cc[k],
-                inv_tilt: inv_t[k],
-                h: [hh[0][k], hh[1][k], hh[2][k]],
-                s_twist: st[k],
-            };
-        }
-        for (b, g) in blk.iter_mut().zip(&out) {
-            b.update_staged(law, p, dt, g);
-        }
+        assert!(broke_any > 0, "the test must exercise breakage");
     }
 }

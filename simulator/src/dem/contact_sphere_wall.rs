@@ -39,6 +39,9 @@ pub(crate) struct WallSlot {
     pub f: V3,
     pub t: V3,
     pub energy: f64,
+    /// Whether the sphere touched the wall in the last step; an inactive
+    /// slot holds zeros.
+    pub active: bool,
 }
 
 impl Wall {

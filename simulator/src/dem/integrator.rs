@@ -36,7 +36,7 @@ use std::collections::HashMap;
 #[cfg(feature = "parallel")]
 use rayon::prelude::*;
 
-use super::bond::{update_bonds, Bond, BondLaw};
+use super::bond::{update_bonds, Accumulate, Bond, BondLaw, BondOut, BondSink, Ends};
 use super::contact_sphere_sphere::{HertzMindlin, PairContact};
 use super::contact_sphere_wall::{Wall, WallSlot};
 use super::error::DemError;
@@ -59,7 +59,11 @@ fn chunk_for(len: usize) -> usize {
 /// One thread's share of a step's bond and wall-slot passes: its bonds and,
 /// per wall, the index of its first sphere and its slots.
 #[cfg(feature = "parallel")]
-type Share<'a> = (&'a mut [Bond], Vec<(usize, &'a mut [WallSlot])>);
+type Share<'a> = (
+    &'a mut [Bond],
+    &'a mut [BondOut],
+    Vec<(usize, &'a mut [WallSlot])>,
+);
 
 /// The constants of one wall that its slot pass reads.
 #[derive(Clone, Copy)]
@@ -68,6 +72,60 @@ struct WallConsts {
     point: V3,
     normal: V3,
     velocity: V3,
+}
+
+impl WallConsts {
+    fn of(w: &Wall) -> Self {
+        WallConsts {
+            law: w.law,
+            point: w.point,
+            normal: w.normal,
+            velocity: w.velocity,
+        }
+    }
+}
+
+/// Evaluates wall `w` against spheres `base..base + slots.len()`, writing
+/// each slot's output. A sphere out of contact gets a zero slot; a slot
+/// that is already zero (inactive) is not rewritten, which is bitwise the
+/// same and saves rewriting every sphere's slot every step.
+fn wall_pass(w: WallConsts, base: usize, slots: &mut [WallSlot], p: &Particles, dt: f64) {
+    for (o, s) in slots.iter_mut().enumerate() {
+        let k = base + o;
+        if w.distance_of(p.pos[k]) >= p.radius[k] {
+            if s.active {
+                *s = WallSlot::default();
+            }
+            continue;
+        }
+        let (f, t, e) = Wall::contact(
+            &w.law,
+            w.point,
+            w.normal,
+            w.velocity,
+            p.pos[k],
+            p.vel[k],
+            p.omega[k],
+            p.radius[k],
+            p.mass[k],
+            p.inertia[k],
+            &mut s.xi,
+            &mut s.m_r,
+            dt,
+        );
+        s.f = f;
+        s.t = t;
+        s.energy = e;
+        s.active = true;
+    }
+}
+
+impl WallConsts {
+    /// `(x - p) . n_w`, exactly as [`Wall::contact`] computes it.
+    #[inline(always)]
+    fn distance_of(&self, x: V3) -> f64 {
+        vec3::dot(vec3::sub(x, self.point), self.normal)
+    }
 }
 
 /// Run-time options of the engine.
@@ -129,6 +187,8 @@ pub struct System {
     /// Bonds broken so far.
     pub broken_bonds: usize,
     pairs: Vec<PairContact>,
+    /// Per-bond outputs of the current step (scratch, reused every step).
+    bond_out: Vec<BondOut>,
     bond_of: HashMap<(u32, u32), u32>,
     pos_at_build: Vec<V3>,
     released_j: f64,
@@ -171,6 +231,7 @@ impl System {
             time: 0.0,
             broken_bonds: 0,
             pairs: Vec::new(),
+            bond_out: Vec::new(),
             bond_of,
             pos_at_build: Vec::new(),
             released_j: 0.0,
@@ -222,82 +283,50 @@ impl System {
 
     fn compute_forces(&mut self, dt: f64) {
         let law = self.bond_law;
-        let p = &self.particles;
         #[cfg(feature = "parallel")]
-        let par = self.params.parallel;
-        // 1. bonds and 3. walls (independent of each other)
-        let run_bonds = |c: &mut [Bond]| update_bonds(c, &law, p, dt);
-        let run_wall = |w: WallConsts, base: usize, c: &mut [WallSlot]| {
-            for (o, s) in c.iter_mut().enumerate() {
-                let k = base + o;
-                let (f, t, e) = Wall::contact(
-                    &w.law,
-                    w.point,
-                    w.normal,
-                    w.velocity,
-                    p.pos[k],
-                    p.vel[k],
-                    p.omega[k],
-                    p.radius[k],
-                    p.mass[k],
-                    p.inertia[k],
-                    &mut s.xi,
-                    &mut s.m_r,
-                    dt,
-                );
-                s.f = f;
-                s.t = t;
-                s.energy = e;
-            }
+        let threads = if self.params.parallel {
+            rayon::current_num_threads()
+        } else {
+            1
         };
-        let consts: Vec<WallConsts> = self
-            .walls
-            .iter()
-            .map(|w| WallConsts {
-                law: w.law,
-                point: w.point,
-                normal: w.normal,
-                velocity: w.velocity,
-            })
-            .collect();
-        #[cfg(feature = "parallel")]
-        let threads = if par { rayon::current_num_threads() } else { 1 };
         #[cfg(not(feature = "parallel"))]
         let threads = 1;
-        if threads <= 1 {
-            run_bonds(&mut self.bonds);
-            for (w, c) in self.walls.iter_mut().zip(&consts) {
-                run_wall(*c, 0, &mut w.slots);
+        // 1. bonds. Serial: each bond adds its output straight onto the
+        // spheres (in bond order, the first contributions after zeroing);
+        // threaded: outputs go to `bond_out` and are added in bond order
+        // below.
+        let broke = if threads <= 1 {
+            let p = &mut self.particles;
+            p.force.fill(vec3::ZERO);
+            p.torque.fill(vec3::ZERO);
+            let ends = Ends {
+                pos: &p.pos,
+                vel: &p.vel,
+                omega: &p.omega,
+                mass: &p.mass,
+                inertia: &p.inertia,
+            };
+            let mut sink = Accumulate {
+                force: &mut p.force,
+                torque: &mut p.torque,
+            };
+            let broke = update_bonds(&mut self.bonds, &mut sink, &law, ends, dt);
+            let p = &self.particles;
+            for w in self.walls.iter_mut() {
+                wall_pass(WallConsts::of(w), 0, &mut w.slots, p, dt);
             }
+            broke
         } else {
-            // One fork-join for both passes: part t takes the t-th share of
-            // the bonds and of every wall's slots.
             #[cfg(feature = "parallel")]
             {
-                let bch = self.bonds.len().div_ceil(threads).max(1);
-                let n = p.len();
-                let sch = n.div_ceil(threads).max(1);
-                let mut parts: Vec<Share<'_>> = self
-                    .bonds
-                    .chunks_mut(bch)
-                    .map(|c| (c, Vec::new()))
-                    .collect();
-                parts.resize_with(threads.max(parts.len()), || (&mut [][..], Vec::new()));
-                for w in self.walls.iter_mut() {
-                    for (t, c) in w.slots.chunks_mut(sch).enumerate() {
-                        parts[t].1.push((t * sch, c));
-                    }
-                }
-                parts.par_iter_mut().for_each(|(bonds, walls)| {
-                    run_bonds(bonds);
-                    for (wi, (base, c)) in walls.iter_mut().enumerate() {
-                        run_wall(consts[wi], *base, c);
-                    }
-                });
+                self.threaded_bonds_and_walls(threads, dt)
             }
-        }
+            #[cfg(not(feature = "parallel"))]
+            0
+        };
         // 2. pairs (after the bonds: a bond broken this step no longer
         // excludes its pair)
+        let p = &self.particles;
         let pl = self.params.pair_law;
         let hb = self.params.hertz_between_bonded;
         let bonds = &self.bonds;
@@ -316,33 +345,30 @@ impl System {
         }
         #[cfg(not(feature = "parallel"))]
         run_pairs(&mut self.pairs);
-        // 4. fixed-order reduction
+        // 4. fixed-order reduction: bonds by index, pairs by (i, j), walls
         let p = &mut self.particles;
-        for f in p.force.iter_mut() {
-            *f = vec3::ZERO;
+        if threads > 1 {
+            p.force.fill(vec3::ZERO);
+            p.torque.fill(vec3::ZERO);
+            let mut sink = Accumulate {
+                force: &mut p.force,
+                torque: &mut p.torque,
+            };
+            for o in self.bond_out.iter().filter(|o| o.live) {
+                sink.live(0, o.i as usize, o.j as usize, o.f_j, o.t_i, o.t_j);
+            }
         }
-        for t in p.torque.iter_mut() {
-            *t = vec3::ZERO;
-        }
-        for b in &self.bonds {
-            let (i, j) = (b.i as usize, b.j as usize);
-            if b.broke_now {
+        if broke > 0 {
+            // breakage account, in bond order
+            for b in self.bonds.iter().filter(|b| b.broke_now) {
                 self.broken_bonds += 1;
                 self.rebuild_now = true;
-                p.broken_bonds[i] += 1;
-                p.broken_bonds[j] += 1;
+                p.broken_bonds[b.i as usize] += 1;
+                p.broken_bonds[b.j as usize] += 1;
                 let mut whole = *b;
                 whole.intact = true;
                 self.released_j += whole.energy(&law);
-                continue;
             }
-            if !b.intact {
-                continue;
-            }
-            p.force[j] = vec3::add(p.force[j], b.out_f_j);
-            p.force[i] = vec3::sub(p.force[i], b.out_f_j);
-            p.torque[i] = vec3::add(p.torque[i], b.out_t_i);
-            p.torque[j] = vec3::add(p.torque[j], b.out_t_j);
         }
         for c in &self.pairs {
             if !c.touching {
@@ -358,7 +384,7 @@ impl System {
             let mut fw = vec3::ZERO;
             let mut power = 0.0;
             for (k, s) in w.slots.iter().enumerate() {
-                if s.energy == 0.0 && s.f == vec3::ZERO {
+                if !s.active || (s.energy == 0.0 && s.f == vec3::ZERO) {
                     continue;
                 }
                 p.force[k] = vec3::add(p.force[k], s.f);
@@ -369,6 +395,45 @@ impl System {
             w.force = fw;
             w.work_j += power * dt;
         }
+    }
+
+    /// The bond and wall-slot passes on the rayon pool, in one fork-join:
+    /// part t takes the t-th share of the bonds (their outputs go to
+    /// `bond_out`) and of every wall's slots. Returns the bonds broken now.
+    #[cfg(feature = "parallel")]
+    fn threaded_bonds_and_walls(&mut self, threads: usize, dt: f64) -> usize {
+        let law = self.bond_law;
+        if self.bond_out.len() != self.bonds.len() {
+            self.bond_out = vec![BondOut::default(); self.bonds.len()];
+        }
+        let p = &self.particles;
+        let wc: Vec<WallConsts> = self.walls.iter().map(WallConsts::of).collect();
+        let bch = self.bonds.len().div_ceil(threads).max(1);
+        let sch = p.len().div_ceil(threads).max(1);
+        let mut parts: Vec<Share<'_>> = self
+            .bonds
+            .chunks_mut(bch)
+            .zip(self.bond_out.chunks_mut(bch))
+            .map(|(c, o)| (c, o, Vec::new()))
+            .collect();
+        parts.resize_with(threads.max(parts.len()), || {
+            (&mut [][..], &mut [][..], Vec::new())
+        });
+        for w in self.walls.iter_mut() {
+            for (t, c) in w.slots.chunks_mut(sch).enumerate() {
+                parts[t].2.push((t * sch, c));
+            }
+        }
+        parts
+            .par_iter_mut()
+            .map(|(bonds, out, walls)| {
+                let b = update_bonds(bonds, &mut **out, &law, Ends::of(p), dt);
+                for (wi, (base, c)) in walls.iter_mut().enumerate() {
+                    wall_pass(wc[wi], *base, c, p, dt);
+                }
+                b
+            })
+            .sum()
     }
 
     /// Advances one step.
