@@ -471,6 +471,11 @@ struct Scratch {
     oti: [Lane; 3],
     otj: [Lane; 3],
     fail: [bool; BLOCK],
+    dist_l: Lane,
+    c_l: Lane,
+    inv_tilt_l: Lane,
+    h_l: [Lane; 3],
+    s_twist_l: Lane,
 }
 
 impl Scratch {
@@ -506,6 +511,11 @@ impl Scratch {
             oti: Z,
             otj: Z,
             fail: [false; BLOCK],
+            dist_l: O,
+            c_l: [0.0; BLOCK],
+            inv_tilt_l: O,
+            h_l: Z,
+            s_twist_l: O,
         }
     }
 }
@@ -565,6 +575,11 @@ fn update_block<const DAMP: bool, S: BondSink + ?Sized>(
         oti,
         otj,
         fail,
+        dist_l,
+        c_l,
+        inv_tilt_l,
+        h_l,
+        s_twist_l,
     } = sc;
     // 1. gather
     for (k, b) in blk.iter().enumerate() {
@@ -587,34 +602,47 @@ fn update_block<const DAMP: bool, S: BondSink + ?Sized>(
             (ii[k], ij[k]) = (p.inertia[i], p.inertia[j]);
         }
     }
-    // 2. the update, all lanes, no branches
+    // 2. the update, all lanes, no branches, in three loops (fewer live
+    // values per loop, so fewer register spills)
+    // 2a. centre distance, unit normal i -> j, the tilt rotation n_prev ->
+    // n and the twist about n by the mean spin (omega_i + omega_j)/2 . n dt
     for k in 0..BLOCK {
         let d = at(dx, k);
-        // centre distance and unit normal i -> j
         let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
         let inv_d = 1.0 / dist;
         let n = [d[0] * inv_d, d[1] * inv_d, d[2] * inv_d];
         let n_prev = at(np, k);
-        let (wiv, wjv) = (at(wi, k), at(wj, k));
-        // frame rotation: tilt n_prev -> n, then twist about n by the
-        // mean spin (omega_i + omega_j)/2 . n dt
         let c = n_prev[0] * n[0] + n_prev[1] * n[1] + n_prev[2] * n[2];
-        let inv_tilt = 1.0 / (1.0 + c).max(1e-12);
-        let ws = vec3::add(wiv, wjv);
+        let ws = vec3::add(at(wi, k), at(wj, k));
         let spin = 0.5 * (ws[0] * n[0] + ws[1] * n[1] + ws[2] * n[2]) * dt;
         let half = 0.5 * spin;
         let h = [n[0] * half, n[1] * half, n[2] * half];
-        let s_twist = 2.0 / (1.0 + (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]));
-        let li = dist * frac[k];
-        let lj = dist - li;
-        let tilt = vec3::Rotation::from_parts(vec3::cross(n_prev, n), c, inv_tilt);
-        let twist = vec3::Cayley::from_parts(h, s_twist);
+        put(n_o, k, n);
+        dist_l[k] = dist;
+        c_l[k] = c;
+        inv_tilt_l[k] = 1.0 / (1.0 + c).max(1e-12);
+        put(h_l, k, h);
+        s_twist_l[k] = 2.0 / (1.0 + (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]));
+    }
+    // 2b. turn the stored shear force and bending moment with the bond and
+    // remove their round-off normal components
+    for k in 0..BLOCK {
+        let n = at(n_o, k);
+        let tilt = vec3::Rotation::from_parts(vec3::cross(at(np, k), n), c_l[k], inv_tilt_l[k]);
+        let twist = vec3::Cayley::from_parts(at(h_l, k), s_twist_l[k]);
         let ft = twist.apply(tilt.apply(at(ft0, k)));
         let mt = twist.apply(tilt.apply(at(mt0, k)));
-        // remove round-off normal components
-        let ft = vec3::sub(ft, vec3::scale(n, vec3::dot(ft, n)));
-        let mt = vec3::sub(mt, vec3::scale(n, vec3::dot(mt, n)));
-        // relative motion of the contact point
+        put(ft0, k, vec3::sub(ft, vec3::scale(n, vec3::dot(ft, n))));
+        put(mt0, k, vec3::sub(mt, vec3::scale(n, vec3::dot(mt, n))));
+    }
+    // 2c. relative motion of the contact point, increments, output
+    for k in 0..BLOCK {
+        let n = at(n_o, k);
+        let (wiv, wjv) = (at(wi, k), at(wj, k));
+        let (ft, mt) = (at(ft0, k), at(mt0, k));
+        let dist = dist_l[k];
+        let li = dist * frac[k];
+        let lj = dist - li;
         let vci = vec3::add(at(vi, k), vec3::cross(wiv, vec3::scale(n, li)));
         let vcj = vec3::add(at(vj, k), vec3::cross(wjv, vec3::scale(n, -lj)));
         let v = vec3::sub(vcj, vci);
@@ -629,7 +657,6 @@ fn update_block<const DAMP: bool, S: BondSink + ?Sized>(
         let f_t = vec3::sub(ft, vec3::scale(v_t, law.k_t * s * dt));
         let m_n = mn0[k] - law.k_twist * s * w_n * dt;
         let m_t = vec3::sub(mt, vec3::scale(w_t, law.k_bend * s * dt));
-        put(n_o, k, n);
         fn1[k] = f_n;
         mn1[k] = m_n;
         put(ft1, k, f_t);
