@@ -11,19 +11,21 @@
 //! Spheres need no orientation: every law uses angular velocities only.
 //! This is the symplectic leapfrog/Verlet scheme for the conservative part.
 //!
-//! **Determinism.** Each bond, contact pair and wall slot first computes its
-//! own output (in parallel with rayon when enabled); the outputs are then
-//! summed onto the spheres in one fixed order (bonds by index, pairs by
-//! `(i, j)`, walls by sphere index). Results are therefore bitwise identical
-//! for any number of threads.
+//! **Determinism.** Every sphere's force and torque are summed in one
+//! fixed order: its bonds by bond index, then its contact pairs by `(i, j)`,
+//! then the walls in order. Results are therefore bitwise identical for any
+//! number of threads.
 //!
 //! **Threads.** A run is serial unless `threads > 1` (campaigns parallelise
-//! across runs instead). With a pool, each step makes one fork-join in
-//! which thread t updates the t-th share of the bonds and of every wall's
-//! slots, and the pair pass runs in parallel only when it has at least
-//! `2 MIN_CHUNK` (512) pairs; the reduction and the Verlet kicks stay
-//! serial. On the small peer systems this split gains little (see
-//! `VALIDATION.md`, Speed).
+//! across runs instead, and the serial path is the default). With
+//! `threads > 1`, [`System::run`] uses a persistent two-thread split
+//! (`integrator/split.rs`): one helper thread, started once per
+//! [`HEALTH_INTERVAL`] steps (the divergence check runs between), takes the
+//! upper part of the bonds; the calling thread takes the lower part and the
+//! wall slots, then adds the helper's bond outputs after its own (so the
+//! per-sphere order above is kept), and runs the pairs, the reduction and
+//! the Verlet kicks. A spin barrier separates the phases (two per step).
+//! [`System::step`] is always serial.
 //!
 //! **Divergence** is checked every [`HEALTH_INTERVAL`] steps and at the end
 //! of a run: a non-finite position, velocity or spin; a sphere faster than
@@ -33,10 +35,7 @@
 
 use std::collections::HashMap;
 
-#[cfg(feature = "parallel")]
-use rayon::prelude::*;
-
-use super::bond::{update_bonds, Accumulate, Bond, BondLaw, BondOut, BondSink, Ends};
+use super::bond::{update_bonds, Accumulate, Bond, BondLaw, BondOut, Ends};
 use super::contact_sphere_sphere::{HertzMindlin, PairContact};
 use super::contact_sphere_wall::{Wall, WallSlot};
 use super::error::DemError;
@@ -44,30 +43,13 @@ use super::neighbor;
 use super::particles::Particles;
 use super::vec3::{self, V3};
 
+mod split;
+
 /// Steps between divergence checks.
 pub const HEALTH_INTERVAL: u64 = 50;
-/// Smallest work unit of the parallel passes.
-#[cfg(feature = "parallel")]
-const MIN_CHUNK: usize = 256;
-
-/// Chunk length giving each rayon thread about two chunks.
-#[cfg(feature = "parallel")]
-fn chunk_for(len: usize) -> usize {
-    (len / (2 * rayon::current_num_threads())).max(MIN_CHUNK)
-}
-
-/// One thread's share of a step's bond and wall-slot passes: its bonds and,
-/// per wall, the index of its first sphere and its slots.
-#[cfg(feature = "parallel")]
-type Share<'a> = (
-    &'a mut [Bond],
-    &'a mut [BondOut],
-    Vec<(usize, &'a mut [WallSlot])>,
-);
-
 /// The constants of one wall that its slot pass reads.
 #[derive(Clone, Copy)]
-struct WallConsts {
+pub(super) struct WallConsts {
     law: HertzMindlin,
     point: V3,
     normal: V3,
@@ -75,7 +57,7 @@ struct WallConsts {
 }
 
 impl WallConsts {
-    fn of(w: &Wall) -> Self {
+    pub(super) fn of(w: &Wall) -> Self {
         WallConsts {
             law: w.law,
             point: w.point,
@@ -89,7 +71,13 @@ impl WallConsts {
 /// each slot's output. A sphere out of contact gets a zero slot; a slot
 /// that is already zero (inactive) is not rewritten, which is bitwise the
 /// same and saves rewriting every sphere's slot every step.
-fn wall_pass(w: WallConsts, base: usize, slots: &mut [WallSlot], p: &Particles, dt: f64) {
+pub(super) fn wall_pass(
+    w: WallConsts,
+    base: usize,
+    slots: &mut [WallSlot],
+    p: &Particles,
+    dt: f64,
+) {
     for (o, s) in slots.iter_mut().enumerate() {
         let k = base + o;
         if w.distance_of(p.pos[k]) >= p.radius[k] {
@@ -125,6 +113,141 @@ impl WallConsts {
     #[inline(always)]
     fn distance_of(&self, x: V3) -> f64 {
         vec3::dot(vec3::sub(x, self.point), self.normal)
+    }
+}
+
+/// The half kick `v += dt/2 F/m`, `omega += dt/2 T/I` of every sphere,
+/// then, given the positions, the drift `x += dt v`.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn kick(
+    mut pos: Option<&mut [V3]>,
+    vel: &mut [V3],
+    omega: &mut [V3],
+    mass: &[f64],
+    inertia: &[f64],
+    force: &[V3],
+    torque: &[V3],
+    dt: f64,
+) {
+    for k in 0..vel.len() {
+        let a = 0.5 * dt / mass[k];
+        let b = 0.5 * dt / inertia[k];
+        vec3::axpy(&mut vel[k], a, force[k]);
+        vec3::axpy(&mut omega[k], b, torque[k]);
+        if let Some(x) = pos.as_deref_mut() {
+            let v = vel[k];
+            vec3::axpy(&mut x[k], dt, v);
+        }
+    }
+}
+
+/// Moves every wall by `dt` times its velocity.
+pub(super) fn move_walls(walls: &mut [Wall], dt: f64) {
+    for w in walls {
+        let v = w.velocity;
+        vec3::axpy(&mut w.point, dt, v);
+    }
+}
+
+/// Whether some sphere has moved more than half the skin since the last
+/// neighbour-list build.
+pub(super) fn moved(pos: &[V3], at_build: &[V3], skin: f64) -> bool {
+    let half_skin2 = 0.25 * skin * skin;
+    pos.iter()
+        .zip(at_build)
+        .any(|(a, b)| vec3::norm2(vec3::sub(*a, *b)) > half_skin2)
+}
+
+/// Rebuilds the pair list (`intact(k)`: whether bond k holds).
+pub(super) fn rebuild_list(
+    p: &Particles,
+    params: &EngineParams,
+    bond_of: &HashMap<(u32, u32), u32>,
+    intact: &dyn Fn(usize) -> bool,
+    pairs: &mut Vec<PairContact>,
+    pos_at_build: &mut Vec<V3>,
+    rebuilds: &mut u64,
+) {
+    let exclude = (!params.hertz_between_bonded).then_some(intact);
+    *pairs = neighbor::build_pairs(p, params.skin, bond_of, exclude, pairs);
+    pos_at_build.clone_from(&p.pos);
+    *rebuilds += 1;
+}
+
+/// The elastic energy a bond that has just broken held.
+pub(super) fn released_energy(b: &Bond, law: &BondLaw) -> f64 {
+    let mut whole = *b;
+    whole.intact = true;
+    whole.energy(law)
+}
+
+/// Books the bonds broken in this step, `(index, i, j, released energy)`
+/// in bond order.
+pub(super) fn account_breakage(
+    broken: impl Iterator<Item = (usize, usize, usize, f64)>,
+    total: &mut usize,
+    rebuild_now: &mut bool,
+    per_sphere: &mut [u32],
+    released_j: &mut f64,
+) {
+    for (_, i, j, e) in broken {
+        *total += 1;
+        *rebuild_now = true;
+        per_sphere[i] += 1;
+        per_sphere[j] += 1;
+        *released_j += e;
+    }
+}
+
+/// Evaluates the candidate pairs (`intact(k)`: whether bond k holds).
+pub(super) fn pair_pass(
+    pairs: &mut [PairContact],
+    params: &EngineParams,
+    p: &Particles,
+    dt: f64,
+    intact: impl Fn(usize) -> bool,
+) {
+    let hb = params.hertz_between_bonded;
+    for pc in pairs {
+        let skip = !hb && pc.bond != u32::MAX && intact(pc.bond as usize);
+        pc.compute(&params.pair_law, p, dt, skip);
+    }
+}
+
+/// Adds the touching pairs' outputs (by `(i, j)`) and then the walls'
+/// (wall by wall, by sphere) onto the spheres; records each wall's force
+/// and work.
+pub(super) fn add_pairs_and_walls(
+    force: &mut [V3],
+    torque: &mut [V3],
+    pairs: &[PairContact],
+    walls: &mut [Wall],
+    dt: f64,
+) {
+    for c in pairs {
+        if !c.touching {
+            continue;
+        }
+        let (i, j) = (c.i as usize, c.j as usize);
+        force[j] = vec3::add(force[j], c.out_f_j);
+        force[i] = vec3::sub(force[i], c.out_f_j);
+        torque[i] = vec3::add(torque[i], c.out_t_i);
+        torque[j] = vec3::add(torque[j], c.out_t_j);
+    }
+    for w in walls {
+        let mut fw = vec3::ZERO;
+        let mut power = 0.0;
+        for (k, s) in w.slots.iter().enumerate() {
+            if !s.active || (s.energy == 0.0 && s.f == vec3::ZERO) {
+                continue;
+            }
+            force[k] = vec3::add(force[k], s.f);
+            torque[k] = vec3::add(torque[k], s.t);
+            fw = vec3::sub(fw, s.f);
+            power += vec3::dot(s.f, w.velocity);
+        }
+        w.force = fw;
+        w.work_j += power * dt;
     }
 }
 
@@ -186,15 +309,15 @@ pub struct System {
     pub time: f64,
     /// Bonds broken so far.
     pub broken_bonds: usize,
-    pairs: Vec<PairContact>,
-    /// Per-bond outputs of the current step (scratch, reused every step).
-    bond_out: Vec<BondOut>,
-    bond_of: HashMap<(u32, u32), u32>,
-    pos_at_build: Vec<V3>,
-    released_j: f64,
+    pub(super) pairs: Vec<PairContact>,
+    /// Outputs of the helper thread's bonds (scratch of the threaded run).
+    pub(super) split_out: Vec<BondOut>,
+    pub(super) bond_of: HashMap<(u32, u32), u32>,
+    pub(super) pos_at_build: Vec<V3>,
+    pub(super) released_j: f64,
     initial_j: f64,
-    rebuilds: u64,
-    rebuild_now: bool,
+    pub(super) rebuilds: u64,
+    pub(super) rebuild_now: bool,
 }
 
 impl System {
@@ -231,7 +354,7 @@ impl System {
             time: 0.0,
             broken_bonds: 0,
             pairs: Vec::new(),
-            bond_out: Vec::new(),
+            split_out: Vec::new(),
             bond_of,
             pos_at_build: Vec::new(),
             released_j: 0.0,
@@ -247,16 +370,16 @@ impl System {
     }
 
     fn rebuild(&mut self) {
-        let exclude = (!self.params.hertz_between_bonded).then_some(&self.bonds[..]);
-        self.pairs = neighbor::build_pairs(
+        let bonds = &self.bonds;
+        rebuild_list(
             &self.particles,
-            self.params.skin,
+            &self.params,
             &self.bond_of,
-            exclude,
-            &self.pairs,
+            &|k| bonds[k].intact,
+            &mut self.pairs,
+            &mut self.pos_at_build,
+            &mut self.rebuilds,
         );
-        self.pos_at_build.clone_from(&self.particles.pos);
-        self.rebuilds += 1;
     }
 
     /// Re-records the energy reference of the divergence check and of the
@@ -283,197 +406,89 @@ impl System {
 
     fn compute_forces(&mut self, dt: f64) {
         let law = self.bond_law;
-        #[cfg(feature = "parallel")]
-        let threads = if self.params.parallel {
-            rayon::current_num_threads()
-        } else {
-            1
-        };
-        #[cfg(not(feature = "parallel"))]
-        let threads = 1;
-        // 1. bonds. Serial: each bond adds its output straight onto the
-        // spheres (in bond order, the first contributions after zeroing);
-        // threaded: outputs go to `bond_out` and are added in bond order
-        // below.
-        let broke = if threads <= 1 {
-            let p = &mut self.particles;
-            p.force.fill(vec3::ZERO);
-            p.torque.fill(vec3::ZERO);
-            let ends = Ends {
-                pos: &p.pos,
-                vel: &p.vel,
-                omega: &p.omega,
-                mass: &p.mass,
-                inertia: &p.inertia,
-            };
-            let mut sink = Accumulate {
-                force: &mut p.force,
-                torque: &mut p.torque,
-            };
-            let broke = update_bonds(&mut self.bonds, &mut sink, &law, ends, dt);
-            let p = &self.particles;
-            for w in self.walls.iter_mut() {
-                wall_pass(WallConsts::of(w), 0, &mut w.slots, p, dt);
-            }
-            broke
-        } else {
-            #[cfg(feature = "parallel")]
-            {
-                self.threaded_bonds_and_walls(threads, dt)
-            }
-            #[cfg(not(feature = "parallel"))]
-            0
-        };
-        // 2. pairs (after the bonds: a bond broken this step no longer
-        // excludes its pair)
-        let p = &self.particles;
-        let pl = self.params.pair_law;
-        let hb = self.params.hertz_between_bonded;
-        let bonds = &self.bonds;
-        let run_pairs = |c: &mut [PairContact]| {
-            for pc in c {
-                let skip = !hb && pc.bond != u32::MAX && bonds[pc.bond as usize].intact;
-                pc.compute(&pl, p, dt, skip);
-            }
-        };
-        #[cfg(feature = "parallel")]
-        if threads > 1 && self.pairs.len() >= 2 * MIN_CHUNK {
-            let ch = chunk_for(self.pairs.len());
-            self.pairs.par_chunks_mut(ch).for_each(run_pairs);
-        } else {
-            run_pairs(&mut self.pairs);
-        }
-        #[cfg(not(feature = "parallel"))]
-        run_pairs(&mut self.pairs);
-        // 4. fixed-order reduction: bonds by index, pairs by (i, j), walls
+        // 1. bonds: each adds its output straight onto the spheres, in bond
+        // order (the first contributions after zeroing)
         let p = &mut self.particles;
-        if threads > 1 {
-            p.force.fill(vec3::ZERO);
-            p.torque.fill(vec3::ZERO);
-            let mut sink = Accumulate {
-                force: &mut p.force,
-                torque: &mut p.torque,
-            };
-            for o in self.bond_out.iter().filter(|o| o.live) {
-                sink.live(0, o.i as usize, o.j as usize, o.f_j, o.t_i, o.t_j);
-            }
+        p.force.fill(vec3::ZERO);
+        p.torque.fill(vec3::ZERO);
+        let ends = Ends {
+            pos: &p.pos,
+            vel: &p.vel,
+            omega: &p.omega,
+            mass: &p.mass,
+            inertia: &p.inertia,
+        };
+        let mut sink = Accumulate {
+            force: &mut p.force,
+            torque: &mut p.torque,
+        };
+        let broke = update_bonds(&mut self.bonds, &mut sink, &law, ends, dt);
+        // 2. wall slots
+        let p = &self.particles;
+        for w in self.walls.iter_mut() {
+            wall_pass(WallConsts::of(w), 0, &mut w.slots, p, dt);
         }
         if broke > 0 {
-            // breakage account, in bond order
-            for b in self.bonds.iter().filter(|b| b.broke_now) {
-                self.broken_bonds += 1;
-                self.rebuild_now = true;
-                p.broken_bonds[b.i as usize] += 1;
-                p.broken_bonds[b.j as usize] += 1;
-                let mut whole = *b;
-                whole.intact = true;
-                self.released_j += whole.energy(&law);
-            }
+            let broken = self.bonds.iter().enumerate().filter(|(_, b)| b.broke_now);
+            account_breakage(
+                broken.map(|(k, b)| (k, b.i as usize, b.j as usize, released_energy(b, &law))),
+                &mut self.broken_bonds,
+                &mut self.rebuild_now,
+                &mut self.particles.broken_bonds,
+                &mut self.released_j,
+            );
         }
-        for c in &self.pairs {
-            if !c.touching {
-                continue;
-            }
-            let (i, j) = (c.i as usize, c.j as usize);
-            p.force[j] = vec3::add(p.force[j], c.out_f_j);
-            p.force[i] = vec3::sub(p.force[i], c.out_f_j);
-            p.torque[i] = vec3::add(p.torque[i], c.out_t_i);
-            p.torque[j] = vec3::add(p.torque[j], c.out_t_j);
-        }
-        for w in &mut self.walls {
-            let mut fw = vec3::ZERO;
-            let mut power = 0.0;
-            for (k, s) in w.slots.iter().enumerate() {
-                if !s.active || (s.energy == 0.0 && s.f == vec3::ZERO) {
-                    continue;
-                }
-                p.force[k] = vec3::add(p.force[k], s.f);
-                p.torque[k] = vec3::add(p.torque[k], s.t);
-                fw = vec3::sub(fw, s.f);
-                power += vec3::dot(s.f, w.velocity);
-            }
-            w.force = fw;
-            w.work_j += power * dt;
-        }
-    }
-
-    /// The bond and wall-slot passes on the rayon pool, in one fork-join:
-    /// part t takes the t-th share of the bonds (their outputs go to
-    /// `bond_out`) and of every wall's slots. Returns the bonds broken now.
-    #[cfg(feature = "parallel")]
-    fn threaded_bonds_and_walls(&mut self, threads: usize, dt: f64) -> usize {
-        let law = self.bond_law;
-        if self.bond_out.len() != self.bonds.len() {
-            self.bond_out = vec![BondOut::default(); self.bonds.len()];
-        }
-        let p = &self.particles;
-        let wc: Vec<WallConsts> = self.walls.iter().map(WallConsts::of).collect();
-        let bch = self.bonds.len().div_ceil(threads).max(1);
-        let sch = p.len().div_ceil(threads).max(1);
-        let mut parts: Vec<Share<'_>> = self
-            .bonds
-            .chunks_mut(bch)
-            .zip(self.bond_out.chunks_mut(bch))
-            .map(|(c, o)| (c, o, Vec::new()))
-            .collect();
-        parts.resize_with(threads.max(parts.len()), || {
-            (&mut [][..], &mut [][..], Vec::new())
+        // 3. pairs (after the bonds: a bond broken this step no longer
+        // excludes its pair)
+        let bonds = &self.bonds;
+        pair_pass(&mut self.pairs, &self.params, &self.particles, dt, |k| {
+            bonds[k].intact
         });
-        for w in self.walls.iter_mut() {
-            for (t, c) in w.slots.chunks_mut(sch).enumerate() {
-                parts[t].2.push((t * sch, c));
-            }
-        }
-        parts
-            .par_iter_mut()
-            .map(|(bonds, out, walls)| {
-                let b = update_bonds(bonds, &mut **out, &law, Ends::of(p), dt);
-                for (wi, (base, c)) in walls.iter_mut().enumerate() {
-                    wall_pass(wc[wi], *base, c, p, dt);
-                }
-                b
-            })
-            .sum()
+        // 4. the rest of the fixed-order reduction: pairs, walls
+        let p = &mut self.particles;
+        add_pairs_and_walls(
+            &mut p.force,
+            &mut p.torque,
+            &self.pairs,
+            &mut self.walls,
+            dt,
+        );
     }
 
-    /// Advances one step.
+    /// Advances one step (always serial).
     pub fn step(&mut self) -> Result<(), DemError> {
         let dt = self.params.dt;
         {
             let p = &mut self.particles;
-            for k in 0..p.len() {
-                let a = 0.5 * dt / p.mass[k];
-                let b = 0.5 * dt / p.inertia[k];
-                vec3::axpy(&mut p.vel[k], a, p.force[k]);
-                vec3::axpy(&mut p.omega[k], b, p.torque[k]);
-                let v = p.vel[k];
-                vec3::axpy(&mut p.pos[k], dt, v);
-            }
+            kick(
+                Some(&mut p.pos),
+                &mut p.vel,
+                &mut p.omega,
+                &p.mass,
+                &p.inertia,
+                &p.force,
+                &p.torque,
+                dt,
+            );
         }
-        for w in &mut self.walls {
-            let v = w.velocity;
-            vec3::axpy(&mut w.point, dt, v);
-        }
-        let half_skin2 = 0.25 * self.params.skin * self.params.skin;
-        let moved = self
-            .particles
-            .pos
-            .iter()
-            .zip(&self.pos_at_build)
-            .any(|(a, b)| vec3::norm2(vec3::sub(*a, *b)) > half_skin2);
-        if moved || self.rebuild_now {
+        move_walls(&mut self.walls, dt);
+        if moved(&self.particles.pos, &self.pos_at_build, self.params.skin) || self.rebuild_now {
             self.rebuild_now = false;
             self.rebuild();
         }
         self.compute_forces(dt);
         {
             let p = &mut self.particles;
-            for k in 0..p.len() {
-                let a = 0.5 * dt / p.mass[k];
-                let b = 0.5 * dt / p.inertia[k];
-                vec3::axpy(&mut p.vel[k], a, p.force[k]);
-                vec3::axpy(&mut p.omega[k], b, p.torque[k]);
-            }
+            kick(
+                None,
+                &mut p.vel,
+                &mut p.omega,
+                &p.mass,
+                &p.inertia,
+                &p.force,
+                &p.torque,
+                dt,
+            );
         }
         self.step += 1;
         self.time += dt;
@@ -483,8 +498,13 @@ impl System {
         Ok(())
     }
 
-    /// Runs `n` steps.
+    /// Runs `n` steps: serially, or with the persistent two-thread split
+    /// when the engine is parallel (see the module docs). Both give the
+    /// same bits.
     pub fn run(&mut self, n: u64) -> Result<(), DemError> {
+        if self.params.parallel {
+            return split::run(self, n);
+        }
         for _ in 0..n {
             self.step()?;
         }

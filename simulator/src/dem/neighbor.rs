@@ -13,12 +13,13 @@ use super::particles::Particles;
 use super::vec3::{self, V3};
 
 /// Builds the sorted candidate pair list. `bond_of` maps `(i, j)` to a bond
-/// index.
+/// index; with `exclude_bonded`, pairs whose bond holds (`intact(k)`) are
+/// left out.
 pub(crate) fn build_pairs(
     p: &Particles,
     skin: f64,
     bond_of: &HashMap<(u32, u32), u32>,
-    exclude_bonded: Option<&[super::bond::Bond]>,
+    exclude_bonded: Option<&dyn Fn(usize) -> bool>,
     old: &[PairContact],
 ) -> Vec<PairContact> {
     let n = p.len();
@@ -65,8 +66,8 @@ pub(crate) fn build_pairs(
     let mut o = 0;
     for (i, j) in pairs {
         let bond = bond_of.get(&(i, j)).copied().unwrap_or(u32::MAX);
-        if let Some(bonds) = exclude_bonded {
-            if bond != u32::MAX && bonds[bond as usize].intact {
+        if let Some(intact) = exclude_bonded {
+            if bond != u32::MAX && intact(bond as usize) {
                 continue;
             }
         }
