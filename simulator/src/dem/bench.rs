@@ -27,7 +27,8 @@ pub struct BenchFigure {
     pub bond_steps_per_s: f64,
 }
 
-/// Times `steps` steps of `config` on `threads` threads (after 200 warm-up steps).
+/// Times `steps` steps of `config` on `threads` threads (after 200 warm-up
+/// steps); `threads > 1` times the two-thread split.
 pub fn measure(
     case: &str,
     mut config: CompressionConfig,
@@ -37,6 +38,9 @@ pub fn measure(
     config.threads = threads;
     let t = CompressionTest::new(config)?;
     let mut sys = t.system().clone();
+    // threads > 1: measure the two-thread split itself (a run would switch
+    // to the serial path where that is measured faster)
+    sys.split_choice.force_split = threads > 1;
     let go = |sys: &mut super::System| -> Result<f64, DemError> {
         sys.run(200)?;
         let s = std::time::Instant::now();

@@ -25,7 +25,11 @@
 //! wall slots, then adds the helper's bond outputs after its own (so the
 //! per-sphere order above is kept), and runs the pairs, the reduction and
 //! the Verlet kicks. A spin barrier separates the phases (two per step).
-//! [`System::step`] is always serial.
+//! Because both paths give the same bits, a parallel run times them
+//! against each other now and then and takes the split only while it is
+//! measured faster (on a busy machine a spinning helper can lose its core
+//! and make the split slower than serial). [`System::step`] is always
+//! serial.
 //!
 //! **Divergence** is checked every [`HEALTH_INTERVAL`] steps and at the end
 //! of a run: a non-finite position, velocity or spin; a sphere faster than
@@ -312,6 +316,8 @@ pub struct System {
     pub(super) pairs: Vec<PairContact>,
     /// Outputs of the helper thread's bonds (scratch of the threaded run).
     pub(super) split_out: Vec<BondOut>,
+    /// Which path a parallel run takes (see `integrator/split.rs`).
+    pub(crate) split_choice: split::Choice,
     pub(super) bond_of: HashMap<(u32, u32), u32>,
     pub(super) pos_at_build: Vec<V3>,
     pub(super) released_j: f64,
@@ -355,6 +361,7 @@ impl System {
             broken_bonds: 0,
             pairs: Vec::new(),
             split_out: Vec::new(),
+            split_choice: split::Choice::default(),
             bond_of,
             pos_at_build: Vec::new(),
             released_j: 0.0,

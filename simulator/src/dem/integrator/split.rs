@@ -92,14 +92,73 @@ struct HelperOut {
     broken: Vec<(usize, usize, usize, f64)>,
 }
 
-/// [`System::run`] with the split: stretches up to each divergence check.
+/// Stretches between two timing probes.
+const PROBE_EVERY: u64 = 40;
+
+/// How a parallel run chooses, stretch by stretch, between the split and
+/// the serial path (they give the same bits, so the choice changes only
+/// the speed). Every [`PROBE_EVERY`] stretches it times one full stretch of
+/// each and then keeps the faster until the next probe.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Choice {
+    /// Always split (the benchmark measures the split as such).
+    pub force_split: bool,
+    /// Stretches so far.
+    count: u64,
+    /// Seconds per step of the last probe: serial, split.
+    probe: [f64; 2],
+    /// Whether the split is the current choice.
+    use_split: bool,
+}
+
+impl Choice {
+    /// The path of the next stretch of `m` steps and whether it is a probe.
+    fn pick(&self, m: u64) -> (bool, bool) {
+        if self.force_split {
+            return (true, false);
+        }
+        let full = m == HEALTH_INTERVAL;
+        match self.count % PROBE_EVERY {
+            0 if full => (false, true),
+            1 if full => (true, true),
+            _ => (self.use_split, false),
+        }
+    }
+
+    fn record(&mut self, split: bool, probe: bool, seconds: f64, m: u64) {
+        if probe {
+            self.probe[split as usize] = seconds / m as f64;
+            if split {
+                self.use_split = self.probe[1] < self.probe[0];
+            }
+        }
+        // a probe pair starts on full stretches: a short one does not count
+        if probe || self.count % PROBE_EVERY > 1 {
+            self.count += 1;
+        }
+    }
+}
+
+/// [`System::run`] when parallel: stretches up to each divergence check,
+/// each on the split or serially (see [`Choice`]).
 pub(super) fn run(sys: &mut System, n: u64) -> Result<(), DemError> {
     let mut left = n;
     while left > 0 {
         let m = left.min(HEALTH_INTERVAL - sys.step % HEALTH_INTERVAL);
-        stretch(sys, m);
+        let (split, probe) = sys.split_choice.pick(m);
+        let t0 = std::time::Instant::now();
+        if split {
+            stretch(sys, m);
+        } else {
+            for _ in 0..m {
+                sys.step()?;
+            }
+        }
+        let seconds = t0.elapsed().as_secs_f64();
+        sys.split_choice.record(split, probe, seconds, m);
         left -= m;
-        if sys.step % HEALTH_INTERVAL == 0 {
+        // (a serial stretch has run the check in `step`)
+        if split && sys.step % HEALTH_INTERVAL == 0 {
             sys.check_health()?;
         }
     }
@@ -257,7 +316,33 @@ fn stretch(sys: &mut System, m: u64) {
 
 #[cfg(test)]
 mod tests {
+    use super::{Choice, HEALTH_INTERVAL};
     use crate::dem::{CompressionConfig, CompressionTest};
+
+    #[test]
+    fn the_choice_probes_both_paths_then_keeps_the_faster() {
+        let mut c = Choice::default();
+        let full = HEALTH_INTERVAL;
+        assert_eq!(c.pick(full), (false, true));
+        c.record(false, true, 2.0, full);
+        assert_eq!(c.pick(full), (true, true));
+        c.record(true, true, 1.0, full);
+        assert_eq!(c.pick(full), (true, false), "split measured faster");
+        let mut c = Choice::default();
+        c.record(false, true, 1.0, full);
+        c.record(true, true, 2.0, full);
+        assert_eq!(c.pick(full), (false, false), "serial measured faster");
+        // a short first stretch does not start the probe pair
+        let mut c = Choice::default();
+        assert_eq!(c.pick(7), (false, false));
+        c.record(false, false, 1.0, 7);
+        assert_eq!(c.pick(full), (false, true));
+        let forced = Choice {
+            force_split: true,
+            ..Choice::default()
+        };
+        assert_eq!(forced.pick(full), (true, false));
+    }
 
     /// The split must give the serial bits also once bonds break (the
     /// golden-hash test covers the intact phase of the default pellet).
@@ -268,25 +353,23 @@ mod tests {
         c.pellet.length_mm = 3.0;
         c.pellet.packing_fraction = 0.45;
         c.loading.max_travel_mm = 0.6;
-        let mut seen = Vec::new();
-        for threads in [1, 2] {
-            c.threads = threads;
-            let r = CompressionTest::new(c.clone())
-                .unwrap()
-                .run(&mut ())
-                .unwrap();
-            let broken = r.curve.last().map(|row| row.broken_bonds).unwrap_or(0);
-            seen.push((
-                r.state_hash,
-                broken,
-                r.energy.released_by_breakage_j.to_bits(),
-            ));
-        }
-        eprintln!("{seen:x?}");
-        assert!(
-            seen[0].1 > 0,
-            "no bond broke: the test must exercise breakage"
+        c.threads = 1;
+        let r = CompressionTest::new(c.clone())
+            .unwrap()
+            .run(&mut ())
+            .unwrap();
+        let broken = r.curve.last().map(|row| row.broken_bonds).unwrap_or(0);
+        assert!(broken > 0, "no bond broke: the test must exercise breakage");
+        // the same steps on the split alone (no switching to serial)
+        c.threads = 2;
+        let mut sys = CompressionTest::new(c).unwrap().system().clone();
+        sys.split_choice.force_split = true;
+        sys.run(r.steps).unwrap();
+        assert_eq!(sys.broken_bonds, broken);
+        assert_eq!(
+            sys.energy().released_by_breakage_j.to_bits(),
+            r.energy.released_by_breakage_j.to_bits()
         );
-        assert_eq!(seen[0], seen[1], "1 and 2 threads differ");
+        assert_eq!(sys.state_hash(), r.state_hash, "1 and 2 threads differ");
     }
 }
