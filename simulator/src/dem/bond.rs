@@ -327,8 +327,9 @@ pub(crate) struct BondOut {
     pub live: bool,
 }
 
-/// Bonds are updated in blocks of this many.
-const BLOCK: usize = 16;
+/// Bonds are updated in blocks of this many (8, 16 and 32 measured the same
+/// within the scatter of the busy test machine).
+const BLOCK: usize = 8;
 
 /// One value per bond of a block.
 type Lane = [f64; BLOCK];
@@ -411,17 +412,18 @@ impl BondSink for [BondOut] {
 /// hands each bond's output to `sink`, in bond order; returns the number of
 /// bonds that broke in this step (their `broke_now` is set).
 ///
-/// **Layout.** Bonds go in blocks of 16. A block first copies its bonds'
-/// state and its end spheres' positions, velocities and spins into small
-/// per-component arrays (structure of arrays, reused from block to block);
-/// one straight, branch-free loop then runs the whole update for the 16
-/// lanes (the compiler vectorises it), a second loop applies the failure
-/// rule, and a last loop writes the new state back, leaving broken bonds
-/// untouched, and emits the outputs. Every bond performs exactly the same
-/// floating-point operations in the same order as the bond-by-bond
-/// reference (`reference_update` in the tests), so the results are bitwise
-/// the same; only the work of broken bonds (and of the padding lanes of the
-/// last block) is done and thrown away.
+/// **Layout.** Bonds go in blocks of [`BLOCK`]. A block first copies its
+/// bonds' state and its end spheres' positions, velocities and spins into
+/// small per-component arrays (structure of arrays, reused from block to
+/// block); three straight, branch-free loops over all lanes (geometry,
+/// frame rotation, increments and output; the compiler vectorises them)
+/// then run the whole update, a fourth applies the failure rule, and a last
+/// loop writes the new state back, leaving broken bonds untouched, and
+/// emits the outputs. Every bond performs exactly the same floating-point
+/// operations in the same order as the bond-by-bond reference
+/// (`reference_update` in the tests), so the results are bitwise the same;
+/// only the work of broken bonds (and of the padding lanes of the last
+/// block) is done and thrown away.
 pub(crate) fn update_bonds<S: BondSink + ?Sized>(
     bonds: &mut [Bond],
     sink: &mut S,
