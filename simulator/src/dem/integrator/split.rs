@@ -25,8 +25,9 @@
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Mutex, MutexGuard, PoisonError, RwLock, RwLockReadGuard, RwLockWriteGuard};
 
-use super::super::bond::{update_bonds, Accumulate, BondOut, BondSink, Ends};
+use super::super::bond::{update_bonds, Accumulate, Bond, BondLaw, BondOut, BondSink, Ends};
 use super::super::error::DemError;
+use super::super::particles::Particles;
 use super::super::vec3;
 use super::{
     account_breakage, add_pairs_and_walls, kick, move_walls, moved, pair_pass, rebuild_list,
@@ -42,6 +43,8 @@ const HELPER_SHARE: f64 = 0.52;
 struct SpinBarrier {
     arrived: AtomicUsize,
     generation: AtomicUsize,
+    /// Set when the other thread panicked: waiting would never end.
+    broken: AtomicBool,
 }
 
 impl SpinBarrier {
@@ -49,6 +52,7 @@ impl SpinBarrier {
         SpinBarrier {
             arrived: AtomicUsize::new(0),
             generation: AtomicUsize::new(0),
+            broken: AtomicBool::new(false),
         }
     }
 
@@ -62,6 +66,10 @@ impl SpinBarrier {
         }
         let mut spins = 0u32;
         while self.generation.load(Ordering::Acquire) == g {
+            if self.broken.load(Ordering::Acquire) {
+                // a bug, not bad input: pass the helper's panic on
+                panic!("the helper thread of the two-thread split panicked");
+            }
             if spins < 4096 {
                 spins += 1;
                 std::hint::spin_loop();
@@ -82,6 +90,18 @@ fn write<T>(l: &RwLock<T>) -> RwLockWriteGuard<'_, T> {
 
 fn lock<T>(l: &Mutex<T>) -> MutexGuard<'_, T> {
     l.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// Marks the barrier broken if the helper unwinds, so that the main thread
+/// stops waiting for it.
+struct BreakOnPanic<'a>(&'a SpinBarrier);
+
+impl Drop for BreakOnPanic<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.broken.store(true, Ordering::Release);
+        }
+    }
 }
 
 /// What the helper hands over after its bond pass.
@@ -191,24 +211,18 @@ fn stretch(sys: &mut System, m: u64) {
     let (step, time) = (&mut sys.step, &mut sys.time);
     std::thread::scope(|s| {
         let (spheres_h, helper_h, barrier_h, stop_h) = (&spheres, &helper, &barrier, &stop);
-        s.spawn(move || loop {
-            barrier_h.wait();
-            if stop_h.load(Ordering::Acquire) {
-                break;
-            }
-            {
-                let p = read(spheres_h);
-                let mut o = lock(helper_h);
-                let HelperOut { out, broken } = &mut *o;
-                broken.clear();
-                if update_bonds(bonds_helper, &mut out[..], &law, Ends::of(&p), dt) > 0 {
-                    let now = bonds_helper.iter().enumerate().filter(|(_, b)| b.broke_now);
-                    broken.extend(now.map(|(k, b)| {
-                        (h + k, b.i as usize, b.j as usize, released_energy(b, &law))
-                    }));
-                }
-            }
-            barrier_h.wait();
+        s.spawn(move || {
+            let _guard = BreakOnPanic(barrier_h);
+            helper_loop(
+                bonds_helper,
+                spheres_h,
+                helper_h,
+                barrier_h,
+                stop_h,
+                &law,
+                h,
+                dt,
+            );
         });
         for _ in 0..m {
             // 1. half kick, drift, walls, neighbour list
@@ -314,10 +328,58 @@ fn stretch(sys: &mut System, m: u64) {
         .out;
 }
 
+/// The helper thread of a stretch: its bond pass once per step, between
+/// the two barriers, until main raises `stop`.
+#[allow(clippy::too_many_arguments)]
+fn helper_loop(
+    bonds_helper: &mut [Bond],
+    spheres_h: &RwLock<Particles>,
+    helper_h: &Mutex<HelperOut>,
+    barrier_h: &SpinBarrier,
+    stop_h: &AtomicBool,
+    law: &BondLaw,
+    h: usize,
+    dt: f64,
+) {
+    loop {
+        barrier_h.wait();
+        if stop_h.load(Ordering::Acquire) {
+            break;
+        }
+        {
+            let p = read(spheres_h);
+            let mut o = lock(helper_h);
+            let HelperOut { out, broken } = &mut *o;
+            broken.clear();
+            if update_bonds(bonds_helper, &mut out[..], law, Ends::of(&p), dt) > 0 {
+                let now = bonds_helper.iter().enumerate().filter(|(_, b)| b.broke_now);
+                broken.extend(
+                    now.map(|(k, b)| (h + k, b.i as usize, b.j as usize, released_energy(b, law))),
+                );
+            }
+        }
+        barrier_h.wait();
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::{Choice, HEALTH_INTERVAL};
+    use super::{BreakOnPanic, Choice, SpinBarrier, HEALTH_INTERVAL};
     use crate::dem::{CompressionConfig, CompressionTest};
+
+    #[test]
+    #[should_panic(expected = "helper thread of the two-thread split panicked")]
+    fn a_dead_helper_turns_the_wait_into_a_panic_not_a_hang() {
+        let b = SpinBarrier::new();
+        std::thread::scope(|s| {
+            let helper = s.spawn(|| {
+                let _guard = BreakOnPanic(&b);
+                panic!("helper bug");
+            });
+            assert!(helper.join().is_err());
+        });
+        b.wait();
+    }
 
     #[test]
     fn the_choice_probes_both_paths_then_keeps_the_faster() {
