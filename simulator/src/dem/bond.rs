@@ -847,8 +847,10 @@ mod tests {
             .unwrap();
         }
         for k in 0..p.len() {
-            p.vel[k] = [1e-2 * u(), 1e-2 * u(), 1e-2 * u()];
-            p.omega[k] = [50.0 * u(), 50.0 * u(), 50.0 * u()];
+            // fast enough that each step's increments are comparable to the
+            // stored loads, so that any change in their rounding shows
+            p.vel[k] = [u(), u(), u()];
+            p.omega[k] = [500.0 * u(), 500.0 * u(), 500.0 * u()];
         }
         // 37 bonds: two full blocks and a partial one; some already broken,
         // some weak enough to break now
@@ -887,7 +889,7 @@ mod tests {
                     damping_ratio,
                     ..BondParams::default()
                 });
-                let dt = 1e-7;
+                let dt = 1e-5;
                 let mut a = bonds.clone();
                 let mut out = vec![BondOut::default(); a.len()];
                 let broke = update_bonds(&mut a, &mut out[..], &law, Ends::of(&p), dt);
