@@ -852,7 +852,7 @@ mod tests {
             p.vel[k] = [u(), u(), u()];
             p.omega[k] = [500.0 * u(), 500.0 * u(), 500.0 * u()];
         }
-        // 37 bonds: two full blocks and a partial one; some already broken,
+        // 37 bonds: full blocks and a partial one; some already broken,
         // some weak enough to break now
         let mut bonds = Vec::new();
         for k in 0..37u32 {
