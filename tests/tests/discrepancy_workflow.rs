@@ -5,7 +5,7 @@ use fertibond::discrepancy::diagnose::{diagnose, Options};
 use fertibond::discrepancy::measured::Measured;
 use fertibond::discrepancy::model::Model;
 use fertibond::discrepancy::report;
-use fertibond::discrepancy::synth::{generate, to_csv, SynthSpec};
+use fertibond::discrepancy::synth::{generate, to_csv, CurveColumns, SynthSpec};
 use fertibond::effects::EffectKind;
 use fertibond_validation::data_dir;
 
@@ -27,7 +27,7 @@ fn synthetic_file_names_no_effect_and_has_only_measurement_columns() {
     )
     .unwrap();
     assert!(truth.effect.is_some());
-    let csv = to_csv(&rows);
+    let csv = to_csv(&rows, &CurveColumns::None);
     let header = csv.lines().next().unwrap();
     assert_eq!(
         header,
@@ -59,7 +59,7 @@ fn structure_test_false_alarm_rate_on_pure_noise_is_near_its_level() {
             },
         )
         .unwrap();
-        let d = Measured::parse(&to_csv(&rows), "synth", None).unwrap();
+        let d = Measured::parse(&to_csv(&rows, &CurveColumns::None), "synth", None).unwrap();
         let dg = diagnose(
             &d,
             &m,
@@ -103,7 +103,7 @@ fn augmented_model_reproduces_the_diagnosis_and_regenerates_coefficients() {
         },
     )
     .unwrap();
-    let d = Measured::parse(&to_csv(&rows), "synth", None).unwrap();
+    let d = Measured::parse(&to_csv(&rows, &CurveColumns::None), "synth", None).unwrap();
     let dg = diagnose(&d, &m, &Options::default());
     assert_ne!(dg.effect, "none", "{}", dg.reason);
     let dir = tempfile::tempdir().unwrap();

@@ -21,6 +21,10 @@ pub struct DiagnoseArgs {
     /// Model directory (`model.json` + sensitivity cache; docs/DISCREPANCY.md).
     #[arg(long, default_value = "data/discrepancy/model")]
     pub model: PathBuf,
+    /// Sensitivity cache for a `--model` that is a `fertibond regenerate`
+    /// output directory without its own `sensitivity.json`.
+    #[arg(long, default_value = "data/discrepancy/model/sensitivity.json")]
+    pub sensitivity: PathBuf,
     /// Report directory: report.md, residuals.svg, diagnosis.json and the
     /// augmented model (`model/`, with regenerated coefficients).
     #[arg(long)]
@@ -44,17 +48,27 @@ pub struct DiagnoseArgs {
     /// Seeds per cell of the confusion matrix.
     #[arg(long, default_value_t = 10)]
     pub seeds: u64,
+    /// First scatter seed of the confusion matrix (seeds `first..first+N`).
+    #[arg(long, default_value_t = 1)]
+    pub first_seed: u64,
     /// Effects of the confusion matrix (default: all).
     #[arg(long, value_delimiter = ',')]
     pub effects: Vec<EffectKind>,
     /// Strengths of the confusion matrix.
     #[arg(long, value_delimiter = ',', default_values_t = [0.5, 1.0])]
     pub strengths: Vec<f64>,
+    /// Replicates per moisture of the confusion matrix's files.
+    #[arg(long, default_value_t = fertibond::discrepancy::synth::DEFAULT_REPLICATES)]
+    pub replicates: usize,
+    /// Confusion matrix: without the curve features (only max load,
+    /// displacement at peak and initial stiffness, `synth`'s default file).
+    #[arg(long)]
+    pub no_curves: bool,
 }
 
 /// Runs `fertibond diagnose`.
 pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
-    let model = Model::load(&a.model)
+    let model = Model::load_with(&a.model, Some(&a.sensitivity))
         .with_context(|| format!("loading the model directory {}", a.model.display()))?;
     if let Some(cv) = a.noise_cv {
         anyhow::ensure!(
@@ -74,9 +88,19 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
         } else {
             a.effects.clone()
         };
-        let seeds: Vec<u64> = (1..=a.seeds).collect();
-        let c = confusion::run(&model, &effects, &a.strengths, &seeds, 8, &opt)?;
+        let seeds: Vec<u64> = (a.first_seed..a.first_seed.saturating_add(a.seeds)).collect();
+        let c = confusion::run(
+            &model,
+            &effects,
+            &a.strengths,
+            &seeds,
+            a.replicates,
+            !a.no_curves,
+            &opt,
+        )?;
         print!("{}", c.table());
+        println!("detection power (fraction of cases naming the hidden effect):");
+        print!("{}", c.power_table());
         if let Some(p) = &a.json {
             std::fs::write(p, serde_json::to_string_pretty(&c)?)
                 .with_context(|| format!("writing {}", p.display()))?;

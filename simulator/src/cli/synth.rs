@@ -9,7 +9,7 @@ use clap::Args;
 
 use fertibond::discrepancy::campaign::{run_campaign, CampaignSpec, SensitivityCache};
 use fertibond::discrepancy::model::{baseline_from_cache, Model};
-use fertibond::discrepancy::synth::{generate, to_csv, SynthSpec};
+use fertibond::discrepancy::synth::{generate, to_csv, write_curves, CurveColumns, SynthSpec};
 use fertibond::effects::EffectKind;
 
 /// Arguments of `fertibond synth`.
@@ -24,8 +24,8 @@ pub struct SynthArgs {
     /// Seed of the scatter (lengths, packing picks, noise, threshold).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Samples per moisture.
-    #[arg(long, default_value_t = 8)]
+    /// Samples per moisture (default: the paper's 20).
+    #[arg(long, default_value_t = fertibond::discrepancy::synth::DEFAULT_REPLICATES)]
     pub replicates: usize,
     /// Output CSV (measured-data format).
     #[arg(long)]
@@ -33,8 +33,9 @@ pub struct SynthArgs {
     /// Model directory whose baseline and sensitivity cache are used.
     #[arg(long, default_value = "data/discrepancy/model")]
     pub model: PathBuf,
-    /// Also write each sample's force-displacement curve (a CSV per sample
-    /// beside the output, named in a `curve_csv` column).
+    /// Also write each sample's force-displacement curve: one CSV per
+    /// sample in `OUT_curves/` beside the output, named in a `curve_csv`
+    /// column (relative to the output file).
     #[arg(long)]
     pub curves: bool,
     /// Instead: run the sensitivity campaign and write the cache here
@@ -45,8 +46,12 @@ pub struct SynthArgs {
     /// runs already in `DIR/sensitivity.json`.
     #[arg(long)]
     pub refit_only: bool,
+    /// With `--build-cache`: replace an existing `DIR/model.json` with the
+    /// new cache's baseline model.
+    #[arg(long)]
+    pub rewrite_model: bool,
     /// Campaign packing seeds (with `--build-cache`).
-    #[arg(long, value_delimiter = ',', default_values_t = [1u64, 2])]
+    #[arg(long, value_delimiter = ',', default_values_t = [1u64, 2, 3])]
     pub campaign_seeds: Vec<u64>,
     /// Campaign effects (with `--build-cache`; default all).
     #[arg(long, value_delimiter = ',')]
@@ -71,8 +76,8 @@ pub fn run(a: SynthArgs) -> anyhow::Result<ExitCode> {
         }
         let path = dir.join("sensitivity.json");
         let cache = if a.refit_only {
-            let old = SensitivityCache::read(&path)?;
-            SensitivityCache::from_runs(old.spec, old.runs, old.wall_time_s)
+            let (spec, runs, wall) = SensitivityCache::read_runs(&path)?;
+            SensitivityCache::from_runs(spec, runs, wall)
         } else {
             let n = fertibond::discrepancy::campaign::plan(&spec).len();
             eprintln!("sensitivity campaign: {n} DEM runs");
@@ -80,8 +85,11 @@ pub fn run(a: SynthArgs) -> anyhow::Result<ExitCode> {
         };
         cache.write(&path)?;
         let mp = dir.join("model.json");
-        if mp.exists() {
-            println!("kept the existing {}", mp.display());
+        if mp.exists() && !a.rewrite_model {
+            println!(
+                "kept the existing {} (--rewrite-model replaces it with the cache's baseline)",
+                mp.display()
+            );
         } else {
             Model::write_file(&baseline_from_cache(&cache, "sensitivity.json"), dir)?;
             println!("wrote {}", mp.display());
@@ -100,10 +108,6 @@ pub fn run(a: SynthArgs) -> anyhow::Result<ExitCode> {
         .out
         .as_ref()
         .context("--out FILE.csv is required (or --build-cache DIR)")?;
-    anyhow::ensure!(
-        !a.curves,
-        "--curves: per-sample force-displacement curves are not implemented yet (the synthetic samples are built from the cached campaign's scalar responses)"
-    );
     let effect = match a.effect.as_str() {
         "none" => None,
         s => Some(EffectKind::parse(s)?),
@@ -119,7 +123,26 @@ pub fn run(a: SynthArgs) -> anyhow::Result<ExitCode> {
             replicates: a.replicates,
         },
     )?;
-    std::fs::write(out, to_csv(&rows)).with_context(|| format!("writing {}", out.display()))?;
+    let cols = if a.curves {
+        let stem = out
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "measured".into());
+        let name = format!("{stem}_curves");
+        let dir = out.parent().unwrap_or(std::path::Path::new("")).join(&name);
+        let n = write_curves(&rows, &dir)?;
+        anyhow::ensure!(
+            n > 0,
+            "--curves: the sensitivity cache of {} stores no curves (rebuild it with --build-cache)",
+            a.model.display()
+        );
+        println!("wrote {n} curves to {}", dir.display());
+        CurveColumns::Files(name)
+    } else {
+        CurveColumns::None
+    };
+    std::fs::write(out, to_csv(&rows, &cols))
+        .with_context(|| format!("writing {}", out.display()))?;
     println!("wrote {} ({} samples)", out.display(), rows.len());
     Ok(ExitCode::SUCCESS)
 }

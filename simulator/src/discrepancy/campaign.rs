@@ -23,7 +23,16 @@ use crate::effects::{run_with_effect, EffectKind};
 
 use super::DiscrepancyError;
 
-/// The three scalar responses of a compression test.
+/// Number of responses ([`Response::ALL`]).
+pub const NR: usize = 5;
+
+/// Travel past the peak at which the post-peak load is read (mm). The DEM
+/// run stops `stop_past_peak_mm` = 0.2 mm after fracture, so 0.1 mm lies
+/// inside every fractured run's curve.
+pub const POST_PEAK_OFFSET_MM: f64 = 0.1;
+
+/// The scalar responses of a compression test: three from the test's
+/// summary and two from its force-displacement curve.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
 #[serde(rename_all = "snake_case")]
 pub enum Response {
@@ -33,16 +42,25 @@ pub enum Response {
     DisplacementAtMax,
     /// Initial stiffness (N/mm): the "initial slope" region.
     InitialStiffness,
+    /// Pre-peak work ratio, `int_0^Y1 F dx / (Y2 Y1)` (-): the fullness of
+    /// the rising curve (1/2 for a straight rise, 2/3 for a parabola
+    /// `F ~ x^(1/2)`, less for a curve that stiffens); normalised so that it
+    /// carries the curve's shape, not the peak's scatter again.
+    PrePeakWorkRatio,
+    /// Post-peak load ratio, `F(Y1 + 0.1 mm) / Y2` (-): the post-peak curve.
+    PostPeakRatio,
 }
 
 impl Response {
     /// All, in column order.
-    pub const ALL: [Response; 3] = [
+    pub const ALL: [Response; NR] = [
         Response::MaxLoad,
         Response::DisplacementAtMax,
         Response::InitialStiffness,
+        Response::PrePeakWorkRatio,
+        Response::PostPeakRatio,
     ];
-    /// Index 0..3.
+    /// Index 0..NR.
     pub fn index(self) -> usize {
         self as usize
     }
@@ -52,6 +70,8 @@ impl Response {
             Response::MaxLoad => "max_load_N",
             Response::DisplacementAtMax => "displacement_at_max_mm",
             Response::InitialStiffness => "initial_stiffness_N_per_mm",
+            Response::PrePeakWorkRatio => "pre_peak_work_ratio",
+            Response::PostPeakRatio => "post_peak_load_ratio",
         }
     }
     /// The region of the curve it measures.
@@ -60,8 +80,43 @@ impl Response {
             Response::MaxLoad => "peak",
             Response::DisplacementAtMax => "peak (displacement)",
             Response::InitialStiffness => "initial slope",
+            Response::PrePeakWorkRatio => "pre-peak curve",
+            Response::PostPeakRatio => "post-peak",
         }
     }
+    /// Whether it comes from the force-displacement curve (only with curves).
+    pub fn from_curve(self) -> bool {
+        matches!(self, Response::PrePeakWorkRatio | Response::PostPeakRatio)
+    }
+}
+
+/// The curve features of a force-displacement curve `[travel mm, load N]`
+/// (travel increasing) whose peak is row `ipk`: the pre-peak work ratio
+/// `W / (F_pk x_pk)` with the work to the peak `W` by the trapezoid rule
+/// from the first row, and the post-peak ratio `F(x_pk + 0.1 mm) / F_pk`
+/// (linear interpolation; `None` when the curve ends before, or the load
+/// there is not positive).
+pub fn curve_features(curve: &[[f64; 2]], ipk: usize) -> (Option<f64>, Option<f64>) {
+    if ipk >= curve.len() {
+        return (None, None);
+    }
+    let work: f64 = curve[..=ipk]
+        .windows(2)
+        .map(|w| 0.5 * (w[0][1] + w[1][1]) * (w[1][0] - w[0][0]))
+        .sum();
+    let [xp, fp] = curve[ipk];
+    let target = xp + POST_PEAK_OFFSET_MM;
+    let mut ratio = None;
+    for w in curve[ipk..].windows(2) {
+        if w[1][0] >= target - 1e-12 {
+            let t = ((target - w[0][0]) / (w[1][0] - w[0][0]).max(1e-15)).clamp(0.0, 1.0);
+            let f = w[0][1] + t * (w[1][1] - w[0][1]);
+            ratio = (f > 0.0 && fp > 0.0).then_some(f / fp);
+            break;
+        }
+    }
+    let wr = work / (fp * (xp - curve[0][0]));
+    ((wr.is_finite() && wr > 0.0 && ipk > 0).then_some(wr), ratio)
 }
 
 /// The coarse campaign's settings.
@@ -126,6 +181,32 @@ pub struct CampaignRun {
     pub initial_stiffness_n_per_mm: Option<f64>,
     /// Wall-clock time of the run (s).
     pub wall_time_s: f64,
+    /// The force-displacement curve, `[travel mm, top-plate load N]`, every
+    /// [`CURVE_STRIDE`]-th recorded row plus the peak row and the last row
+    /// (empty in caches built before curves were stored).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub curve: Vec<[f64; 2]>,
+    /// Pre-peak work ratio from the stored curve (-) ([`curve_features`]).
+    #[serde(default)]
+    pub pre_peak_work_ratio: Option<f64>,
+    /// Post-peak load ratio from the stored curve (-).
+    #[serde(default)]
+    pub post_peak_ratio: Option<f64>,
+}
+
+/// Stride of the stored curve over the engine's recorded rows (the engine
+/// records every 0.0025 mm of travel by default, so 4 gives 0.01 mm).
+pub const CURVE_STRIDE: usize = 4;
+
+/// Downsamples a run's curve for the cache: every [`CURVE_STRIDE`]-th row,
+/// the row of the peak load `peak_at_mm` and the last row, in travel order.
+pub fn store_curve(rows: &[crate::dem::CurveRow], peak_at_mm: f64) -> Vec<[f64; 2]> {
+    let n = rows.len();
+    rows.iter()
+        .enumerate()
+        .filter(|(i, r)| i % CURVE_STRIDE == 0 || *i + 1 == n || r.displacement_mm == peak_at_mm)
+        .map(|(_, r)| [r.displacement_mm, r.load_top_n])
+        .collect()
 }
 
 impl CampaignRun {
@@ -135,8 +216,27 @@ impl CampaignRun {
             Response::MaxLoad => Some(self.max_load_n),
             Response::DisplacementAtMax => Some(self.displacement_at_max_mm),
             Response::InitialStiffness => self.initial_stiffness_n_per_mm,
+            Response::PrePeakWorkRatio => self.pre_peak_work_ratio,
+            Response::PostPeakRatio => self.post_peak_ratio,
         }
         .filter(|v| v.is_finite() && *v > 0.0)
+    }
+
+    /// The row of the peak in the stored curve.
+    pub fn peak_row(&self) -> Option<usize> {
+        self.curve
+            .iter()
+            .position(|p| p[0] == self.displacement_at_max_mm)
+    }
+
+    /// Fills the curve features from the stored curve (none without one).
+    pub fn fill_curve_features(&mut self) {
+        let (w, p) = match self.peak_row() {
+            Some(i) => curve_features(&self.curve, i),
+            None => (None, None),
+        };
+        self.pre_peak_work_ratio = w;
+        self.post_peak_ratio = p;
     }
 }
 
@@ -168,15 +268,15 @@ impl Surface {
 pub struct EffectSurfaces {
     /// The effect.
     pub effect: EffectKind,
-    /// Max load, displacement at peak, initial stiffness.
-    pub surfaces: [Option<Surface>; 3],
+    /// One per [`Response::ALL`].
+    pub surfaces: [Option<Surface>; NR],
 }
 
 /// The cache file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensitivityCache {
-    /// Format version (1).
+    /// Format version (2: five responses, curves stored).
     pub format_version: u32,
     /// How the runs were made.
     pub spec: CampaignSpec,
@@ -184,12 +284,11 @@ pub struct SensitivityCache {
     pub runs: Vec<CampaignRun>,
     /// The surfaces.
     pub effects: Vec<EffectSurfaces>,
-    /// Mean no-effect responses over the seeds (max load N, displacement mm,
-    /// stiffness N/mm).
-    pub baseline_mean: [Option<f64>; 3],
+    /// Mean no-effect responses over the seeds, per [`Response::ALL`].
+    pub baseline_mean: [Option<f64>; NR],
     /// Relative packing scatter: the standard deviation over seeds of the
     /// no-effect log responses (-).
-    pub packing_sd: [Option<f64>; 3],
+    pub packing_sd: [Option<f64>; NR],
     /// Total wall-clock time of the campaign (s).
     pub wall_time_s: f64,
 }
@@ -234,14 +333,17 @@ fn fit_surface(pts: &[(f64, f64)]) -> Option<Surface> {
 
 impl SensitivityCache {
     /// Fits the surfaces and summaries from runs.
-    pub fn from_runs(spec: CampaignSpec, runs: Vec<CampaignRun>, wall_time_s: f64) -> Self {
+    pub fn from_runs(spec: CampaignSpec, mut runs: Vec<CampaignRun>, wall_time_s: f64) -> Self {
+        for r in &mut runs {
+            r.fill_curve_features();
+        }
         let base = |seed: u64| {
             runs.iter()
                 .find(|r| r.effect.is_none() && r.seed == seed)
                 .cloned()
         };
-        let mut baseline_mean = [None; 3];
-        let mut packing_sd = [None; 3];
+        let mut baseline_mean = [None; NR];
+        let mut packing_sd = [None; NR];
         for r in Response::ALL {
             let v: Vec<f64> = spec
                 .seeds
@@ -262,7 +364,7 @@ impl SensitivityCache {
             .effects
             .iter()
             .map(|&e| {
-                let mut surfaces = [None; 3];
+                let mut surfaces = [None; NR];
                 for r in Response::ALL {
                     let pts: Vec<(f64, f64)> = runs
                         .iter()
@@ -281,7 +383,7 @@ impl SensitivityCache {
             })
             .collect();
         SensitivityCache {
-            format_version: 1,
+            format_version: 2,
             spec,
             runs,
             effects,
@@ -304,13 +406,35 @@ impl SensitivityCache {
                 path: path.display().to_string(),
                 source: e,
             })?;
-        if c.format_version != 1 {
+        if c.format_version != 2 {
             return Err(DiscrepancyError::Format {
                 path: path.display().to_string(),
-                why: format!("format_version {} (expected 1)", c.format_version),
+                why: format!(
+                    "format_version {} (expected 2; refit an older cache with `fertibond synth --build-cache DIR --refit-only`)",
+                    c.format_version
+                ),
             });
         }
         Ok(c)
+    }
+
+    /// Reads only the spec, runs and wall time of a cache file of any
+    /// format version (for `--refit-only`).
+    pub fn read_runs(
+        path: &Path,
+    ) -> Result<(CampaignSpec, Vec<CampaignRun>, f64), DiscrepancyError> {
+        #[derive(Deserialize)]
+        struct Runs {
+            spec: CampaignSpec,
+            runs: Vec<CampaignRun>,
+            wall_time_s: f64,
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| DiscrepancyError::io(path, e))?;
+        let r: Runs = serde_json::from_str(&text).map_err(|e| DiscrepancyError::Json {
+            path: path.display().to_string(),
+            source: e,
+        })?;
+        Ok((r.spec, r.runs, r.wall_time_s))
     }
 
     /// Writes the cache atomically (temp file, then rename).
@@ -352,6 +476,13 @@ pub fn run_one(
         displacement_at_max_mm: r.displacement_at_peak_mm,
         initial_stiffness_n_per_mm: r.initial_stiffness_n_per_mm,
         wall_time_s: r.wall_time_s,
+        curve: store_curve(&r.curve, r.displacement_at_peak_mm),
+        pre_peak_work_ratio: None,
+        post_peak_ratio: None,
+    })
+    .map(|mut x| {
+        x.fill_curve_features();
+        x
     })
 }
 
@@ -363,7 +494,22 @@ pub fn run_campaign(spec: &CampaignSpec) -> Result<SensitivityCache, Discrepancy
     #[cfg(feature = "parallel")]
     let results: Vec<Result<CampaignRun, DiscrepancyError>> = {
         use rayon::prelude::*;
-        runs.par_iter().map(|&r| run_one(spec, r)).collect()
+        runs.par_iter()
+            .map(|&r| {
+                let out = run_one(spec, r);
+                if let Ok(x) = &out {
+                    eprintln!(
+                        "  run {:?} m = {:.3} seed {}: {:.2} N ({:.0} s)",
+                        x.effect.map(|e| e.name()).unwrap_or("none"),
+                        x.magnitude,
+                        x.seed,
+                        x.max_load_n,
+                        x.wall_time_s
+                    );
+                }
+                out
+            })
+            .collect()
     };
     #[cfg(not(feature = "parallel"))]
     let results: Vec<Result<CampaignRun, DiscrepancyError>> =
@@ -379,6 +525,22 @@ pub fn run_campaign(spec: &CampaignSpec) -> Result<SensitivityCache, Discrepancy
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn curve_features_of_known_shapes() {
+        // straight rise to 100 N at 1 mm, then a linear drop to 40 N at 1.2 mm
+        let mut c: Vec<[f64; 2]> = (0..=100).map(|i| [i as f64 * 0.01, i as f64]).collect();
+        for j in 1..=20 {
+            c.push([1.0 + j as f64 * 0.01, 100.0 - 3.0 * j as f64]);
+        }
+        let (w, p) = curve_features(&c, 100);
+        assert!((w.unwrap() - 0.5).abs() < 1e-12, "{w:?}");
+        assert!((p.unwrap() - 0.7).abs() < 1e-12, "{p:?}");
+        // a curve that stops at the peak has no post-peak ratio
+        let (w, p) = curve_features(&c[..=100], 100);
+        assert!(w.is_some() && p.is_none());
+        assert_eq!(curve_features(&c, 500), (None, None));
+    }
 
     #[test]
     fn surface_fit_recovers_a_quadratic_through_the_origin() {

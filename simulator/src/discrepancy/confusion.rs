@@ -7,7 +7,7 @@ use serde::Serialize;
 use super::diagnose::{diagnose, Options};
 use super::measured::Measured;
 use super::model::Model;
-use super::synth::{generate, to_csv, SynthSpec};
+use super::synth::{generate, to_csv, CurveColumns, SynthSpec};
 use super::DiscrepancyError;
 use crate::effects::EffectKind;
 
@@ -57,13 +57,15 @@ pub struct Confusion {
 }
 
 /// Runs the matrix over `effects` x `strengths` x `seeds` plus `none` x
-/// `seeds`.
+/// `seeds`; with `curves`, the files carry the curve features (what
+/// `diagnose` computes from `synth --curves` curve files).
 pub fn run(
     model: &Model,
     effects: &[EffectKind],
     strengths: &[f64],
     seeds: &[u64],
     replicates: usize,
+    curves: bool,
     opt: &Options,
 ) -> Result<Confusion, DiscrepancyError> {
     let start = std::time::Instant::now();
@@ -87,7 +89,12 @@ pub fn run(
         };
         let (rows, _) = generate(model, &spec)?;
         // through the file format, as a user would
-        let data = Measured::parse(&to_csv(&rows), "synth", None)?;
+        let cols = if curves {
+            CurveColumns::Features
+        } else {
+            CurveColumns::None
+        };
+        let data = Measured::parse(&to_csv(&rows, &cols), "synth", None)?;
         let d = diagnose(&data, model, &Options { seed: seed ^ 0xd1a9, ..opt.clone() });
         let region_gap = |g: &super::diagnose::Gap| {
             g.per_region
@@ -201,6 +208,51 @@ impl Confusion {
             self.cases.len(),
             self.wall_time_s
         ));
+        s
+    }
+
+    /// Detection power: per effect and strength, the fraction of cases in
+    /// which the effect was named (and, for `none`, answered `none`).
+    pub fn power_table(&self) -> String {
+        let mut strengths: Vec<f64> = self
+            .cases
+            .iter()
+            .filter(|c| c.truth != "none")
+            .map(|c| c.strength)
+            .collect();
+        strengths.sort_by(|a, b| a.total_cmp(b));
+        strengths.dedup();
+        let mut s = format!("{:>15} |", "named \\ strength");
+        for st in &strengths {
+            s.push_str(&format!(" {st:>6}"));
+        }
+        s.push('\n');
+        let mut truths: Vec<String> = Vec::new();
+        for c in &self.cases {
+            if c.truth != "none" && !truths.contains(&c.truth) {
+                truths.push(c.truth.clone());
+            }
+        }
+        for t in &truths {
+            s.push_str(&format!("{t:>15} |"));
+            for st in &strengths {
+                let cell: Vec<&Case> = self
+                    .cases
+                    .iter()
+                    .filter(|c| &c.truth == t && c.strength == *st)
+                    .collect();
+                let right = cell.iter().filter(|c| &c.answer == t).count();
+                if cell.is_empty() {
+                    s.push_str(&format!(" {:>6}", "-"));
+                } else {
+                    s.push_str(&format!(
+                        " {:>5.0}%",
+                        100.0 * right as f64 / cell.len() as f64
+                    ));
+                }
+            }
+            s.push('\n');
+        }
         s
     }
 }

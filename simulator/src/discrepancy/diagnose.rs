@@ -13,7 +13,11 @@
 //! **Structure.** Along moisture: the group means against zero,
 //! `F = sum_g n_g rbar_g^2 / (G sigma^2)`, referred to F(G, df) (chi^2(G)
 //! when sigma is given). Along length: the slope of `r` on `L` after the
-//! moisture-group means are removed, a t test. Structured when a p-value
+//! moisture-group means are removed, a t test; the same along the log of
+//! the loading speed when the file gives speeds that vary within a
+//! moisture (the sensitivity campaign runs one speed, so no candidate
+//! effect is scored along it: a speed structure is reported, not
+//! explained). Structured when a p-value
 //! is below 0.01 / (number of tests) (Bonferroni). The change point is the
 //! hinge `rbar_g = c max(0, w_g - w_0)` fitted to the most structured
 //! response's group means (least squares over `w_0` on a 0.05 % grid).
@@ -42,14 +46,14 @@
 //! each moisture group (`bootstrap` times), the winner refitted; the 2.5 and
 //! 97.5 percentiles of its parameters are reported.
 
-#![allow(clippy::needless_range_loop)] // k indexes parallel [_; 3] arrays
+#![allow(clippy::needless_range_loop)] // k indexes parallel [_; NR] arrays
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use statrs::distribution::{ChiSquared, ContinuousCDF, FisherSnedecor, StudentsT};
 
-use super::campaign::{Response, Surface};
+use super::campaign::{Response, Surface, NR};
 use super::measured::Measured;
 use super::model::Model;
 use crate::effects::{Effect, EffectKind, MoistureLaw};
@@ -222,29 +226,30 @@ struct Obs {
     group: usize,
     w: f64,
     len: Option<f64>,
+    speed: Option<f64>,
     // per response: (log residual, baseline prediction, measured)
-    r: [Option<(f64, f64, f64)>; 3],
+    r: [Option<(f64, f64, f64)>; NR],
 }
 
 /// Group-level sums for fitting: per group, per response (n, sum r).
 #[derive(Clone)]
 struct Stats {
     w: Vec<f64>,
-    n: Vec<[f64; 3]>,
-    s: Vec<[f64; 3]>,
-    ss: Vec<[f64; 3]>,
+    n: Vec<[f64; NR]>,
+    s: Vec<[f64; NR]>,
+    ss: Vec<[f64; NR]>,
 }
 
 fn stats(obs: &[Obs], idx: &[usize], groups: usize, gw: &[f64]) -> Stats {
     let mut st = Stats {
         w: gw.to_vec(),
-        n: vec![[0.0; 3]; groups],
-        s: vec![[0.0; 3]; groups],
-        ss: vec![[0.0; 3]; groups],
+        n: vec![[0.0; NR]; groups],
+        s: vec![[0.0; NR]; groups],
+        ss: vec![[0.0; NR]; groups],
     };
     for &i in idx {
         let o = &obs[i];
-        for k in 0..3 {
+        for k in 0..NR {
             if let Some((r, _, _)) = o.r[k] {
                 st.n[o.group][k] += 1.0;
                 st.s[o.group][k] += r;
@@ -255,13 +260,13 @@ fn stats(obs: &[Obs], idx: &[usize], groups: usize, gw: &[f64]) -> Stats {
     st
 }
 
-type Surfaces = [Option<Surface>; 3];
+type Surfaces = [Option<Surface>; NR];
 
-fn chi2_of(st: &Stats, sur: &Surfaces, sig: &[f64; 3], law: &MoistureLaw) -> f64 {
+fn chi2_of(st: &Stats, sur: &Surfaces, sig: &[f64; NR], law: &MoistureLaw) -> f64 {
     let mut c = 0.0;
     for g in 0..st.w.len() {
         let m = law.magnitude(st.w[g]);
-        for k in 0..3 {
+        for k in 0..NR {
             if st.n[g][k] == 0.0 || sig[k] <= 0.0 {
                 continue;
             }
@@ -281,7 +286,7 @@ fn law_of(w0: f64, mwet: f64, wmax: f64) -> MoistureLaw {
 }
 
 /// Fits (w0, wettest magnitude) by grid + golden section.
-fn fit_law(st: &Stats, sur: &Surfaces, sig: &[f64; 3]) -> (MoistureLaw, f64) {
+fn fit_law(st: &Stats, sur: &Surfaces, sig: &[f64; NR]) -> (MoistureLaw, f64) {
     let wmin = st.w.iter().cloned().fold(f64::INFINITY, f64::min);
     let wmax = st.w.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let mut best = (
@@ -340,10 +345,10 @@ fn pct(v: &mut [f64], q: f64) -> f64 {
 fn gap(obs: &[Obs], groups: &[f64], adj: &dyn Fn(&Obs, usize) -> f64) -> Gap {
     let mut g = Gap::default();
     // per group and response: (sum of y/p, count)
-    let mut ratio = vec![[(0.0, 0usize); 3]; groups.len()];
+    let mut ratio = vec![[(0.0, 0usize); NR]; groups.len()];
     let (mut se, mut abs_sum, mut n0) = (0.0, 0.0, 0usize);
     for o in obs {
-        for k in 0..3 {
+        for k in 0..NR {
             if let Some((_, pred, y)) = o.r[k] {
                 let p = pred * adj(o, k).exp();
                 ratio[o.group][k].0 += y / p;
@@ -389,7 +394,7 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
     for (gi, (_, idx)) in grp.iter().enumerate() {
         for &i in idx {
             let s = &data.samples[i];
-            let mut r = [None; 3];
+            let mut r = [None; NR];
             for resp in Response::ALL {
                 if let (Some(y), Some(p)) = (
                     s.y[resp.index()],
@@ -402,6 +407,7 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
                 group: gi,
                 w: s.moisture_pct,
                 len: s.length_mm,
+                speed: s.speed_mm_per_min,
                 r,
             });
         }
@@ -409,8 +415,8 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
     let all: Vec<usize> = (0..obs.len()).collect();
     let st = stats(&obs, &all, gw.len(), &gw);
     // noise
-    let mut sig = [0.0; 3];
-    let mut dfw = [0.0; 3];
+    let mut sig = [0.0; NR];
+    let mut dfw = [0.0; NR];
     let mut noise = Vec::new();
     for resp in Response::ALL {
         let k = resp.index();
@@ -464,31 +470,36 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
             statistic: x2 / gcount,
             p_value: p,
         });
-        // length, within groups
-        let pts: Vec<(f64, f64)> = obs
-            .iter()
-            .filter_map(|o| {
-                let (r, _, _) = o.r[k]?;
-                let l = o.len?;
-                Some((l, r - st.s[o.group][k] / st.n[o.group][k]))
-            })
-            .collect();
-        if pts.len() > 3 && dfw[k] >= 3.0 {
-            let lm = pts.iter().map(|p| p.0).sum::<f64>() / pts.len() as f64;
-            let sxx: f64 = pts.iter().map(|p| (p.0 - lm).powi(2)).sum();
-            if sxx > 1e-9 {
-                let b = pts.iter().map(|p| (p.0 - lm) * p.1).sum::<f64>() / sxx;
-                let t = b / (sig[k] / sxx.sqrt());
-                let p = StudentsT::new(0.0, 1.0, dfw[k] - 1.0)
-                    .map(|d| 2.0 * (1.0 - d.cdf(t.abs())))
-                    .unwrap_or(f64::NAN);
-                tests.push(StructureTest {
-                    covariate: "length".into(),
-                    response: resp.column().into(),
-                    region: resp.region().into(),
-                    statistic: t,
-                    p_value: p,
-                });
+        // length and loading speed (log), within moisture groups
+        for (name, cov) in [
+            ("length", &(|o: &Obs| o.len) as &dyn Fn(&Obs) -> Option<f64>),
+            ("loading speed", &|o: &Obs| o.speed.map(f64::ln)),
+        ] {
+            let pts: Vec<(f64, f64)> = obs
+                .iter()
+                .filter_map(|o| {
+                    let (r, _, _) = o.r[k]?;
+                    let l = cov(o)?;
+                    Some((l, r - st.s[o.group][k] / st.n[o.group][k]))
+                })
+                .collect();
+            if pts.len() > 3 && dfw[k] >= 3.0 {
+                let lm = pts.iter().map(|p| p.0).sum::<f64>() / pts.len() as f64;
+                let sxx: f64 = pts.iter().map(|p| (p.0 - lm).powi(2)).sum();
+                if sxx > 1e-9 {
+                    let b = pts.iter().map(|p| (p.0 - lm) * p.1).sum::<f64>() / sxx;
+                    let t = b / (sig[k] / sxx.sqrt());
+                    let p = StudentsT::new(0.0, 1.0, dfw[k] - 1.0)
+                        .map(|d| 2.0 * (1.0 - d.cdf(t.abs())))
+                        .unwrap_or(f64::NAN);
+                    tests.push(StructureTest {
+                        covariate: name.into(),
+                        response: resp.column().into(),
+                        region: resp.region().into(),
+                        statistic: t,
+                        p_value: p,
+                    });
+                }
             }
         }
     }
@@ -549,7 +560,7 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
     };
     // candidates
     let noise_known = sig.iter().zip(&st.n[0]).any(|(s, _)| *s > 0.0) && sig[0] > 0.0;
-    let nres: f64 = (0..3)
+    let nres: f64 = (0..NR)
         .filter(|&k| sig[k] > 0.0)
         .map(|k| st.n.iter().map(|n| n[k]).sum::<f64>())
         .sum();
@@ -571,7 +582,7 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
         threshold_pct: 0.0,
         rate_per_pct: 0.0,
     };
-    let zero: Surfaces = [None; 3];
+    let zero: Surfaces = [None; NR];
     let score_none = chi2_of(&st, &zero, &sig, &none_law);
     let mut cands: Vec<(EffectKind, Candidate)> = Vec::new();
     let wmax = gw.iter().cloned().fold(f64::NEG_INFINITY, f64::max);

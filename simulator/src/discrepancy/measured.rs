@@ -3,14 +3,18 @@
 //!
 //! CSV with a header. Required: `sample_id`, `moisture_content_pct`,
 //! `max_load_N`. Optional: `displacement_at_max_mm`,
-//! `initial_stiffness_N_per_mm`, `length_mm`, `loading_speed_mm_per_min`,
-//! `curve_csv` (a path, relative to the file, to a force-displacement CSV).
-//! Other columns are ignored. Lines starting with `#` are comments. Every
+//! `initial_stiffness_N_per_mm`, `pre_peak_work_ratio`, `post_peak_load_ratio`,
+//! `length_mm`, `loading_speed_mm_per_min`, `curve_csv` (a path, relative
+//! to the file, to a force-displacement CSV with the columns
+//! `displacement_mm,load_N`). Where a curve is given, the curve features
+//! (pre-peak work ratio, post-peak ratio; [`super::campaign::curve_features`])
+//! that the row leaves empty are computed from it, with the curve's largest
+//! load as the peak. Other columns are ignored. Lines starting with `#` are comments. Every
 //! bad value is reported with its line number and column.
 
 use std::path::{Path, PathBuf};
 
-use super::campaign::Response;
+use super::campaign::{curve_features, Response, NR};
 use super::DiscrepancyError;
 
 /// One measured sample.
@@ -20,8 +24,10 @@ pub struct Sample {
     pub id: String,
     /// Moisture content (% w.b.).
     pub moisture_pct: f64,
-    /// Max load (N), displacement at max (mm), initial stiffness (N/mm).
-    pub y: [Option<f64>; 3],
+    /// Responses in the order of [`Response::ALL`]: max load (N),
+    /// displacement at max (mm), initial stiffness (N/mm), pre-peak work
+    /// ratio (-), post-peak load ratio (-).
+    pub y: [Option<f64>; NR],
     /// Pellet length (mm), if given.
     pub length_mm: Option<f64>,
     /// Loading speed (mm/min), if given.
@@ -84,6 +90,8 @@ impl Measured {
         let c_y = need("max_load_N")?;
         let c_d = find("displacement_at_max_mm");
         let c_k = find("initial_stiffness_N_per_mm");
+        let c_wk = find(Response::PrePeakWorkRatio.column());
+        let c_pp = find(Response::PostPeakRatio.column());
         let c_l = find("length_mm");
         let c_v = find("loading_speed_mm_per_min");
         let c_c = find("curve_csv");
@@ -128,18 +136,38 @@ impl Measured {
                     format!("`moisture_content_pct` = {w} must be below 100"),
                 ));
             }
+            let curve = c_c.and_then(|c| {
+                (!f[c].is_empty()).then(|| match base {
+                    Some(b) => b.join(f[c]),
+                    None => PathBuf::from(f[c]),
+                })
+            });
+            let mut y = [
+                Some(num(c_y, true)?),
+                opt(c_d)?,
+                opt(c_k)?,
+                opt(c_wk)?,
+                opt(c_pp)?,
+            ];
+            if let Some(p) = &curve {
+                if y[3].is_none() || y[4].is_none() {
+                    let c = read_curve(p).map_err(|e| row_err(line, format!("curve_csv: {e}")))?;
+                    let ipk = c
+                        .iter()
+                        .enumerate()
+                        .fold(0, |k, (i, r)| if r[1] > c[k][1] { i } else { k });
+                    let (wk, pp) = curve_features(&c, ipk);
+                    y[3] = y[3].or(wk);
+                    y[4] = y[4].or(pp);
+                }
+            }
             samples.push(Sample {
                 id: f[c_id].to_string(),
                 moisture_pct: w,
-                y: [Some(num(c_y, true)?), opt(c_d)?, opt(c_k)?],
+                y,
                 length_mm: opt(c_l)?,
                 speed_mm_per_min: opt(c_v)?,
-                curve: c_c.and_then(|c| {
-                    (!f[c].is_empty()).then(|| match base {
-                        Some(b) => b.join(f[c]),
-                        None => PathBuf::from(f[c]),
-                    })
-                }),
+                curve,
                 line,
             });
         }
@@ -171,6 +199,77 @@ impl Measured {
     }
 }
 
+/// Reads a force-displacement curve CSV: a header naming
+/// `displacement_mm` and `load_N` (other columns ignored), rows with travel
+/// non-decreasing. Errors name the file and line.
+pub fn read_curve(path: &Path) -> Result<Vec<[f64; 2]>, DiscrepancyError> {
+    let text = std::fs::read_to_string(path).map_err(|e| DiscrepancyError::io(path, e))?;
+    parse_curve(&text, &path.display().to_string())
+}
+
+/// Parses curve CSV text (see [`read_curve`]).
+pub fn parse_curve(text: &str, origin: &str) -> Result<Vec<[f64; 2]>, DiscrepancyError> {
+    let err = |line: usize, why: String| DiscrepancyError::Row {
+        path: origin.to_string(),
+        line,
+        why,
+    };
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    let (hl, header) = lines.next().ok_or_else(|| DiscrepancyError::Format {
+        path: origin.to_string(),
+        why: "empty curve file (no header)".into(),
+    })?;
+    let cols: Vec<&str> = header.split(',').map(|c| c.trim()).collect();
+    let pos = |n: &str| {
+        cols.iter()
+            .position(|c| *c == n)
+            .ok_or_else(|| err(hl, format!("missing column `{n}` (header: {header})")))
+    };
+    let (cx, cf) = (pos("displacement_mm")?, pos("load_N")?);
+    let mut out: Vec<[f64; 2]> = Vec::new();
+    for (line, l) in lines {
+        let f: Vec<&str> = l.split(',').map(|x| x.trim()).collect();
+        if f.len() != cols.len() {
+            return Err(err(
+                line,
+                format!("{} fields, header has {}", f.len(), cols.len()),
+            ));
+        }
+        let num = |c: usize| -> Result<f64, DiscrepancyError> {
+            f[c].parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    err(
+                        line,
+                        format!("`{}` = `{}` is not a finite number", cols[c], f[c]),
+                    )
+                })
+        };
+        let (x, y) = (num(cx)?, num(cf)?);
+        if let Some(last) = out.last() {
+            if x < last[0] {
+                return Err(err(
+                    line,
+                    format!("displacement_mm = {x} decreases (previous {})", last[0]),
+                ));
+            }
+        }
+        out.push([x, y]);
+    }
+    if out.len() < 2 {
+        return Err(DiscrepancyError::Format {
+            path: origin.to_string(),
+            why: format!("{} curve rows (need at least 2)", out.len()),
+        });
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -191,6 +290,40 @@ mod tests {
         assert!(e.contains("moisture_content_pct"), "{e}");
         let t = "sample_id,moisture_content_pct,max_load_N\na,12.4\n";
         assert!(Measured::parse(t, "x.csv", None).is_err());
+    }
+
+    #[test]
+    fn curve_files_give_the_curve_features_and_bad_curves_name_the_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut c = String::from("displacement_mm,load_N\n");
+        for i in 0..=100 {
+            c.push_str(&format!("{},{}\n", i as f64 * 0.01, i as f64));
+        }
+        for j in 1..=20 {
+            c.push_str(&format!(
+                "{},{}\n",
+                1.0 + j as f64 * 0.01,
+                100.0 - 3.0 * j as f64
+            ));
+        }
+        std::fs::write(dir.path().join("a.csv"), c).unwrap();
+        let t = "sample_id,moisture_content_pct,max_load_N,curve_csv\na,12.4,100,a.csv\n";
+        let m = Measured::parse(t, "x.csv", Some(dir.path())).unwrap();
+        let y = m.samples[0].y;
+        assert!((y[3].unwrap() - 0.5).abs() < 1e-9 && (y[4].unwrap() - 0.7).abs() < 1e-9);
+        std::fs::write(
+            dir.path().join("b.csv"),
+            "displacement_mm,load_N\n0,0\n0.1,x\n",
+        )
+        .unwrap();
+        let t = "sample_id,moisture_content_pct,max_load_N,curve_csv\na,12.4,100,b.csv\n";
+        let e = Measured::parse(t, "x.csv", Some(dir.path()))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 2") && e.contains("b.csv") && e.contains("line 3"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -29,7 +29,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::campaign::{Response, SensitivityCache};
+use super::campaign::{Response, SensitivityCache, NR};
 use super::DiscrepancyError;
 use crate::effects::Effect;
 
@@ -53,11 +53,14 @@ pub struct ModelFile {
     pub name: String,
     /// Reference pellet length L_ref (mm).
     pub reference_length_mm: f64,
-    /// Length exponents p_k for max load, displacement, stiffness (-).
-    pub length_exponents: [f64; 3],
-    /// Baseline lines for max load (N), displacement at max (mm), initial
-    /// stiffness (N/mm); `null` where the model does not predict it.
-    pub baseline: [Option<Line>; 3],
+    /// Length exponents p_k per response, in the order of
+    /// [`Response::ALL`] (max load, displacement, stiffness, pre-peak work
+    /// ratio, post-peak ratio) (-); missing trailing entries are 0.
+    pub length_exponents: Vec<f64>,
+    /// Baseline lines per response, same order (max load N, displacement
+    /// mm, stiffness N/mm, the two curve ratios -); `null` or missing
+    /// where the model does not predict it.
+    pub baseline: Vec<Option<Line>>,
     /// The effect and its fitted law (`null`: the baseline model).
     pub effect: Option<Effect>,
     /// The sensitivity cache, relative to the directory.
@@ -78,9 +81,20 @@ pub struct Model {
 }
 
 impl Model {
-    /// Loads `DIR/model.json` and its cache.
+    /// Loads `DIR/model.json` and its cache, or a `fertibond regenerate`
+    /// output directory ([`Model::from_regeneration`]; its sensitivity
+    /// cache must then be `DIR/sensitivity.json`).
     pub fn load(dir: &Path) -> Result<Self, DiscrepancyError> {
+        Self::load_with(dir, None)
+    }
+
+    /// As [`Model::load`]; a regeneration directory without its own
+    /// `sensitivity.json` uses the cache `fallback_cache`.
+    pub fn load_with(dir: &Path, fallback_cache: Option<&Path>) -> Result<Self, DiscrepancyError> {
         let p = dir.join("model.json");
+        if !p.exists() && dir.join("regeneration.json").exists() {
+            return Self::from_regeneration(dir, fallback_cache);
+        }
         let text = std::fs::read_to_string(&p).map_err(|e| DiscrepancyError::io(&p, e))?;
         let file: ModelFile = serde_json::from_str(&text).map_err(|e| DiscrepancyError::Json {
             path: p.display().to_string(),
@@ -102,8 +116,19 @@ impl Model {
                 file.reference_length_mm
             )));
         }
-        if file.baseline[0].is_none() {
+        if file.baseline.first().copied().flatten().is_none() {
             return Err(bad("baseline[0] (max load) is required".into()));
+        }
+        if file.baseline.len() > NR || file.length_exponents.len() > NR {
+            return Err(bad(format!(
+                "baseline has {} and length_exponents {} entries (at most {NR}: {})",
+                file.baseline.len(),
+                file.length_exponents.len(),
+                Response::ALL.map(|r| r.column()).join(", ")
+            )));
+        }
+        if let Some(p) = file.length_exponents.iter().find(|p| !p.is_finite()) {
+            return Err(bad(format!("length exponent {p} must be finite")));
         }
         if let Some(e) = &file.effect {
             e.law.validate()?;
@@ -116,13 +141,110 @@ impl Model {
         })
     }
 
+    /// The current model of a `fertibond regenerate` output directory
+    /// (issue 5; `docs/REGENERATION.md`): its moisture model
+    /// `regeneration.json: moisture_line = [a, b]` (`Y = a + b M`, the Eq. 12
+    /// form refitted) is the max-load baseline at the resolution's pellet
+    /// length (`resolution.length_mm`, length exponent 1), and its
+    /// `coefficients/regenerated.json`, if present, is the coefficient set
+    /// the diagnosis regenerates. The regeneration predicts no displacement,
+    /// stiffness or curve for the moisture series, so only the max load is
+    /// diagnosed. The effect surfaces are relative (`ln(Y/Y0)`), taken from
+    /// `DIR/sensitivity.json` or else `fallback_cache`: a cache of another
+    /// pellet (the default one is the coarse Box-Behnken centre) is an
+    /// approximation for the regenerated parameters, stated in the report's
+    /// model name.
+    pub fn from_regeneration(
+        dir: &Path,
+        fallback_cache: Option<&Path>,
+    ) -> Result<Self, DiscrepancyError> {
+        let rp = dir.join("regeneration.json");
+        let text = std::fs::read_to_string(&rp).map_err(|e| DiscrepancyError::io(&rp, e))?;
+        let bad = |why: String| DiscrepancyError::Format {
+            path: rp.display().to_string(),
+            why,
+        };
+        let v: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| DiscrepancyError::Json {
+                path: rp.display().to_string(),
+                source: e,
+            })?;
+        let line = v
+            .get("moisture_line")
+            .and_then(|l| l.as_array())
+            .filter(|l| l.len() == 2)
+            .and_then(|l| Some((l[0].as_f64()?, l[1].as_f64()?)))
+            .filter(|(a, b)| a.is_finite() && b.is_finite())
+            .ok_or_else(|| {
+                bad("`moisture_line` must be [intercept, slope] (two finite numbers)".into())
+            })?;
+        let length = v
+            .pointer("/resolution/length_mm")
+            .and_then(|x| x.as_f64())
+            .filter(|x| x.is_finite() && *x > 0.0)
+            .ok_or_else(|| bad("`resolution.length_mm` must be a number > 0".into()))?;
+        let own = dir.join("sensitivity.json");
+        let (cache_path, note) = if own.exists() {
+            (own, "its own sensitivity cache".to_string())
+        } else if let Some(f) = fallback_cache {
+            (
+                f.to_path_buf(),
+                format!(
+                    "effect surfaces of {} (another pellet: approximate)",
+                    f.display()
+                ),
+            )
+        } else {
+            return Err(bad(format!(
+                "a regeneration directory: no {} and no fallback sensitivity cache (give `--sensitivity FILE`, e.g. data/discrepancy/model/sensitivity.json)",
+                own.display()
+            )));
+        };
+        let cache = SensitivityCache::read(&cache_path)?;
+        let coeff = dir.join("coefficients/regenerated.json");
+        let file = ModelFile {
+            format_version: 1,
+            name: format!(
+                "regenerated moisture model Y = {:.3} {:+.4} M (from {}), {note}",
+                line.0,
+                line.1,
+                rp.display()
+            ),
+            reference_length_mm: length,
+            length_exponents: vec![1.0],
+            baseline: vec![Some(Line {
+                intercept: line.0,
+                slope_per_pct: line.1,
+            })],
+            effect: None,
+            sensitivity: std::path::absolute(&cache_path)
+                .unwrap_or(cache_path.clone())
+                .display()
+                .to_string(),
+            coefficients: coeff
+                .exists()
+                .then(|| "coefficients/regenerated.json".to_string()),
+        };
+        Ok(Model {
+            dir: dir.to_path_buf(),
+            file,
+            cache,
+        })
+    }
+
     /// The baseline prediction of response `r` (no effect), if the model has one.
     pub fn baseline(&self, r: Response, w_pct: f64, length_mm: Option<f64>) -> Option<f64> {
-        let l = self.file.baseline[r.index()]?;
+        let l = self.file.baseline.get(r.index()).copied().flatten()?;
         let y = l.intercept + l.slope_per_pct * w_pct;
         let ratio =
             length_mm.unwrap_or(self.file.reference_length_mm) / self.file.reference_length_mm;
-        let y = y * ratio.powf(self.file.length_exponents[r.index()]);
+        let p = self
+            .file
+            .length_exponents
+            .get(r.index())
+            .copied()
+            .unwrap_or(0.0);
+        let y = y * ratio.powf(p);
         (y.is_finite() && y > 0.0).then_some(y)
     }
 
@@ -163,7 +285,7 @@ pub fn paper_relative_slope() -> f64 {
 /// displacement and stiffness.
 pub fn baseline_from_cache(cache: &SensitivityCache, sensitivity: &str) -> ModelFile {
     let beta = paper_relative_slope();
-    let mut baseline = [None; 3];
+    let mut baseline = vec![None; NR];
     for r in Response::ALL {
         if let Some(y0) = cache.baseline_mean[r.index()] {
             baseline[r.index()] = Some(if r == Response::MaxLoad {
@@ -183,7 +305,9 @@ pub fn baseline_from_cache(cache: &SensitivityCache, sensitivity: &str) -> Model
         format_version: 1,
         name: "coarse DEM baseline (Box-Behnken centre, paper's Eq. 12 moisture slope)".into(),
         reference_length_mm: cache.spec.length_mm,
-        length_exponents: [1.0, 0.0, 1.0],
+        // load and stiffness scale with the length of the side-lying
+        // cylinder, displacement and the curve-shape ratios not
+        length_exponents: vec![1.0, 0.0, 1.0, 0.0, 0.0],
         baseline,
         effect: None,
         sensitivity: sensitivity.into(),
