@@ -118,3 +118,39 @@ fn augmented_model_reproduces_the_diagnosis_and_regenerates_coefficients() {
     assert!(dev.is_some());
     assert!(dir.path().join("model/coefficients.json").exists());
 }
+
+#[test]
+fn curve_files_give_the_same_features_as_the_in_memory_rows() {
+    // `synth --curves` writes one curve per sample; the reader computes the
+    // curve features from them exactly as the confusion matrix's in-memory
+    // files carry them
+    use fertibond::discrepancy::synth::write_curves;
+    let m = model();
+    let (rows, _) = generate(
+        &m,
+        &SynthSpec {
+            effect: Some(EffectKind::Swelling),
+            strength: 1.0,
+            seed: 4,
+            replicates: 3,
+        },
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    assert!(write_curves(&rows, &dir.path().join("c")).unwrap() > 0);
+    let csv = to_csv(&rows, &CurveColumns::Files("c".into()));
+    std::fs::write(dir.path().join("m.csv"), &csv).unwrap();
+    let from_files = Measured::read(&dir.path().join("m.csv")).unwrap();
+    let in_memory = Measured::parse(&to_csv(&rows, &CurveColumns::Features), "mem", None).unwrap();
+    for (a, b) in from_files.samples.iter().zip(&in_memory.samples) {
+        for k in 3..5 {
+            match (a.y[k], b.y[k]) {
+                (Some(x), Some(y)) => assert!((x / y - 1.0).abs() < 1e-4, "{k}: {x} vs {y}"),
+                (x, y) => assert_eq!(x.is_some(), y.is_some(), "{k}"),
+            }
+        }
+    }
+    for name in EffectKind::ALL {
+        assert!(!csv.contains(name.name()));
+    }
+}

@@ -34,6 +34,10 @@ pub struct Case {
     pub region_gap_before: f64,
     /// Its gap after.
     pub region_gap_after: f64,
+    /// Its systematic (noise-corrected) gap before.
+    pub region_systematic_before: f64,
+    /// Its systematic gap after.
+    pub region_systematic_after: f64,
 }
 
 /// The matrix and its summary.
@@ -50,6 +54,9 @@ pub struct Confusion {
     /// Fraction of named-effect answers whose gap in the region of the
     /// disagreement shrank by >= 50 %.
     pub region_gap_halved: f64,
+    /// Fraction of named-effect answers whose systematic (noise-corrected)
+    /// gap in the region of the disagreement shrank by >= 50 %.
+    pub region_systematic_halved: f64,
     /// Fraction of effect cases answered with a wrong library name.
     pub wrong_name: f64,
     /// Wall time (s).
@@ -96,6 +103,13 @@ pub fn run(
         };
         let data = Measured::parse(&to_csv(&rows, &cols), "synth", None)?;
         let d = diagnose(&data, model, &Options { seed: seed ^ 0xd1a9, ..opt.clone() });
+        let region_sys = |g: &super::diagnose::Gap| {
+            g.systematic_per_region
+                .iter()
+                .find(|(r, _)| *r == d.disagreement.response)
+                .map(|x| x.1)
+                .unwrap_or(f64::NAN)
+        };
         let region_gap = |g: &super::diagnose::Gap| {
             g.per_region
                 .iter()
@@ -113,6 +127,8 @@ pub fn run(
             gap_after: d.gap_after.mean_relative_error,
             region_gap_before: region_gap(&d.gap_before),
             region_gap_after: region_gap(&d.gap_after),
+            region_systematic_before: region_sys(&d.gap_before),
+            region_systematic_after: region_sys(&d.gap_after),
             region: d.disagreement.response.clone(),
         })
     };
@@ -154,6 +170,13 @@ pub fn run(
             named
                 .iter()
                 .filter(|c| c.region_gap_after <= 0.5 * c.region_gap_before)
+                .count(),
+            named.len(),
+        ),
+        region_systematic_halved: frac(
+            named
+                .iter()
+                .filter(|c| c.region_systematic_after <= 0.5 * c.region_systematic_before)
                 .count(),
             named.len(),
         ),
@@ -199,12 +222,13 @@ impl Confusion {
             s.push('\n');
         }
         s.push_str(&format!(
-            "right effect {:.1} %, wrong effect named {:.1} %, none on no-effect data {:.1} %, when named: max-load gap halved {:.1} %, gap in the disagreeing region halved {:.1} % ({} cases, {:.2} s)\n",
+            "right effect {:.1} %, wrong effect named {:.1} %, none on no-effect data {:.1} %, when named: max-load gap halved {:.1} %, gap in the disagreeing region halved {:.1} %, its systematic (noise-corrected) gap halved {:.1} % ({} cases, {:.2} s)\n",
             100.0 * self.right_effect,
             100.0 * self.wrong_name,
             100.0 * self.right_none,
             100.0 * self.gap_halved,
             100.0 * self.region_gap_halved,
+            100.0 * self.region_systematic_halved,
             self.cases.len(),
             self.wall_time_s
         ));

@@ -160,6 +160,13 @@ pub struct Gap {
     pub rmse_n: f64,
     /// Mean relative error (of the moisture means) per response column (fraction).
     pub per_region: Vec<(String, f64)>,
+    /// Systematic (noise-corrected) relative error per response column
+    /// (fraction): `sqrt(max(0, mean_g[(m_g - 1)^2 - s_g^2 / n_g]))` over the
+    /// moistures with at least two samples, `m_g` the mean of `y / Y`, `s_g`
+    /// its sample sd. `(m_g - 1)^2` overstates the model's own error by the
+    /// mean's variance `s_g^2 / n_g` on average; this removes it, so a model
+    /// that is right on average scores about 0 rather than the noise floor.
+    pub systematic_per_region: Vec<(String, f64)>,
     /// Mean relative error of the max load per moisture (%, fraction).
     pub per_moisture: Vec<(f64, f64)>,
 }
@@ -346,6 +353,7 @@ fn gap(obs: &[Obs], groups: &[f64], adj: &dyn Fn(&Obs, usize) -> f64) -> Gap {
     let mut g = Gap::default();
     // per group and response: (sum of y/p, count)
     let mut ratio = vec![[(0.0, 0usize); NR]; groups.len()];
+    let mut ratio2 = vec![[0.0; NR]; groups.len()];
     let (mut se, mut abs_sum, mut n0) = (0.0, 0.0, 0usize);
     for o in obs {
         for k in 0..NR {
@@ -353,6 +361,7 @@ fn gap(obs: &[Obs], groups: &[f64], adj: &dyn Fn(&Obs, usize) -> f64) -> Gap {
                 let p = pred * adj(o, k).exp();
                 ratio[o.group][k].0 += y / p;
                 ratio[o.group][k].1 += 1;
+                ratio2[o.group][k] += (y / p).powi(2);
                 if k == 0 {
                     se += (y - p).powi(2);
                     abs_sum += (y / p - 1.0).abs();
@@ -361,6 +370,20 @@ fn gap(obs: &[Obs], groups: &[f64], adj: &dyn Fn(&Obs, usize) -> f64) -> Gap {
             }
         }
     }
+    let systematic = |k: usize| -> Option<f64> {
+        let e: Vec<f64> = ratio
+            .iter()
+            .zip(&ratio2)
+            .filter(|(r, _)| r[k].1 > 1)
+            .map(|(r, r2)| {
+                let n = r[k].1 as f64;
+                let m = r[k].0 / n;
+                let var = ((r2[k] - n * m * m) / (n - 1.0)).max(0.0);
+                (m - 1.0).powi(2) - var / n
+            })
+            .collect();
+        (!e.is_empty()).then(|| (e.iter().sum::<f64>() / e.len() as f64).max(0.0).sqrt())
+    };
     let mean_err = |k: usize| -> Option<f64> {
         let e: Vec<f64> = ratio
             .iter()
@@ -375,6 +398,9 @@ fn gap(obs: &[Obs], groups: &[f64], adj: &dyn Fn(&Obs, usize) -> f64) -> Gap {
     for r in Response::ALL {
         if let Some(e) = mean_err(r.index()) {
             g.per_region.push((r.column().to_string(), e));
+        }
+        if let Some(e) = systematic(r.index()) {
+            g.systematic_per_region.push((r.column().to_string(), e));
         }
     }
     for (gi, r) in ratio.iter().enumerate() {

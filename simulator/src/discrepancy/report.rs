@@ -52,6 +52,12 @@ fn gap_rows(g: &Gap) -> String {
             100.0 * v
         ));
     }
+    for (r, v) in &g.systematic_per_region {
+        s.push_str(&format!(
+            "| systematic (noise-corrected) relative error, `{r}` | {:.2} % |\n",
+            100.0 * v
+        ));
+    }
     s
 }
 

@@ -24,6 +24,23 @@
 //! moisture softening and weakening of binder bridges in agglomerates, e.g.
 //! Rumpf's bridge-strength picture; swelling with mass conservation.
 //!
+//! **Why `K_MAX` is not larger.** Linear cohesion grows like `delta`, the
+//! Hertz repulsion like `delta^(3/2)`, so two touching spheres with no load
+//! are pulled together until `4/3 E* sqrt(R*) delta^(3/2) = pi k R* delta`:
+//!
+//! `delta_eq / R* = (3 pi k / (4 E*))^2`, contact radius `a / R* = 3 pi k / (4 E*)`.
+//!
+//! With the pellet's `E* = E / (2 (1 - nu^2))` = 1.43e8 Pa (Table 1: E =
+//! 2.6e8 Pa, nu = 0.3), `k` = 1e7 J/m^3 gives `a / R*` = 0.165 and
+//! `delta_eq / R*` = 2.7 %; 2e7 would give 0.33 and 11 %. Hertz theory is
+//! a small-strain result (`a << R*`); taking `a / R* <= 0.2` as its limit
+//! bounds `k <= 0.2 * 4 E* / (3 pi)` = 1.2e7 J/m^3, so 1e7 is kept. It is
+//! already strong: the attraction at `delta_eq` between two R = 0.5 mm
+//! spheres is 0.053 N, about 500 times the largest capillary force of a
+//! water bridge between them, `2 pi gamma R*` = 1.1e-4 N (`gamma` = 0.072
+//! N/m). The cohesion of this library is therefore a soft-binder adhesion
+//! at the upper end of what the contact law can carry, not a water bridge.
+//!
 //! **Moisture law.** Every effect's magnitude follows a threshold-linear law
 //! in the moisture content `w` (% wet basis):
 //!
