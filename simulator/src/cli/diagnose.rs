@@ -25,6 +25,10 @@ pub struct DiagnoseArgs {
     /// output directory without its own `sensitivity.json`.
     #[arg(long, default_value = "data/discrepancy/model/sensitivity.json")]
     pub sensitivity: PathBuf,
+    /// For a regeneration directory as `--model`: its moisture line (fitted
+    /// to the measured loads) or a line through its validation DEM runs.
+    #[arg(long, value_enum, default_value = "moisture-line")]
+    pub regen_baseline: fertibond::discrepancy::model::RegenBaseline,
     /// Report directory: report.md, residuals.svg, diagnosis.json and the
     /// augmented model (`model/`, with regenerated coefficients).
     #[arg(long)]
@@ -68,7 +72,12 @@ pub struct DiagnoseArgs {
 
 /// Runs `fertibond diagnose`.
 pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
-    let model = Model::load_with(&a.model, Some(&a.sensitivity))
+    let model =
+        if !a.model.join("model.json").exists() && a.model.join("regeneration.json").exists() {
+            Model::from_regeneration(&a.model, Some(&a.sensitivity), a.regen_baseline)
+        } else {
+            Model::load_with(&a.model, Some(&a.sensitivity))
+        }
         .with_context(|| format!("loading the model directory {}", a.model.display()))?;
     if let Some(cv) = a.noise_cv {
         anyhow::ensure!(

@@ -69,6 +69,15 @@ pub struct ModelFile {
     pub coefficients: Option<String>,
 }
 
+/// Which line of a regeneration directory is the current model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RegenBaseline {
+    /// The moisture model fitted to the measured loads (what the predictor uses).
+    MoistureLine,
+    /// A line through the validation DEM runs (the simulation itself).
+    Validation,
+}
+
 /// A loaded model directory.
 #[derive(Debug, Clone)]
 pub struct Model {
@@ -93,7 +102,7 @@ impl Model {
     pub fn load_with(dir: &Path, fallback_cache: Option<&Path>) -> Result<Self, DiscrepancyError> {
         let p = dir.join("model.json");
         if !p.exists() && dir.join("regeneration.json").exists() {
-            return Self::from_regeneration(dir, fallback_cache);
+            return Self::from_regeneration(dir, fallback_cache, RegenBaseline::MoistureLine);
         }
         let text = std::fs::read_to_string(&p).map_err(|e| DiscrepancyError::io(&p, e))?;
         let file: ModelFile = serde_json::from_str(&text).map_err(|e| DiscrepancyError::Json {
@@ -154,9 +163,16 @@ impl Model {
     /// pellet (the default one is the coarse Box-Behnken centre) is an
     /// approximation for the regenerated parameters, stated in the report's
     /// model name.
+    ///
+    /// With [`RegenBaseline::Validation`] the baseline is instead the
+    /// least-squares line through the regeneration's validation runs
+    /// (`validation[].simulated_mean_n` against moisture): the DEM itself at
+    /// each moisture's fitted parameters, which is what the paper compared
+    /// with its tests.
     pub fn from_regeneration(
         dir: &Path,
         fallback_cache: Option<&Path>,
+        which: RegenBaseline,
     ) -> Result<Self, DiscrepancyError> {
         let rp = dir.join("regeneration.json");
         let text = std::fs::read_to_string(&rp).map_err(|e| DiscrepancyError::io(&rp, e))?;
@@ -178,6 +194,43 @@ impl Model {
             .ok_or_else(|| {
                 bad("`moisture_line` must be [intercept, slope] (two finite numbers)".into())
             })?;
+        let line = match which {
+            RegenBaseline::MoistureLine => line,
+            RegenBaseline::Validation => {
+                let pts: Vec<(f64, f64)> = v
+                    .get("validation")
+                    .and_then(|x| x.as_array())
+                    .map(|a| {
+                        a.iter()
+                            .filter_map(|r| {
+                                Some((
+                                    r.get("moisture_content_pct")?.as_f64()?,
+                                    r.get("simulated_mean_n")?.as_f64()?,
+                                ))
+                            })
+                            .filter(|p| p.0.is_finite() && p.1.is_finite())
+                            .collect()
+                    })
+                    .unwrap_or_default();
+                if pts.len() < 2 {
+                    return Err(bad(format!(
+                        "`validation` has {} runs with moisture_content_pct and simulated_mean_n (need 2)",
+                        pts.len()
+                    )));
+                }
+                let n = pts.len() as f64;
+                let (mx, my) = (
+                    pts.iter().map(|p| p.0).sum::<f64>() / n,
+                    pts.iter().map(|p| p.1).sum::<f64>() / n,
+                );
+                let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+                if sxx <= 0.0 {
+                    return Err(bad("`validation` runs all at one moisture".into()));
+                }
+                let b = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / sxx;
+                (my - b * mx, b)
+            }
+        };
         let length = v
             .pointer("/resolution/length_mm")
             .and_then(|x| x.as_f64())
@@ -201,11 +254,19 @@ impl Model {
             )));
         };
         let cache = SensitivityCache::read(&cache_path)?;
-        let coeff = dir.join("coefficients/regenerated.json");
+        // the output directory's layout, or a copy with the set beside it
+        // (data/coefficients/regenerated/)
+        let coeff = ["coefficients/regenerated.json", "regenerated.json"]
+            .into_iter()
+            .find(|c| dir.join(c).exists());
         let file = ModelFile {
             format_version: 1,
             name: format!(
-                "regenerated moisture model Y = {:.3} {:+.4} M (from {}), {note}",
+                "regenerated {} Y = {:.3} {:+.4} M (from {}), {note}",
+                match which {
+                    RegenBaseline::MoistureLine => "moisture model",
+                    RegenBaseline::Validation => "validation DEM runs, line",
+                },
                 line.0,
                 line.1,
                 rp.display()
@@ -221,9 +282,7 @@ impl Model {
                 .unwrap_or(cache_path.clone())
                 .display()
                 .to_string(),
-            coefficients: coeff
-                .exists()
-                .then(|| "coefficients/regenerated.json".to_string()),
+            coefficients: coeff.map(str::to_string),
         };
         Ok(Model {
             dir: dir.to_path_buf(),
