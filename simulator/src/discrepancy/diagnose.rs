@@ -730,6 +730,8 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
                 r.region(),
                 d * 100.0
             ),
+            _ if data.has(Response::PostPeakRatio) => "more replicates or more moistures above the change point: every measured response, the curve's included, is fitted alike by the tied candidates"
+                .to_string(),
             _ => "the post-peak curve (curve_csv): the measured responses do not separate them"
                 .to_string(),
         }
