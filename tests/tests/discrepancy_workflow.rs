@@ -43,9 +43,9 @@ fn synthetic_file_names_no_effect_and_has_only_measurement_columns() {
 
 #[test]
 fn structure_test_false_alarm_rate_on_pure_noise_is_near_its_level() {
-    // 40 no-effect data sets: the family-wise level is 1 %, so more than
-    // 4 structured verdicts (p < 1e-3 under the binomial) would mean the
-    // test is miscalibrated.
+    // 40 no-effect data sets (default replicates, curve features): the
+    // family-wise level is 1 %, so more than 4 structured verdicts (p < 1e-3
+    // under the binomial) would mean the test is miscalibrated.
     let m = model();
     let mut alarms = 0;
     for seed in 100..140 {
@@ -55,11 +55,11 @@ fn structure_test_false_alarm_rate_on_pure_noise_is_near_its_level() {
                 effect: None,
                 strength: 0.0,
                 seed,
-                replicates: 8,
+                replicates: fertibond::discrepancy::synth::DEFAULT_REPLICATES,
             },
         )
         .unwrap();
-        let d = Measured::parse(&to_csv(&rows, &CurveColumns::None), "synth", None).unwrap();
+        let d = Measured::parse(&to_csv(&rows, &CurveColumns::Features), "synth", None).unwrap();
         let dg = diagnose(
             &d,
             &m,
@@ -153,4 +153,55 @@ fn curve_files_give_the_same_features_as_the_in_memory_rows() {
     for name in EffectKind::ALL {
         assert!(!csv.contains(name.name()));
     }
+}
+
+#[test]
+fn a_regeneration_directory_is_a_model() {
+    use fertibond::discrepancy::campaign::Response;
+    use fertibond::discrepancy::model::RegenBaseline;
+    let dir = data_dir().join("coefficients/regenerated");
+    let cache = data_dir().join("discrepancy/model/sensitivity.json");
+    // without its own cache and no fallback: an error that says what to give
+    let e = Model::load(&dir).unwrap_err().to_string();
+    assert!(e.contains("--sensitivity"), "{e}");
+    let m = Model::load_with(&dir, Some(&cache)).unwrap();
+    let js: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("regeneration.json")).unwrap())
+            .unwrap();
+    let a = js["moisture_line"][0].as_f64().unwrap();
+    let b = js["moisture_line"][1].as_f64().unwrap();
+    let y = m.baseline(Response::MaxLoad, 12.4, None).unwrap();
+    assert!((y - (a + b * 12.4)).abs() < 1e-9, "{y}");
+    assert!(m
+        .baseline(Response::DisplacementAtMax, 12.4, None)
+        .is_none());
+    assert_eq!(m.file.coefficients.as_deref(), Some("regenerated.json"));
+    // the validation line passes between the validation runs' means
+    let v = Model::from_regeneration(&dir, Some(&cache), RegenBaseline::Validation).unwrap();
+    let runs = js["validation"].as_array().unwrap();
+    let mean_sim = runs
+        .iter()
+        .map(|r| r["simulated_mean_n"].as_f64().unwrap())
+        .sum::<f64>()
+        / runs.len() as f64;
+    let mean_w = runs
+        .iter()
+        .map(|r| r["moisture_content_pct"].as_f64().unwrap())
+        .sum::<f64>()
+        / runs.len() as f64;
+    let yv = v.baseline(Response::MaxLoad, mean_w, None).unwrap();
+    assert!((yv - mean_sim).abs() < 1e-9, "{yv} vs {mean_sim}");
+    // and the diagnosis runs on Table 9 against it
+    let d = Measured::read(&data_dir().join("measured/table9_max_load.csv")).unwrap();
+    let dg = diagnose(
+        &d,
+        &m,
+        &Options {
+            noise_cv: Some(0.03),
+            bootstrap: 10,
+            ..Options::default()
+        },
+    );
+    println!("{}: {}", dg.effect, dg.reason);
+    assert!(dg.gap_before.mean_relative_error.is_finite());
 }
