@@ -25,7 +25,8 @@
 //!   shape carries measurement-like noise too: the rising part is warped
 //!   `g -> g^a` with `ln a ~ N(0, 4 %)` (the fullness, about 4 %) and the
 //!   post-peak part scaled by `exp(n min(1, t / 0.05 mm))` with
-//!   `n ~ N(0, 5 %)` (choices, like the scalar noise). The pre-peak work
+//!   `n ~ N(0, 5 %)` (choices, like the scalar noise), capped at the peak
+//!   load so that the curve's largest load is the sample's max load. The pre-peak work
 //!   ratio and post-peak ratio of the sample are computed from this curve
 //!   ([`super::campaign::curve_features`]), exactly as `diagnose` computes
 //!   them from a curve file.
@@ -54,6 +55,7 @@ pub const CURVE_SHAPE_SD: [f64; 2] = [0.04, 0.05];
 pub const DEFAULT_REPLICATES: usize = 20;
 /// Points of the synthetic curve's rising part (0 to the peak).
 const PRE_POINTS: usize = 101;
+
 /// Travel past the peak of the synthetic curve (mm) and its step.
 const POST_TRAVEL_MM: f64 = 0.2;
 const POST_STEP_MM: f64 = 0.01;
@@ -234,7 +236,12 @@ fn sample_curve(shape: &Shape, xp: f64, fp: f64, noise: [f64; 2]) -> Vec<[f64; 2
     if let Some(post) = &shape.post {
         for (j, h) in post.iter().enumerate().skip(1) {
             let t = j as f64 * POST_STEP_MM;
-            c.push([xp + t, fp * h * (noise[1] * (t / 0.05).min(1.0)).exp()]);
+            // never above the peak: the file's max_load_N is the curve's
+            // largest load, as a reader of the curve finds it
+            c.push([
+                xp + t,
+                (fp * h * (noise[1] * (t / 0.05).min(1.0)).exp()).min(fp),
+            ]);
         }
     }
     c
@@ -346,7 +353,12 @@ pub fn generate(
                 blended_shape(cache, effect.map(|e| e.kind), seed, m),
             ) {
                 curve = sample_curve(&shape, xp, fp, noise);
-                let ipk = PRE_POINTS - 1;
+                // the peak as a reader of the curve file finds it: the
+                // largest load, the row at xp (the post-peak part is capped)
+                let ipk = curve
+                    .iter()
+                    .enumerate()
+                    .fold(0, |k, (i, r)| if r[1] > curve[k][1] { i } else { k });
                 let (wr, pp) = curve_features(&curve, ipk);
                 y[Response::PrePeakWorkRatio.index()] = wr;
                 y[Response::PostPeakRatio.index()] = pp;
