@@ -5,7 +5,7 @@ use fertibond::discrepancy::diagnose::{diagnose, Options};
 use fertibond::discrepancy::measured::Measured;
 use fertibond::discrepancy::model::Model;
 use fertibond::discrepancy::report;
-use fertibond::discrepancy::synth::{generate, to_csv, SynthSpec};
+use fertibond::discrepancy::synth::{generate, to_csv, CurveColumns, SynthSpec};
 use fertibond::effects::EffectKind;
 use fertibond_validation::data_dir;
 
@@ -27,7 +27,7 @@ fn synthetic_file_names_no_effect_and_has_only_measurement_columns() {
     )
     .unwrap();
     assert!(truth.effect.is_some());
-    let csv = to_csv(&rows);
+    let csv = to_csv(&rows, &CurveColumns::None);
     let header = csv.lines().next().unwrap();
     assert_eq!(
         header,
@@ -43,9 +43,9 @@ fn synthetic_file_names_no_effect_and_has_only_measurement_columns() {
 
 #[test]
 fn structure_test_false_alarm_rate_on_pure_noise_is_near_its_level() {
-    // 40 no-effect data sets: the family-wise level is 1 %, so more than
-    // 4 structured verdicts (p < 1e-3 under the binomial) would mean the
-    // test is miscalibrated.
+    // 40 no-effect data sets (default replicates, curve features): the
+    // family-wise level is 1 %, so more than 4 structured verdicts (p < 1e-3
+    // under the binomial) would mean the test is miscalibrated.
     let m = model();
     let mut alarms = 0;
     for seed in 100..140 {
@@ -55,11 +55,11 @@ fn structure_test_false_alarm_rate_on_pure_noise_is_near_its_level() {
                 effect: None,
                 strength: 0.0,
                 seed,
-                replicates: 8,
+                replicates: fertibond::discrepancy::synth::DEFAULT_REPLICATES,
             },
         )
         .unwrap();
-        let d = Measured::parse(&to_csv(&rows), "synth", None).unwrap();
+        let d = Measured::parse(&to_csv(&rows, &CurveColumns::Features), "synth", None).unwrap();
         let dg = diagnose(
             &d,
             &m,
@@ -103,7 +103,7 @@ fn augmented_model_reproduces_the_diagnosis_and_regenerates_coefficients() {
         },
     )
     .unwrap();
-    let d = Measured::parse(&to_csv(&rows), "synth", None).unwrap();
+    let d = Measured::parse(&to_csv(&rows, &CurveColumns::None), "synth", None).unwrap();
     let dg = diagnose(&d, &m, &Options::default());
     assert_ne!(dg.effect, "none", "{}", dg.reason);
     let dir = tempfile::tempdir().unwrap();
@@ -117,4 +117,91 @@ fn augmented_model_reproduces_the_diagnosis_and_regenerates_coefficients() {
     assert_eq!(again.effect, "none", "{}", again.reason);
     assert!(dev.is_some());
     assert!(dir.path().join("model/coefficients.json").exists());
+}
+
+#[test]
+fn curve_files_give_the_same_features_as_the_in_memory_rows() {
+    // `synth --curves` writes one curve per sample; the reader computes the
+    // curve features from them exactly as the confusion matrix's in-memory
+    // files carry them
+    use fertibond::discrepancy::synth::write_curves;
+    let m = model();
+    let (rows, _) = generate(
+        &m,
+        &SynthSpec {
+            effect: Some(EffectKind::Swelling),
+            strength: 1.0,
+            seed: 4,
+            replicates: 3,
+        },
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    assert!(write_curves(&rows, &dir.path().join("c")).unwrap() > 0);
+    let csv = to_csv(&rows, &CurveColumns::Files("c".into()));
+    std::fs::write(dir.path().join("m.csv"), &csv).unwrap();
+    let from_files = Measured::read(&dir.path().join("m.csv")).unwrap();
+    let in_memory = Measured::parse(&to_csv(&rows, &CurveColumns::Features), "mem", None).unwrap();
+    for (a, b) in from_files.samples.iter().zip(&in_memory.samples) {
+        for k in 3..5 {
+            match (a.y[k], b.y[k]) {
+                (Some(x), Some(y)) => assert!((x / y - 1.0).abs() < 1e-4, "{k}: {x} vs {y}"),
+                (x, y) => assert_eq!(x.is_some(), y.is_some(), "{k}"),
+            }
+        }
+    }
+    for name in EffectKind::ALL {
+        assert!(!csv.contains(name.name()));
+    }
+}
+
+#[test]
+fn a_regeneration_directory_is_a_model() {
+    use fertibond::discrepancy::campaign::Response;
+    use fertibond::discrepancy::model::RegenBaseline;
+    let dir = data_dir().join("coefficients/regenerated");
+    let cache = data_dir().join("discrepancy/model/sensitivity.json");
+    // without its own cache and no fallback: an error that says what to give
+    let e = Model::load(&dir).unwrap_err().to_string();
+    assert!(e.contains("--sensitivity"), "{e}");
+    let m = Model::load_with(&dir, Some(&cache)).unwrap();
+    let js: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("regeneration.json")).unwrap())
+            .unwrap();
+    let a = js["moisture_line"][0].as_f64().unwrap();
+    let b = js["moisture_line"][1].as_f64().unwrap();
+    let y = m.baseline(Response::MaxLoad, 12.4, None).unwrap();
+    assert!((y - (a + b * 12.4)).abs() < 1e-9, "{y}");
+    assert!(m
+        .baseline(Response::DisplacementAtMax, 12.4, None)
+        .is_none());
+    assert_eq!(m.file.coefficients.as_deref(), Some("regenerated.json"));
+    // the validation line passes between the validation runs' means
+    let v = Model::from_regeneration(&dir, Some(&cache), RegenBaseline::Validation).unwrap();
+    let runs = js["validation"].as_array().unwrap();
+    let mean_sim = runs
+        .iter()
+        .map(|r| r["simulated_mean_n"].as_f64().unwrap())
+        .sum::<f64>()
+        / runs.len() as f64;
+    let mean_w = runs
+        .iter()
+        .map(|r| r["moisture_content_pct"].as_f64().unwrap())
+        .sum::<f64>()
+        / runs.len() as f64;
+    let yv = v.baseline(Response::MaxLoad, mean_w, None).unwrap();
+    assert!((yv - mean_sim).abs() < 1e-9, "{yv} vs {mean_sim}");
+    // and the diagnosis runs on Table 9 against it
+    let d = Measured::read(&data_dir().join("measured/table9_max_load.csv")).unwrap();
+    let dg = diagnose(
+        &d,
+        &m,
+        &Options {
+            noise_cv: Some(0.03),
+            bootstrap: 10,
+            ..Options::default()
+        },
+    );
+    println!("{}: {}", dg.effect, dg.reason);
+    assert!(dg.gap_before.mean_relative_error.is_finite());
 }

@@ -7,7 +7,7 @@ use serde::Serialize;
 use super::diagnose::{diagnose, Options};
 use super::measured::Measured;
 use super::model::Model;
-use super::synth::{generate, to_csv, SynthSpec};
+use super::synth::{generate, to_csv, CurveColumns, SynthSpec};
 use super::DiscrepancyError;
 use crate::effects::EffectKind;
 
@@ -34,6 +34,10 @@ pub struct Case {
     pub region_gap_before: f64,
     /// Its gap after.
     pub region_gap_after: f64,
+    /// Its systematic (noise-corrected) gap before.
+    pub region_systematic_before: f64,
+    /// Its systematic gap after.
+    pub region_systematic_after: f64,
 }
 
 /// The matrix and its summary.
@@ -50,6 +54,9 @@ pub struct Confusion {
     /// Fraction of named-effect answers whose gap in the region of the
     /// disagreement shrank by >= 50 %.
     pub region_gap_halved: f64,
+    /// Fraction of named-effect answers whose systematic (noise-corrected)
+    /// gap in the region of the disagreement shrank by >= 50 %.
+    pub region_systematic_halved: f64,
     /// Fraction of effect cases answered with a wrong library name.
     pub wrong_name: f64,
     /// Wall time (s).
@@ -57,13 +64,15 @@ pub struct Confusion {
 }
 
 /// Runs the matrix over `effects` x `strengths` x `seeds` plus `none` x
-/// `seeds`.
+/// `seeds`; with `curves`, the files carry the curve features (what
+/// `diagnose` computes from `synth --curves` curve files).
 pub fn run(
     model: &Model,
     effects: &[EffectKind],
     strengths: &[f64],
     seeds: &[u64],
     replicates: usize,
+    curves: bool,
     opt: &Options,
 ) -> Result<Confusion, DiscrepancyError> {
     let start = std::time::Instant::now();
@@ -87,8 +96,20 @@ pub fn run(
         };
         let (rows, _) = generate(model, &spec)?;
         // through the file format, as a user would
-        let data = Measured::parse(&to_csv(&rows), "synth", None)?;
+        let cols = if curves {
+            CurveColumns::Features
+        } else {
+            CurveColumns::None
+        };
+        let data = Measured::parse(&to_csv(&rows, &cols), "synth", None)?;
         let d = diagnose(&data, model, &Options { seed: seed ^ 0xd1a9, ..opt.clone() });
+        let region_sys = |g: &super::diagnose::Gap| {
+            g.systematic_per_region
+                .iter()
+                .find(|(r, _)| *r == d.disagreement.response)
+                .map(|x| x.1)
+                .unwrap_or(f64::NAN)
+        };
         let region_gap = |g: &super::diagnose::Gap| {
             g.per_region
                 .iter()
@@ -106,6 +127,8 @@ pub fn run(
             gap_after: d.gap_after.mean_relative_error,
             region_gap_before: region_gap(&d.gap_before),
             region_gap_after: region_gap(&d.gap_after),
+            region_systematic_before: region_sys(&d.gap_before),
+            region_systematic_after: region_sys(&d.gap_after),
             region: d.disagreement.response.clone(),
         })
     };
@@ -147,6 +170,13 @@ pub fn run(
             named
                 .iter()
                 .filter(|c| c.region_gap_after <= 0.5 * c.region_gap_before)
+                .count(),
+            named.len(),
+        ),
+        region_systematic_halved: frac(
+            named
+                .iter()
+                .filter(|c| c.region_systematic_after <= 0.5 * c.region_systematic_before)
                 .count(),
             named.len(),
         ),
@@ -192,15 +222,61 @@ impl Confusion {
             s.push('\n');
         }
         s.push_str(&format!(
-            "right effect {:.1} %, wrong effect named {:.1} %, none on no-effect data {:.1} %, when named: max-load gap halved {:.1} %, gap in the disagreeing region halved {:.1} % ({} cases, {:.2} s)\n",
+            "right effect {:.1} %, wrong effect named {:.1} %, none on no-effect data {:.1} %, when named: max-load gap halved {:.1} %, gap in the disagreeing region halved {:.1} %, its systematic (noise-corrected) gap halved {:.1} % ({} cases, {:.2} s)\n",
             100.0 * self.right_effect,
             100.0 * self.wrong_name,
             100.0 * self.right_none,
             100.0 * self.gap_halved,
             100.0 * self.region_gap_halved,
+            100.0 * self.region_systematic_halved,
             self.cases.len(),
             self.wall_time_s
         ));
+        s
+    }
+
+    /// Detection power: per effect and strength, the fraction of cases in
+    /// which the effect was named (and, for `none`, answered `none`).
+    pub fn power_table(&self) -> String {
+        let mut strengths: Vec<f64> = self
+            .cases
+            .iter()
+            .filter(|c| c.truth != "none")
+            .map(|c| c.strength)
+            .collect();
+        strengths.sort_by(|a, b| a.total_cmp(b));
+        strengths.dedup();
+        let mut s = format!("{:>15} |", "named \\ strength");
+        for st in &strengths {
+            s.push_str(&format!(" {st:>6}"));
+        }
+        s.push('\n');
+        let mut truths: Vec<String> = Vec::new();
+        for c in &self.cases {
+            if c.truth != "none" && !truths.contains(&c.truth) {
+                truths.push(c.truth.clone());
+            }
+        }
+        for t in &truths {
+            s.push_str(&format!("{t:>15} |"));
+            for st in &strengths {
+                let cell: Vec<&Case> = self
+                    .cases
+                    .iter()
+                    .filter(|c| &c.truth == t && c.strength == *st)
+                    .collect();
+                let right = cell.iter().filter(|c| &c.answer == t).count();
+                if cell.is_empty() {
+                    s.push_str(&format!(" {:>6}", "-"));
+                } else {
+                    s.push_str(&format!(
+                        " {:>5.0}%",
+                        100.0 * right as f64 / cell.len() as f64
+                    ));
+                }
+            }
+            s.push('\n');
+        }
         s
     }
 }
