@@ -79,6 +79,41 @@ fn smoke_regeneration_writes_everything_and_resumes() {
     assert_eq!(g["screening"]["runs"].as_array().unwrap().len(), 12);
     assert_eq!(g["bbd"]["runs"].as_array().unwrap().len(), 29);
     assert_eq!(g["validation"].as_array().unwrap().len(), 5);
+    // The steepest-ascent rule: the chosen step is the simulated step
+    // nearest the target; the path ends because a simulated step passed the
+    // target or for a stated reason; every step before the last batch falls
+    // short of the target; and the predicted path (shifted through the
+    // simulated centre) reaches the target at step n unless the step was
+    // capped.
+    let a = &g["ascent"];
+    let target = a["target_n"].as_f64().unwrap();
+    let ascent = a["ascent"].as_bool().unwrap();
+    let steps = a["steps"].as_array().unwrap();
+    let y: Vec<Option<f64>> = steps.iter().map(|s| s["y2_n"].as_f64()).collect();
+    let chosen = a["chosen"].as_u64().unwrap() as usize;
+    let dist = |v: f64| (v - target).abs();
+    let best = y.iter().flatten().map(|v| dist(*v)).fold(f64::INFINITY, f64::min);
+    assert_eq!(dist(y[chosen].unwrap()), best, "chosen step {chosen} is not the nearest");
+    let passed = |v: f64| if ascent { v >= target } else { v <= target };
+    assert!(
+        a["passed_target"].as_bool().unwrap() || a["truncated"].is_string(),
+        "the path neither passed the target nor says why it stopped: {a}"
+    );
+    let batch = 2;
+    let n_before_last_batch = steps.len().saturating_sub(batch).max(1);
+    for v in y[..n_before_last_batch].iter().flatten() {
+        assert!(!passed(*v) || *v == target, "the path went on past the target: {a}");
+    }
+    assert_eq!(ascent, target > y[0].unwrap());
+    if !a["capped"].as_bool().unwrap() {
+        let n = a["target_steps"].as_u64().unwrap() as f64;
+        let pred = y[0].unwrap()
+            + if ascent { 1.0 } else { -1.0 }
+                * n
+                * a["base_step_coded"].as_f64().unwrap()
+                * a["gain_n_per_unit"].as_f64().unwrap();
+        assert!((pred - target).abs() < 1e-9 * target.abs().max(1.0), "{pred} vs {target}");
+    }
     // The exported set: if the run says the predictor accepted its
     // surfaces, the JSON reads back through the predictor's own checks and
     // the blob decodes to the same set; if it says the predictor refused

@@ -139,6 +139,10 @@ pub struct RunRecord {
     pub first_break_mm: Option<f64>,
     /// Why the run stopped (the DEM engine's `StopReason`, snake_case).
     pub stop_reason: Option<String>,
+    /// Whether the load fell past its peak before the run stopped (false:
+    /// Y2 is the largest load at the travel cap, not a peak).
+    #[serde(default)]
+    pub peak_reached: Option<bool>,
     /// Time steps taken.
     pub steps: Option<u64>,
     /// Spheres in the pellet.
@@ -507,6 +511,7 @@ fn execute(rd: &Path, spec: &RunSpec) -> Result<RunRecord, CampaignError> {
         initial_stiffness_n_per_mm: None,
         first_break_mm: None,
         stop_reason: None,
+        peak_reached: None,
         steps: None,
         spheres: None,
         bonds: None,
@@ -526,6 +531,7 @@ fn execute(rd: &Path, spec: &RunSpec) -> Result<RunRecord, CampaignError> {
             rec.stop_reason = serde_json::to_value(r.stop_reason)
                 .ok()
                 .and_then(|v| v.as_str().map(str::to_string));
+            rec.peak_reached = Some(r.peak_reached);
             rec.steps = Some(r.steps);
             rec.spheres = Some(r.pellet.spheres);
             rec.bonds = Some(r.pellet.bonds);
@@ -610,7 +616,7 @@ pub fn collect(campaign: &Campaign) -> Result<Vec<(RunSpec, Option<RunRecord>)>,
     let mut out = String::from(
         "run_id,status,A_N_per_m3,B_N_per_m3,C_Pa,D_Pa,E_mm,packing_seed,sphere_radius_mm,\
          Y1_displacement_mm,Y2_load_N,initial_stiffness_N_per_mm,first_break_mm,stop_reason,\
-         steps,spheres,bonds,state_hash,error\n",
+         peak_reached,steps,spheres,bonds,state_hash,error\n",
     );
     for (s, r) in &recs {
         let b = &s.config.bond;
@@ -632,19 +638,20 @@ pub fn collect(campaign: &Campaign) -> Result<Vec<(RunSpec, Option<RunRecord>)>,
         ));
         match r {
             Some(r) => out.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{}\n",
+                "{},{},{},{},{},{},{},{},{},{},{}\n",
                 opt(r.displacement_at_peak_mm),
                 opt(r.peak_load_n),
                 opt(r.initial_stiffness_n_per_mm),
                 opt(r.first_break_mm),
                 r.stop_reason.clone().unwrap_or_default(),
+                r.peak_reached.map(|v| v.to_string()).unwrap_or_default(),
                 r.steps.map(|v| v.to_string()).unwrap_or_default(),
                 r.spheres.map(|v| v.to_string()).unwrap_or_default(),
                 r.bonds.map(|v| v.to_string()).unwrap_or_default(),
                 r.state_hash.clone().unwrap_or_default(),
                 csv_field(r.error.as_deref().unwrap_or(""))
             )),
-            None => out.push_str(",,,,,,,,,\n"),
+            None => out.push_str(",,,,,,,,,,\n"),
         }
     }
     store::atomic_write(&campaign.dir.join("results.csv"), out.as_bytes())?;

@@ -26,7 +26,9 @@
 //! run stops `stop_past_peak_mm` of travel after fracture, or (the peer
 //! deck's rule) when the load averaged over each `chunk_mm` of travel falls
 //! below `stop_load_fraction` of the largest such average at least
-//! `stop_past_peak_mm` beyond it, or at `max_travel_mm`.
+//! `stop_past_peak_mm` beyond it, or at `max_travel_mm`. A run that
+//! neither fractured nor dropped its load by then has `peak_reached` false:
+//! its Y2 is the largest load up to the cap, not a peak.
 
 //!
 //! A config file for `fertibond simulate --config run.toml` sets any subset
@@ -353,6 +355,12 @@ pub struct CompressionResult {
     pub first_break_mm: Option<f64>,
     /// Whether the load fell below `fracture_load_fraction` of its peak.
     pub fractured: bool,
+    /// Whether the load fell past its peak before the run stopped: the
+    /// pellet fractured, or the load dropped (`stop_reason` `load_dropped`).
+    /// False means the travel cap ended a curve that had not yet shown a
+    /// peak: `peak_load_n` is then the largest load up to the cap, a lower
+    /// bound of the peak, not a peak.
+    pub peak_reached: bool,
     /// The largest load of the whole run, fracture or not (N).
     pub max_load_n: f64,
     /// Why it stopped.
@@ -644,6 +652,7 @@ impl CompressionTest {
             initial_stiffness_n_per_mm: stiffness,
             first_break_mm: first_break,
             fractured: fracture.is_some(),
+            peak_reached: fracture.is_some() || stop == StopReason::LoadDropped,
             max_load_n: max_load,
             stop_reason: stop,
             dt_s: dt,

@@ -16,7 +16,14 @@
 //!   removed by iterated Jacobi projection (each overlapping pair is pushed
 //!   apart along its normal by half the overlap each, and centres are
 //!   projected back into the centre region) until the largest overlap is
-//!   below `1e-4 R`. Too high a target fraction fails with an error.
+//!   below `1e-4 R`. A draw that is still overlapping after 20 000 sweeps
+//!   (it has jammed) is retried with a fresh draw: attempt `k = 1, 2, ...,
+//!   PACKING_ATTEMPTS - 1` draws from the same seed's ChaCha8 stream number
+//!   `k` (`set_stream(k)`), so the retries are deterministic and attempt 0 is
+//!   exactly the single draw of earlier versions (every packing that
+//!   succeeded then is bit-identical now). When every attempt fails the
+//!   error names the sphere count, the pellet, the target fraction, the
+//!   smallest remaining overlap and the likely cause.
 //! - [`bonds_within`]: bonds between every pair whose centre distance is
 //!   below `factor (R_i + R_j)` (the peer: 1.1).
 
@@ -103,6 +110,13 @@ fn pairs_within(pos: &[V3], cut: f64, mut f: impl FnMut(usize, usize, V3)) {
     }
 }
 
+/// Random draws tried per packing (see the module docs).
+pub const PACKING_ATTEMPTS: u64 = 8;
+
+/// Bulk random close packing fraction (Scott & Kilgour 1969), the limit
+/// quoted when a packing fails.
+const RANDOM_CLOSE_PACKING: f64 = 0.64;
+
 /// Seeded dense random packing of spheres of radius `r` at solid fraction
 /// `phi` of the envelope (see the module docs).
 pub fn random_dense(
@@ -112,8 +126,6 @@ pub fn random_dense(
     phi: f64,
     seed: u64,
 ) -> Result<Vec<V3>, DemError> {
-    let rc = diameter / 2.0 - r;
-    let (xlo, xhi) = (r, length - r);
     let v_env = std::f64::consts::PI * diameter * diameter / 4.0 * length;
     let v_s = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
     let n = (phi * v_env / v_s).round() as usize;
@@ -122,7 +134,49 @@ pub fn random_dense(
             "a solid fraction of {phi} holds no sphere of radius {r:e} m"
         )));
     }
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut best = f64::INFINITY;
+    for attempt in 0..PACKING_ATTEMPTS {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        if attempt > 0 {
+            rng.set_stream(attempt);
+        }
+        match relax(r, diameter, length, n, &mut rng) {
+            Ok(pos) => return Ok(pos),
+            Err(worst) => best = best.min(worst),
+        }
+    }
+    let why = if phi >= RANDOM_CLOSE_PACKING {
+        format!("the target fraction is at or above random close packing ({RANDOM_CLOSE_PACKING})")
+    } else {
+        format!(
+            "the pellet is too small for {n} spheres at this fraction: it is only {:.1} sphere diameters across \
+             and {:.1} long, and the walls lower the densest random packing below the bulk {RANDOM_CLOSE_PACKING}",
+            diameter / (2.0 * r),
+            length / (2.0 * r)
+        )
+    };
+    Err(DemError::Packing(format!(
+        "could not pack {n} spheres of radius {:.4} mm into a {:.3} mm x {:.3} mm cylinder at solid fraction {phi} \
+         (seed {seed}, {PACKING_ATTEMPTS} draws of 20000 sweeps each): the smallest remaining largest overlap is {:.2e} \
+         of the radius (tolerance 1e-4); likely cause: {why}; lower pellet.packing_fraction or the sphere radius",
+        r * 1e3,
+        diameter * 1e3,
+        length * 1e3,
+        best / r
+    )))
+}
+
+/// One draw of `n` centres from `rng` and its overlap removal; `Err` holds
+/// the largest overlap (m) left after the last sweep.
+fn relax(
+    r: f64,
+    diameter: f64,
+    length: f64,
+    n: usize,
+    rng: &mut rand_chacha::ChaCha8Rng,
+) -> Result<Vec<V3>, f64> {
+    let rc = diameter / 2.0 - r;
+    let (xlo, xhi) = (r, length - r);
     let mut pos: Vec<V3> = Vec::with_capacity(n);
     while pos.len() < n {
         let x = rng.gen_range(xlo..=xhi);
@@ -205,10 +259,7 @@ pub fn random_dense(
             project(p);
         }
     }
-    Err(DemError::Packing(format!(
-        "could not reach solid fraction {phi}: after 20000 sweeps the largest overlap is {:.2e} of the radius; lower pellet.packing_fraction",
-        worst / r
-    )))
+    Err(worst)
 }
 
 /// Bonds between all pairs with centre distance below `factor (R_i + R_j)`;
@@ -223,4 +274,42 @@ pub fn bonds_within(pos: &[V3], radius: &[f64], factor: f64) -> Vec<(u32, u32)> 
         }
     });
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// The default pellet (R = 0.5 mm, 6 x 10 mm, 0.55): seed 103 jams on
+    /// its first draw (the `bbd-26` failure of the quick regeneration); the
+    /// retry packs it, and a seed whose first draw succeeds is unchanged.
+    #[test]
+    fn a_jammed_draw_is_retried_and_first_draws_are_unchanged() {
+        let (r, d, l, phi) = (0.5e-3, 6e-3, 10e-3, 0.55);
+        let n = (phi * std::f64::consts::PI * d * d / 4.0 * l
+            / (4.0 / 3.0 * std::f64::consts::PI * r * r * r))
+            .round() as usize;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(103);
+        assert!(relax(r, d, l, n, &mut rng).is_err(), "seed 103's first draw packs");
+        let pos = random_dense(r, d, l, phi, 103).expect("retried packing");
+        assert_eq!(pos.len(), n);
+        for i in 0..n {
+            for j in i + 1..n {
+                let dist = vec3::norm2(vec3::sub(pos[j], pos[i])).sqrt();
+                assert!(dist > 2.0 * r - 1e-4 * r, "{i} {j} overlap");
+            }
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let first = relax(r, d, l, n, &mut rng).expect("seed 1's first draw packs");
+        assert_eq!(random_dense(r, d, l, phi, 1).unwrap(), first);
+    }
+
+    #[test]
+    fn a_packing_that_cannot_succeed_says_why() {
+        let e = random_dense(0.5e-3, 2.2e-3, 3e-3, 0.66, 1).unwrap_err().to_string();
+        assert!(e.contains("spheres of radius 0.5000 mm"), "{e}");
+        assert!(e.contains("random close packing"), "{e}");
+        assert!(e.contains("8 draws"), "{e}");
+    }
 }

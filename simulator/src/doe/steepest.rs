@@ -11,6 +11,26 @@
 //! factor, both in actual units; point `k` is `a_k = a_0 + k Δa`.
 //!
 //! Both paths are returned in coded and actual units.
+//!
+//! Step toward a target ([`step_to_target`]): along the textbook direction
+//! `u_i = b_i / |b_j|` a base step `s` moves the first-order model's
+//! prediction by
+//!
+//! ```text
+//! Δŷ = Σ_i b_i Δx_i = ± s Σ_i b_i² / |b_j| = ± s G,      G = |b|² / |b_j|
+//! ```
+//!
+//! per step. For a path that starts at a response `y_0` (measured or
+//! simulated there) and whose model prediction, shifted through `y_0`,
+//! reaches the target `y_T` in `n` steps:
+//!
+//! ```text
+//! s = |y_T - y_0| / (n G),     ascent if y_T > y_0, descent otherwise
+//! ```
+//!
+//! capped at `s_max` coded units (a nearly flat model would otherwise ask
+//! for an unbounded step). The prediction along the path is then
+//! `ŷ_k = y_0 ± k s G`.
 
 use fertibond_predictor::FactorCoding;
 
@@ -132,6 +152,92 @@ pub fn textbook(
     Ok(build(codings, start, step, steps))
 }
 
+/// The base step of a path that the first-order model predicts reaches the
+/// target in a given number of steps (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TargetStep {
+    /// The base factor's coded step `s` (>= 0; 0 when `y_0` is the target).
+    pub base_step: f64,
+    /// Ascent (`y_T > y_0`) or descent.
+    pub ascent: bool,
+    /// `G = |b|² / |b_j|`: the model's change of response per coded unit of
+    /// base step along the path.
+    pub gain_per_unit: f64,
+    /// Whether `s` was capped at `s_max` (then the predicted path needs more
+    /// than `n` steps).
+    pub capped: bool,
+}
+
+impl TargetStep {
+    /// The model's prediction at step `k`, shifted through `y_0`.
+    pub fn predicted(&self, y0: f64, k: usize) -> f64 {
+        let sign = if self.ascent { 1.0 } else { -1.0 };
+        y0 + sign * k as f64 * self.base_step * self.gain_per_unit
+    }
+}
+
+/// The step rule toward a target: `coefficients` the first-order coded
+/// coefficients (zero for factors held at their centre), `base` the base
+/// factor (None: largest |coefficient|), `y0` the response at the start,
+/// `target` the target response, `n` the number of steps in which the
+/// model's path should reach it, `max_base_step` the cap `s_max` (coded).
+pub fn step_to_target(
+    coefficients: &[f64],
+    base: Option<usize>,
+    y0: f64,
+    target: f64,
+    n: usize,
+    max_base_step: f64,
+) -> Result<TargetStep, DesignError> {
+    if coefficients.is_empty() || coefficients.iter().any(|b| !b.is_finite()) {
+        return Err(DesignError::Mismatch(
+            "the coefficients must be finite, at least one".into(),
+        ));
+    }
+    if !(y0.is_finite() && target.is_finite()) {
+        return Err(DesignError::Mismatch(format!(
+            "start response {y0} and target {target} must be finite"
+        )));
+    }
+    if n == 0 {
+        return Err(DesignError::Mismatch(
+            "the number of steps to the target must be at least 1".into(),
+        ));
+    }
+    if !(max_base_step.is_finite() && max_base_step > 0.0) {
+        return Err(DesignError::Mismatch(format!(
+            "the largest base step {max_base_step} must be finite and > 0"
+        )));
+    }
+    let k = coefficients.len();
+    let j = match base {
+        Some(j) if j < k => j,
+        Some(j) => {
+            return Err(DesignError::Mismatch(format!(
+                "base factor {j} out of range (0..{k})"
+            )))
+        }
+        None => (0..k)
+            .max_by(|&a, &b| coefficients[a].abs().total_cmp(&coefficients[b].abs()))
+            .unwrap_or(0),
+    };
+    let bj = coefficients[j].abs();
+    if bj == 0.0 {
+        return Err(DesignError::Mismatch(
+            "the base factor's coefficient is 0: no direction".into(),
+        ));
+    }
+    let gain: f64 = coefficients.iter().map(|b| b * b).sum::<f64>() / bj;
+    let gap = target - y0;
+    let want = gap.abs() / (n as f64 * gain);
+    Ok(TargetStep {
+        base_step: want.min(max_base_step),
+        ascent: gap > 0.0,
+        gain_per_unit: gain,
+        capped: want > max_base_step,
+    })
+}
+
 /// The chosen-step path: `start` and `step` in actual units, one value per
 /// factor.
 pub fn chosen_steps(
@@ -179,5 +285,34 @@ mod tests {
         assert_eq!(p.actual[1], vec![2.0, 12.5]);
         let d = textbook(&[2.0, -1.0], &c, Some(1), 0.5, None, 1, false).unwrap();
         assert_eq!(d.step_coded, vec![-1.0, 0.5]);
+    }
+
+    #[test]
+    fn step_to_target_reaches_the_target_in_n_steps() {
+        // b = (3, -4): G = 25/4 per coded unit of the base factor (|b_j| = 4).
+        let b = [3.0, -4.0];
+        let t = step_to_target(&b, None, 10.0, 30.0, 4, 1.0).unwrap();
+        assert!(t.ascent && !t.capped);
+        assert!((t.gain_per_unit - 6.25).abs() < 1e-12);
+        assert!((t.base_step - 20.0 / (4.0 * 6.25)).abs() < 1e-12);
+        assert!((t.predicted(10.0, 4) - 30.0).abs() < 1e-12);
+        // The path built from it: the model's change over 4 steps is the gap.
+        let c = [
+            FactorCoding::from_range(0.0, 2.0).unwrap(),
+            FactorCoding::from_range(10.0, 20.0).unwrap(),
+        ];
+        let p = textbook(&b, &c, None, t.base_step, None, 4, t.ascent).unwrap();
+        let dy: f64 = p.coded[4].iter().zip(&b).map(|(x, b)| x * b).sum();
+        assert!((dy - 20.0).abs() < 1e-12, "{dy}");
+        // Descent when the start overshoots; the cap applies.
+        let d = step_to_target(&b, None, 30.0, 10.0, 2, 0.5).unwrap();
+        assert!(!d.ascent && d.capped);
+        assert_eq!(d.base_step, 0.5);
+        assert!((d.predicted(30.0, 1) - (30.0 - 0.5 * 6.25)).abs() < 1e-12);
+        // Start at the target: no step.
+        assert_eq!(step_to_target(&b, None, 5.0, 5.0, 3, 1.0).unwrap().base_step, 0.0);
+        assert!(step_to_target(&[0.0, 0.0], None, 0.0, 1.0, 3, 1.0).is_err());
+        assert!(step_to_target(&b, None, 0.0, f64::NAN, 3, 1.0).is_err());
+        assert!(step_to_target(&b, None, 0.0, 1.0, 0, 1.0).is_err());
     }
 }

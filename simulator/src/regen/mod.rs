@@ -8,22 +8,35 @@
 //!    simulation per run giving Y1 (travel at peak, mm) and Y2 (peak load,
 //!    N). First-order fit `Y = b0 + Σ b_i x_i` on coded factors, its ANOVA,
 //!    and the factors with `p < alpha` (default 0.05) are significant.
-//! 2. **Steepest ascent.** The textbook path (Montgomery §11.2) from the
-//!    design centre: the significant factors move `Δx_i = b_i/|b_max| · 0.5`
-//!    coded units per step, the others stay at their centre. The centre is
-//!    simulated first (campaign `steepest-centre`); ascent if its Y2 lies
-//!    below the target (the measured load nearest `--target-moisture`,
-//!    default 12.4 %: 80.1 N for the paper's data), descent otherwise. (The
-//!    first-order model's intercept is not used for this: curvature biases
-//!    it.) The path is simulated up to two steps past where the screening
-//!    model, shifted to pass through the simulated centre, predicts the
-//!    target (at most 8 steps, stopping before a factor would
-//!    become non-positive or E would exceed the sphere radius); the step
-//!    whose simulated Y2 is nearest the target is kept.
+//! 2. **Steepest ascent.** The centre of the screening design is simulated
+//!    first (campaign `steepest-centre`, response `y_0`); the target `y_T`
+//!    is the measured load nearest `--target-moisture` (default 12.4 %:
+//!    80.1 N for the paper's data). The path starts at the centre and moves
+//!    along the first-order gradient of the significant factors (the others
+//!    stay at their centre): `Δx_i = ± s b_i / |b_j|` coded units per step,
+//!    `j` the largest |b|, `+` (ascent) if `y_T > y_0`, `−` (descent)
+//!    otherwise. The step is chosen from the fitted model so that its
+//!    prediction, shifted through the simulated centre,
+//!    `ŷ_k = y_0 ± k s G` with `G = Σ b_i² / |b_j|`, reaches the target in
+//!    `n = ASCENT_TARGET_STEPS` (4) steps: `s = |y_T − y_0| / (n G)`, capped
+//!    at `ASCENT_MAX_BASE_STEP` (1 coded unit) ([`crate::doe::steepest::step_to_target`]).
+//!    The steps are then simulated `ASCENT_BATCH` (2) at a time (campaigns
+//!    `steepest-ascent-1`, `-2`, ...; fixed batches, so the steps simulated
+//!    do not depend on the thread count) until a simulated step reaches or
+//!    passes the target, or `ASCENT_MAX_STEPS` (12) steps, or a step would
+//!    set a factor non-positive or E above the sphere radius. The simulated
+//!    step nearest the target is kept (the centre included). The first-order
+//!    model only sets the direction and the step size; where the path
+//!    stops is decided by the simulations, so a curved response, another
+//!    design, target or `--measured` file only changes how many steps are
+//!    run.
 //! 3. **Box-Behnken** in A, B, D, E (the predictor's four parameters, which
 //!    are the paper's significant factors) around that step, with half
-//!    ranges equal to the path's step per factor (a factor that did not move
-//!    gets half its screening half range), C held at the step's value, and 5
+//!    ranges equal to the textbook path's step at `ASCENT_BASE_STEP` (0.5
+//!    coded units of the largest-effect factor: `0.5 |b_i| / |b_j|` coded
+//!    units of factor i; a factor that did not move gets half its screening
+//!    half range; the ascent's own step, sized for the target, can be much
+//!    smaller), C held at the step's value, and 5
 //!    centre points. The centre points use 5 different packing seeds (`seed`,
 //!    then `seed + 102 ..= seed + 105`), so the
 //!    pure error is the packing scatter; every other run uses the design
@@ -92,15 +105,21 @@ impl Resolution {
     /// spheres, 6 mm x 10 mm), the plate at 100 mm/s instead of 50 (the
     /// engine's convergence study: halving 50 mm/s moves the peak by < 2 %;
     /// measured here: default pellet at the BBD centre 102.8 N at 50 mm/s,
-    /// 100.2 N at 100 mm/s, -2.5 %), travel capped at 2.5 mm (peaks in the
-    /// paper lie at 1.0-2.1 mm), the paper's 10 % time step, 3 validation
-    /// replicates. About 6 s per run on one core.
+    /// 100.2 N at 100 mm/s, -2.5 %), travel capped at 3.5 mm, the paper's
+    /// 10 % time step, 3 validation replicates. About 6 s per run on one
+    /// core. The cap: the paper's peaks lie at 1.0-2.1 mm, but at 2.5 mm
+    /// the strongest screening run (pb-08: A low, B low, C, D, E high) was
+    /// still loading (259.6 N at the cap); run to 6 mm it peaks at 2.92 mm
+    /// (367.6 N) and stops at 3.12 mm. A run stops 0.2 mm past its peak, so
+    /// the higher cap costs only the runs that would otherwise be
+    /// truncated (pb-08: 1.25 times the steps of the 2.5 mm run). A run
+    /// that still has not peaked is flagged (`peak_reached` false).
     pub fn quick() -> Self {
         Resolution {
             name: "quick".into(),
             sphere_radius_mm: 0.5,
             plate_speed_mm_per_s: 100.0,
-            max_travel_mm: 2.5,
+            max_travel_mm: 3.5,
             output_every_mm: 0.0025,
             timestep_fraction: 0.1,
             length_mm: 10.0,

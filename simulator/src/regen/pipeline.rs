@@ -19,10 +19,20 @@ use crate::fit::{self, FitError, FitReport, FitSettings, FittedModel, ModelKind,
 pub const FACTORS: [&str; 5] = ["A", "B", "C", "D", "E"];
 /// The predictor's four parameters (indices into [`FACTORS`]).
 const ABDE: [usize; 4] = [0, 1, 3, 4];
-/// Coded step of the largest-effect factor per steepest-ascent step.
+/// Coded step of the largest-effect factor that sets the Box-Behnken half
+/// ranges (the textbook path's step; not the ascent's step, see
+/// [`ASCENT_TARGET_STEPS`]).
 pub const ASCENT_BASE_STEP: f64 = 0.5;
+/// The ascent's step is chosen so that the screening model, shifted through
+/// the simulated centre, reaches the target in this many steps.
+pub const ASCENT_TARGET_STEPS: usize = 4;
+/// Largest coded step of the base factor on the ascent path.
+pub const ASCENT_MAX_BASE_STEP: f64 = 1.0;
 /// Most steepest-ascent steps simulated.
-pub const ASCENT_MAX_STEPS: usize = 8;
+pub const ASCENT_MAX_STEPS: usize = 12;
+/// Steps simulated per steepest-ascent campaign (`steepest-ascent-1`, `-2`,
+/// ...); fixed, so the steps simulated do not depend on the thread count.
+pub const ASCENT_BATCH: usize = 2;
 /// Centre points of the Box-Behnken design.
 pub const BBD_CENTRE_POINTS: usize = 5;
 /// Backward elimination's alpha out for the reduced BBD model.
@@ -101,7 +111,7 @@ pub enum RegenError {
     #[error("stage {stage} planned in {dir}: {pending} runs to do (`fertibond campaign run-one`, or `campaign slurm`); rerun `regenerate` afterwards")]
     Planned {
         /// Which stage.
-        stage: &'static str,
+        stage: String,
         /// Its campaign directory.
         dir: PathBuf,
         /// Runs without a result.
@@ -216,6 +226,9 @@ pub struct RunRow {
     pub y2_n: Option<f64>,
     /// The error of a failed run.
     pub error: Option<String>,
+    /// Whether the load fell past its peak (false: Y2 is the largest load at
+    /// the travel cap); None if failed.
+    pub peak_reached: Option<bool>,
 }
 
 /// One step of the steepest-ascent path.
@@ -233,6 +246,11 @@ pub struct AscentStep {
     pub y2_n: Option<f64>,
     /// Simulated Y1 (mm).
     pub y1_mm: Option<f64>,
+    /// Whether the simulated load fell past its peak (false: Y2 is the
+    /// largest load at the travel cap, not a peak).
+    pub peak_reached: Option<bool>,
+    /// The campaign (under `DIR/campaigns/`) that holds the run.
+    pub campaign: String,
 }
 
 /// The steepest-ascent stage.
@@ -242,6 +260,16 @@ pub struct AscentSummary {
     pub target_n: f64,
     /// Ascent (true) or descent.
     pub ascent: bool,
+    /// Simulated Y2 at the centre, the path's start (N).
+    pub centre_y2_n: f64,
+    /// The base factor's coded step `s` (see `doe::steepest::step_to_target`).
+    pub base_step_coded: f64,
+    /// Steps in which the shifted screening model reaches the target.
+    pub target_steps: usize,
+    /// `G`: the model's change of Y2 per coded unit of base step (N).
+    pub gain_n_per_unit: f64,
+    /// Whether the base step was capped at [`ASCENT_MAX_BASE_STEP`].
+    pub capped: bool,
     /// Coded step per factor.
     pub step_coded: Factor5,
     /// Actual step per factor.
@@ -250,8 +278,13 @@ pub struct AscentSummary {
     pub steps: Vec<AscentStep>,
     /// The chosen step (nearest the target).
     pub chosen: usize,
-    /// Why the path is shorter than planned, if it is.
+    /// Whether a simulated step reached or passed the target.
+    pub passed_target: bool,
+    /// Why the path ends without passing the target, if it does.
     pub truncated: Option<String>,
+    /// Actual half ranges of the Box-Behnken (A..E; the textbook path's step
+    /// at [`ASCENT_BASE_STEP`]).
+    pub region_step_actual: Factor5,
 }
 
 /// The Box-Behnken stage.
@@ -348,6 +381,10 @@ pub struct Regeneration {
     pub stage_times: Vec<StageTime>,
     /// Every failed run, with its error.
     pub failed_runs: Vec<(String, String)>,
+    /// Every successful run whose load had not fallen past its peak at the
+    /// travel cap: (campaign, run id, largest load up to the cap in N).
+    /// Their Y2 is a lower bound of the peak, used as it is in the fits.
+    pub peak_not_reached: Vec<(String, String, f64)>,
 }
 
 /// Fitted models kept for the figures.
@@ -367,6 +404,7 @@ struct Ctx<'a> {
     b: Builder,
     times: Vec<StageTime>,
     failed: Vec<(String, String)>,
+    not_peaked: Vec<(String, String, f64)>,
 }
 
 #[derive(Serialize)]
@@ -447,7 +485,7 @@ impl Ctx<'_> {
 
     fn stage(
         &mut self,
-        name: &'static str,
+        name: &str,
         specs: Vec<RunSpec>,
     ) -> Result<Vec<(RunSpec, RunRecord)>, RegenError> {
         let t0 = Instant::now();
@@ -468,7 +506,7 @@ impl Ctx<'_> {
             )
             .map_err(io_err(&dir))?;
             return Err(RegenError::Planned {
-                stage: name,
+                stage: name.to_string(),
                 dir,
                 pending,
             });
@@ -481,6 +519,13 @@ impl Ctx<'_> {
                 let e = r.error.clone().unwrap_or_default();
                 self.say(&format!("  run {} FAILED: {e}", r.id));
                 self.failed.push((r.id.clone(), e));
+            } else if r.peak_reached == Some(false) {
+                let y = r.peak_load_n.unwrap_or(f64::NAN);
+                self.say(&format!(
+                    "  run {}: PEAK NOT REACHED at the {} mm travel cap (largest load {y:.2} N)",
+                    r.id, self.b.res.max_travel_mm
+                ));
+                self.not_peaked.push((name.to_string(), r.id.clone(), y));
             }
         }
         let secs = t0.elapsed().as_secs_f64();
@@ -538,6 +583,7 @@ fn rows(recs: &[(RunSpec, RunRecord)]) -> Vec<RunRow> {
             y1_mm: r.y1(),
             y2_n: r.y2(),
             error: r.error.clone(),
+            peak_reached: r.peak_reached,
         })
         .collect()
 }
@@ -711,6 +757,7 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         },
         times: Vec::new(),
         failed: Vec::new(),
+        not_peaked: Vec::new(),
     };
 
     // 1. Plackett-Burman screening.
@@ -796,97 +843,165 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
     let centre_spec = ctx.spec("sa-00".into(), &mid, Some(&[0.0; 5]), opts.seed);
     let centre_recs = ctx.stage("steepest-centre", vec![centre_spec])?;
     let y_centre = centre_recs.first().and_then(|(_, r)| r.y2());
-    let shift = y_centre.map_or(0.0, |y| y - centre_pred);
-    let ascent = target > centre_pred + shift;
-    let path = doe::steepest::textbook(
+    require_ok("steepest-centre", &centre_recs, 1)?;
+    let y0 = y_centre.unwrap_or(centre_pred);
+    let rule = doe::steepest::step_to_target(
         &b,
-        &codings,
         None,
-        ASCENT_BASE_STEP,
-        None,
-        ASCENT_MAX_STEPS,
-        ascent,
+        y0,
+        target,
+        ASCENT_TARGET_STEPS,
+        ASCENT_MAX_BASE_STEP,
     )
     .map_err(|source| RegenError::Design {
         stage: "steepest-ascent",
         source,
     })?;
+    let ascent = rule.ascent;
+    // The Box-Behnken region: the textbook step at ASCENT_BASE_STEP.
+    let region = doe::steepest::textbook(&b, &codings, None, ASCENT_BASE_STEP, None, 1, ascent)
+        .map_err(|source| RegenError::Design {
+            stage: "steepest-ascent",
+            source,
+        })?;
+    let path = if rule.base_step > 0.0 {
+        Some(
+            doe::steepest::textbook(
+                &b,
+                &codings,
+                None,
+                rule.base_step,
+                None,
+                ASCENT_MAX_STEPS,
+                ascent,
+            )
+            .map_err(|source| RegenError::Design {
+                stage: "steepest-ascent",
+                source,
+            })?,
+        )
+    } else {
+        None
+    };
     let r_sphere = opts.resolution.sphere_radius_mm;
-    let mut n_steps = 0;
-    let mut truncated = None;
-    let mut crossed_at = None;
-    for k in 0..=ASCENT_MAX_STEPS {
-        let a = &path.actual[k];
-        if a.iter().any(|v| *v <= 0.0) || a[4] > r_sphere {
-            truncated = Some(format!(
-                "step {k} would set a factor <= 0 or E = {:.4} mm > sphere radius {r_sphere} mm",
-                a[4]
-            ));
-            break;
-        }
-        n_steps = k;
-        let p = pb_y2_model.predict_coded(&path.coded[k]) + shift;
-        if crossed_at.is_none() && ((ascent && p >= target) || (!ascent && p <= target)) {
-            crossed_at = Some(k);
-        }
-        if crossed_at.is_some_and(|c| k >= c + 2) {
-            break;
-        }
-    }
-    let mut specs = Vec::new();
-    for k in 1..=n_steps {
-        let mut f = [0.0; 5];
-        f.copy_from_slice(&path.actual[k]);
-        specs.push(ctx.spec(format!("sa-{k:02}"), &f, Some(&path.coded[k]), opts.seed));
-    }
-    let mut sa_recs = centre_recs;
-    if !specs.is_empty() {
-        sa_recs.extend(ctx.stage("steepest-ascent", specs)?);
-    }
-    require_ok("steepest-ascent", &sa_recs, 1)?;
-    let steps: Vec<AscentStep> = sa_recs
-        .iter()
-        .enumerate()
-        .map(|(k, (s, r))| {
-            let mut coded = [0.0; 5];
-            coded.copy_from_slice(&path.coded[k]);
-            AscentStep {
-                k,
-                coded,
+    let passed = |y: f64| (ascent && y >= target) || (!ascent && y <= target);
+    let centre_row = |recs: &[(RunSpec, RunRecord)]| -> Vec<AscentStep> {
+        recs.iter()
+            .map(|(s, r)| AscentStep {
+                k: 0,
+                coded: [0.0; 5],
                 actual: factors_of(s),
-                predicted_y2_n: pb_y2_model.predict_coded(&path.coded[k]) + shift,
+                predicted_y2_n: y0,
                 y2_n: r.y2(),
                 y1_mm: r.y1(),
+                peak_reached: r.peak_reached,
+                campaign: "steepest-centre".into(),
+            })
+            .collect()
+    };
+    let mut steps: Vec<AscentStep> = centre_row(&centre_recs);
+    let mut truncated = None;
+    let mut passed_target = y_centre.is_some_and(|y| y == target);
+    if let Some(path) = &path {
+        let mut k = 1;
+        let mut batch = 1;
+        while !passed_target && k <= ASCENT_MAX_STEPS {
+            let mut specs = Vec::new();
+            let mut ks = Vec::new();
+            while specs.len() < ASCENT_BATCH && k <= ASCENT_MAX_STEPS {
+                let a = &path.actual[k];
+                if a.iter().any(|v| *v <= 0.0) || a[4] > r_sphere {
+                    truncated = Some(format!(
+                        "step {k} would set a factor <= 0 or E = {:.4} mm > sphere radius {r_sphere} mm",
+                        a[4]
+                    ));
+                    break;
+                }
+                let mut f = [0.0; 5];
+                f.copy_from_slice(a);
+                specs.push(ctx.spec(format!("sa-{k:02}"), &f, Some(&path.coded[k]), opts.seed));
+                ks.push(k);
+                k += 1;
             }
-        })
-        .collect();
+            if specs.is_empty() {
+                break;
+            }
+            let name = format!("steepest-ascent-{batch}");
+            let recs = ctx.stage(&name, specs)?;
+            for ((s, r), &kk) in recs.iter().zip(&ks) {
+                let mut coded = [0.0; 5];
+                coded.copy_from_slice(&path.coded[kk]);
+                if r.y2().is_some_and(passed) {
+                    passed_target = true;
+                }
+                steps.push(AscentStep {
+                    k: kk,
+                    coded,
+                    actual: factors_of(s),
+                    predicted_y2_n: rule.predicted(y0, kk),
+                    y2_n: r.y2(),
+                    y1_mm: r.y1(),
+                    peak_reached: r.peak_reached,
+                    campaign: name.clone(),
+                });
+            }
+            if truncated.is_some() {
+                break;
+            }
+            batch += 1;
+        }
+        if !passed_target && truncated.is_none() {
+            truncated = Some(format!(
+                "the simulated load did not reach the target within {ASCENT_MAX_STEPS} steps"
+            ));
+        }
+    }
     let chosen = steps
         .iter()
         .filter_map(|s| s.y2_n.map(|y| (s.k, (y - target).abs())))
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(k, _)| k)
         .unwrap_or(0);
+    let chosen_idx = steps.iter().position(|s| s.k == chosen).unwrap_or(0);
+    ctx.say(&format!(
+        "stage steepest-ascent: {} from {y0:.2} N toward {target:.2} N, base step {:.4} coded, landed at step {chosen} ({} N){}",
+        if ascent { "ascent" } else { "descent" },
+        rule.base_step,
+        steps[chosen_idx].y2_n.map_or("-".into(), |y| format!("{y:.2}")),
+        truncated.as_deref().map_or(String::new(), |t| format!("; {t}"))
+    ));
     let mut step_coded = [0.0; 5];
-    step_coded.copy_from_slice(&path.step_coded);
     let mut step_actual = [0.0; 5];
-    step_actual.copy_from_slice(&path.step_actual);
+    if let Some(path) = &path {
+        step_coded.copy_from_slice(&path.step_coded);
+        step_actual.copy_from_slice(&path.step_actual);
+    }
+    let mut region_step_actual = [0.0; 5];
+    region_step_actual.copy_from_slice(&region.step_actual);
     let ascent_summary = AscentSummary {
         target_n: target,
         ascent,
+        centre_y2_n: y0,
+        base_step_coded: rule.base_step,
+        target_steps: ASCENT_TARGET_STEPS,
+        gain_n_per_unit: rule.gain_per_unit,
+        capped: rule.capped,
         step_coded,
         step_actual,
         steps: steps.clone(),
-        chosen,
+        chosen: chosen_idx,
+        passed_target,
         truncated,
+        region_step_actual,
     };
 
     // 3. Box-Behnken in A, B, D, E around the chosen step.
-    let landed = steps[chosen].actual;
+    let landed = steps[chosen_idx].actual;
     let mut centre = [0.0; 4];
     let mut half = [0.0; 4];
     for (q, &i) in ABDE.iter().enumerate() {
         centre[q] = landed[i];
-        let mut h = step_actual[i].abs();
+        let mut h = region_step_actual[i].abs();
         if h == 0.0 {
             h = ASCENT_BASE_STEP * 0.5 * (hi[i] - lo[i]);
         }
@@ -1214,6 +1329,7 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         coefficient_files,
         stage_times: ctx.times,
         failed_runs: ctx.failed,
+        peak_not_reached: ctx.not_peaked,
     };
     let models = Models {
         pb_y2: pb_y2_model,

@@ -45,6 +45,14 @@ fn opt(v: Option<f64>, prec: usize) -> String {
     v.map_or("-".into(), |v| format!("{v:.prec$}"))
 }
 
+/// A load with `>=` when the run's peak was not reached at the travel cap.
+fn capped(v: Option<f64>, peak_reached: Option<bool>) -> String {
+    match (v, peak_reached) {
+        (Some(v), Some(false)) => format!(">={v:.2}"),
+        (v, _) => opt(v, 2),
+    }
+}
+
 fn fmt_p(p: Option<f64>) -> String {
     match p {
         Some(p) if p < 1e-4 => "<0.0001".into(),
@@ -141,6 +149,24 @@ pub(crate) fn write(
         }
         md.push('\n');
     }
+    if g.peak_not_reached.is_empty() {
+        let _ = writeln!(
+            md,
+            "Every successful run's load fell past its peak before the {} mm travel cap.\n",
+            res.max_travel_mm
+        );
+    } else {
+        let _ = writeln!(
+            md,
+            "**Peak not reached** (the {} mm travel cap ended the run before the load fell past its peak; \
+             the Y2 used is the largest load up to the cap, a lower bound of the peak, marked `>=` in the tables below):\n",
+            res.max_travel_mm
+        );
+        for (stage, id, y) in &g.peak_not_reached {
+            let _ = writeln!(md, "- `{stage}/{id}`: {y:.2} N at the cap");
+        }
+        md.push('\n');
+    }
 
     // Screening vs Table 4/5.
     let paper_pb = fit::fit_csv_full(
@@ -219,7 +245,7 @@ pub(crate) fn write(
         paper_set.join(", "),
         if sig_ours == paper_set { "**match**" } else { "**differ**" }
     );
-    let _ = writeln!(md, "Runs (Y1 mm, Y2 N):\n\n| run | A | B | C | D | E | Y1 | Y2 |\n|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "Runs (Y1 mm, Y2 N; `>=`: peak not reached at the travel cap):\n\n| run | A | B | C | D | E | Y1 | Y2 |\n|---|---|---|---|---|---|---|---|");
     for r in &g.screening.runs {
         let f = r.factors;
         let _ = writeln!(
@@ -232,7 +258,7 @@ pub(crate) fn write(
             f[3],
             f[4],
             opt(r.y1_mm, 3),
-            opt(r.y2_n, 2)
+            capped(r.y2_n, r.peak_reached)
         );
     }
     save(
@@ -246,14 +272,26 @@ pub(crate) fn write(
     let a = &g.ascent;
     let _ = writeln!(
         md,
-        "## 2. Steepest {} (paper Table 6)\n\nTarget {:.2} N. Coded step per factor: {}. {}\n\n\
+        "## 2. Steepest {} (paper Table 6)\n\n\
+         Target {:.2} N; simulated centre {:.2} N. Step rule: along the first-order gradient of the \
+         significant factors, the base factor's coded step s = |target - centre| / (n G) with n = {} and \
+         G = |b|²/|b_max| = {:.2} N per coded unit, so that the screening model (shifted through the simulated centre) \
+         reaches the target at step {}: s = {:.4}{}. Steps are simulated {} at a time until one passes the target; \
+         the simulated step nearest the target is kept. Coded step per factor: {}. {}\n\n\
          | step | A | B | C | D | E | predicted Y2 | simulated Y2 | Y1 |\n|---|---|---|---|---|---|---|---|---|",
         if a.ascent { "ascent" } else { "descent" },
         a.target_n,
+        a.centre_y2_n,
+        a.target_steps,
+        a.gain_n_per_unit,
+        a.target_steps,
+        a.base_step_coded,
+        if a.capped { " (capped)" } else { "" },
+        super::pipeline::ASCENT_BATCH,
         FACTORS
             .iter()
             .zip(a.step_coded)
-            .map(|(n, s)| format!("{n} {s:+.3}"))
+            .map(|(n, s)| format!("{n} {s:+.4}"))
             .collect::<Vec<_>>()
             .join(", "),
         a.truncated.clone().unwrap_or_default()
@@ -262,7 +300,7 @@ pub(crate) fn write(
         let f = s.actual;
         let _ = writeln!(
             md,
-            "| {}{} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.4} | {:.2} | {} | {} |",
+            "| {}{} | {:.4e} | {:.4e} | {:.3e} | {:.4e} | {:.5} | {:.2} | {} | {} |",
             s.k,
             if s.k == a.chosen { " (chosen)" } else { "" },
             f[0],
@@ -271,7 +309,7 @@ pub(crate) fn write(
             f[3],
             f[4],
             s.predicted_y2_n,
-            opt(s.y2_n, 2),
+            capped(s.y2_n, s.peak_reached),
             opt(s.y1_mm, 3)
         );
     }
@@ -496,12 +534,13 @@ pub(crate) fn write(
         "top-plate load (N)",
     );
     let chosen = format!("sa-{:02}", g.ascent.chosen);
-    let sa_stage = if g.ascent.chosen == 0 {
-        "steepest-centre"
-    } else {
-        "steepest-ascent"
-    };
-    let mut curves: Vec<(String, String)> = vec![(sa_stage.into(), chosen)];
+    let sa_stage = g
+        .ascent
+        .steps
+        .iter()
+        .find(|s| s.k == g.ascent.chosen)
+        .map_or_else(|| "steepest-centre".to_string(), |s| s.campaign.clone());
+    let mut curves: Vec<(String, String)> = vec![(sa_stage, chosen)];
     for j in 0..g.validation.len() {
         curves.push(("validation".into(), format!("val-{:02}-r1", j + 1)));
     }
