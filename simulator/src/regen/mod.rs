@@ -20,7 +20,11 @@
 //!    `ŷ_k = y_0 ± k s G` with `G = Σ b_i² / |b_j|`, reaches the target in
 //!    `n = ASCENT_TARGET_STEPS` (4) steps: `s = |y_T − y_0| / (n G)`, capped
 //!    at `ASCENT_MAX_BASE_STEP` (1 coded unit) ([`crate::doe::steepest::step_to_target`]).
-//!    The steps are then simulated `ASCENT_BATCH` (2) at a time (campaigns
+//!    Step `k` lies `t_k` base steps from the centre: `t_k = k` up to `n`,
+//!    then `t_k = n 2^(k−n)` (`pipeline::ascent_position`), so that a model
+//!    that overestimates the local slope (curvature) still brackets the
+//!    target in a few runs. The steps are simulated `ASCENT_BATCH` (2) at a
+//!    time (campaigns
 //!    `steepest-ascent-1`, `-2`, ...; fixed batches, so the steps simulated
 //!    do not depend on the thread count) until a simulated step reaches or
 //!    passes the target, or `ASCENT_MAX_STEPS` (12) steps, or a step would

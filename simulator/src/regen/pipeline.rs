@@ -30,6 +30,20 @@ pub const ASCENT_TARGET_STEPS: usize = 4;
 pub const ASCENT_MAX_BASE_STEP: f64 = 1.0;
 /// Most steepest-ascent steps simulated.
 pub const ASCENT_MAX_STEPS: usize = 12;
+
+/// Where step `k` of the ascent lies, in base steps from the centre: `k`
+/// for the first [`ASCENT_TARGET_STEPS`] steps (where the model predicts the
+/// target), then doubling (`n 2^(k-n)`), so that a model that overestimates
+/// the local slope (a curved response) still brackets the target in a few
+/// runs.
+pub fn ascent_position(k: usize) -> usize {
+    let n = ASCENT_TARGET_STEPS;
+    if k <= n {
+        k
+    } else {
+        n << (k - n).min(20)
+    }
+}
 /// Steps simulated per steepest-ascent campaign (`steepest-ascent-1`, `-2`,
 /// ...); fixed, so the steps simulated do not depend on the thread count.
 pub const ASCENT_BATCH: usize = 2;
@@ -236,6 +250,8 @@ pub struct RunRow {
 pub struct AscentStep {
     /// Step number (0: the centre).
     pub k: usize,
+    /// Distance from the centre in base steps ([`ascent_position`]).
+    pub t: usize,
     /// Coded A..E.
     pub coded: Factor5,
     /// Actual A..E.
@@ -872,7 +888,7 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
                 None,
                 rule.base_step,
                 None,
-                ASCENT_MAX_STEPS,
+                ascent_position(ASCENT_MAX_STEPS),
                 ascent,
             )
             .map_err(|source| RegenError::Design {
@@ -889,6 +905,7 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         recs.iter()
             .map(|(s, r)| AscentStep {
                 k: 0,
+                t: 0,
                 coded: [0.0; 5],
                 actual: factors_of(s),
                 predicted_y2_n: y0,
@@ -909,17 +926,18 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
             let mut specs = Vec::new();
             let mut ks = Vec::new();
             while specs.len() < ASCENT_BATCH && k <= ASCENT_MAX_STEPS {
-                let a = &path.actual[k];
+                let t = ascent_position(k);
+                let a = &path.actual[t];
                 if a.iter().any(|v| *v <= 0.0) || a[4] > r_sphere {
                     truncated = Some(format!(
-                        "step {k} would set a factor <= 0 or E = {:.4} mm > sphere radius {r_sphere} mm",
+                        "step {k} ({t} base steps) would set a factor <= 0 or E = {:.4} mm > sphere radius {r_sphere} mm",
                         a[4]
                     ));
                     break;
                 }
                 let mut f = [0.0; 5];
                 f.copy_from_slice(a);
-                specs.push(ctx.spec(format!("sa-{k:02}"), &f, Some(&path.coded[k]), opts.seed));
+                specs.push(ctx.spec(format!("sa-{k:02}"), &f, Some(&path.coded[t]), opts.seed));
                 ks.push(k);
                 k += 1;
             }
@@ -930,7 +948,8 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
             let recs = ctx.stage(&name, specs)?;
             for ((s, r), &kk) in recs.iter().zip(&ks) {
                 let mut coded = [0.0; 5];
-                coded.copy_from_slice(&path.coded[kk]);
+                let t = ascent_position(kk);
+                coded.copy_from_slice(&path.coded[t]);
                 if r.y2().is_some_and(passed) {
                     passed_target = true;
                 }
@@ -938,7 +957,8 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
                     k: kk,
                     coded,
                     actual: factors_of(s),
-                    predicted_y2_n: rule.predicted(y0, kk),
+                    t,
+                    predicted_y2_n: rule.predicted(y0, t),
                     y2_n: r.y2(),
                     y1_mm: r.y1(),
                     peak_reached: r.peak_reached,
@@ -952,7 +972,8 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         }
         if !passed_target && truncated.is_none() {
             truncated = Some(format!(
-                "the simulated load did not reach the target within {ASCENT_MAX_STEPS} steps"
+                "the simulated load did not reach the target within {ASCENT_MAX_STEPS} steps ({} base steps)",
+                ascent_position(ASCENT_MAX_STEPS)
             ));
         }
     }

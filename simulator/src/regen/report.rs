@@ -276,9 +276,10 @@ pub(crate) fn write(
          Target {:.2} N; simulated centre {:.2} N. Step rule: along the first-order gradient of the \
          significant factors, the base factor's coded step s = |target - centre| / (n G) with n = {} and \
          G = |b|²/|b_max| = {:.2} N per coded unit, so that the screening model (shifted through the simulated centre) \
-         reaches the target at step {}: s = {:.4}{}. Steps are simulated {} at a time until one passes the target; \
-         the simulated step nearest the target is kept. Coded step per factor: {}. {}\n\n\
-         | step | A | B | C | D | E | predicted Y2 | simulated Y2 | Y1 |\n|---|---|---|---|---|---|---|---|---|",
+         reaches the target at step {}: s = {:.4}{}. Steps lie at t = 1, 2, ..., n base steps from the centre, then at doubling distances; \
+         they are simulated {} at a time until one passes the target, and the simulated step nearest the target is kept. \
+         Coded step per factor (one base step): {}. {}\n\n\
+         | step | t | A | B | C | D | E | predicted Y2 | simulated Y2 | Y1 |\n|---|---|---|---|---|---|---|---|---|---|",
         if a.ascent { "ascent" } else { "descent" },
         a.target_n,
         a.centre_y2_n,
@@ -300,9 +301,10 @@ pub(crate) fn write(
         let f = s.actual;
         let _ = writeln!(
             md,
-            "| {}{} | {:.4e} | {:.4e} | {:.3e} | {:.4e} | {:.5} | {:.2} | {} | {} |",
+            "| {}{} | {} | {:.4e} | {:.4e} | {:.3e} | {:.4e} | {:.5} | {:.2} | {} | {} |",
             s.k,
             if s.k == a.chosen { " (chosen)" } else { "" },
+            s.t,
             f[0],
             f[1],
             f[2],
