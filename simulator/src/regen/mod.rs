@@ -131,14 +131,20 @@ impl Resolution {
         }
     }
 
-    /// `--full`: R = 0.4 mm spheres (about twice as many), the engine's
-    /// quasi-static 50 mm/s, 3 mm travel, 5 validation replicates.
+    /// `--full`: R = 0.4 mm spheres (about 580, twice the quick count; the
+    /// finest radius that still admits every bond radius of the paper's
+    /// Tables 3 and 6, E <= 0.39 mm, with E at most the sphere radius), the
+    /// engine's quasi-static 50 mm/s, 3.5 mm travel, 5 validation
+    /// replicates. Not a refinement of `quick` but its own calibration: with
+    /// E an absolute bond radius, the load a parameter set carries grows as
+    /// the spheres shrink (docs/REGENERATION.md, resolution study), so the
+    /// parameters found absorb the resolution.
     pub fn full() -> Self {
         Resolution {
             name: "full".into(),
             sphere_radius_mm: 0.4,
             plate_speed_mm_per_s: 50.0,
-            max_travel_mm: 3.0,
+            max_travel_mm: 3.5,
             output_every_mm: 0.0025,
             timestep_fraction: 0.1,
             length_mm: 10.0,
