@@ -92,8 +92,16 @@ fn smoke_regeneration_writes_everything_and_resumes() {
     let y: Vec<Option<f64>> = steps.iter().map(|s| s["y2_n"].as_f64()).collect();
     let chosen = a["chosen"].as_u64().unwrap() as usize;
     let dist = |v: f64| (v - target).abs();
-    let best = y.iter().flatten().map(|v| dist(*v)).fold(f64::INFINITY, f64::min);
-    assert_eq!(dist(y[chosen].unwrap()), best, "chosen step {chosen} is not the nearest");
+    let best = y
+        .iter()
+        .flatten()
+        .map(|v| dist(*v))
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(
+        dist(y[chosen].unwrap()),
+        best,
+        "chosen step {chosen} is not the nearest"
+    );
     let passed = |v: f64| if ascent { v >= target } else { v <= target };
     assert!(
         a["passed_target"].as_bool().unwrap() || a["truncated"].is_string(),
@@ -102,7 +110,10 @@ fn smoke_regeneration_writes_everything_and_resumes() {
     let batch = 2;
     let n_before_last_batch = steps.len().saturating_sub(batch).max(1);
     for v in y[..n_before_last_batch].iter().flatten() {
-        assert!(!passed(*v) || *v == target, "the path went on past the target: {a}");
+        assert!(
+            !passed(*v) || *v == target,
+            "the path went on past the target: {a}"
+        );
     }
     assert_eq!(ascent, target > y[0].unwrap());
     if !a["capped"].as_bool().unwrap() {
@@ -112,7 +123,10 @@ fn smoke_regeneration_writes_everything_and_resumes() {
                 * n
                 * a["base_step_coded"].as_f64().unwrap()
                 * a["gain_n_per_unit"].as_f64().unwrap();
-        assert!((pred - target).abs() < 1e-9 * target.abs().max(1.0), "{pred} vs {target}");
+        assert!(
+            (pred - target).abs() < 1e-9 * target.abs().max(1.0),
+            "{pred} vs {target}"
+        );
     }
     // The exported set: if the run says the predictor accepted its
     // surfaces, the JSON reads back through the predictor's own checks and

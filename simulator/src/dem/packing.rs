@@ -291,7 +291,10 @@ mod tests {
             / (4.0 / 3.0 * std::f64::consts::PI * r * r * r))
             .round() as usize;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(103);
-        assert!(relax(r, d, l, n, &mut rng).is_err(), "seed 103's first draw packs");
+        assert!(
+            relax(r, d, l, n, &mut rng).is_err(),
+            "seed 103's first draw packs"
+        );
         let pos = random_dense(r, d, l, phi, 103).expect("retried packing");
         assert_eq!(pos.len(), n);
         for i in 0..n {
@@ -307,7 +310,9 @@ mod tests {
 
     #[test]
     fn a_packing_that_cannot_succeed_says_why() {
-        let e = random_dense(0.5e-3, 2.2e-3, 3e-3, 0.66, 1).unwrap_err().to_string();
+        let e = random_dense(0.5e-3, 2.2e-3, 3e-3, 0.66, 1)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("spheres of radius 0.5000 mm"), "{e}");
         assert!(e.contains("random close packing"), "{e}");
         assert!(e.contains("8 draws"), "{e}");

@@ -310,7 +310,12 @@ mod tests {
         assert_eq!(d.base_step, 0.5);
         assert!((d.predicted(30.0, 1) - (30.0 - 0.5 * 6.25)).abs() < 1e-12);
         // Start at the target: no step.
-        assert_eq!(step_to_target(&b, None, 5.0, 5.0, 3, 1.0).unwrap().base_step, 0.0);
+        assert_eq!(
+            step_to_target(&b, None, 5.0, 5.0, 3, 1.0)
+                .unwrap()
+                .base_step,
+            0.0
+        );
         assert!(step_to_target(&[0.0, 0.0], None, 0.0, 1.0, 3, 1.0).is_err());
         assert!(step_to_target(&b, None, 0.0, f64::NAN, 3, 1.0).is_err());
         assert!(step_to_target(&b, None, 0.0, 1.0, 0, 1.0).is_err());
