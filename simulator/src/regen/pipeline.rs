@@ -928,10 +928,16 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
             while specs.len() < ASCENT_BATCH && k <= ASCENT_MAX_STEPS {
                 let t = ascent_position(k);
                 let a = &path.actual[t];
-                if a.iter().any(|v| *v <= 0.0) || a[4] > r_sphere {
+                let bad = (0..5)
+                    .find(|&i| a[i] <= 0.0)
+                    .map(|i| format!("{} = {:.4e} <= 0", FACTORS[i], a[i]))
+                    .or_else(|| {
+                        (a[4] > r_sphere)
+                            .then(|| format!("E = {:.4} mm > sphere radius {r_sphere} mm", a[4]))
+                    });
+                if let Some(why) = bad {
                     truncated = Some(format!(
-                        "step {k} ({t} base steps) would set a factor <= 0 or E = {:.4} mm > sphere radius {r_sphere} mm",
-                        a[4]
+                        "the path ends before step {k} ({t} base steps), which would set {why}"
                     ));
                     break;
                 }
@@ -970,7 +976,10 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
             }
             batch += 1;
         }
-        if !passed_target && truncated.is_none() {
+        if passed_target {
+            // A step beyond the pair that passed the target was never needed.
+            truncated = None;
+        } else if truncated.is_none() {
             truncated = Some(format!(
                 "the simulated load did not reach the target within {ASCENT_MAX_STEPS} steps ({} base steps)",
                 ascent_position(ASCENT_MAX_STEPS)
