@@ -81,8 +81,8 @@ fn smoke_regeneration_writes_everything_and_resumes() {
     assert_eq!(g["validation"].as_array().unwrap().len(), 5);
     // The steepest-ascent rule: the chosen step is the simulated step
     // nearest the target; the path ends because a simulated step passed the
-    // target or for a stated reason; every step before the last batch falls
-    // short of the target; and the predicted path (shifted through the
+    // target or for a stated reason; no forward step follows the pair that
+    // first passed it; and the predicted path (shifted through the
     // simulated centre) reaches the target at step n unless the step was
     // capped.
     let a = &g["ascent"];
@@ -107,13 +107,15 @@ fn smoke_regeneration_writes_everything_and_resumes() {
         a["passed_target"].as_bool().unwrap() || a["truncated"].is_string(),
         "the path neither passed the target nor says why it stopped: {a}"
     );
-    let batch = 2;
-    let n_before_last_batch = steps.len().saturating_sub(batch).max(1);
-    for v in y[..n_before_last_batch].iter().flatten() {
-        assert!(
-            !passed(*v) || *v == target,
-            "the path went on past the target: {a}"
-        );
+    // The forward path stops with the pair holding the first step that
+    // passed: later steps (the refinement) lie closer to the centre.
+    let t: Vec<u64> = steps.iter().map(|s| s["t"].as_u64().unwrap()).collect();
+    if let Some(p) = y.iter().position(|v| v.is_some_and(passed)) {
+        for i in p + 1..steps.len() {
+            if !(p % 2 == 1 && i == p + 1) {
+                assert!(t[i] < t[p], "the path went on past the target: {a}");
+            }
+        }
     }
     assert_eq!(ascent, target > y[0].unwrap());
     if !a["capped"].as_bool().unwrap() {

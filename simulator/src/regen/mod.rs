@@ -28,8 +28,11 @@
 //!    `steepest-ascent-1`, `-2`, ...; fixed batches, so the steps simulated
 //!    do not depend on the thread count) until a simulated step reaches or
 //!    passes the target, or `ASCENT_MAX_STEPS` (12) steps, or a step would
-//!    set a factor non-positive or E above the sphere radius. The simulated
-//!    step nearest the target is kept (the centre included). The first-order
+//!    set a factor non-positive or E above the sphere radius. If the first
+//!    step that passed lies 3 or more base steps beyond the last step short
+//!    of the target (the doubling phase), the two points at the thirds of
+//!    that bracket are simulated, up to `ASCENT_REFINE_ROUNDS` (2) times.
+//!    The simulated step nearest the target is kept (the centre included). The first-order
 //!    model only sets the direction and the step size; where the path
 //!    stops is decided by the simulations, so a curved response, another
 //!    design, target or `--measured` file only changes how many steps are
@@ -135,8 +138,13 @@ impl Resolution {
     /// `--full`: R = 0.4 mm spheres (about 580, twice the quick count; the
     /// finest radius that still admits every bond radius of the paper's
     /// Tables 3 and 6, E <= 0.39 mm, with E at most the sphere radius), the
-    /// engine's quasi-static 50 mm/s, 3.5 mm travel, 5 validation
-    /// replicates. Not a refinement of `quick` but its own calibration: with
+    /// engine's quasi-static 50 mm/s, 5 mm travel, 5 validation
+    /// replicates. The cap: a partial `--full` screening with a 3.5 mm cap
+    /// left pb-08 and pb-09 still loading at the cap (675.5 and 641.1 N);
+    /// the travel at peak grows about 1.3 times from R = 0.5 to 0.4 mm at
+    /// the BBD centre (resolution study), and pb-08 peaks at 3.02 mm in
+    /// `quick`, so about 4 mm is expected; 5 mm leaves a margin, and costs
+    /// only the runs that need it. Not a refinement of `quick` but its own calibration: with
     /// E an absolute bond radius, the load a parameter set carries grows as
     /// the spheres shrink (docs/REGENERATION.md, resolution study), so the
     /// parameters found absorb the resolution.
@@ -145,7 +153,7 @@ impl Resolution {
             name: "full".into(),
             sphere_radius_mm: 0.4,
             plate_speed_mm_per_s: 50.0,
-            max_travel_mm: 3.5,
+            max_travel_mm: 5.0,
             output_every_mm: 0.0025,
             timestep_fraction: 0.1,
             length_mm: 10.0,

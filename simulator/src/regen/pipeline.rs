@@ -31,6 +31,10 @@ pub const ASCENT_MAX_BASE_STEP: f64 = 1.0;
 /// Most steepest-ascent steps simulated.
 pub const ASCENT_MAX_STEPS: usize = 12;
 
+/// Refinement rounds of the ascent's bracket (see [`regenerate`]'s stage 2
+/// in the module docs).
+pub const ASCENT_REFINE_ROUNDS: usize = 2;
+
 /// Where step `k` of the ascent lies, in base steps from the centre: `k`
 /// for the first [`ASCENT_TARGET_STEPS`] steps (where the model predicts the
 /// target), then doubling (`n 2^(k-n)`), so that a model that overestimates
@@ -971,10 +975,10 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
                     campaign: name.clone(),
                 });
             }
+            batch += 1;
             if truncated.is_some() {
                 break;
             }
-            batch += 1;
         }
         if passed_target {
             // A step beyond the pair that passed the target was never needed.
@@ -984,6 +988,57 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
                 "the simulated load did not reach the target within {ASCENT_MAX_STEPS} steps ({} base steps)",
                 ascent_position(ASCENT_MAX_STEPS)
             ));
+        }
+        // Refinement: when the first step that passed the target lies 3 or
+        // more base steps beyond the last simulated step short of it (the
+        // doubling phase), simulate the two points at the thirds of that
+        // bracket; up to ASCENT_REFINE_ROUNDS times.
+        for _ in 0..ASCENT_REFINE_ROUNDS {
+            if !passed_target {
+                break;
+            }
+            let mut by_t: Vec<(usize, Option<f64>)> = steps.iter().map(|s| (s.t, s.y2_n)).collect();
+            by_t.sort_by_key(|p| p.0);
+            let Some(hi) = by_t.iter().find(|p| p.1.is_some_and(passed)).map(|p| p.0) else {
+                break;
+            };
+            let lo = by_t
+                .iter()
+                .filter(|p| p.0 < hi && p.1.is_some())
+                .map(|p| p.0)
+                .max()
+                .unwrap_or(0);
+            if hi - lo < 3 {
+                break;
+            }
+            let d = hi - lo;
+            let ts = [lo + (d + 1) / 3, lo + (2 * d + 1) / 3];
+            let mut specs = Vec::new();
+            let k0 = steps.len();
+            for (q, &t) in ts.iter().enumerate() {
+                let mut f = [0.0; 5];
+                f.copy_from_slice(&path.actual[t]);
+                let k = k0 + q;
+                specs.push(ctx.spec(format!("sa-{k:02}"), &f, Some(&path.coded[t]), opts.seed));
+            }
+            let name = format!("steepest-ascent-{batch}");
+            let recs = ctx.stage(&name, specs)?;
+            batch += 1;
+            for (q, ((s, r), &t)) in recs.iter().zip(&ts).enumerate() {
+                let mut coded = [0.0; 5];
+                coded.copy_from_slice(&path.coded[t]);
+                steps.push(AscentStep {
+                    k: k0 + q,
+                    coded,
+                    actual: factors_of(s),
+                    t,
+                    predicted_y2_n: rule.predicted(y0, t),
+                    y2_n: r.y2(),
+                    y1_mm: r.y1(),
+                    peak_reached: r.peak_reached,
+                    campaign: name.clone(),
+                });
+            }
         }
     }
     let chosen = steps

@@ -277,7 +277,8 @@ pub(crate) fn write(
          significant factors, the base factor's coded step s = |target - centre| / (n G) with n = {} and \
          G = |b|²/|b_max| = {:.2} N per coded unit, so that the screening model (shifted through the simulated centre) \
          reaches the target at step {}: s = {:.4}{}. Steps lie at t = 1, 2, ..., n base steps from the centre, then at doubling distances; \
-         they are simulated {} at a time until one passes the target, and the simulated step nearest the target is kept. \
+         they are simulated {} at a time until one passes the target (a wide bracket is then refined at its thirds), \
+         and the simulated step nearest the target is kept. \
          Coded step per factor (one base step): {}. {}\n\n\
          | step | t | A | B | C | D | E | predicted Y2 | simulated Y2 | Y1 |\n|---|---|---|---|---|---|---|---|---|---|",
         if a.ascent { "ascent" } else { "descent" },
