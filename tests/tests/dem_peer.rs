@@ -1,5 +1,6 @@
-//! Against the LAMMPS peer (`../shared/peers/lammps/`): identical
-//! structures, and the peer-compatible preset's rising curve.
+//! Against the LAMMPS peer (`../shared/peers/lammps/`, vendored in
+//! `data/peers/lammps/`): identical structures, and the peer-compatible
+//! preset's rising curve.
 
 use std::path::PathBuf;
 
@@ -12,11 +13,73 @@ const PEAK_TOL: f64 = 0.05;
 /// Travel at the first bond break against the peer (relative); the peer's
 /// CSV samples every 2.5 um (0.2 % of 1.0875 mm), ours every 5 um.
 const FIRST_BREAK_TOL: f64 = 0.03;
+/// The rising curve against the peer's, sample by sample (relative), with
+/// the LAMMPS bond kinematics (`BondKinematics::LammpsTotal`) of the preset.
+/// Measured: 3.3e-7 (VALIDATION.md); the bound leaves room for other libm
+/// `acos`/`sqrt` roundings.
+const CURVE_TOL: f64 = 1e-5;
 
 fn peer_data(name: &str) -> PathBuf {
     fertibond_validation::data_dir()
-        .join("../../shared/peers/lammps/data")
+        .join("peers/lammps/data")
         .join(name)
+}
+
+/// One row of a peer force-displacement CSV
+/// (`time_s,disp_mm,F_top_N,F_bot_N,n_bonds,n_atoms`).
+struct PeerRow {
+    disp_mm: f64,
+    top_n: f64,
+    bonds: usize,
+}
+
+/// A peer curve from `data/peers/lammps/results/`.
+fn peer_curve(name: &str) -> Vec<PeerRow> {
+    let path = fertibond_validation::data_dir()
+        .join("peers/lammps/results")
+        .join(name);
+    let mut rd =
+        csv::Reader::from_path(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    rd.records()
+        .map(|r| {
+            let r = r.unwrap();
+            PeerRow {
+                disp_mm: r[1].parse().unwrap(),
+                top_n: r[2].parse().unwrap(),
+                bonds: r[4].parse().unwrap(),
+            }
+        })
+        .collect()
+}
+
+/// The peer's first bond break (mm): the first row with fewer bonds than
+/// the first row.
+fn peer_first_break(c: &[PeerRow]) -> f64 {
+    c.iter().find(|r| r.bonds < c[0].bonds).unwrap().disp_mm
+}
+
+/// The peer's peak as its README defines it: the largest top load (N) and
+/// its travel (mm).
+fn peer_peak(c: &[PeerRow]) -> (f64, f64) {
+    c.iter().fold((f64::NEG_INFINITY, 0.0), |(m, d), r| {
+        if r.top_n > m {
+            (r.top_n, r.disp_mm)
+        } else {
+            (m, d)
+        }
+    })
+}
+
+/// The 20-60 % secant stiffness (N/mm) of the rising part (up to the
+/// travel `until` mm) of a curve of (travel mm, load N), with the window set
+/// by the peak load `peak` (N).
+fn secant(curve: impl Iterator<Item = (f64, f64)>, peak: f64, until: f64) -> f64 {
+    let sel: Vec<(f64, f64)> = curve
+        .take_while(|&(d, _)| d <= until)
+        .filter(|&(_, f)| f >= 0.2 * peak && f <= 0.6 * peak)
+        .collect();
+    let (a, b) = (sel[0], sel[sel.len() - 1]);
+    (b.1 - a.1) / (b.0 - a.0)
 }
 
 fn same_set(mut a: Vec<[f64; 3]>, mut b: Vec<[f64; 3]>) {
@@ -56,6 +119,21 @@ fn fcc_packing_reproduces_the_peer_structures() {
     }
 }
 
+/// The orientation step of the LAMMPS kinematics: 1000 steps of 1e-4 s at
+/// 10 rad/s about z turn a sphere by 1 rad.
+#[test]
+fn lammps_orientation_step_turns_at_the_angular_velocity() {
+    let mut q = fertibond::dem::bond_bpm::IDENTITY;
+    for _ in 0..1000 {
+        q = fertibond::dem::bond_bpm::richardson(q, [0.0, 0.0, 10.0], 0.5e-4);
+    }
+    let want = [0.5f64.cos(), 0.0, 0.0, 0.5f64.sin()];
+    for k in 0..4 {
+        // second order: about N (omega dt)^3 = 1e-6 at most
+        assert!((q[k] - want[k]).abs() < 1e-6, "{q:?}");
+    }
+}
+
 #[test]
 fn lammps_export_round_trips() {
     let s = lammps_io::read(&peer_data("init_r05.data")).unwrap();
@@ -66,63 +144,80 @@ fn lammps_export_round_trips() {
     assert_eq!(back, s);
 }
 
-fn peer_stiffness(curve: &[fertibond::dem::CurveRow], peak: f64) -> f64 {
-    let sel: Vec<_> = curve
-        .iter()
-        .filter(|r| r.load_top_n >= 0.2 * peak && r.load_top_n <= 0.6 * peak)
-        .collect();
-    let (a, b) = (sel[0], sel[sel.len() - 1]);
-    (b.load_top_n - a.load_top_n) / (b.displacement_mm - a.displacement_mm)
-}
-
+/// The peer preset against the peer's whole R = 0.5 mm curve
+/// (`results/fd_r05_np1.csv`): initial stiffness, first sample, first bond
+/// break, the rising curve sample by sample, and the peak.
 #[test]
-fn peer_preset_matches_lammps_initial_stiffness_and_first_break_r05() {
-    let mut c = CompressionConfig::lammps_peer(PeerStructure::R05, peer_data("init_r05.data"));
-    c.loading.max_travel_mm = 1.12;
+fn peer_preset_matches_lammps_r05() {
+    let lmp = peer_curve("fd_r05_np1.csv");
+    let (peak, at) = peer_peak(&lmp); // 98.42 N at 1.16 mm
+    let lmp_k = secant(lmp.iter().map(|r| (r.disp_mm, r.top_n)), peak, at);
+    let lmp_break = peer_first_break(&lmp);
+    let c = CompressionConfig::lammps_peer(PeerStructure::R05, peer_data("init_r05.data"));
     let r = CompressionTest::new(c).unwrap().run(&mut ()).unwrap();
-    // the peer's rule, with the peer's peak (98.42 N) fixing the 20-60 % window
-    let k = peer_stiffness(&r.curve, 98.42);
-    eprintln!("initial stiffness {k:.2} N/mm (LAMMPS 89.47)");
-    assert!(((k - 89.47) / 89.47).abs() < STIFFNESS_TOL, "stiffness {k}");
-    // the very first sample agrees to 5 digits with the peer's CSV (0.1343421 N)
-    assert!(
-        (r.curve[1].load_top_n - 0.1343421).abs() < 1e-5,
-        "{}",
-        r.curve[1].load_top_n
+    // initial stiffness by the peer's rule (the 20-60 % window of its peak)
+    let k = secant(
+        r.curve.iter().map(|r| (r.displacement_mm, r.load_top_n)),
+        peak,
+        at,
     );
-    // the peer's first bond break (`results/fd_r05_np1.csv`: 1087 bonds at
-    // 1.0875 mm); with the deck's torque limits (`BreakCriterion::SummedPeerDeck`); under
-    // the textbook summed rule ours breaks first at 1.2075 mm (+11 %)
-    let fb = r.first_break_mm.expect("no bond broke by 1.12 mm");
-    eprintln!("first bond break {fb:.4} mm (LAMMPS 1.0875)");
+    eprintln!("initial stiffness {k:.2} N/mm (LAMMPS {lmp_k:.2})");
+    assert!(((k - lmp_k) / lmp_k).abs() < STIFFNESS_TOL, "stiffness {k}");
+    // the very first sample (2.5 um) agrees to 5 digits with the peer's
     assert!(
-        ((fb - 1.0875) / 1.0875).abs() < FIRST_BREAK_TOL,
+        (lmp[1].disp_mm - r.curve[1].displacement_mm).abs() < 1e-9
+            && (r.curve[1].load_top_n - lmp[1].top_n).abs() < 1e-5,
+        "{} vs {}",
+        r.curve[1].load_top_n,
+        lmp[1].top_n
+    );
+    // the first bond break
+    let fb = r.first_break_mm.expect("no bond broke");
+    eprintln!("first bond break {fb:.4} mm (LAMMPS {lmp_break})");
+    assert!(
+        ((fb - lmp_break) / lmp_break).abs() < FIRST_BREAK_TOL,
         "first break {fb} mm"
+    );
+    // the rising curve, sample by sample from 0.01 mm up to the first break
+    let mut worst: f64 = 0.0;
+    for (a, b) in r.curve.iter().zip(&lmp).skip(4) {
+        assert!((a.displacement_mm - b.disp_mm).abs() < 1e-9);
+        if b.disp_mm >= lmp_break {
+            break;
+        }
+        worst = worst.max(((a.load_top_n - b.top_n) / b.top_n).abs());
+    }
+    eprintln!("rising curve: largest relative difference {worst:.2e}");
+    assert!(worst < CURVE_TOL, "rising curve off by {worst}");
+    // the peak, by our fracture rule
+    eprintln!(
+        "peak {:.2} N at {:.4} mm (LAMMPS {peak} N at {at} mm), fractured {}",
+        r.peak_load_n, r.displacement_at_peak_mm, r.fractured
+    );
+    assert!(r.fractured, "no fracture");
+    assert!(
+        ((r.peak_load_n - peak) / peak).abs() < PEAK_TOL,
+        "peak {}",
+        r.peak_load_n
     );
 }
 
 /// `cargo test --release -p fertibond-validation --test dem_peer -- --ignored`
 ///
-/// Fails today (see `VALIDATION.md`): on R = 0.5 the first local maximum
-/// agrees (99.17 N at 1.15 mm) but the peer collapses at about 1.28 mm and
-/// ours carries load on to Y2 = 119.1 N at 1.67 mm.
+/// The R = 0.3 mm peak (329.7 N at 2.185 mm): about 440 000 steps.
 #[test]
-#[ignore = "full peer runs: ~15 s (R = 0.5) and several minutes (R = 0.3)"]
-fn peer_preset_matches_lammps_peak() {
-    for (which, file, peak, at) in [
-        (PeerStructure::R05, "init_r05.data", 98.42, 1.16),
-        (PeerStructure::R03, "init_r03.data.gz", 329.7, 2.185),
-    ] {
-        let c = CompressionConfig::lammps_peer(which, peer_data(file));
-        let r = CompressionTest::new(c).unwrap().run(&mut ()).unwrap();
-        eprintln!(
-            "{file}: peak {:.2} N at {:.3} mm (LAMMPS {peak} N at {at} mm), first break {:?} mm",
-            r.peak_load_n, r.displacement_at_peak_mm, r.first_break_mm
-        );
-        assert!(
-            ((r.peak_load_n - peak) / peak).abs() < PEAK_TOL,
-            "{file}: peak {}",
-            r.peak_load_n
-        );
-    }
+#[ignore = "full R = 0.3 peer run: tens of minutes"]
+fn peer_preset_matches_lammps_peak_r03() {
+    let (peak, at) = peer_peak(&peer_curve("fd_r03_np2.csv"));
+    let c = CompressionConfig::lammps_peer(PeerStructure::R03, peer_data("init_r03.data.gz"));
+    let r = CompressionTest::new(c).unwrap().run(&mut ()).unwrap();
+    eprintln!(
+        "R = 0.3: peak {:.2} N at {:.3} mm (LAMMPS {peak} N at {at} mm), first break {:?} mm",
+        r.peak_load_n, r.displacement_at_peak_mm, r.first_break_mm
+    );
+    assert!(
+        ((r.peak_load_n - peak) / peak).abs() < PEAK_TOL,
+        "peak {}",
+        r.peak_load_n
+    );
 }

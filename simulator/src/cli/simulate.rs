@@ -4,8 +4,8 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use fertibond::dem::{
-    bench, lammps_io, BreakCriterion, CompressionConfig, CompressionTest, Packing, PeerStructure,
-    Progress,
+    bench, lammps_io, BondKinematics, BreakCriterion, CompressionConfig, CompressionTest,
+    LeverArms, Packing, PeerStructure, Progress,
 };
 
 /// Which preset the run starts from (flags and `--config` then override it).
@@ -32,8 +32,11 @@ pub struct SimulateArgs {
     /// Starting preset when no `--config` is given.
     #[arg(long, value_enum, default_value = "paper")]
     preset: Preset,
-    /// Directory of the LAMMPS peer's data files (for the peer presets).
-    #[arg(long, default_value = "../shared/peers/lammps/data")]
+    /// Directory of the LAMMPS peer's data files (for the peer presets):
+    /// the vendored copies in `data/peers/lammps/data` (relative to the
+    /// working directory, the repository root) unless given, e.g.
+    /// `../shared/peers/lammps/data`.
+    #[arg(long, default_value = "data/peers/lammps/data")]
     peer_data: PathBuf,
     #[command(flatten)]
     over: Box<Overrides>,
@@ -66,6 +69,12 @@ pub struct Overrides {
     /// Hertz contact between bonded, overlapping spheres (true/false).
     #[arg(long)]
     hertz_between_bonded: Option<bool>,
+    /// Bond deformation measure (the peer presets: lammps-total).
+    #[arg(long, value_enum)]
+    bond_kinematics: Option<Kinematics>,
+    /// Contact lever arms (the peer presets: lammps).
+    #[arg(long, value_enum)]
+    lever_arms: Option<Arms>,
     /// Sphere radius (mm).
     #[arg(long)]
     radius_mm: Option<f64>,
@@ -109,14 +118,34 @@ pub enum Criterion {
     SummedPeerDeck,
 }
 
+/// Bond deformation measure on the command line.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum Kinematics {
+    /// Potyondy & Cundall's incremental law (the default).
+    Incremental,
+    /// LAMMPS bpm/rotational's total formulation with orientations.
+    LammpsTotal,
+}
+
+/// Contact lever arms on the command line.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum Arms {
+    /// `R - delta/2` for slip and torque (the default).
+    ContactPoint,
+    /// LAMMPS granular: full radii for slip, `R` for wall torques.
+    Lammps,
+}
+
 /// Arguments of `fertibond bench`.
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
     /// Steps to time per case.
     #[arg(long, default_value_t = 20_000)]
     steps: u64,
-    /// Directory of the LAMMPS peer's data files.
-    #[arg(long, default_value = "../shared/peers/lammps/data")]
+    /// Directory of the LAMMPS peer's data files (the deck `in.pellet` is
+    /// read from its parent): the vendored `data/peers/lammps/data` unless
+    /// given.
+    #[arg(long, default_value = "data/peers/lammps/data")]
     peer_data: PathBuf,
     /// Thread counts to measure.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
@@ -233,6 +262,18 @@ fn config_from(args: &SimulateArgs) -> anyhow::Result<CompressionConfig> {
     if let Some(v) = a.hertz_between_bonded {
         cfg.contact.hertz_between_bonded = v;
     }
+    if let Some(k) = a.bond_kinematics {
+        cfg.bond.kinematics = match k {
+            Kinematics::Incremental => BondKinematics::Incremental,
+            Kinematics::LammpsTotal => BondKinematics::LammpsTotal,
+        };
+    }
+    if let Some(k) = a.lever_arms {
+        cfg.contact.lever_arms = match k {
+            Arms::ContactPoint => LeverArms::ContactPoint,
+            Arms::Lammps => LeverArms::Lammps,
+        };
+    }
     if let Some(v) = a.radius_mm {
         cfg.pellet.sphere_radius_mm = v;
     }
@@ -328,19 +369,23 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
 
 /// Runs `fertibond bench`.
 pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
+    // The peer cases time our own (incremental) bond law on the peer's
+    // structure and step, as the speed figures always have; the LAMMPS
+    // kinematics of the peer preset are timed as a case of their own.
+    let incremental = |which| {
+        let mut c = CompressionConfig::lammps_peer(which, peer_file(&a.peer_data, which));
+        c.bond.kinematics = BondKinematics::Incremental;
+        c.contact.lever_arms = LeverArms::ContactPoint;
+        c
+    };
     let cases = [
+        ("peer R=0.5 mm", incremental(PeerStructure::R05)),
+        ("peer R=0.3 mm", incremental(PeerStructure::R03)),
         (
-            "peer R=0.5 mm",
+            "peer R=0.5 mm, LAMMPS kinematics (preset)",
             CompressionConfig::lammps_peer(
                 PeerStructure::R05,
                 peer_file(&a.peer_data, PeerStructure::R05),
-            ),
-        ),
-        (
-            "peer R=0.3 mm",
-            CompressionConfig::lammps_peer(
-                PeerStructure::R03,
-                peer_file(&a.peer_data, PeerStructure::R03),
             ),
         ),
         ("default pellet", CompressionConfig::default()),

@@ -51,6 +51,14 @@
 //!
 //! A broken bond carries no load; its spheres then interact by contact only.
 //!
+//! **Kinematics.** [`BondKinematics::Incremental`] (default) is the law
+//! above. [`BondKinematics::LammpsTotal`] replaces it by LAMMPS
+//! `bpm/rotational`'s total-deformation law ([`super::bond_bpm`]) for the
+//! peer preset: on the peer's R = 0.5 mm structure the incremental law
+//! carries a 1.7 % higher load at 1 mm and does not collapse where the
+//! peer does; the total law matches the peer's curve to 3e-7 up to the
+//! first break and its peak to 0.01 % (VALIDATION.md).
+//!
 //! **Optional damping** (`damping_ratio` zeta, off by default: EDEM bonds
 //! are undamped) adds viscous forces `-gamma v` that are not stored, with
 //! `gamma = 2 zeta sqrt(k m*)` for the normal and shear springs and
@@ -81,6 +89,26 @@ pub enum BreakCriterion {
     SummedPeerDeck,
 }
 
+/// How a bond measures its deformation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum BondKinematics {
+    /// Potyondy & Cundall's incremental law of this module (default).
+    #[default]
+    Incremental,
+    /// LAMMPS `bpm/rotational`'s total-deformation law with orientation
+    /// quaternions ([`super::bond_bpm`]); used by the LAMMPS peer preset.
+    LammpsTotal,
+}
+
+impl BondKinematics {
+    /// Whether this is the default (for `skip_serializing_if`, so that
+    /// default configurations serialise as before).
+    pub fn is_default(&self) -> bool {
+        *self == BondKinematics::Incremental
+    }
+}
+
 /// The bonding parameters of the paper (factors A-E) and options.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -101,6 +129,10 @@ pub struct BondParams {
     /// Viscous bond damping ratio zeta (-) (default: 0, undamped as EDEM).
     #[serde(default)]
     pub damping_ratio: f64,
+    /// Deformation measure (default: incremental; `lammps_total` for the
+    /// peer preset, which takes no damping). Not written when default.
+    #[serde(default, skip_serializing_if = "BondKinematics::is_default")]
+    pub kinematics: BondKinematics,
 }
 
 impl Default for BondParams {
@@ -114,6 +146,7 @@ impl Default for BondParams {
             bond_radius_mm: 0.30,
             criterion: BreakCriterion::Separate,
             damping_ratio: 0.0,
+            kinematics: BondKinematics::Incremental,
         }
     }
 }
@@ -139,6 +172,13 @@ impl BondParams {
         )?;
         positive("bond.bond_radius_mm", self.bond_radius_mm)?;
         non_negative("bond.damping_ratio", self.damping_ratio)?;
+        if self.kinematics == BondKinematics::LammpsTotal && self.damping_ratio > 0.0 {
+            return Err(DemError::invalid(
+                "bond.damping_ratio",
+                self.damping_ratio,
+                "must be 0 with bond.kinematics = lammps_total (its damping is not implemented)",
+            ));
+        }
         Ok(())
     }
     /// Bond radius R_B (m).
@@ -174,6 +214,8 @@ pub struct BondLaw {
     pub criterion: BreakCriterion,
     /// Damping ratio zeta (-).
     pub damping_ratio: f64,
+    /// Deformation measure.
+    pub kinematics: BondKinematics,
     /// Precomputed `1/A`, `R_B/I`, `R_B/J` and the four summed-rule
     /// reciprocals `1/(C A)`, `1/(D A)`, `R_B/(C I)`, `R_B/(D J)`.
     inv: [f64; 7],
@@ -199,6 +241,7 @@ impl BondLaw {
             tau_c: p.critical_shear_stress_pa,
             criterion: p.criterion,
             damping_ratio: p.damping_ratio,
+            kinematics: p.kinematics,
             inv: [
                 1.0 / area,
                 r / i_moment,
@@ -276,6 +319,12 @@ pub struct Bond {
     pub(crate) out_t_i: V3,
     pub(crate) out_t_j: V3,
     pub(crate) broke_now: bool,
+    /// [`BondKinematics::LammpsTotal`] only: reference vector `x_i - x_j`
+    /// (m), the two spheres' orientations, and whether they are set.
+    pub(crate) bpm_r0: V3,
+    pub(crate) bpm_q_i: [f64; 4],
+    pub(crate) bpm_q_j: [f64; 4],
+    pub(crate) bpm_set: bool,
 }
 
 impl Bond {
@@ -303,6 +352,10 @@ impl Bond {
             out_t_i: vec3::ZERO,
             out_t_j: vec3::ZERO,
             broke_now: false,
+            bpm_r0: vec3::ZERO,
+            bpm_q_i: super::bond_bpm::IDENTITY,
+            bpm_q_j: super::bond_bpm::IDENTITY,
+            bpm_set: false,
         }
     }
 
@@ -331,6 +384,10 @@ impl Bond {
     ) {
         self.broke_now = false;
         if !self.intact {
+            return;
+        }
+        if law.kinematics == BondKinematics::LammpsTotal {
+            super::bond_bpm::update(self, law, p, dt);
             return;
         }
         let (i, j) = (self.i as usize, self.j as usize);

@@ -62,8 +62,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::bond::{Bond, BondLaw, BondParams, BreakCriterion};
-use super::contact_sphere_sphere::{HertzMindlin, RollingModel, TangentialDamping};
+use super::bond::{Bond, BondKinematics, BondLaw, BondParams, BreakCriterion};
+use super::contact_sphere_sphere::{HertzMindlin, LeverArms, RollingModel, TangentialDamping};
 use super::contact_sphere_wall::Wall;
 use super::error::{positive, DemError};
 use super::integrator::{EnergyAccount, EngineParams, System};
@@ -93,6 +93,11 @@ pub struct ContactConfig {
     pub hertz_between_bonded: bool,
     /// Rolling friction law (default: epsd; `edem_cdt` is EDEM's constant torque).
     pub rolling_model: RollingModel,
+    /// Lever arms of slip and torque (default: contact_point; `lammps` for
+    /// the peer preset). Not written when default, so default
+    /// configurations (and their campaign hashes) serialise as before.
+    #[serde(skip_serializing_if = "LeverArms::is_default")]
+    pub lever_arms: LeverArms,
 }
 
 impl Default for ContactConfig {
@@ -106,6 +111,7 @@ impl Default for ContactConfig {
             tangential_damping: TangentialDamping::Edem,
             hertz_between_bonded: true,
             rolling_model: RollingModel::Epsd,
+            lever_arms: LeverArms::ContactPoint,
         }
     }
 }
@@ -212,10 +218,11 @@ impl CompressionConfig {
     /// The LAMMPS peer deck's settings on its own structure (`data` is the
     /// data file): its contact values (E = 1e8 Pa, nu = 0.25, e = 0.5,
     /// mu = 0.5, no rolling friction, rigid platens, normal damping prefactor
-    /// reused tangentially), no Hertz between bonded spheres, the summed
-    /// break criterion with the deck's torque limits
-    /// ([`BreakCriterion::SummedPeerDeck`]), particle density 1000 kg/m^3
-    /// and the deck's steps.
+    /// reused tangentially, LAMMPS's lever arms [`LeverArms::Lammps`]), no
+    /// Hertz between bonded spheres, the summed break criterion with the
+    /// deck's torque limits ([`BreakCriterion::SummedPeerDeck`]), the
+    /// bpm/rotational bond kinematics ([`BondKinematics::LammpsTotal`]),
+    /// particle density 1000 kg/m^3 and the deck's steps.
     pub fn lammps_peer(which: PeerStructure, data: PathBuf) -> Self {
         let mut cfg = Self::default();
         cfg.pellet.packing = Packing::Lammps(data);
@@ -243,8 +250,10 @@ impl CompressionConfig {
             tangential_damping: TangentialDamping::NormalPrefactor,
             hertz_between_bonded: false,
             rolling_model: RollingModel::Epsd,
+            lever_arms: LeverArms::Lammps,
         };
         cfg.bond.criterion = BreakCriterion::SummedPeerDeck;
+        cfg.bond.kinematics = BondKinematics::LammpsTotal;
         cfg.time.timestep_s = Some(match which {
             PeerStructure::R05 => 2e-7,
             PeerStructure::R03 => 1e-7,
@@ -439,6 +448,8 @@ impl CompressionTest {
         );
         pair.rolling_model = c.rolling_model;
         wall.rolling_model = c.rolling_model;
+        pair.lever_arms = c.lever_arms;
+        wall.lever_arms = c.lever_arms;
         let law = BondLaw::new(&config.bond);
         let p = &pellet.particles;
         // critical time for the smallest, lightest sphere

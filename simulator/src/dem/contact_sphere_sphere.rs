@@ -67,6 +67,32 @@ pub enum RollingModel {
     EdemCdt,
 }
 
+/// Which lever arms a contact uses for the slip velocity at the contact
+/// point and for the torque of the contact force.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum LeverArms {
+    /// The centre-to-contact-point distance `l = R - delta/2` for both, at
+    /// a sphere and at a wall (default).
+    #[default]
+    ContactPoint,
+    /// LAMMPS `pair_style granular` / `fix wall/gran/region`
+    /// (`GranularModel::calculate_forces`): the slip velocity uses the full
+    /// radii, `v_t - (R_i omega_i + R_j omega_j) x n`; the torque arm is
+    /// `R - delta/2` between spheres and the full radius `R` at a wall.
+    /// Only the LAMMPS peer preset uses it: at the deck's platens the
+    /// overlap reaches about 30 % of R (R = 0.3 mm).
+    Lammps,
+}
+
+impl LeverArms {
+    /// Whether this is the default (for `skip_serializing_if`, so that
+    /// default configurations serialise as before).
+    pub fn is_default(&self) -> bool {
+        *self == LeverArms::ContactPoint
+    }
+}
+
 /// The derived constants of a Hertz-Mindlin contact law for one pair type.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HertzMindlin {
@@ -84,6 +110,8 @@ pub struct HertzMindlin {
     pub tangential_damping: TangentialDamping,
     /// Rolling friction law.
     pub rolling_model: RollingModel,
+    /// Lever arms of the slip velocity and the torque.
+    pub lever_arms: LeverArms,
     /// Linear cohesion energy density (J/m^3), 0 = off (see `dem::cohesion`).
     pub cohesion_j_per_m3: f64,
 }
@@ -119,6 +147,7 @@ impl HertzMindlin {
             rolling_friction: coefficients.rolling_friction,
             tangential_damping,
             rolling_model: RollingModel::Epsd,
+            lever_arms: LeverArms::ContactPoint,
             cohesion_j_per_m3: 0.0,
         }
     }
@@ -311,9 +340,13 @@ impl PairContact {
         let delta = rs - dist;
         let li = ri - 0.5 * delta;
         let lj = rj - 0.5 * delta;
+        let (vi, vj) = match law.lever_arms {
+            LeverArms::ContactPoint => (li, lj),
+            LeverArms::Lammps => (ri, rj),
+        };
         // contact-point velocities
-        let vci = vec3::add(p.vel[i], vec3::cross(p.omega[i], vec3::scale(n, li)));
-        let vcj = vec3::add(p.vel[j], vec3::cross(p.omega[j], vec3::scale(n, -lj)));
+        let vci = vec3::add(p.vel[i], vec3::cross(p.omega[i], vec3::scale(n, vi)));
+        let vcj = vec3::add(p.vel[j], vec3::cross(p.omega[j], vec3::scale(n, -vj)));
         let v_rel = vec3::sub(vcj, vci);
         let r_star = ri * rj / rs;
         let m_star = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);

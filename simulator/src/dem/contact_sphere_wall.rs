@@ -10,7 +10,7 @@
 //! adds no compliance). The force on the wall is minus the sum of the forces
 //! on the spheres; it is recorded every step.
 
-use super::contact_sphere_sphere::{HertzMindlin, RollingModel};
+use super::contact_sphere_sphere::{HertzMindlin, LeverArms, RollingModel};
 use super::vec3::{self, V3};
 
 /// A moving or fixed plane wall.
@@ -92,7 +92,10 @@ impl Wall {
             return (vec3::ZERO, vec3::ZERO, 0.0);
         }
         let delta = r - s;
-        let l = r - 0.5 * delta;
+        let l = match law.lever_arms {
+            LeverArms::ContactPoint => r - 0.5 * delta,
+            LeverArms::Lammps => r,
+        };
         // contact point velocity of the sphere relative to the wall
         let vc = vec3::add(v, vec3::cross(omega, vec3::scale(normal, -l)));
         let v_rel = vec3::sub(vc, wall_vel);

@@ -31,6 +31,7 @@
 
 pub mod bench;
 pub mod bond;
+pub mod bond_bpm;
 pub mod cohesion;
 pub mod compression;
 mod contact_sphere_sphere;
@@ -47,12 +48,14 @@ pub mod timestep;
 mod vec3;
 pub mod vtk;
 
-pub use bond::{Bond, BondLaw, BondParams, BreakCriterion};
+pub use bond::{Bond, BondKinematics, BondLaw, BondParams, BreakCriterion};
 pub use compression::{
     CompressionConfig, CompressionResult, CompressionTest, CurveRow, PeerStructure, Progress,
     StopReason,
 };
-pub use contact_sphere_sphere::{ContactForce, HertzMindlin, RollingModel, TangentialDamping};
+pub use contact_sphere_sphere::{
+    ContactForce, HertzMindlin, LeverArms, RollingModel, TangentialDamping,
+};
 pub use contact_sphere_wall::Wall;
 pub use error::DemError;
 pub use integrator::{EnergyAccount, EngineParams, System, HEALTH_INTERVAL};

@@ -1,0 +1,204 @@
+//! The total-deformation bond kinematics of LAMMPS `bond_style
+//! bpm/rotational` (Wang 2009; Mora & Wang 2009; LAMMPS
+//! `BondBPMRotational::elastic_forces`), as an option of the bond law for
+//! the LAMMPS peer preset ([`super::bond::BondKinematics::LammpsTotal`]).
+//!
+//! Each bond keeps its reference vector `r0 = x_1 - x_2` (sphere 1 = the
+//! bond's `i`, sphere 2 = its `j`) from its first evaluation, and its own
+//! copies `q_1`, `q_2` of the two spheres' orientations, integrated every
+//! step from the half-step angular velocities as LAMMPS's `fix
+//! nve/bpm/sphere` does (`MathExtra::richardson_sphere`, step `dt/2`); all
+//! start at the identity. With `r = x_1 - x_2`, `r_b = q_2^* r q_2` (the
+//! bond in sphere 2's frame):
+//!
+//! - normal: `F_r = k_r (|r| - |r0|)` along `r` (positive in tension);
+//! - shear from the bond's rotation in sphere 2's frame:
+//!   `gamma = acos(r0 . r_b / (|r0| |r|))`, `F_s = k_s |r| gamma` along
+//!   `r_b x (r_b x r0)`, with the torque `T_s = |r|/2 x F_s` on both spheres;
+//! - the relative rotation `q_21 = m^* (q_2^* q_1) m`, in the frame `m` that
+//!   takes z onto `r_b`, split into bending `theta` and twist `psi`:
+//!   `T_b = k_b theta`, `T_t = k_t psi`, plus the extra shear
+//!   `F_s' = k_s |r| theta / 2` and its torque;
+//! - the bond breaks when the summed criterion of the law
+//!   ([`super::bond::BreakCriterion`]) reaches 1 with `F_r`, `|F_s|`,
+//!   `|T_b|`, `|T_t|`.
+//!
+//! These are path-independent values: the shear force is `k_s |r| gamma`
+//! with the *current* length, where the incremental law of
+//! [`super::bond`] integrates `k_s v_t dt`. On the peer's R = 0.5 mm
+//! structure the two differ by 3 % in the shear force at 1.07 mm of travel
+//! (the bonds there are compressed by up to 14 %), and this option brings
+//! the load curve onto LAMMPS's to 5 digits (VALIDATION.md). The stored
+//! `f_n`, `f_t`, `m_n`, `m_t` of the bond then hold these values (in the
+//! lab frame) for output and for the failure rule; `Bond::energy` is the
+//! quadratic form of them.
+
+use super::bond::{Bond, BondLaw};
+use super::vec3::{self, V3};
+
+/// A quaternion `[w, x, y, z]`.
+pub type Quat = [f64; 4];
+
+/// The identity rotation.
+pub const IDENTITY: Quat = [1.0, 0.0, 0.0, 0.0];
+
+fn qmul(a: Quat, b: Quat) -> Quat {
+    [
+        a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+        a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+        a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+        a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
+    ]
+}
+
+fn qconj(q: Quat) -> Quat {
+    [q[0], -q[1], -q[2], -q[3]]
+}
+
+/// Rotates `v` by `q`: `q v q^*`.
+fn qrot(q: Quat, v: V3) -> V3 {
+    let r = qmul(qmul(q, [0.0, v[0], v[1], v[2]]), qconj(q));
+    [r[1], r[2], r[3]]
+}
+
+fn qnormalize(q: Quat) -> Quat {
+    let n = 1.0 / (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+    [q[0] * n, q[1] * n, q[2] * n, q[3] * n]
+}
+
+fn qaxpy(q: Quat, a: f64, w: Quat) -> Quat {
+    [
+        q[0] + a * w[0],
+        q[1] + a * w[1],
+        q[2] + a * w[2],
+        q[3] + a * w[3],
+    ]
+}
+
+/// One orientation step `dq/dt = 1/2 omega q` by Richardson extrapolation
+/// (LAMMPS `MathExtra::richardson_sphere`, called with `dtq = dt/2`).
+pub fn richardson(q: Quat, w: V3, dtq: f64) -> Quat {
+    let wv = [0.0, w[0], w[1], w[2]];
+    let wq = qmul(wv, q);
+    let full = qnormalize(qaxpy(q, dtq, wq));
+    let half = qnormalize(qaxpy(q, 0.5 * dtq, wq));
+    let wq = qmul(wv, half);
+    let half = qnormalize(qaxpy(half, 0.5 * dtq, wq));
+    qnormalize([
+        2.0 * half[0] - full[0],
+        2.0 * half[1] - full[1],
+        2.0 * half[2] - full[2],
+        2.0 * half[3] - full[3],
+    ])
+}
+
+fn acos_limit(c: f64) -> f64 {
+    c.clamp(-1.0, 1.0).acos()
+}
+
+fn unit_or_zero(v: V3) -> V3 {
+    let n = vec3::norm(v);
+    if n > 0.0 {
+        vec3::scale(v, 1.0 / n)
+    } else {
+        vec3::ZERO
+    }
+}
+
+/// Advances `b` by one step in the total formulation and writes its output
+/// (force on j, torques on i and j), or breaks it.
+pub(crate) fn update(b: &mut Bond, law: &BondLaw, p: &super::particles::Particles, dt: f64) {
+    let (i1, i2) = (b.i as usize, b.j as usize);
+    let r = vec3::sub(p.pos[i1], p.pos[i2]);
+    if !b.bpm_set {
+        b.bpm_r0 = r;
+        b.bpm_set = true;
+    }
+    b.bpm_q_i = richardson(b.bpm_q_i, p.omega[i1], 0.5 * dt);
+    b.bpm_q_j = richardson(b.bpm_q_j, p.omega[i2], 0.5 * dt);
+    let (q1, q2, r0) = (b.bpm_q_i, b.bpm_q_j, b.bpm_r0);
+    let s = b.stiffness_scale;
+    let (kr, ks, kt, kb) = (law.k_n * s, law.k_t * s, law.k_twist * s, law.k_bend * s);
+    let r_mag = vec3::norm(r);
+    let r0_mag = vec3::norm(r0);
+    let rinv = 1.0 / r_mag;
+    // normal force, in sphere 2's frame
+    let q2inv = qconj(q2);
+    let rb = qrot(q2inv, r);
+    let fr = kr * (r_mag - r0_mag);
+    let f_rot = vec3::scale(rb, fr * rinv);
+    // shear from the bond's rotation relative to sphere 2
+    let gamma = acos_limit(vec3::dot(r0, rb) * rinv / r0_mag);
+    let sdir = unit_or_zero(vec3::cross(rb, vec3::cross(rb, r0)));
+    let mut fs = vec3::scale(sdir, ks * r_mag * gamma);
+    let tdir = unit_or_zero(vec3::cross(r0, rb));
+    let mut ts = vec3::scale(tdir, 0.5 * r_mag * ks * r_mag * gamma);
+    // the frame m that takes z onto r_b (Wang & Mora 2009)
+    let sq = std::f64::consts::SQRT_2 * 0.5;
+    let mut mq = [sq * ((r_mag + rb[2]).max(0.0) * rinv).sqrt(), 0.0, 0.0, 0.0];
+    let rxy = (rb[0] * rb[0] + rb[1] * rb[1]).sqrt();
+    if rxy != 0.0 {
+        let m = -sq / rxy * ((r_mag - rb[2]).max(0.0) * rinv).sqrt();
+        mq[1] = m * rb[1];
+        mq[2] = -m * rb[0];
+    }
+    // relative rotation of sphere 1 against sphere 2, in frame m
+    let q21 = qmul(qmul(qconj(mq), qmul(q2inv, q1)), mq);
+    let t = (q21[0] * q21[0] + q21[3] * q21[3]).sqrt();
+    let mut psi = if t != 0.0 {
+        2.0 * acos_limit(q21[0] / t)
+    } else {
+        0.0
+    };
+    if q21[3] < 0.0 {
+        psi = -psi;
+    }
+    if q21[3] == 0.0 {
+        psi = 0.0;
+    }
+    let theta = acos_limit(q21[0] * q21[0] - q21[1] * q21[1] - q21[2] * q21[2] + q21[3] * q21[3]);
+    let out_plane = q21[0] * q21[0] + q21[3] * q21[3];
+    let in_plane = q21[1] * q21[1] + q21[2] * q21[2];
+    let (cos_phi, sin_phi) = if in_plane == 0.0 {
+        (0.0, 0.0)
+    } else if out_plane == 0.0 {
+        (q21[2] / in_plane.sqrt(), -q21[1] / in_plane.sqrt())
+    } else {
+        let d = (out_plane * in_plane).sqrt();
+        (
+            (q21[1] * q21[3] + q21[0] * q21[2]) / d,
+            (q21[2] * q21[3] - q21[0] * q21[1]) / d,
+        )
+    };
+    let tb = qrot(mq, [-kb * theta * sin_phi, kb * theta * cos_phi, 0.0]);
+    let tt = qrot(mq, [0.0, 0.0, kt * psi]);
+    let fsp = [
+        -0.5 * ks * r_mag * theta * cos_phi,
+        -0.5 * ks * r_mag * theta * sin_phi,
+        0.0,
+    ];
+    let tsp = [
+        0.25 * ks * r_mag * r_mag * theta * sin_phi,
+        -0.25 * ks * r_mag * r_mag * theta * cos_phi,
+        0.0,
+    ];
+    fs = vec3::add(fs, qrot(mq, fsp));
+    ts = vec3::add(ts, qrot(mq, tsp));
+    // stored values (lab frame) for output and the failure rule
+    b.f_n = -fr;
+    b.f_t = qrot(q2, fs);
+    b.m_t = qrot(q2, tb);
+    b.m_n = vec3::norm(tt);
+    if law.fails(b) {
+        b.intact = false;
+        b.broke_now = true;
+        b.out_f_j = vec3::ZERO;
+        b.out_t_i = vec3::ZERO;
+        b.out_t_j = vec3::ZERO;
+        return;
+    }
+    let tbt = vec3::add(tt, tb);
+    b.out_f_j = qrot(q2, vec3::add(f_rot, fs));
+    b.out_t_j = qrot(q2, vec3::add(ts, tbt));
+    b.out_t_i = qrot(q2, vec3::sub(ts, tbt));
+}
