@@ -189,7 +189,8 @@ pub struct CompressionConfig {
     pub loading: LoadingConfig,
     /// Time step.
     pub time: TimeConfig,
-    /// Threads inside the run (0 or 1: serial; more: a rayon pool of that size) (default: 0).
+    /// Threads inside the run (0 or 1: serial; more: the engine's persistent
+    /// two-thread split, taken only while measured faster) (default: 0).
     pub threads: usize,
     /// Write VTK frames every this much travel (mm), if set (default: none).
     pub vtk_every_mm: Option<f64>,
@@ -547,16 +548,9 @@ impl CompressionTest {
         self.system.params.dt
     }
 
-    /// Runs the test, in a rayon pool of `threads` threads when set.
+    /// Runs the test (with `threads > 1`, through the engine's two-thread
+    /// split; see [`super::integrator`]).
     pub fn run(self, progress: &mut dyn Progress) -> Result<CompressionResult, DemError> {
-        #[cfg(feature = "parallel")]
-        if self.config.threads > 1 {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(self.config.threads)
-                .build()
-                .map_err(|e| DemError::invalid("threads", self.config.threads, &e.to_string()))?;
-            return pool.install(|| self.run_inner(progress));
-        }
         self.run_inner(progress)
     }
 

@@ -269,7 +269,7 @@ pub struct EngineParams {
     pub skin: f64,
     /// Speed above which the run is declared diverged (m/s).
     pub max_speed: f64,
-    /// Use rayon inside the step.
+    /// Allow the two-thread split in [`System::run`] (module docs).
     pub parallel: bool,
 }
 
