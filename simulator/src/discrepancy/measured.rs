@@ -66,11 +66,7 @@ impl Measured {
             line,
             why,
         };
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
-            .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+        let mut lines = data_lines(text);
         let (hline, header) = lines.next().ok_or_else(|| DiscrepancyError::Format {
             path: origin.to_string(),
             why: "empty file (no header)".into(),
@@ -207,6 +203,15 @@ pub fn read_curve(path: &Path) -> Result<Vec<[f64; 2]>, DiscrepancyError> {
     parse_curve(&text, &path.display().to_string())
 }
 
+/// The lines of CSV text that carry content, with their 1-based line
+/// numbers: blank lines and `#` comments are skipped, `\r` is trimmed.
+fn data_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    text.lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
+}
+
 /// Parses curve CSV text (see [`read_curve`]).
 pub fn parse_curve(text: &str, origin: &str) -> Result<Vec<[f64; 2]>, DiscrepancyError> {
     let err = |line: usize, why: String| DiscrepancyError::Row {
@@ -214,11 +219,7 @@ pub fn parse_curve(text: &str, origin: &str) -> Result<Vec<[f64; 2]>, Discrepanc
         line,
         why,
     };
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
-        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    let mut lines = data_lines(text);
     let (hl, header) = lines.next().ok_or_else(|| DiscrepancyError::Format {
         path: origin.to_string(),
         why: "empty curve file (no header)".into(),

@@ -120,23 +120,7 @@ pub fn textbook(
             "base step {base_step} must be finite and > 0"
         )));
     }
-    let j = match base {
-        Some(j) if j < k => j,
-        Some(j) => {
-            return Err(DesignError::Mismatch(format!(
-                "base factor {j} out of range (0..{k})"
-            )))
-        }
-        None => (0..k)
-            .max_by(|&a, &b| coefficients[a].abs().total_cmp(&coefficients[b].abs()))
-            .unwrap_or(0),
-    };
-    let bj = coefficients[j].abs();
-    if bj == 0.0 {
-        return Err(DesignError::Mismatch(
-            "the base factor's coefficient is 0: no direction".into(),
-        ));
-    }
+    let bj = base_coefficient(coefficients, base)?;
     let sign = if ascent { 1.0 } else { -1.0 };
     let step: Vec<f64> = coefficients
         .iter()
@@ -209,24 +193,7 @@ pub fn step_to_target(
             "the largest base step {max_base_step} must be finite and > 0"
         )));
     }
-    let k = coefficients.len();
-    let j = match base {
-        Some(j) if j < k => j,
-        Some(j) => {
-            return Err(DesignError::Mismatch(format!(
-                "base factor {j} out of range (0..{k})"
-            )))
-        }
-        None => (0..k)
-            .max_by(|&a, &b| coefficients[a].abs().total_cmp(&coefficients[b].abs()))
-            .unwrap_or(0),
-    };
-    let bj = coefficients[j].abs();
-    if bj == 0.0 {
-        return Err(DesignError::Mismatch(
-            "the base factor's coefficient is 0: no direction".into(),
-        ));
-    }
+    let bj = base_coefficient(coefficients, base)?;
     let gain: f64 = coefficients.iter().map(|b| b * b).sum::<f64>() / bj;
     let gap = target - y0;
     let want = gap.abs() / (n as f64 * gain);
@@ -320,4 +287,29 @@ mod tests {
         assert!(step_to_target(&b, None, 0.0, f64::NAN, 3, 1.0).is_err());
         assert!(step_to_target(&b, None, 0.0, 1.0, 0, 1.0).is_err());
     }
+}
+
+/// |b| of a path's base factor: `base` when given (checked against the
+/// number of coefficients), else the factor with the largest |b|; it must
+/// not be 0.
+fn base_coefficient(coefficients: &[f64], base: Option<usize>) -> Result<f64, DesignError> {
+    let k = coefficients.len();
+    let j = match base {
+        Some(j) if j < k => j,
+        Some(j) => {
+            return Err(DesignError::Mismatch(format!(
+                "base factor {j} out of range (0..{k})"
+            )))
+        }
+        None => (0..k)
+            .max_by(|&a, &b| coefficients[a].abs().total_cmp(&coefficients[b].abs()))
+            .unwrap_or(0),
+    };
+    let bj = coefficients[j].abs();
+    if bj == 0.0 {
+        return Err(DesignError::Mismatch(
+            "the base factor's coefficient is 0: no direction".into(),
+        ));
+    }
+    Ok(bj)
 }
