@@ -549,7 +549,7 @@ impl CompressionTest {
     }
 
     /// Runs the test (with `threads > 1`, through the engine's two-thread
-    /// split; see [`super::integrator`]).
+    /// split; see the `dem::integrator` module docs).
     pub fn run(self, progress: &mut dyn Progress) -> Result<CompressionResult, DemError> {
         self.run_inner(progress)
     }

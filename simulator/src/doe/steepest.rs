@@ -236,6 +236,31 @@ pub fn chosen_steps(
     Ok(build(codings, &s, d, steps))
 }
 
+/// |b| of a path's base factor: `base` when given (checked against the
+/// number of coefficients), else the factor with the largest |b|; it must
+/// not be 0.
+fn base_coefficient(coefficients: &[f64], base: Option<usize>) -> Result<f64, DesignError> {
+    let k = coefficients.len();
+    let j = match base {
+        Some(j) if j < k => j,
+        Some(j) => {
+            return Err(DesignError::Mismatch(format!(
+                "base factor {j} out of range (0..{k})"
+            )))
+        }
+        None => (0..k)
+            .max_by(|&a, &b| coefficients[a].abs().total_cmp(&coefficients[b].abs()))
+            .unwrap_or(0),
+    };
+    let bj = coefficients[j].abs();
+    if bj == 0.0 {
+        return Err(DesignError::Mismatch(
+            "the base factor's coefficient is 0: no direction".into(),
+        ));
+    }
+    Ok(bj)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -287,29 +312,4 @@ mod tests {
         assert!(step_to_target(&b, None, 0.0, f64::NAN, 3, 1.0).is_err());
         assert!(step_to_target(&b, None, 0.0, 1.0, 0, 1.0).is_err());
     }
-}
-
-/// |b| of a path's base factor: `base` when given (checked against the
-/// number of coefficients), else the factor with the largest |b|; it must
-/// not be 0.
-fn base_coefficient(coefficients: &[f64], base: Option<usize>) -> Result<f64, DesignError> {
-    let k = coefficients.len();
-    let j = match base {
-        Some(j) if j < k => j,
-        Some(j) => {
-            return Err(DesignError::Mismatch(format!(
-                "base factor {j} out of range (0..{k})"
-            )))
-        }
-        None => (0..k)
-            .max_by(|&a, &b| coefficients[a].abs().total_cmp(&coefficients[b].abs()))
-            .unwrap_or(0),
-    };
-    let bj = coefficients[j].abs();
-    if bj == 0.0 {
-        return Err(DesignError::Mismatch(
-            "the base factor's coefficient is 0: no direction".into(),
-        ));
-    }
-    Ok(bj)
 }

@@ -254,7 +254,7 @@ pub struct RunRow {
 pub struct AscentStep {
     /// Step number (0: the centre).
     pub k: usize,
-    /// Distance from the centre in base steps ([`ascent_position`]).
+    /// Distance from the centre in base steps (`ascent_position`).
     pub t: usize,
     /// Coded A..E.
     pub coded: Factor5,
@@ -288,7 +288,7 @@ pub struct AscentSummary {
     pub target_steps: usize,
     /// `G`: the model's change of Y2 per coded unit of base step (N).
     pub gain_n_per_unit: f64,
-    /// Whether the base step was capped at [`ASCENT_MAX_BASE_STEP`].
+    /// Whether the base step was capped at `ASCENT_MAX_BASE_STEP`.
     pub capped: bool,
     /// Coded step per factor.
     pub step_coded: Factor5,
@@ -303,7 +303,7 @@ pub struct AscentSummary {
     /// Why the path ends without passing the target, if it does.
     pub truncated: Option<String>,
     /// Actual half ranges of the Box-Behnken (A..E; the textbook path's step
-    /// at [`ASCENT_BASE_STEP`]).
+    /// at `ASCENT_BASE_STEP`).
     pub region_step_actual: Factor5,
 }
 
