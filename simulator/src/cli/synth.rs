@@ -38,6 +38,12 @@ pub struct SynthArgs {
     /// column (relative to the output file).
     #[arg(long)]
     pub curves: bool,
+    /// Write only the three default responses (max load,
+    /// displacement at max, initial stiffness), without the two scalar
+    /// curve features (`pre_peak_work_ratio`, `post_peak_load_ratio`) that
+    /// the file carries by default.
+    #[arg(long, conflicts_with = "curves")]
+    pub no_curve_features: bool,
     /// Instead: run the sensitivity campaign and write the cache here
     /// (`sensitivity.json`) and a baseline `model.json`.
     #[arg(long)]
@@ -112,8 +118,9 @@ pub fn run(a: SynthArgs) -> anyhow::Result<ExitCode> {
         "none" => None,
         s => Some(EffectKind::parse(s)?),
     };
-    let model = Model::load(&a.model)
-        .with_context(|| format!("loading the model directory {}", a.model.display()))?;
+    let model_dir = shipped_fallback(&a.model);
+    let model = Model::load(&model_dir)
+        .with_context(|| format!("loading the model directory {}", model_dir.display()))?;
     let (rows, _truth) = generate(
         &model,
         &SynthSpec {
@@ -134,15 +141,30 @@ pub fn run(a: SynthArgs) -> anyhow::Result<ExitCode> {
         anyhow::ensure!(
             n > 0,
             "--curves: the sensitivity cache of {} stores no curves (rebuild it with --build-cache)",
-            a.model.display()
+            model_dir.display()
         );
         println!("wrote {n} curves to {}", dir.display());
         CurveColumns::Files(name)
-    } else {
+    } else if a.no_curve_features {
         CurveColumns::None
+    } else {
+        CurveColumns::Features
     };
     std::fs::write(out, to_csv(&rows, &cols))
         .with_context(|| format!("writing {}", out.display()))?;
     println!("wrote {} ({} samples)", out.display(), rows.len());
     Ok(ExitCode::SUCCESS)
+}
+
+/// A relative model path that does not exist here (e.g. the default
+/// `data/discrepancy/model` when run outside the checkout) is looked up in
+/// the checkout this binary was built from; anything else is kept as given.
+fn shipped_fallback(dir: &std::path::Path) -> PathBuf {
+    if dir.is_relative() && !dir.exists() {
+        let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(dir);
+        if shipped.exists() {
+            return shipped;
+        }
+    }
+    dir.to_path_buf()
 }
