@@ -36,6 +36,15 @@ fn synthetic_file_names_no_effect_and_has_only_measurement_columns() {
     for name in EffectKind::ALL {
         assert!(!csv.contains(name.name()));
     }
+    // the default `synth` file: the same plus the two scalar curve features
+    let with_features = to_csv(&rows, &CurveColumns::Features);
+    assert_eq!(
+        with_features.lines().next().unwrap(),
+        "sample_id,moisture_content_pct,length_mm,max_load_N,displacement_at_max_mm,initial_stiffness_N_per_mm,pre_peak_work_ratio,post_peak_load_ratio"
+    );
+    for name in EffectKind::ALL {
+        assert!(!with_features.contains(name.name()));
+    }
     for r in &rows {
         assert!((6.0..15.0).contains(&r.length_mm));
     }
