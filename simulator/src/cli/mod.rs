@@ -61,6 +61,21 @@ pub fn run(opts: Opts) -> anyhow::Result<ExitCode> {
     }
 }
 
+/// A relative data path that does not exist here (e.g. a default such as
+/// `data/discrepancy/model` when run outside the checkout) is looked up in
+/// the checkout this binary was built from; anything else is kept as given.
+fn shipped_fallback(dir: &std::path::Path) -> std::path::PathBuf {
+    if dir.is_relative() && !dir.exists() {
+        let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("..")
+            .join(dir);
+        if shipped.exists() {
+            return shipped;
+        }
+    }
+    dir.to_path_buf()
+}
+
 #[cfg(test)]
 mod tests {
     use clap::CommandFactory;

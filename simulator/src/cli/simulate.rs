@@ -210,6 +210,7 @@ fn lammps_measure(
 }
 
 fn peer_file(dir: &std::path::Path, which: PeerStructure) -> PathBuf {
+    let dir = super::shipped_fallback(dir);
     match which {
         PeerStructure::R05 => dir.join("init_r05.data"),
         PeerStructure::R03 => dir.join("init_r03.data.gz"),
@@ -425,7 +426,8 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
         ("peer R=0.5 mm", PeerStructure::R05),
         ("peer R=0.3 mm", PeerStructure::R03),
     ] {
-        let (sec, ps) = lammps_measure(&lmp, &a.peer_data, which, a.steps)?;
+        let (sec, ps) =
+            lammps_measure(&lmp, &super::shipped_fallback(&a.peer_data), which, a.steps)?;
         let ratio = ours_1t
             .iter()
             .find(|(n, _)| *n == name)

@@ -118,7 +118,7 @@ pub fn run(a: SynthArgs) -> anyhow::Result<ExitCode> {
         "none" => None,
         s => Some(EffectKind::parse(s)?),
     };
-    let model_dir = shipped_fallback(&a.model);
+    let model_dir = super::shipped_fallback(&a.model);
     let model = Model::load(&model_dir)
         .with_context(|| format!("loading the model directory {}", model_dir.display()))?;
     let (rows, _truth) = generate(
@@ -154,17 +154,4 @@ pub fn run(a: SynthArgs) -> anyhow::Result<ExitCode> {
         .with_context(|| format!("writing {}", out.display()))?;
     println!("wrote {} ({} samples)", out.display(), rows.len());
     Ok(ExitCode::SUCCESS)
-}
-
-/// A relative model path that does not exist here (e.g. the default
-/// `data/discrepancy/model` when run outside the checkout) is looked up in
-/// the checkout this binary was built from; anything else is kept as given.
-fn shipped_fallback(dir: &std::path::Path) -> PathBuf {
-    if dir.is_relative() && !dir.exists() {
-        let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(dir);
-        if shipped.exists() {
-            return shipped;
-        }
-    }
-    dir.to_path_buf()
 }
