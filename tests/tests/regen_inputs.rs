@@ -85,11 +85,19 @@ fn contact_parameters_lie_inside_every_table2_range() {
             );
         }
     }
-    // The midpoints of the intersections (dem/material.rs's table).
-    let want = [0.265, 0.82, 0.11, 0.34, 0.405, 0.155];
+    // The midpoints of the intersections (dem/material.rs's table), bit for
+    // bit the defaults of `fertibond simulate`: one ulp of a friction
+    // coefficient changes a brittle run's peak by several per cent.
+    let want: [f64; 6] = [0.265, 0.82, 0.11, 0.34, 0.405, 0.155];
     for (v, w) in used.iter().zip(want) {
-        assert!((v - w).abs() < 1e-12, "{v} vs {w}");
+        assert_eq!(v.to_bits(), w.to_bits(), "{v} vs {w}");
     }
+    let (pp, ps) = (
+        fertibond::dem::InteractionCoefficients::PELLET_PELLET,
+        fertibond::dem::InteractionCoefficients::PELLET_STEEL,
+    );
+    assert_eq!(c.pellet_pellet, pp);
+    assert_eq!(c.pellet_plate, ps);
 }
 
 #[test]

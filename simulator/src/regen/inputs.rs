@@ -429,7 +429,9 @@ impl MaterialFile {
         self.choice(path).map(|_| ())
     }
 
-    /// The midpoints of the intersections of the rows' ranges.
+    /// The midpoints of the intersections of the rows' ranges, rounded to
+    /// 1e-9 so that the paper's decimal tables give exactly the values of
+    /// `dem::material`'s defaults (`fertibond simulate`'s contact values).
     pub fn choice(&self, path: &Path) -> Result<ContactChoice, InputError> {
         let mut mid = [0.0; 6];
         for (k, m) in mid.iter_mut().enumerate() {
@@ -450,7 +452,7 @@ impl MaterialFile {
                     format!("the moisture rows' ranges do not overlap (largest min {lo} > smallest max {hi})"),
                 ));
             }
-            *m = 0.5 * (lo + hi);
+            *m = decimal_midpoint(lo, hi);
         }
         Ok(ContactChoice {
             pellet_pellet: InteractionCoefficients {
@@ -530,6 +532,24 @@ fn csv_rows(path: &Path) -> Result<Vec<(u64, Row)>, InputError> {
         ));
     }
     Ok(out)
+}
+
+/// `(lo + hi) / 2` rounded to 1e-9, so that decimal table entries give
+/// their decimal midpoint. The plain `0.5 * (0.75 + 0.89)` is
+/// `0.8200000000000001`, one ulp above the `0.82` that `fertibond simulate`
+/// uses by default; a brittle run can be that sensitive: with that ulp (and
+/// two like it) the quick screening run pb-08 peaked at 358.74 N, with the
+/// decimal values at 328.28 N (measured 13 Dec 2026).
+fn decimal_midpoint(lo: f64, hi: f64) -> f64 {
+    const SCALE: f64 = 1e9;
+    let m = 0.5 * (lo + hi);
+    let r = (m * SCALE).round() / SCALE;
+    // a midpoint with more digits than the scale keeps its exact value
+    if (r - m).abs() <= 1e-12 * m.abs().max(1.0) {
+        r
+    } else {
+        m
+    }
 }
 
 #[cfg(test)]

@@ -117,7 +117,7 @@ impl Resolution {
     /// core. The cap: the paper's peaks lie at 1.0-2.1 mm, but at 2.5 mm
     /// the strongest screening run (pb-08: A low, B low, C, D, E high) was
     /// still loading (259.6 N at the cap); with the 3.5 mm cap it fractures
-    /// at 3.02 mm (358.7 N) and stops at 3.22 mm. A run stops 0.2 mm past
+    /// at 2.78 mm (328.3 N). A run stops 0.2 mm past
     /// its peak, so the higher cap costs only the runs that would otherwise
     /// be truncated (pb-08: 44 520 steps against 34 540, x1.29; every other
     /// screening run is bit-identical to its 2.5 mm result). A run
