@@ -5,6 +5,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod campaign;
+mod convergence;
 mod design;
 mod diagnose;
 mod fit;
@@ -43,6 +44,8 @@ enum Command {
     Regenerate(regenerate::RegenerateArgs),
     /// Plan, run, collect or script campaigns of simulations.
     Campaign(campaign::CampaignArgs),
+    /// Paired, multi-packing time-step and plate-speed convergence study.
+    Convergence(convergence::ConvergenceArgs),
 }
 
 /// Runs the parsed command line.
@@ -58,6 +61,7 @@ pub fn run(opts: Opts) -> anyhow::Result<ExitCode> {
         Command::Diagnose(a) => diagnose::run(*a),
         Command::Regenerate(a) => regenerate::run(a),
         Command::Campaign(a) => campaign::run(a),
+        Command::Convergence(a) => convergence::run(a),
     }
 }
 

@@ -217,26 +217,35 @@ fn peer_file(dir: &std::path::Path, which: PeerStructure) -> PathBuf {
     }
 }
 
-fn config_from(args: &SimulateArgs) -> anyhow::Result<CompressionConfig> {
-    let a = &args.over;
-    let mut cfg = if let Some(path) = &args.config {
+/// The configuration of `--config` or, without one, of the preset.
+pub(super) fn base_config(
+    config: Option<&std::path::Path>,
+    preset: Preset,
+    peer_data: &std::path::Path,
+) -> anyhow::Result<CompressionConfig> {
+    Ok(if let Some(path) = config {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         toml::from_str::<CompressionConfig>(&text)
             .with_context(|| format!("in {}", path.display()))?
     } else {
-        match args.preset {
+        match preset {
             Preset::Paper => CompressionConfig::default(),
             Preset::PeerR05 => CompressionConfig::lammps_peer(
                 PeerStructure::R05,
-                peer_file(&args.peer_data, PeerStructure::R05),
+                peer_file(peer_data, PeerStructure::R05),
             ),
             Preset::PeerR03 => CompressionConfig::lammps_peer(
                 PeerStructure::R03,
-                peer_file(&args.peer_data, PeerStructure::R03),
+                peer_file(peer_data, PeerStructure::R03),
             ),
         }
-    };
+    })
+}
+
+fn config_from(args: &SimulateArgs) -> anyhow::Result<CompressionConfig> {
+    let a = &args.over;
+    let mut cfg = base_config(args.config.as_deref(), args.preset, &args.peer_data)?;
     let b = &mut cfg.bond;
     if let Some(v) = a.a {
         b.normal_stiffness_n_per_m3 = v;

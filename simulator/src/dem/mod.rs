@@ -17,6 +17,7 @@
 //! - [`lammps_io`]: read/write LAMMPS data files to share structures with
 //!   the peer;
 //! - [`compression`]: the compression test, its config, curve and summary;
+//! - [`convergence`]: the paired, ensemble time-step and speed study;
 //! - [`vtk`]: ParaView output; [`mod@bench`]: throughput figures.
 //!
 //! The library entry point:
@@ -36,6 +37,7 @@ pub mod cohesion;
 pub mod compression;
 mod contact_sphere_sphere;
 mod contact_sphere_wall;
+pub mod convergence;
 mod error;
 mod integrator;
 pub mod lammps_io;

@@ -1,0 +1,186 @@
+//! `fertibond convergence`: the paired, ensemble time-step and speed study
+//! (see `fertibond::dem::convergence`).
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use fertibond::dem::convergence::{self, StudyConfig, StudyResult};
+
+use super::simulate::Preset;
+
+/// Which factors to halve.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum Study {
+    /// The time step (fraction of the critical time, or a fixed step).
+    Dt,
+    /// The top-plate speed.
+    Speed,
+    /// Both (one shared base run per seed).
+    Both,
+}
+
+/// Arguments of `fertibond convergence`.
+#[derive(Debug, clap::Args)]
+pub struct ConvergenceArgs {
+    /// TOML config of the base run (as `fertibond simulate --config`);
+    /// replaces the preset. Its packing must be random.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Starting preset when no `--config` is given.
+    #[arg(long, value_enum, default_value = "paper")]
+    preset: Preset,
+    /// Packing seeds: numbers and ranges, e.g. `1-16` or `1-4,9`.
+    #[arg(long, default_value = "1-16")]
+    seeds: String,
+    /// Which factors to halve.
+    #[arg(long, value_enum, default_value = "both")]
+    study: Study,
+    /// Levels per factor: 2 (X, X/2) or 3 (X, X/2, X/4).
+    #[arg(long, default_value_t = 2)]
+    levels: usize,
+    /// Levels of the time-step study (overrides `--levels`).
+    #[arg(long)]
+    dt_levels: Option<usize>,
+    /// Levels of the speed study (overrides `--levels`).
+    #[arg(long)]
+    speed_levels: Option<usize>,
+    /// Verdict threshold of the time-step study (%).
+    #[arg(long, default_value_t = 1.0)]
+    dt_threshold_pct: f64,
+    /// Verdict threshold of the speed study (%).
+    #[arg(long, default_value_t = 2.0)]
+    speed_threshold_pct: f64,
+    /// Runs in parallel (each run single-threaded; 0: one per core).
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// Output directory (runs.csv, summary.json, report.md, convergence.svg).
+    #[arg(long)]
+    out: PathBuf,
+    /// Base top-plate speed (mm/s).
+    #[arg(long)]
+    speed_mm_per_s: Option<f64>,
+    /// Base time step as a fraction of the critical time.
+    #[arg(long)]
+    timestep_fraction: Option<f64>,
+    /// Maximum travel (mm).
+    #[arg(long)]
+    max_travel_mm: Option<f64>,
+    /// Sphere radius (mm).
+    #[arg(long)]
+    radius_mm: Option<f64>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Runs `fertibond convergence`.
+pub fn run(a: ConvergenceArgs) -> anyhow::Result<ExitCode> {
+    let mut base = super::simulate::base_config(
+        a.config.as_deref(),
+        a.preset,
+        std::path::Path::new("data/peers/lammps/data"),
+    )?;
+    if let Some(v) = a.speed_mm_per_s {
+        base.loading.plate_speed_mm_per_s = v;
+    }
+    if let Some(v) = a.timestep_fraction {
+        base.time.timestep_fraction = v;
+        base.time.timestep_s = None;
+    }
+    if let Some(v) = a.max_travel_mm {
+        base.loading.max_travel_mm = v;
+    }
+    if let Some(v) = a.radius_mm {
+        base.pellet.sphere_radius_mm = v;
+    }
+    let seeds = convergence::parse_seeds(&a.seeds)?;
+    let mut study = StudyConfig::new(base, seeds, a.levels);
+    let (dt, sp) = match a.study {
+        Study::Dt => (true, false),
+        Study::Speed => (false, true),
+        Study::Both => (true, true),
+    };
+    study.dt_levels = if dt {
+        a.dt_levels.unwrap_or(a.levels)
+    } else {
+        0
+    };
+    study.speed_levels = if sp {
+        a.speed_levels.unwrap_or(a.levels)
+    } else {
+        0
+    };
+    study.dt_threshold = a.dt_threshold_pct / 100.0;
+    study.speed_threshold = a.speed_threshold_pct / 100.0;
+    let specs = study.plan()?;
+    eprintln!(
+        "{} runs ({} seeds), {} in parallel",
+        specs.len(),
+        study.seeds.len(),
+        a.threads
+    );
+    let bar = if a.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::new(specs.len() as u64);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "convergence [{elapsed_precise}] {bar:30} {pos}/{len} runs, ETA {eta}  {msg}",
+        ) {
+            b.set_style(style);
+        }
+        b
+    };
+    let done = |r: &convergence::RunRecord| {
+        match &r.error {
+            Some(e) => bar.println(format!(
+                "run seed {} {} level {} failed: {e}",
+                r.seed, r.study, r.level
+            )),
+            None => bar.set_message(format!(
+                "seed {} {} {}: Y2 {:.2} N",
+                r.seed,
+                r.study,
+                r.level,
+                r.y2_n.unwrap_or(f64::NAN)
+            )),
+        }
+        bar.inc(1);
+    };
+    let runs = convergence::run_all(&specs, a.threads, &done)?;
+    bar.finish_and_clear();
+    let result = StudyResult::analyse(&study, runs);
+    result
+        .write(&study, &a.out)
+        .with_context(|| format!("writing the study to {}", a.out.display()))?;
+    for h in &result.halvings {
+        let e = &h.y2;
+        println!(
+            "{}: Y2 change mean {:+.2} %, 95 % CI [{:+.2}, {:+.2}] % (n = {}), threshold +-{} %: {}; largest single packing {:.2} % (seed {})",
+            h.label(),
+            100.0 * e.mean,
+            100.0 * e.ci_low,
+            100.0 * e.ci_high,
+            e.n,
+            100.0 * h.threshold,
+            h.verdict.text(),
+            100.0 * e.max_abs,
+            e.max_abs_seed.map_or("-".into(), |v| v.to_string()),
+        );
+    }
+    let failed = result.failed();
+    for r in &failed {
+        eprintln!(
+            "failed: seed {} {} level {}: {}",
+            r.seed,
+            r.study,
+            r.level,
+            r.error.as_deref().unwrap_or("?")
+        );
+    }
+    println!("wrote {}", a.out.display());
+    Ok(if failed.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
