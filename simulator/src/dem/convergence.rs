@@ -491,9 +491,12 @@ impl Ensemble {
         }
     }
 
-    /// The verdict against `threshold` (fraction, > 0).
+    /// The verdict against `threshold` (fraction, > 0). Without pairs (the
+    /// mean is not a number) it is undecided.
     pub fn verdict(&self, threshold: f64) -> Verdict {
-        if !(self.mean.abs() <= threshold) {
+        if self.mean.is_nan() {
+            Verdict::Undecided
+        } else if self.mean.abs() > threshold {
             Verdict::NotMet
         } else if self.ci_low > -threshold && self.ci_high < threshold {
             Verdict::Met

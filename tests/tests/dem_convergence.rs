@@ -1,0 +1,241 @@
+//! The paired, multi-packing convergence study (`fertibond convergence`):
+//! pairing, statistics, verdicts, outputs, failures and determinism, on the
+//! 4 x 4 mm pellet (43 spheres at seed 1) so the default suite stays fast.
+
+use fertibond::dem::convergence::{
+    parse_seeds, run_all, run_one, ConvergenceError, Ensemble, Factor, StudyConfig, StudyResult,
+    Verdict,
+};
+use fertibond::dem::{CompressionConfig, Packing};
+
+/// The small pellet of `dem_compression` (breaks within 1.5 mm).
+fn small() -> CompressionConfig {
+    let mut c = CompressionConfig::default();
+    c.pellet.diameter_mm = 4.0;
+    c.pellet.length_mm = 4.0;
+    c.pellet.packing_fraction = 0.45;
+    c.loading.max_travel_mm = 1.5;
+    c
+}
+
+/// Three packings, both factors halved once. The base plate runs at
+/// 100 mm/s so the halved-speed run costs what a default run does.
+fn study() -> StudyConfig {
+    let mut c = small();
+    c.loading.plate_speed_mm_per_s = 100.0;
+    StudyConfig::new(c, vec![1, 2, 3], 2)
+}
+
+fn key_of(e: ConvergenceError) -> String {
+    match e {
+        ConvergenceError::InvalidParameter { key, .. } => key,
+        other => panic!("expected an invalid-parameter error, got {other}"),
+    }
+}
+
+#[test]
+fn study_pairs_the_runs_and_writes_one_row_per_run() {
+    let cfg = study();
+    let specs = cfg.plan().unwrap();
+    // Per seed: base, dt/2, V/2.
+    assert_eq!(specs.len(), 9);
+    let runs = run_all(&specs, 2, &|_| {}).unwrap();
+    let res = StudyResult::analyse(&cfg, runs);
+    assert!(res.failed().is_empty(), "{:?}", res.failed());
+    let run = |seed: u64, study: &str| {
+        res.runs
+            .iter()
+            .find(|r| r.seed == seed && r.study == study)
+            .unwrap()
+    };
+    // The seeds are different packings: the base peaks differ.
+    let y2: Vec<f64> = [1, 2, 3]
+        .iter()
+        .map(|&s| run(s, "base").y2_n.unwrap())
+        .collect();
+    assert!(y2[0] != y2[1] && y2[1] != y2[2], "{y2:?}");
+    // The halved runs are what they say.
+    let b = run(1, "base");
+    let (d, v) = (run(1, "dt"), run(1, "speed"));
+    assert!((d.dt_s.unwrap() / b.dt_s.unwrap() - 0.5).abs() < 1e-12);
+    assert_eq!(v.dt_s, b.dt_s);
+    assert_eq!(v.speed_mm_per_s, b.speed_mm_per_s / 2.0);
+    assert!(d.steps.unwrap() > b.steps.unwrap() * 3 / 2);
+
+    assert_eq!(res.halvings.len(), 2);
+    for h in &res.halvings {
+        let name = h.factor.name();
+        assert_eq!(h.y2_changes.len(), 3);
+        assert!(h.seeds_missing.is_empty());
+        for &(seed, c) in &h.y2_changes {
+            let want = run(seed, name).y2_n.unwrap() / run(seed, "base").y2_n.unwrap() - 1.0;
+            assert_eq!(c, want, "seed {seed} {name}");
+        }
+        for &(seed, c) in &h.y1_changes {
+            let want = run(seed, name).y1_mm.unwrap() / run(seed, "base").y1_mm.unwrap() - 1.0;
+            assert_eq!(c, want, "seed {seed} {name} (Y1)");
+        }
+        let mean = h.y2_changes.iter().map(|c| c.1).sum::<f64>() / 3.0;
+        assert!((h.y2.mean - mean).abs() < 1e-15);
+        assert!(h.y2.ci_low < h.y2.mean && h.y2.mean < h.y2.ci_high);
+        assert_eq!(h.verdict, h.y2.verdict(h.threshold));
+        let largest = h.y2_changes.iter().map(|c| c.1.abs()).fold(0.0, f64::max);
+        assert_eq!(h.y2.max_abs, largest);
+        assert_eq!(
+            h.single_packing_met,
+            largest <= h.threshold,
+            "{}",
+            h.label()
+        );
+        eprintln!(
+            "{}: changes {:?}, mean {:+.3} %, CI [{:+.3}, {:+.3}] %, {}",
+            h.label(),
+            h.y2_changes,
+            100.0 * h.y2.mean,
+            100.0 * h.y2.ci_low,
+            100.0 * h.y2.ci_high,
+            h.verdict.text()
+        );
+    }
+    assert_eq!(res.halvings[0].factor, Factor::Dt);
+    assert_eq!((res.halvings[1].from, res.halvings[1].to), (100.0, 50.0));
+
+    // Outputs: one CSV row per run, the summary names the verdicts.
+    let dir = tempfile::tempdir().unwrap();
+    std::env::set_var("FERTIBOND_PNG", "0");
+    res.write(&cfg, dir.path()).unwrap();
+    let csv = std::fs::read_to_string(dir.path().join("runs.csv")).unwrap();
+    let mut rows = csv::Reader::from_reader(csv.as_bytes());
+    let seeds: Vec<String> = rows
+        .records()
+        .map(|r| r.unwrap().get(0).unwrap().to_string())
+        .collect();
+    assert_eq!(seeds, ["1", "1", "1", "2", "2", "2", "3", "3", "3"]);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["runs"], 9);
+    for (k, h) in res.halvings.iter().enumerate() {
+        assert_eq!(summary["halvings"][k]["verdict"], h.verdict.text());
+    }
+    let svg = std::fs::read_to_string(dir.path().join("convergence.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("95 % CI"));
+    let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    assert!(report.contains("dt 0.05 -> 0.025"));
+
+    // Determinism: a run repeated alone gives the study's record.
+    let again = run_one(&specs[3]);
+    let first = &res.runs[3];
+    assert_eq!((again.seed, again.study), (2, "base"));
+    assert_eq!(again.y2_n, first.y2_n);
+    assert_eq!(again.y1_mm, first.y1_mm);
+    assert_eq!(again.steps, first.steps);
+}
+
+#[test]
+fn verdicts_on_synthetic_changes() {
+    let t = 0.01;
+    // Tight around +0.1 %: the whole interval inside +-1 %.
+    let met = Ensemble::of(&[(1, 0.000), (2, 0.001), (3, 0.002), (4, 0.001)]);
+    assert_eq!(met.verdict(t), Verdict::Met);
+    // Mean +3 %: outside, whatever the spread.
+    let not_met = Ensemble::of(&[(1, 0.02), (2, 0.04), (3, 0.03)]);
+    assert_eq!(not_met.verdict(t), Verdict::NotMet);
+    let not_met_neg = Ensemble::of(&[(1, -0.02), (2, -0.04), (3, -0.03)]);
+    assert_eq!(not_met_neg.verdict(t), Verdict::NotMet);
+    // Mean +0.5 %, spread of several per cent: straddles the threshold.
+    let und = Ensemble::of(&[(1, -0.02), (2, 0.03), (3, 0.005)]);
+    assert!(und.mean.abs() < t && und.ci_high > t);
+    assert_eq!(und.verdict(t), Verdict::Undecided);
+    // No pairs: undecided, not a verdict.
+    assert_eq!(Ensemble::of(&[]).verdict(t), Verdict::Undecided);
+
+    // The statistics: n = 3, mean 0.03, sd 0.01, se 0.01/sqrt(3),
+    // t(0.975, 2) = 4.3027 (tables).
+    let e = &not_met;
+    assert_eq!(e.n, 3);
+    assert!((e.mean - 0.03).abs() < 1e-15);
+    assert!((e.sd - 0.01).abs() < 1e-15);
+    assert!((e.se - 0.01 / 3f64.sqrt()).abs() < 1e-15);
+    assert!((e.t_quantile - 4.3027).abs() < 1e-4, "{}", e.t_quantile);
+    assert!((e.ci_high - e.mean - e.t_quantile * e.se).abs() < 1e-15);
+    assert_eq!((e.max_abs, e.max_abs_seed), (0.04, Some(2)));
+    // Single-packing vs ensemble: 16 packings at +-1.5 % alternating have a
+    // zero mean well inside +-1 %, while every packing breaks 1 %.
+    let alt: Vec<(u64, f64)> = (0..16)
+        .map(|s| (s, if s % 2 == 0 { 0.015 } else { -0.015 }))
+        .collect();
+    let a = Ensemble::of(&alt);
+    assert!(a.max_abs > t);
+    assert!(a.ci_high - a.ci_low < 2.0 * t, "{a:?}");
+    assert_eq!(a.verdict(t), Verdict::Met);
+}
+
+#[test]
+fn bad_settings_name_the_key() {
+    for bad in ["", "a", "5-3", "1,1", "1-3,2", "-4", "1-"] {
+        assert_eq!(key_of(parse_seeds(bad).unwrap_err()), "seeds", "{bad:?}");
+    }
+    assert_eq!(parse_seeds("1-3, 7").unwrap(), [1, 2, 3, 7]);
+    let check = |f: &dyn Fn(&mut StudyConfig), key: &str| {
+        let mut c = study();
+        f(&mut c);
+        let e = c.plan().unwrap_err();
+        assert!(e.to_string().contains(key), "{e}");
+        assert_eq!(key_of(e), key);
+    };
+    check(&|c| c.seeds.clear(), "seeds");
+    check(&|c| c.seeds = vec![4], "seeds");
+    check(&|c| c.seeds = vec![4, 4], "seeds");
+    check(&|c| c.dt_threshold = 0.0, "dt_threshold");
+    check(&|c| c.speed_threshold = -0.02, "speed_threshold");
+    check(&|c| c.speed_threshold = f64::NAN, "speed_threshold");
+    check(&|c| c.dt_levels = 4, "dt_levels");
+    check(&|c| c.speed_levels = 1, "speed_levels");
+    check(
+        &|c| {
+            c.dt_levels = 0;
+            c.speed_levels = 0
+        },
+        "study",
+    );
+    check(&|c| c.base.pellet.packing = Packing::Fcc, "pellet.packing");
+    check(
+        &|c| c.base.loading.plate_speed_mm_per_s = 0.0,
+        "base configuration",
+    );
+}
+
+#[test]
+fn a_failed_run_is_reported_with_its_seed() {
+    // A fixed step far above the critical time: every run refuses to start.
+    let mut cfg = study();
+    cfg.base.time.timestep_s = Some(1e-3);
+    let specs = cfg.plan().unwrap();
+    // The fixed step is what is halved.
+    assert_eq!(specs[1].config.time.timestep_s, Some(5e-4));
+    let runs = run_all(&specs, 1, &|_| {}).unwrap();
+    let res = StudyResult::analyse(&cfg, runs);
+    let failed = res.failed();
+    assert_eq!(failed.len(), 9);
+    assert_eq!(failed[3].seed, 2);
+    assert!(failed[0].error.as_deref().unwrap().contains("too large"));
+    assert_eq!(failed[0].stop, "failed");
+    for h in &res.halvings {
+        assert_eq!(h.seeds_missing, [1, 2, 3]);
+        assert_eq!(h.y2.n, 0);
+        assert_eq!(h.verdict, Verdict::Undecided);
+        assert!(!h.single_packing_met);
+    }
+    let csv = res.runs_csv();
+    assert_eq!(csv.lines().count(), 10);
+    assert!(csv.lines().nth(4).unwrap().starts_with("2,base,0,,"));
+    let dir = tempfile::tempdir().unwrap();
+    std::env::set_var("FERTIBOND_PNG", "0");
+    res.write(&cfg, dir.path()).unwrap();
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(s["failed_runs"].as_array().unwrap().len(), 9);
+    assert_eq!(s["failed_runs"][3]["seed"], 2);
+}
