@@ -123,6 +123,18 @@ fn study_pairs_the_runs_and_writes_one_row_per_run() {
     let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
     assert!(report.contains("dt 0.05 -> 0.025"));
 
+    // The CSV reads back to the same analysis, bit for bit; a study with
+    // other seeds refuses it.
+    let back = StudyResult::read_runs_csv(&cfg, &csv).unwrap();
+    let redone = StudyResult::analyse(&cfg, back);
+    assert_eq!(redone.halvings, res.halvings);
+    let mut other = study();
+    other.seeds = vec![1, 2, 4];
+    assert!(matches!(
+        StudyResult::read_runs_csv(&other, &csv),
+        Err(ConvergenceError::RunsFile { .. })
+    ));
+
     // Determinism: a run repeated alone gives the study's record.
     let again = run_one(&specs[3]);
     let first = &res.runs[3];
@@ -160,6 +172,13 @@ fn verdicts_on_synthetic_changes() {
     assert!((e.t_quantile - 4.3027).abs() < 1e-4, "{}", e.t_quantile);
     assert!((e.ci_high - e.mean - e.t_quantile * e.se).abs() < 1e-15);
     assert_eq!((e.max_abs, e.max_abs_seed), (0.04, Some(2)));
+    // No number of packings brings a +3 % mean inside +-1 %; at mean
+    // +0.5 % and sd 2.5 % it takes (1.96 * 2.5 / 0.5)^2 = 96.04 -> 97.
+    assert_eq!(e.packings_for_met(t), None);
+    let wide = Ensemble::of(&[(1, 0.005 - 0.025), (2, 0.005 + 0.025)]);
+    assert!((wide.sd - 0.025 * 2f64.sqrt()).abs() < 1e-15);
+    let want = (1.96 * wide.sd / 0.005f64).powi(2).ceil();
+    assert_eq!(wide.packings_for_met(t), Some(want));
     // Single-packing vs ensemble: 16 packings at +-1.5 % alternating have a
     // zero mean well inside +-1 %, while every packing breaks 1 %.
     let alt: Vec<(u64, f64)> = (0..16)
@@ -230,6 +249,18 @@ fn a_failed_run_is_reported_with_its_seed() {
     let csv = res.runs_csv();
     assert_eq!(csv.lines().count(), 10);
     assert!(csv.lines().nth(4).unwrap().starts_with("2,base,0,,"));
+    let back = StudyResult::read_runs_csv(&cfg, &csv).unwrap();
+    assert_eq!(
+        back,
+        res.runs
+            .iter()
+            .map(|r| {
+                let mut r = r.clone();
+                r.wall_s = (r.wall_s * 100.0).round() / 100.0;
+                r
+            })
+            .collect::<Vec<_>>()
+    );
     let dir = tempfile::tempdir().unwrap();
     std::env::set_var("FERTIBOND_PNG", "0");
     res.write(&cfg, dir.path()).unwrap();

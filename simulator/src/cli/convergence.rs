@@ -68,6 +68,10 @@ pub struct ConvergenceArgs {
     /// Sphere radius (mm).
     #[arg(long)]
     radius_mm: Option<f64>,
+    /// Redo the analysis from this `runs.csv` of the same study (same
+    /// seeds, levels and base) instead of running; it must hold every run.
+    #[arg(long)]
+    from_runs: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -113,6 +117,13 @@ pub fn run(a: ConvergenceArgs) -> anyhow::Result<ExitCode> {
     study.dt_threshold = a.dt_threshold_pct / 100.0;
     study.speed_threshold = a.speed_threshold_pct / 100.0;
     let specs = study.plan()?;
+    if let Some(path) = &a.from_runs {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let runs = StudyResult::read_runs_csv(&study, &text)
+            .with_context(|| format!("in {}", path.display()))?;
+        return finish(&study, StudyResult::analyse(&study, runs), &a.out);
+    }
     eprintln!(
         "{} runs ({} seeds), {} in parallel",
         specs.len(),
@@ -148,10 +159,18 @@ pub fn run(a: ConvergenceArgs) -> anyhow::Result<ExitCode> {
     };
     let runs = convergence::run_all(&specs, a.threads, &done)?;
     bar.finish_and_clear();
-    let result = StudyResult::analyse(&study, runs);
+    finish(&study, StudyResult::analyse(&study, runs), &a.out)
+}
+
+/// Writes the outputs and prints the verdicts.
+fn finish(
+    study: &StudyConfig,
+    result: StudyResult,
+    out: &std::path::Path,
+) -> anyhow::Result<ExitCode> {
     result
-        .write(&study, &a.out)
-        .with_context(|| format!("writing the study to {}", a.out.display()))?;
+        .write(study, out)
+        .with_context(|| format!("writing the study to {}", out.display()))?;
     for h in &result.halvings {
         let e = &h.y2;
         println!(
@@ -177,7 +196,7 @@ pub fn run(a: ConvergenceArgs) -> anyhow::Result<ExitCode> {
             r.error.as_deref().unwrap_or("?")
         );
     }
-    println!("wrote {}", a.out.display());
+    println!("wrote {}", out.display());
     Ok(if failed.is_empty() {
         ExitCode::SUCCESS
     } else {

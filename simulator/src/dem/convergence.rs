@@ -73,6 +73,14 @@ pub enum ConvergenceError {
         /// The pool's error.
         why: String,
     },
+    /// A `runs.csv` given back to the analysis is not one this study wrote.
+    #[error("runs file, line {line}: {msg}")]
+    RunsFile {
+        /// 1-based line (0: the file as a whole).
+        line: usize,
+        /// What is wrong.
+        msg: String,
+    },
     /// Writing an output failed.
     #[error("cannot write {path}")]
     Io {
@@ -506,6 +514,20 @@ impl Ensemble {
     }
 }
 
+impl Ensemble {
+    /// About how many packings would make the interval fit within
+    /// `+-threshold` if the mean and sd stayed as observed:
+    /// `n = (1.96 sd / (threshold - |mean|))^2` (normal quantile; the t
+    /// quantile is close to it at such n), at least the packings used.
+    /// `None` when the mean is not inside the threshold (no n suffices) or
+    /// there is no spread estimate.
+    pub fn packings_for_met(&self, threshold: f64) -> Option<f64> {
+        let room = threshold - self.mean.abs();
+        (self.n >= 2 && room > 0.0 && self.sd.is_finite())
+            .then(|| (1.96 * self.sd / room).powi(2).ceil().max(self.n as f64))
+    }
+}
+
 fn t_quantile(p: f64, df: f64) -> f64 {
     use statrs::distribution::{ContinuousCDF, StudentsT};
     StudentsT::new(0.0, 1.0, df)
@@ -642,8 +664,8 @@ impl StudyResult {
                 opt(r.dt_s, 6),
                 r.timestep_fraction,
                 r.speed_mm_per_s,
-                r.y2_n.map_or(String::new(), |v| format!("{v:.6}")),
-                r.y1_mm.map_or(String::new(), |v| format!("{v:.6}")),
+                r.y2_n.map_or(String::new(), |v| format!("{v}")),
+                r.y1_mm.map_or(String::new(), |v| format!("{v}")),
                 r.peak_reached.map_or(String::new(), |v| v.to_string()),
                 r.steps.map_or(String::new(), |v| v.to_string()),
                 r.stop,
@@ -654,6 +676,99 @@ impl StudyResult {
             );
         }
         s
+    }
+
+    /// Reads the records back from a `runs.csv` written by
+    /// [`StudyResult::runs_csv`] (to redo the analysis without rerunning),
+    /// and checks that it holds exactly one record for each run of
+    /// `study`'s plan (extra rows are refused too).
+    pub fn read_runs_csv(
+        study: &StudyConfig,
+        text: &str,
+    ) -> Result<Vec<RunRecord>, ConvergenceError> {
+        let bad = |line: usize, msg: String| ConvergenceError::RunsFile { line, msg };
+        let mut rd = csv::Reader::from_reader(text.as_bytes());
+        let mut out = Vec::new();
+        for (k, row) in rd.records().enumerate() {
+            let line = k + 2;
+            let row = row.map_err(|e| bad(line, e.to_string()))?;
+            if row.len() != 13 {
+                return Err(bad(line, format!("{} fields, expected 13", row.len())));
+            }
+            let field = |i: usize| row.get(i).unwrap_or("").trim();
+            fn num<T: std::str::FromStr>(
+                s: &str,
+                name: &str,
+                line: usize,
+            ) -> Result<Option<T>, ConvergenceError> {
+                if s.is_empty() {
+                    return Ok(None);
+                }
+                s.parse().map(Some).map_err(|_| ConvergenceError::RunsFile {
+                    line,
+                    msg: format!("`{name}` = {s:?} is not a number"),
+                })
+            }
+            let need = |v: Option<f64>, name: &str| {
+                v.ok_or_else(|| bad(line, format!("`{name}` is empty")))
+            };
+            let study_name = match field(1) {
+                "base" => "base",
+                "dt" => "dt",
+                "speed" => "speed",
+                other => return Err(bad(line, format!("`study` = {other:?}: base, dt or speed"))),
+            };
+            let peak_reached = match field(8) {
+                "" => None,
+                "true" => Some(true),
+                "false" => Some(false),
+                other => return Err(bad(line, format!("`peak_reached` = {other:?}"))),
+            };
+            out.push(RunRecord {
+                seed: num(field(0), "seed", line)?
+                    .ok_or_else(|| bad(line, "`seed` is empty".into()))?,
+                study: study_name,
+                level: num(field(2), "level", line)?
+                    .ok_or_else(|| bad(line, "`level` is empty".into()))?,
+                dt_s: num(field(3), "dt_s", line)?,
+                timestep_fraction: need(
+                    num(field(4), "timestep_fraction", line)?,
+                    "timestep_fraction",
+                )?,
+                speed_mm_per_s: need(num(field(5), "speed_mm_per_s", line)?, "speed_mm_per_s")?,
+                y2_n: num(field(6), "y2_n", line)?,
+                y1_mm: num(field(7), "y1_mm", line)?,
+                peak_reached,
+                steps: num(field(9), "steps", line)?,
+                stop: field(10).to_string(),
+                wall_s: num(field(11), "wall_s", line)?.unwrap_or(0.0),
+                error: Some(field(12).to_string()).filter(|e| !e.is_empty()),
+            });
+        }
+        let specs = study.plan()?;
+        for sp in &specs {
+            let name = sp.factor.map_or("base", Factor::name);
+            let n = out
+                .iter()
+                .filter(|r| r.seed == sp.seed && r.study == name && r.level == sp.level)
+                .count();
+            if n != 1 {
+                return Err(bad(
+                    0,
+                    format!(
+                        "{n} rows for seed {} {name} level {}, the study plans one",
+                        sp.seed, sp.level
+                    ),
+                ));
+            }
+        }
+        if out.len() != specs.len() {
+            return Err(bad(
+                0,
+                format!("{} rows, the study plans {} runs", out.len(), specs.len()),
+            ));
+        }
+        Ok(out)
     }
 
     /// `summary.json`: the ensembles and verdicts (and the failed runs).
@@ -689,6 +804,7 @@ impl StudyResult {
                     "threshold_pct": 100.0 * h.threshold,
                     "verdict": h.verdict.text(),
                     "single_packing_met": h.single_packing_met,
+                    "packings_for_met": h.y2.packings_for_met(h.threshold),
                     "y2": ens(&h.y2),
                     "y1": ens(&h.y1),
                     "y2_changes_pct": h.y2_changes.iter().map(|c| serde_json::json!({"seed": c.0, "change_pct": 100.0 * c.1})).collect::<Vec<_>>(),
@@ -769,6 +885,22 @@ impl StudyResult {
                 100.0 * h.y1.mean,
                 100.0 * h.y1.ci_low,
                 100.0 * h.y1.ci_high,
+            );
+        }
+        let _ = writeln!(
+            s,
+            "\nPackings for a *met* verdict if the mean and sd stayed as observed \
+             (`n = (1.96 sd / (threshold - |mean|))^2`):"
+        );
+        for h in &self.halvings {
+            let _ = writeln!(
+                s,
+                "- {}: {}",
+                h.label(),
+                h.y2.packings_for_met(h.threshold).map_or(
+                    "none suffices (the mean is not inside the threshold)".to_string(),
+                    |n| format!("about {n:.0}")
+                )
             );
         }
         let _ = writeln!(
