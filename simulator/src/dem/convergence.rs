@@ -565,6 +565,14 @@ pub struct Halving {
 }
 
 impl Halving {
+    /// How many packings' |Y2 change| is within the threshold.
+    pub fn packings_within(&self) -> usize {
+        self.y2_changes
+            .iter()
+            .filter(|c| c.1.abs() <= self.threshold)
+            .count()
+    }
+
     /// Short label, e.g. `dt 0.05 -> 0.025`.
     pub fn label(&self) -> String {
         format!("{} {} -> {}", self.factor.name(), self.from, self.to)
@@ -641,6 +649,18 @@ impl StudyResult {
             }
         }
         Self { runs, halvings }
+    }
+
+    /// Mean and sd of the base runs' Y2 (N) over the packings, as an
+    /// [`Ensemble`] of (seed, Y2).
+    pub fn base_spread(&self) -> Ensemble {
+        let y: Vec<(u64, f64)> = self
+            .runs
+            .iter()
+            .filter(|r| r.study == "base")
+            .filter_map(|r| r.y2_n.map(|y| (r.seed, y)))
+            .collect();
+        Ensemble::of(&y)
     }
 
     /// The failed runs.
@@ -805,6 +825,7 @@ impl StudyResult {
                     "verdict": h.verdict.text(),
                     "single_packing_met": h.single_packing_met,
                     "packings_for_met": h.y2.packings_for_met(h.threshold),
+                    "packings_within_threshold": h.packings_within(),
                     "y2": ens(&h.y2),
                     "y1": ens(&h.y1),
                     "y2_changes_pct": h.y2_changes.iter().map(|c| serde_json::json!({"seed": c.0, "change_pct": 100.0 * c.1})).collect::<Vec<_>>(),
@@ -827,6 +848,11 @@ impl StudyResult {
                 "timestep_s": base.time.timestep_s,
                 "plate_speed_mm_per_s": base.loading.plate_speed_mm_per_s,
                 "max_travel_mm": base.loading.max_travel_mm,
+            },
+            "base_y2_n": {
+                "n": self.base_spread().n,
+                "mean": self.base_spread().mean,
+                "sd": self.base_spread().sd,
             },
             "runs": self.runs.len(),
             "runs_not_a_peak": self.runs.iter().filter(|r| r.peak_reached == Some(false)).count(),
@@ -910,7 +936,7 @@ impl StudyResult {
         for h in &self.halvings {
             let _ = writeln!(
                 s,
-                "- {}: {} (largest {:.2} % on seed {})",
+                "- {}: {} (largest {:.2} % on seed {}; {} of {} packings within +-{} %)",
                 h.label(),
                 if h.single_packing_met {
                     "met"
@@ -918,9 +944,21 @@ impl StudyResult {
                     "not met"
                 },
                 100.0 * h.y2.max_abs,
-                h.y2.max_abs_seed.map_or("-".into(), |v| v.to_string())
+                h.y2.max_abs_seed.map_or("-".into(), |v| v.to_string()),
+                h.packings_within(),
+                h.y2.n,
+                100.0 * h.threshold
             );
         }
+        let spread = self.base_spread();
+        let _ = writeln!(
+            s,
+            "\nBase Y2 over the packings (seed-to-seed spread, for scale): mean {:.2} N, sd {:.2} N ({:.2} %), n = {}.",
+            spread.mean,
+            spread.sd,
+            100.0 * spread.sd / spread.mean,
+            spread.n
+        );
         let _ = writeln!(s, "\n## Per packing: Y2 (N), Y1 (mm) and paired changes\n");
         let mut head = String::from("| seed | Y2 base | Y1 base |");
         let mut rule = String::from("|---|---|---|");
