@@ -1024,8 +1024,8 @@ impl StudyResult {
     }
 
     /// `convergence.svg`: paired Y2 change per seed per halving (markers,
-    /// offset slightly in x per halving), each halving's mean (line) and
-    /// 95 % interval (box outline), and the threshold lines.
+    /// offset slightly in x per halving); right of the packings, each
+    /// halving's mean (tick) and 95 % interval (bar); the threshold lines.
     pub fn svg(&self) -> String {
         let nh = self.halvings.len().max(1) as f64;
         let seeds: Vec<u64> = {
@@ -1034,10 +1034,9 @@ impl StudyResult {
             v
         };
         let x_of = |seed: u64| seeds.iter().position(|&s| s == seed).unwrap_or(0) as f64 + 1.0;
-        let (x0, x1) = (0.6, seeds.len() as f64 + 0.4);
         let mut chart = Chart::new(
             "Paired change of the peak load per halving",
-            "packing (seed order)",
+            "packing (seed order); right: ensemble mean and 95 % CI",
             "Y2 change (%)",
         );
         for (k, h) in self.halvings.iter().enumerate() {
@@ -1049,18 +1048,35 @@ impl StudyResult {
                 .collect();
             chart = chart.with(Series::markers(&h.label(), pts));
         }
-        for h in &self.halvings {
+        let x_ens = seeds.len() as f64 + 1.5;
+        for (k, h) in self.halvings.iter().enumerate() {
+            let x = x_ens + (k as f64 - (nh - 1.0) / 2.0) * 0.3;
             let (m, lo, hi) = (100.0 * h.y2.mean, 100.0 * h.y2.ci_low, 100.0 * h.y2.ci_high);
-            chart = chart.with(Series::line(
-                &format!("{} mean {:+.2} %", h.factor.name(), m),
-                vec![(x0, m), (x1, m)],
-            ));
-            if lo.is_finite() && hi.is_finite() {
-                chart = chart.with(Series::line(
-                    &format!("{} 95 % CI [{:+.2}, {:+.2}]", h.factor.name(), lo, hi),
-                    vec![(x0, lo), (x1, lo), (x1, hi), (x0, hi), (x0, lo)],
-                ));
+            if !(lo.is_finite() && hi.is_finite() && m.is_finite()) {
+                continue;
             }
+            let (c, w) = (0.06, 0.1);
+            chart = chart.with(Series::line(
+                &format!(
+                    "{}: mean {:+.2} %, 95 % CI [{:+.2}, {:+.2}] %",
+                    h.label(),
+                    m,
+                    lo,
+                    hi
+                ),
+                vec![
+                    (x - c, lo),
+                    (x + c, lo),
+                    (x, lo),
+                    (x, m),
+                    (x - w, m),
+                    (x + w, m),
+                    (x, m),
+                    (x, hi),
+                    (x - c, hi),
+                    (x + c, hi),
+                ],
+            ));
         }
         let mut thresholds: Vec<f64> = self.halvings.iter().map(|h| h.threshold).collect();
         thresholds.sort_by(f64::total_cmp);
