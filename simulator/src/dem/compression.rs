@@ -4,10 +4,11 @@
 //! touching it at the start (plane at the extreme sphere surface). The
 //! bottom plate is fixed; the top plate descends at constant speed. The
 //! paper loads at 30 mm/min; we accelerate to 50 mm/s (the peer deck's
-//! 0.05 m/s). The speed study in `VALIDATION.md` (seed 1, default dt:
-//! 108.4 / 114.8 / 111.4 N at 50 / 25 / 12.5 mm/s) is non-monotone and
-//! dominated by the packing's fracture-sequence sensitivity, so the
-//! issue's 2 % criterion is not yet shown for the 50 mm/s default. The
+//! 0.05 m/s). The paired speed study over 16 packings in `VALIDATION.md`
+//! (`fertibond convergence`) finds a mean peak change of -1.55 % for
+//! 50 -> 25 mm/s and +1.69 % for 25 -> 12.5 mm/s, each with a 95 %
+//! interval of about +-2 %: the 2 % criterion is undecided, not
+//! shown, for the 50 mm/s default. The
 //! plates' orientation is fixed (normal z); the pellet's is set by
 //! `pellet.orientation`.
 //!
@@ -158,9 +159,9 @@ impl Default for LoadingConfig {
 #[serde(deny_unknown_fields, default)]
 pub struct TimeConfig {
     /// Step as a fraction of the critical time (-) (default: 0.05). The paper
-    /// uses 10 %; on the default pellet halving 10 % to 5 % moved the peak by
-    /// 4.9 % and 5 % to 2.5 % by 3.4 % (seed 1; 0.8 % with seed 2), see
-    /// VALIDATION.md.
+    /// uses 10 %; on the default pellet, over 16 packings, halving 5 % to
+    /// 2.5 % moves the peak by +0.32 % on average (95 % interval -2.0 to
+    /// +2.7 %; single packings up to 10 %), see VALIDATION.md.
     pub timestep_fraction: f64,
     /// A fixed step (s), overriding the fraction (default: none).
     pub timestep_s: Option<f64>,
