@@ -19,7 +19,10 @@ fn small() -> CompressionConfig {
 }
 
 /// Three packings, both factors halved once. The base plate runs at
-/// 100 mm/s so the halved-speed run costs what a default run does.
+/// 100 mm/s so the halved-speed run costs what a default run does. (At
+/// 100 mm/s seed 2's small pellet meets the fracture rule early, 13.56 N at
+/// 0.60 mm against 24.22 N at 0.99 mm at 50 mm/s, so its speed change is
+/// +79 %: the tests check the study's arithmetic, not convergence.)
 fn study() -> StudyConfig {
     let mut c = small();
     c.loading.plate_speed_mm_per_s = 100.0;
