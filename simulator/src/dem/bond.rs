@@ -71,6 +71,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::bond_bpm::BpmState;
 use super::error::{non_negative, positive, DemError};
 use super::vec3::{self, V3};
 
@@ -317,12 +318,6 @@ pub struct Bond {
     pub(crate) frac_i: f64,
     /// Whether the bond broke in the last step (set by [`update_bonds`]).
     pub(crate) broke_now: bool,
-    /// [`BondKinematics::LammpsTotal`] only: reference vector `x_i - x_j`
-    /// (m), the two spheres' orientations, and whether they are set.
-    pub(crate) bpm_r0: V3,
-    pub(crate) bpm_q_i: [f64; 4],
-    pub(crate) bpm_q_j: [f64; 4],
-    pub(crate) bpm_set: bool,
 }
 
 impl Bond {
@@ -347,10 +342,6 @@ impl Bond {
             n_prev: n,
             frac_i: r_i / (r_i + r_j),
             broke_now: false,
-            bpm_r0: vec3::ZERO,
-            bpm_q_i: super::bond_bpm::IDENTITY,
-            bpm_q_j: super::bond_bpm::IDENTITY,
-            bpm_set: false,
         }
     }
 
@@ -463,7 +454,9 @@ impl BondSink for [BondOut] {
 
 /// Advances `bonds` by one step (the equations are in the module docs) and
 /// hands each bond's output to `sink`, in bond order; returns the number of
-/// bonds that broke in this step (their `broke_now` is set).
+/// bonds that broke in this step (their `broke_now` is set). `bpm` is the
+/// side table of [`BondKinematics::LammpsTotal`], one entry per bond of
+/// `bonds`; the default kinematics ignores it (pass an empty slice).
 ///
 /// **Layout.** Bonds go in blocks of [`BLOCK`]. A block first copies its
 /// bonds' state and its end spheres' positions, velocities and spins into
@@ -479,13 +472,14 @@ impl BondSink for [BondOut] {
 /// block) is done and thrown away.
 pub(crate) fn update_bonds<S: BondSink + ?Sized>(
     bonds: &mut [Bond],
+    bpm: &mut [BpmState],
     sink: &mut S,
     law: &BondLaw,
     p: Ends<'_>,
     dt: f64,
 ) -> usize {
     if law.kinematics == BondKinematics::LammpsTotal {
-        return update_bonds_total(bonds, sink, law, p, dt);
+        return update_bonds_total(bonds, bpm, sink, law, p, dt);
     }
     let mut scratch = Scratch::new();
     let mut broke = 0;
@@ -503,19 +497,21 @@ pub(crate) fn update_bonds<S: BondSink + ?Sized>(
 /// bond by bond through [`super::bond_bpm::update`], same sink contract.
 fn update_bonds_total<S: BondSink + ?Sized>(
     bonds: &mut [Bond],
+    bpm: &mut [BpmState],
     sink: &mut S,
     law: &BondLaw,
     p: Ends<'_>,
     dt: f64,
 ) -> usize {
+    assert_eq!(bpm.len(), bonds.len(), "one bpm state per bond");
     let mut broke = 0;
-    for (k, b) in bonds.iter_mut().enumerate() {
+    for (k, (b, st)) in bonds.iter_mut().zip(bpm.iter_mut()).enumerate() {
         b.broke_now = false;
         if !b.intact {
             sink.dead(k);
             continue;
         }
-        match super::bond_bpm::update(b, law, p, dt) {
+        match super::bond_bpm::update(b, st, law, p, dt) {
             Some((f_j, t_i, t_j)) => sink.live(k, b.i as usize, b.j as usize, f_j, t_i, t_j),
             None => {
                 broke += 1;
@@ -975,7 +971,7 @@ mod tests {
                 let dt = 1e-5;
                 let mut a = bonds.clone();
                 let mut out = vec![BondOut::default(); a.len()];
-                let broke = update_bonds(&mut a, &mut out[..], &law, Ends::of(&p), dt);
+                let broke = update_bonds(&mut a, &mut [], &mut out[..], &law, Ends::of(&p), dt);
                 let mut r = bonds.clone();
                 let mut broke_ref = 0;
                 for (k, b) in r.iter_mut().enumerate() {

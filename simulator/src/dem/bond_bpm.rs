@@ -23,6 +23,11 @@
 //!   ([`super::bond::BreakCriterion`]) reaches 1 with `F_r`, `|F_s|`,
 //!   `|T_b|`, `|T_t|`.
 //!
+//! **State.** The reference vector and the two orientations live in a side
+//! table of `BpmState`, one per bond, that only this kinematics allocates
+//! and touches (`System` keeps it next to its bonds, empty for the default
+//! incremental law, whose [`Bond`] then stays small).
+//!
 //! These are path-independent values: the shear force is `k_s |r| gamma`
 //! with the *current* length, where the incremental law of
 //! [`super::bond`] integrates `k_s v_t dt`. On the peer's R = 0.5 mm
@@ -41,6 +46,29 @@ pub type Quat = [f64; 4];
 
 /// The identity rotation.
 pub const IDENTITY: Quat = [1.0, 0.0, 0.0, 0.0];
+
+/// The per-bond state of this kinematics: the reference vector `x_i - x_j`
+/// (m) and the bond's copies of its two spheres' orientations, set on the
+/// bond's first evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct BpmState {
+    r0: V3,
+    q_i: Quat,
+    q_j: Quat,
+    set: bool,
+}
+
+impl Default for BpmState {
+    /// Not yet evaluated: identity orientations, no reference vector.
+    fn default() -> Self {
+        BpmState {
+            r0: vec3::ZERO,
+            q_i: IDENTITY,
+            q_j: IDENTITY,
+            set: false,
+        }
+    }
+}
 
 fn qmul(a: Quat, b: Quat) -> Quat {
     [
@@ -105,24 +133,25 @@ fn unit_or_zero(v: V3) -> V3 {
     }
 }
 
-/// Advances `b` by one step in the total formulation and returns its output
-/// (force on j, torques on i and j), or breaks it (sets `intact = false`,
-/// `broke_now = true`) and returns `None`.
+/// Advances `b` (with its state `st`) by one step in the total formulation
+/// and returns its output (force on j, torques on i and j), or breaks it
+/// (sets `intact = false`, `broke_now = true`) and returns `None`.
 pub(crate) fn update(
     b: &mut Bond,
+    st: &mut BpmState,
     law: &BondLaw,
     p: super::bond::Ends<'_>,
     dt: f64,
 ) -> Option<(V3, V3, V3)> {
     let (i1, i2) = (b.i as usize, b.j as usize);
     let r = vec3::sub(p.pos[i1], p.pos[i2]);
-    if !b.bpm_set {
-        b.bpm_r0 = r;
-        b.bpm_set = true;
+    if !st.set {
+        st.r0 = r;
+        st.set = true;
     }
-    b.bpm_q_i = richardson(b.bpm_q_i, p.omega[i1], 0.5 * dt);
-    b.bpm_q_j = richardson(b.bpm_q_j, p.omega[i2], 0.5 * dt);
-    let (q1, q2, r0) = (b.bpm_q_i, b.bpm_q_j, b.bpm_r0);
+    st.q_i = richardson(st.q_i, p.omega[i1], 0.5 * dt);
+    st.q_j = richardson(st.q_j, p.omega[i2], 0.5 * dt);
+    let (q1, q2, r0) = (st.q_i, st.q_j, st.r0);
     let s = b.stiffness_scale;
     let (kr, ks, kt, kb) = (law.k_n * s, law.k_t * s, law.k_twist * s, law.k_bend * s);
     let r_mag = vec3::norm(r);

@@ -39,7 +39,8 @@
 
 use std::collections::HashMap;
 
-use super::bond::{update_bonds, Accumulate, Bond, BondLaw, BondOut, Ends};
+use super::bond::{update_bonds, Accumulate, Bond, BondKinematics, BondLaw, BondOut, Ends};
+use super::bond_bpm::BpmState;
 use super::contact_sphere_sphere::{HertzMindlin, PairContact};
 use super::contact_sphere_wall::{Wall, WallSlot};
 use super::error::DemError;
@@ -301,6 +302,9 @@ pub struct System {
     pub particles: Particles,
     /// The bonds.
     pub bonds: Vec<Bond>,
+    /// The side table of [`BondKinematics::LammpsTotal`], one entry per
+    /// bond; empty for the default kinematics (sized by `bpm_table`).
+    pub(super) bpm: Vec<BpmState>,
     /// The bond law.
     pub bond_law: BondLaw,
     /// The walls.
@@ -353,6 +357,7 @@ impl System {
         let mut s = System {
             particles,
             bonds,
+            bpm: Vec::new(),
             bond_law,
             walls,
             params,
@@ -411,7 +416,21 @@ impl System {
         self.pairs.iter().filter(|c| c.touching).count()
     }
 
+    /// Sizes the side table of the bond kinematics to the bonds (empty
+    /// unless the law is [`BondKinematics::LammpsTotal`]; new bonds start
+    /// unevaluated).
+    pub(super) fn bpm_table(&mut self) {
+        let n = match self.bond_law.kinematics {
+            BondKinematics::LammpsTotal => self.bonds.len(),
+            BondKinematics::Incremental => 0,
+        };
+        if self.bpm.len() != n {
+            self.bpm.resize(n, BpmState::default());
+        }
+    }
+
     fn compute_forces(&mut self, dt: f64) {
+        self.bpm_table();
         let law = self.bond_law;
         // 1. bonds: each adds its output straight onto the spheres, in bond
         // order (the first contributions after zeroing)
@@ -429,7 +448,7 @@ impl System {
             force: &mut p.force,
             torque: &mut p.torque,
         };
-        let broke = update_bonds(&mut self.bonds, &mut sink, &law, ends, dt);
+        let broke = update_bonds(&mut self.bonds, &mut self.bpm, &mut sink, &law, ends, dt);
         // 2. wall slots
         let p = &self.particles;
         for w in self.walls.iter_mut() {

@@ -26,6 +26,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Mutex, MutexGuard, PoisonError, RwLock, RwLockReadGuard, RwLockWriteGuard};
 
 use super::super::bond::{update_bonds, Accumulate, Bond, BondLaw, BondOut, BondSink, Ends};
+use super::super::bond_bpm::BpmState;
 use super::super::error::DemError;
 use super::super::particles::Particles;
 use super::super::vec3;
@@ -203,7 +204,11 @@ fn stretch(sys: &mut System, m: u64) {
     });
     let barrier = SpinBarrier::new();
     let stop = AtomicBool::new(false);
+    sys.bpm_table();
     let (bonds_main, bonds_helper) = sys.bonds.split_at_mut(h);
+    // (empty for the default kinematics)
+    let hb = h.min(sys.bpm.len());
+    let (bpm_main, bpm_helper) = sys.bpm.split_at_mut(hb);
     let (walls, pairs, params) = (&mut sys.walls, &mut sys.pairs, &sys.params);
     let (bond_of, pos_at_build) = (&sys.bond_of, &mut sys.pos_at_build);
     let (rebuilds, rebuild_now) = (&mut sys.rebuilds, &mut sys.rebuild_now);
@@ -215,6 +220,7 @@ fn stretch(sys: &mut System, m: u64) {
             let _guard = BreakOnPanic(barrier_h);
             helper_loop(
                 bonds_helper,
+                bpm_helper,
                 spheres_h,
                 helper_h,
                 barrier_h,
@@ -263,7 +269,7 @@ fn stretch(sys: &mut System, m: u64) {
                     force: &mut force,
                     torque: &mut torque,
                 };
-                let b = update_bonds(bonds_main, &mut sink, &law, Ends::of(&p), dt);
+                let b = update_bonds(bonds_main, bpm_main, &mut sink, &law, Ends::of(&p), dt);
                 for w in walls.iter_mut() {
                     wall_pass(WallConsts::of(w), 0, &mut w.slots, &p, dt);
                 }
@@ -333,6 +339,7 @@ fn stretch(sys: &mut System, m: u64) {
 #[allow(clippy::too_many_arguments)]
 fn helper_loop(
     bonds_helper: &mut [Bond],
+    bpm_helper: &mut [BpmState],
     spheres_h: &RwLock<Particles>,
     helper_h: &Mutex<HelperOut>,
     barrier_h: &SpinBarrier,
@@ -351,7 +358,15 @@ fn helper_loop(
             let mut o = lock(helper_h);
             let HelperOut { out, broken } = &mut *o;
             broken.clear();
-            if update_bonds(bonds_helper, &mut out[..], law, Ends::of(&p), dt) > 0 {
+            if update_bonds(
+                bonds_helper,
+                bpm_helper,
+                &mut out[..],
+                law,
+                Ends::of(&p),
+                dt,
+            ) > 0
+            {
                 let now = bonds_helper.iter().enumerate().filter(|(_, b)| b.broke_now);
                 broken.extend(
                     now.map(|(k, b)| (h + k, b.i as usize, b.j as usize, released_energy(b, law))),
