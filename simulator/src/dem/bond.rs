@@ -361,13 +361,14 @@ impl Bond {
 /// One bond's output of a step, written by [`update_bonds`]: the force on
 /// sphere j (on i it is the negative) and the torques on i and j. A bond
 /// that is broken, or broke in this step, is not `live` and adds nothing.
+/// (Only the bitwise test stores outputs; the runs add them straight onto
+/// the spheres.)
+#[cfg(test)]
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct BondOut {
     pub f_j: V3,
     pub t_i: V3,
     pub t_j: V3,
-    pub i: u32,
-    pub j: u32,
     pub live: bool,
 }
 
@@ -390,6 +391,7 @@ pub(crate) struct Ends<'a> {
     pub inertia: &'a [f64],
 }
 
+#[cfg(test)]
 impl<'a> Ends<'a> {
     /// All of `p`.
     pub fn of(p: &'a super::particles::Particles) -> Self {
@@ -433,16 +435,15 @@ impl BondSink for Accumulate<'_> {
 }
 
 /// Stores each bond's output (index `k` relative to the slice's first
-/// bond), for a reduction after a parallel pass.
+/// bond).
+#[cfg(test)]
 impl BondSink for [BondOut] {
     #[inline(always)]
-    fn live(&mut self, k: usize, i: usize, j: usize, f_j: V3, t_i: V3, t_j: V3) {
+    fn live(&mut self, k: usize, _i: usize, _j: usize, f_j: V3, t_i: V3, t_j: V3) {
         self[k] = BondOut {
             f_j,
             t_i,
             t_j,
-            i: i as u32,
-            j: j as u32,
             live: true,
         };
     }
@@ -896,8 +897,6 @@ mod tests {
             f_j: f,
             t_j: vec3::sub(m, vec3::scale(nxf, lj)),
             t_i: vec3::sub(vec3::scale(m, -1.0), vec3::scale(nxf, li)),
-            i: b.i,
-            j: b.j,
             live: true,
         })
     }

@@ -39,7 +39,7 @@
 
 use std::collections::HashMap;
 
-use super::bond::{update_bonds, Accumulate, Bond, BondKinematics, BondLaw, BondOut, Ends};
+use super::bond::{update_bonds, Accumulate, Bond, BondKinematics, BondLaw, Ends};
 use super::bond_bpm::BpmState;
 use super::contact_sphere_sphere::{HertzMindlin, PairContact};
 use super::contact_sphere_wall::{Wall, WallSlot};
@@ -318,8 +318,6 @@ pub struct System {
     /// Bonds broken so far.
     pub broken_bonds: usize,
     pub(super) pairs: Vec<PairContact>,
-    /// Outputs of the helper thread's bonds (scratch of the threaded run).
-    pub(super) split_out: Vec<BondOut>,
     /// Which path a parallel run takes (see `integrator/split.rs`).
     pub(crate) split_choice: split::Choice,
     pub(super) bond_of: HashMap<(u32, u32), u32>,
@@ -365,7 +363,6 @@ impl System {
             time: 0.0,
             broken_bonds: 0,
             pairs: Vec::new(),
-            split_out: Vec::new(),
             split_choice: split::Choice::default(),
             bond_of,
             pos_at_build: Vec::new(),

@@ -1,43 +1,53 @@
-//! The persistent two-thread split of a run (`threads > 1`).
+//! The persistent two-thread split of a run (`threads > 1`): a split of
+//! the *spheres*.
 //!
-//! The bonds are cut once into a lower part `0..h`, run by the calling
-//! (main) thread, and an upper part `h..`, run by one helper thread. The
-//! helper is started once per stretch of steps up to the next divergence
-//! check (at most [`HEALTH_INTERVAL`] steps) and lives for all of them;
-//! inside a stretch the two threads meet at a spin barrier twice per step:
+//! The spheres are cut once per stretch into a lower range `0..c`, owned by
+//! the calling (main) thread, and an upper range `c..n`, owned by one
+//! helper thread; `c` balances the bonds touching each range (main, which
+//! also runs the serial phase, takes fewer). The helper is started once per
+//! stretch of steps up to the next divergence check (at most
+//! [`HEALTH_INTERVAL`] steps) and lives for all of them. Each thread keeps a
+//! full copy of the spheres and private copies of the bonds touching its
+//! range, in bond order; a bond across the cut is computed by both threads
+//! from the same inputs, so both copies stay identical, and each thread
+//! adds a bond's output only onto its own spheres. Per step:
 //!
-//! 1. main: half kick, drift, walls, neighbour list (the helper waits);
-//! 2. barrier; both: bond pass, main on `0..h` adding its outputs straight
-//!    onto the spheres, the helper on `h..` writing its outputs to a
-//!    buffer; main also runs the wall slots;
-//! 3. barrier; main: adds the helper's outputs in bond order, books broken
-//!    bonds, runs the pairs, adds pairs and walls, second half kick.
+//! 1. both: zero the own spheres' forces, bond pass (outputs onto own
+//!    spheres), wall slots of the own spheres;
+//! 2. barrier; main: neighbour list (if due), books the bonds broken in
+//!    this step (both threads' lists merged in bond order), runs the pairs,
+//!    reduces each wall's force and work over all slots in sphere order;
+//! 3. barrier; both: add the touching pairs' outputs (in pair order) and
+//!    the walls' (wall by wall) onto the own spheres, second half kick, and
+//!    (but in the last step) the next step's half kick and drift of the own
+//!    spheres; each publishes its range and main moves the walls;
+//! 4. barrier; each copies the other's range into its copy.
 //!
-//! Every sphere thus receives its bond contributions in bond order (all of
-//! main's bonds come before the helper's), then pairs, then walls: the
-//! serial order, so the results are bitwise those of the serial path.
+//! Every sphere thus receives its bond contributions in bond order, then
+//! pairs, then walls, with the serial operations: the results are bitwise
+//! those of the serial path. The first half kick and drift of a stretch run
+//! before the helper starts; at its end the bonds, wall slots and the
+//! helper's range go back into the system.
 //!
-//! Safe Rust only: the spheres sit in an `RwLock` (written by main in
-//! phases 1 and 3, read by both in phase 2), the helper's bonds are a
-//! disjoint `&mut` slice, its outputs a `Mutex`, each lock taken once per
-//! phase and uncontended because the barrier orders the phases.
+//! Safe Rust only: what one thread hands to the other (its published range,
+//! the helper's wall slots and broken bonds, the pair list) sits in a
+//! `Mutex` or `RwLock`, each taken once per phase and uncontended because
+//! the barriers order the phases.
 
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Mutex, MutexGuard, PoisonError, RwLock, RwLockReadGuard, RwLockWriteGuard};
 
-use super::super::bond::{update_bonds, Accumulate, Bond, BondLaw, BondOut, BondSink, Ends};
+use super::super::bond::{update_bonds, Bond, BondLaw, BondSink, Ends};
 use super::super::bond_bpm::BpmState;
+use super::super::contact_sphere_sphere::PairContact;
+use super::super::contact_sphere_wall::{Wall, WallSlot};
 use super::super::error::DemError;
 use super::super::particles::Particles;
-use super::super::vec3;
+use super::super::vec3::{self, V3};
 use super::{
-    account_breakage, add_pairs_and_walls, kick, move_walls, moved, pair_pass, rebuild_list,
-    released_energy, wall_pass, System, WallConsts, HEALTH_INTERVAL,
+    account_breakage, kick, move_walls, moved, pair_pass, rebuild_list, released_energy, wall_pass,
+    EngineParams, System, WallConsts, HEALTH_INTERVAL,
 };
-
-/// Share of the bonds the helper takes: a little more than half, because
-/// main also runs the wall slots in the same phase.
-const HELPER_SHARE: f64 = 0.52;
 
 /// A barrier for two threads that spins (then yields, on a busy machine)
 /// instead of sleeping: a phase here lasts tens of microseconds.
@@ -67,18 +77,29 @@ impl SpinBarrier {
         }
         let mut spins = 0u32;
         while self.generation.load(Ordering::Acquire) == g {
-            if self.broken.load(Ordering::Acquire) {
-                // a bug, not bad input: pass the helper's panic on
-                panic!("the helper thread of the two-thread split panicked");
-            }
-            if spins < 4096 {
-                spins += 1;
-                std::hint::spin_loop();
-            } else {
-                std::thread::yield_now();
-            }
+            self.check();
+            spins = pause(spins);
         }
     }
+
+    /// Panics if the other thread did (waiting would never end).
+    fn check(&self) {
+        if self.broken.load(Ordering::Acquire) {
+            // a bug, not bad input: pass the other thread's panic on
+            panic!("the other thread of the two-thread split panicked");
+        }
+    }
+}
+
+/// One round of a wait: spin a while, then yield (on a busy machine).
+#[inline]
+fn pause(spins: u32) -> u32 {
+    if spins < 4096 {
+        std::hint::spin_loop();
+    } else {
+        std::thread::yield_now();
+    }
+    spins.saturating_add(1)
 }
 
 fn read<T>(l: &RwLock<T>) -> RwLockReadGuard<'_, T> {
@@ -93,7 +114,7 @@ fn lock<T>(l: &Mutex<T>) -> MutexGuard<'_, T> {
     l.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
-/// Marks the barrier broken if the helper unwinds, so that the main thread
+/// Marks the barrier broken if its thread unwinds, so that the other one
 /// stops waiting for it.
 struct BreakOnPanic<'a>(&'a SpinBarrier);
 
@@ -103,14 +124,6 @@ impl Drop for BreakOnPanic<'_> {
             self.0.broken.store(true, Ordering::Release);
         }
     }
-}
-
-/// What the helper hands over after its bond pass.
-struct HelperOut {
-    /// Outputs of bonds `h..`, relative index.
-    out: Vec<BondOut>,
-    /// Bonds broken in this step: `(index, i, j, released energy)`.
-    broken: Vec<(usize, usize, usize, f64)>,
 }
 
 /// Stretches between two timing probes.
@@ -166,7 +179,11 @@ pub(super) fn run(sys: &mut System, n: u64) -> Result<(), DemError> {
     let mut left = n;
     while left > 0 {
         let m = left.min(HEALTH_INTERVAL - sys.step % HEALTH_INTERVAL);
-        let (split, probe) = sys.split_choice.pick(m);
+        let (split, probe) = if sys.particles.len() < 2 {
+            (false, false)
+        } else {
+            sys.split_choice.pick(m)
+        };
         let t0 = std::time::Instant::now();
         if split {
             stretch(sys, m);
@@ -188,202 +205,545 @@ pub(super) fn run(sys: &mut System, n: u64) -> Result<(), DemError> {
 
 /// `m` steps (no divergence check inside) on two threads.
 fn stretch(sys: &mut System, m: u64) {
+    let n = sys.particles.len();
     let dt = sys.params.dt;
     let law = sys.bond_law;
-    let nb = sys.bonds.len();
-    let h = nb - ((nb as f64 * HELPER_SHARE) as usize).min(nb);
-    let mut force = std::mem::take(&mut sys.particles.force);
-    let mut torque = std::mem::take(&mut sys.particles.torque);
-    let spheres = RwLock::new(std::mem::take(&mut sys.particles));
-    let mut intact: Vec<bool> = sys.bonds.iter().map(|b| b.intact).collect();
-    let mut out = std::mem::take(&mut sys.split_out);
-    out.resize(nb - h, BondOut::default());
-    let helper = Mutex::new(HelperOut {
-        out,
-        broken: Vec::new(),
-    });
-    let barrier = SpinBarrier::new();
-    let stop = AtomicBool::new(false);
+    let params = sys.params;
     sys.bpm_table();
-    let (bonds_main, bonds_helper) = sys.bonds.split_at_mut(h);
-    // (empty for the default kinematics)
-    let hb = h.min(sys.bpm.len());
-    let (bpm_main, bpm_helper) = sys.bpm.split_at_mut(hb);
-    let (walls, pairs, params) = (&mut sys.walls, &mut sys.pairs, &sys.params);
-    let (bond_of, pos_at_build) = (&sys.bond_of, &mut sys.pos_at_build);
-    let (rebuilds, rebuild_now) = (&mut sys.rebuilds, &mut sys.rebuild_now);
-    let (broken_total, released_j) = (&mut sys.broken_bonds, &mut sys.released_j);
-    let (step, time) = (&mut sys.step, &mut sys.time);
-    std::thread::scope(|s| {
-        let (spheres_h, helper_h, barrier_h, stop_h) = (&spheres, &helper, &barrier, &stop);
-        s.spawn(move || {
-            let _guard = BreakOnPanic(barrier_h);
-            helper_loop(
-                bonds_helper,
-                bpm_helper,
-                spheres_h,
-                helper_h,
-                barrier_h,
-                stop_h,
-                &law,
-                h,
-                dt,
-            );
+    // the first step's half kick, drift, walls and neighbour list (the
+    // loop does the later ones)
+    {
+        let p = &mut sys.particles;
+        kick(
+            Some(&mut p.pos),
+            &mut p.vel,
+            &mut p.omega,
+            &p.mass,
+            &p.inertia,
+            &p.force,
+            &p.torque,
+            dt,
+        );
+    }
+    move_walls(&mut sys.walls, dt);
+    if moved(&sys.particles.pos, &sys.pos_at_build, params.skin) || sys.rebuild_now {
+        sys.rebuild_now = false;
+        sys.rebuild();
+    }
+    let c = cut(&sys.bonds, &sys.pairs, n);
+    let (lo, hi) = split_pairs(std::mem::take(&mut sys.pairs), c);
+    let (pairs_lo, pairs_hi) = (RwLock::new(lo), RwLock::new(hi));
+    let mut main_slots: Vec<Vec<WallSlot>> =
+        sys.walls.iter().map(|w| w.slots[..c].to_vec()).collect();
+    let helper_slots = RwLock::new(sys.walls.iter().map(|w| w.slots[c..].to_vec()).collect());
+    let helper = Part::new(sys, c, n, Some(sys.particles.clone()));
+    let mut main = Part::new(sys, 0, c, None);
+    let helper_broken = Mutex::new(Vec::new());
+    let pub_main = Mutex::new(Published::default());
+    let pub_helper = Mutex::new(Published::default());
+    let pairs_ready = AtomicU64::new(1);
+    let barrier = SpinBarrier::new();
+    let shared = Shared {
+        helper_slots: &helper_slots,
+        helper_broken: &helper_broken,
+        pub_main: &pub_main,
+        pub_helper: &pub_helper,
+        pairs_lo: &pairs_lo,
+        pairs_hi: &pairs_hi,
+        pairs_ready: &pairs_ready,
+        barrier: &barrier,
+        law: &law,
+        params: &params,
+        m,
+    };
+    let helper = std::thread::scope(|s| {
+        let h = s.spawn(move || {
+            let _guard = BreakOnPanic(shared.barrier);
+            helper_loop(helper, shared)
         });
-        for _ in 0..m {
-            // 1. half kick, drift, walls, neighbour list
+        let _guard = BreakOnPanic(shared.barrier);
+        for step in 0..m {
+            let last = step + 1 == m;
+            // 1. own bonds, own pairs, own wall slots
+            main.refresh_walls(&sys.walls);
+            main.bonds(&law, dt);
             {
-                let mut pw = write(&spheres);
-                let p = &mut *pw;
-                kick(
-                    Some(&mut p.pos),
-                    &mut p.vel,
-                    &mut p.omega,
-                    &p.mass,
-                    &p.inertia,
-                    &force,
-                    &torque,
-                    dt,
-                );
-                move_walls(walls, dt);
-                if moved(&p.pos, pos_at_build, params.skin) || *rebuild_now {
-                    *rebuild_now = false;
-                    rebuild_list(
-                        p,
-                        params,
-                        bond_of,
-                        &|k| intact[k],
-                        pairs,
-                        pos_at_build,
-                        rebuilds,
-                    );
-                }
+                let intact = &main.intact;
+                pair_pass(&mut write(&pairs_lo), &params, &main.p, dt, |k| intact[k]);
             }
+            main.slots(&mut main_slots, dt);
             barrier.wait();
-            // 2. bonds 0..h and the wall slots, while the helper runs h..
-            let broke_main = {
-                let p = read(&spheres);
-                force.fill(vec3::ZERO);
-                torque.fill(vec3::ZERO);
-                let mut sink = Accumulate {
-                    force: &mut force,
-                    torque: &mut torque,
-                };
-                let b = update_bonds(bonds_main, bpm_main, &mut sink, &law, Ends::of(&p), dt);
-                for w in walls.iter_mut() {
-                    wall_pass(WallConsts::of(w), 0, &mut w.slots, &p, dt);
-                }
-                b
-            };
-            barrier.wait();
-            // 3. the helper's outputs after main's, breakage, pairs, walls,
-            // second half kick
+            // 2. pairs and walls onto the own spheres, kicks, drift; the
+            // walls' force and work, the bonds broken in this step
             {
-                let o = lock(&helper);
-                let mut sink = Accumulate {
-                    force: &mut force,
-                    torque: &mut torque,
-                };
-                for b in o.out.iter().filter(|b| b.live) {
-                    sink.live(0, b.i as usize, b.j as usize, b.f_j, b.t_i, b.t_j);
-                }
-                let mut pw = write(&spheres);
-                let p = &mut *pw;
-                if broke_main > 0 || !o.broken.is_empty() {
-                    let now = bonds_main.iter().enumerate().filter(|(_, b)| b.broke_now);
-                    let now = now
-                        .map(|(k, b)| (k, b.i as usize, b.j as usize, released_energy(b, &law)))
-                        .chain(o.broken.iter().copied());
-                    let now: Vec<_> = now.collect();
+                let (lo, hi, hs) = (read(&pairs_lo), read(&pairs_hi), read(&helper_slots));
+                main.add_pairs_and_slots(&lo, &hi, &main_slots);
+                main.integrate(last, dt);
+                reduce_walls(&mut sys.walls, &main_slots, &hs, dt);
+            }
+            {
+                let hb = lock(&helper_broken);
+                if !main.broken.is_empty() || !hb.is_empty() {
+                    let now = merge_broken(&main.broken, &hb);
                     for &(k, ..) in &now {
-                        intact[k] = false;
+                        main.intact[k] = false;
                     }
                     account_breakage(
                         now.into_iter(),
-                        broken_total,
-                        rebuild_now,
-                        &mut p.broken_bonds,
-                        released_j,
+                        &mut sys.broken_bonds,
+                        &mut sys.rebuild_now,
+                        &mut main.p.broken_bonds,
+                        &mut sys.released_j,
                     );
                 }
-                pair_pass(pairs, params, p, dt, |k| intact[k]);
-                add_pairs_and_walls(&mut force, &mut torque, pairs, walls, dt);
-                kick(
-                    None,
-                    &mut p.vel,
-                    &mut p.omega,
-                    &p.mass,
-                    &p.inertia,
-                    &force,
-                    &torque,
-                    dt,
-                );
             }
-            *step += 1;
-            *time += dt;
+            sys.step += 1;
+            sys.time += dt;
+            if last {
+                break;
+            }
+            move_walls(&mut sys.walls, dt);
+            main.publish(&pub_main);
+            barrier.wait();
+            // 3. the helper's range, then the next step's neighbour list
+            main.fetch(&pub_helper, c, n);
+            if moved(&main.p.pos, &sys.pos_at_build, params.skin) || sys.rebuild_now {
+                sys.rebuild_now = false;
+                let (mut lo, mut hi) = (write(&pairs_lo), write(&pairs_hi));
+                let mut all = std::mem::take(&mut *lo);
+                all.append(&mut hi);
+                let intact = &main.intact;
+                rebuild_list(
+                    &main.p,
+                    &params,
+                    &sys.bond_of,
+                    &|k| intact[k],
+                    &mut all,
+                    &mut sys.pos_at_build,
+                    &mut sys.rebuilds,
+                );
+                (*lo, *hi) = split_pairs(all, c);
+            }
+            pairs_ready.store(step + 2, Ordering::Release);
         }
-        stop.store(true, Ordering::Release);
-        barrier.wait();
+        h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))
     });
-    sys.particles = spheres.into_inner().unwrap_or_else(PoisonError::into_inner);
-    sys.particles.force = force;
-    sys.particles.torque = torque;
-    sys.split_out = helper
+    // back into the system
+    let slots = helper_slots
         .into_inner()
-        .unwrap_or_else(PoisonError::into_inner)
-        .out;
+        .unwrap_or_else(PoisonError::into_inner);
+    let mut pairs = pairs_lo
+        .into_inner()
+        .unwrap_or_else(PoisonError::into_inner);
+    pairs.append(
+        &mut pairs_hi
+            .into_inner()
+            .unwrap_or_else(PoisonError::into_inner),
+    );
+    sys.pairs = pairs;
+    main.finish(sys, &main_slots, None);
+    helper.finish(sys, &slots, Some(c..n));
 }
 
-/// The helper thread of a stretch: its bond pass once per step, between
-/// the two barriers, until main raises `stop`.
-#[allow(clippy::too_many_arguments)]
-fn helper_loop(
-    bonds_helper: &mut [Bond],
-    bpm_helper: &mut [BpmState],
-    spheres_h: &RwLock<Particles>,
-    helper_h: &Mutex<HelperOut>,
-    barrier_h: &SpinBarrier,
-    stop_h: &AtomicBool,
-    law: &BondLaw,
-    h: usize,
-    dt: f64,
-) {
-    loop {
-        barrier_h.wait();
-        if stop_h.load(Ordering::Acquire) {
-            break;
+/// The pair list (sorted by `(i, j)`) cut into the pairs whose `i` is below
+/// `c` (main's) and the rest (the helper's).
+fn split_pairs(mut all: Vec<PairContact>, c: usize) -> (Vec<PairContact>, Vec<PairContact>) {
+    let k = all.partition_point(|p| (p.i as usize) < c);
+    let hi = all.split_off(k);
+    (all, hi)
+}
+
+/// Where to cut the spheres: the `c` that balances the work of `0..c` (the
+/// bonds touching it, half a unit per candidate pair whose `i` is in it, and
+/// main's serial share, [`MAIN_EXTRA`] per sphere) against that of `c..n`.
+/// Any `c` gives the same bits.
+fn cut(bonds: &[Bond], pairs: &[PairContact], n: usize) -> usize {
+    let mut lo = vec![0.0f64; n + 1];
+    let mut hi = vec![0.0f64; n + 1];
+    for b in bonds {
+        let (i, j) = (b.i.min(b.j) as usize, b.i.max(b.j) as usize);
+        lo[i] += 1.0;
+        hi[j] += 1.0;
+    }
+    for p in pairs {
+        lo[p.i as usize] += 0.5;
+        hi[p.i as usize] += 0.5;
+    }
+    // main(c): bonds with min < c and pairs with i < c; helper(c): bonds
+    // with max >= c and pairs with i >= c
+    let extra = MAIN_EXTRA * n as f64;
+    let (mut main, mut helper) = (0.0, hi.iter().sum::<f64>());
+    let mut best = (f64::INFINITY, n / 2);
+    for c in 1..n {
+        main += lo[c - 1];
+        helper -= hi[c - 1];
+        let cost = (main + extra).max(helper);
+        if cost < best.0 {
+            best = (cost, c);
         }
-        {
-            let p = read(spheres_h);
-            let mut o = lock(helper_h);
-            let HelperOut { out, broken } = &mut *o;
-            broken.clear();
-            if update_bonds(
-                bonds_helper,
-                bpm_helper,
-                &mut out[..],
-                law,
-                Ends::of(&p),
-                dt,
-            ) > 0
-            {
-                let now = bonds_helper.iter().enumerate().filter(|(_, b)| b.broke_now);
-                broken.extend(
-                    now.map(|(k, b)| (h + k, b.i as usize, b.j as usize, released_energy(b, law))),
-                );
+    }
+    best.1
+}
+
+/// Main's serial share per sphere in the balance of [`cut`], in bonds
+/// (moving check, wall reduction, copying the helper's range).
+const MAIN_EXTRA: f64 = 0.1;
+
+/// What one thread hands the other after its integration: its range's
+/// positions, velocities and spins.
+#[derive(Default)]
+struct Published {
+    pos: Vec<V3>,
+    vel: Vec<V3>,
+    omega: Vec<V3>,
+}
+
+/// What both threads reach (all references and constants).
+#[derive(Clone, Copy)]
+struct Shared<'a> {
+    helper_slots: &'a RwLock<Vec<Vec<WallSlot>>>,
+    helper_broken: &'a Mutex<Vec<Broken>>,
+    pub_main: &'a Mutex<Published>,
+    pub_helper: &'a Mutex<Published>,
+    pairs_lo: &'a RwLock<Vec<PairContact>>,
+    pairs_hi: &'a RwLock<Vec<PairContact>>,
+    /// `s + 1` once the pair list of step `s` (of the stretch) is built.
+    pairs_ready: &'a AtomicU64,
+    barrier: &'a SpinBarrier,
+    law: &'a BondLaw,
+    params: &'a EngineParams,
+    m: u64,
+}
+
+/// A bond broken in this step: `(index, i, j, released energy)`.
+type Broken = (usize, usize, usize, f64);
+
+/// One thread's share of a stretch.
+struct Part {
+    /// The own spheres.
+    lo: usize,
+    hi: usize,
+    /// A full copy of the spheres (main's is the system's): the own range
+    /// is advanced here, the other refreshed every step.
+    p: Particles,
+    /// Copies of the bonds touching the own range, in bond order, their
+    /// indices and (LAMMPS kinematics only) their side-table entries.
+    bonds: Vec<Bond>,
+    idx: Vec<u32>,
+    bpm: Vec<BpmState>,
+    /// Which bonds hold, by bond index (exact for the own bonds; main's
+    /// also takes the helper's breaks, for the neighbour list).
+    intact: Vec<bool>,
+    /// The walls' constants.
+    walls: Vec<WallConsts>,
+    /// Own bonds broken in this step.
+    broken: Vec<Broken>,
+}
+
+impl Part {
+    /// The share of `lo..hi`, with `p` the helper's copy of the spheres
+    /// (`None`: main, which takes the system's).
+    fn new(sys: &mut System, lo: usize, hi: usize, p: Option<Particles>) -> Self {
+        let own = |k: u32| (lo..hi).contains(&(k as usize));
+        let mut idx = Vec::new();
+        let mut bonds = Vec::new();
+        let mut bpm = Vec::new();
+        for (k, b) in sys.bonds.iter().enumerate() {
+            if own(b.i) || own(b.j) {
+                idx.push(k as u32);
+                bonds.push(*b);
+                if !sys.bpm.is_empty() {
+                    bpm.push(sys.bpm[k]);
+                }
             }
         }
-        barrier_h.wait();
+        let intact = sys.bonds.iter().map(|b| b.intact).collect();
+        let walls = sys.walls.iter().map(WallConsts::of).collect();
+        let p = p.unwrap_or_else(|| std::mem::take(&mut sys.particles));
+        Part {
+            lo,
+            hi,
+            p,
+            bonds,
+            idx,
+            bpm,
+            intact,
+            walls,
+            broken: Vec::new(),
+        }
     }
+
+    /// Takes main's wall constants from the walls (after they moved).
+    fn refresh_walls(&mut self, walls: &[Wall]) {
+        for (c, w) in self.walls.iter_mut().zip(walls) {
+            *c = WallConsts::of(w);
+        }
+    }
+
+    /// The own bonds, outputs onto the own spheres (zeroed first); notes
+    /// the bonds that break.
+    fn bonds(&mut self, law: &BondLaw, dt: f64) {
+        let (lo, hi) = (self.lo, self.hi);
+        let p = &mut self.p;
+        p.force[lo..hi].fill(vec3::ZERO);
+        p.torque[lo..hi].fill(vec3::ZERO);
+        let ends = Ends {
+            pos: &p.pos,
+            vel: &p.vel,
+            omega: &p.omega,
+            mass: &p.mass,
+            inertia: &p.inertia,
+        };
+        let mut sink = OwnRange {
+            force: &mut p.force,
+            torque: &mut p.torque,
+            lo,
+            hi,
+        };
+        let broke = update_bonds(&mut self.bonds, &mut self.bpm, &mut sink, law, ends, dt);
+        self.broken.clear();
+        if broke > 0 {
+            for (b, &k) in self.bonds.iter().zip(&self.idx) {
+                if b.broke_now {
+                    let e = released_energy(b, law);
+                    self.broken
+                        .push((k as usize, b.i as usize, b.j as usize, e));
+                    self.intact[k as usize] = false;
+                }
+            }
+        }
+    }
+
+    /// The own range's `slots` of each wall.
+    fn slots(&self, slots: &mut [Vec<WallSlot>], dt: f64) {
+        for (w, s) in self.walls.iter().zip(slots.iter_mut()) {
+            wall_pass(*w, self.lo, s, &self.p, dt);
+        }
+    }
+
+    /// The touching pairs' outputs (main's pairs, then the helper's: the
+    /// `(i, j)` order) and then the walls' onto the own spheres, with the
+    /// operations of `add_pairs_and_walls`.
+    fn add_pairs_and_slots(
+        &mut self,
+        lo_pairs: &[PairContact],
+        hi_pairs: &[PairContact],
+        slots: &[Vec<WallSlot>],
+    ) {
+        let (lo, hi) = (self.lo, self.hi);
+        let own = |k: usize| (lo..hi).contains(&k);
+        let p = &mut self.p;
+        let (force, torque) = (&mut p.force, &mut p.torque);
+        for c in lo_pairs.iter().chain(hi_pairs) {
+            if !c.touching {
+                continue;
+            }
+            let (i, j) = (c.i as usize, c.j as usize);
+            if own(j) {
+                force[j] = vec3::add(force[j], c.out_f_j);
+                torque[j] = vec3::add(torque[j], c.out_t_j);
+            }
+            if own(i) {
+                force[i] = vec3::sub(force[i], c.out_f_j);
+                torque[i] = vec3::add(torque[i], c.out_t_i);
+            }
+        }
+        for w in slots {
+            for (o, s) in w.iter().enumerate() {
+                if !s.active || (s.energy == 0.0 && s.f == vec3::ZERO) {
+                    continue;
+                }
+                let k = lo + o;
+                force[k] = vec3::add(force[k], s.f);
+                torque[k] = vec3::add(torque[k], s.t);
+            }
+        }
+    }
+
+    /// The second half kick of the own spheres and, unless `last`, the next
+    /// step's half kick and drift (and the walls' constants' move).
+    fn integrate(&mut self, last: bool, dt: f64) {
+        let r = self.lo..self.hi;
+        let p = &mut self.p;
+        kick(
+            None,
+            &mut p.vel[r.clone()],
+            &mut p.omega[r.clone()],
+            &p.mass[r.clone()],
+            &p.inertia[r.clone()],
+            &p.force[r.clone()],
+            &p.torque[r.clone()],
+            dt,
+        );
+        if !last {
+            kick(
+                Some(&mut p.pos[r.clone()]),
+                &mut p.vel[r.clone()],
+                &mut p.omega[r.clone()],
+                &p.mass[r.clone()],
+                &p.inertia[r.clone()],
+                &p.force[r.clone()],
+                &p.torque[r.clone()],
+                dt,
+            );
+            move_wall_consts(&mut self.walls, dt);
+        }
+    }
+
+    /// Hands the own range's positions, velocities and spins over.
+    fn publish(&self, to: &Mutex<Published>) {
+        let r = self.lo..self.hi;
+        let mut o = lock(to);
+        o.pos.clear();
+        o.pos.extend_from_slice(&self.p.pos[r.clone()]);
+        o.vel.clear();
+        o.vel.extend_from_slice(&self.p.vel[r.clone()]);
+        o.omega.clear();
+        o.omega.extend_from_slice(&self.p.omega[r]);
+    }
+
+    /// Takes the other thread's range `lo..hi` from what it published.
+    fn fetch(&mut self, from: &Mutex<Published>, lo: usize, hi: usize) {
+        let o = lock(from);
+        self.p.pos[lo..hi].copy_from_slice(&o.pos);
+        self.p.vel[lo..hi].copy_from_slice(&o.vel);
+        self.p.omega[lo..hi].copy_from_slice(&o.omega);
+    }
+
+    /// Writes the bonds and wall slots back into `sys`, and the spheres:
+    /// main's copy whole (`r` `None`), the helper's own range.
+    fn finish(self, sys: &mut System, slots: &[Vec<WallSlot>], r: Option<std::ops::Range<usize>>) {
+        for (b, &k) in self.bonds.iter().zip(&self.idx) {
+            sys.bonds[k as usize] = *b;
+        }
+        for (s, &k) in self.bpm.iter().zip(&self.idx) {
+            sys.bpm[k as usize] = *s;
+        }
+        for (w, s) in sys.walls.iter_mut().zip(slots) {
+            w.slots[self.lo..self.hi].copy_from_slice(s);
+        }
+        match r {
+            None => sys.particles = self.p,
+            Some(r) => {
+                let (d, s) = (&mut sys.particles, &self.p);
+                d.pos[r.clone()].copy_from_slice(&s.pos[r.clone()]);
+                d.vel[r.clone()].copy_from_slice(&s.vel[r.clone()]);
+                d.omega[r.clone()].copy_from_slice(&s.omega[r.clone()]);
+                d.force[r.clone()].copy_from_slice(&s.force[r.clone()]);
+                d.torque[r.clone()].copy_from_slice(&s.torque[r]);
+            }
+        }
+    }
+}
+
+/// Moves the walls' constants as [`move_walls`] moves the walls.
+fn move_wall_consts(walls: &mut [WallConsts], dt: f64) {
+    for w in walls {
+        let v = w.velocity;
+        vec3::axpy(&mut w.point, dt, v);
+    }
+}
+
+/// Adds each bond's output only onto the spheres of `lo..hi`, with the
+/// operations of `Accumulate`.
+struct OwnRange<'a> {
+    force: &'a mut [V3],
+    torque: &'a mut [V3],
+    lo: usize,
+    hi: usize,
+}
+
+impl BondSink for OwnRange<'_> {
+    #[inline(always)]
+    fn live(&mut self, _k: usize, i: usize, j: usize, f_j: V3, t_i: V3, t_j: V3) {
+        if (self.lo..self.hi).contains(&j) {
+            self.force[j] = vec3::add(self.force[j], f_j);
+            self.torque[j] = vec3::add(self.torque[j], t_j);
+        }
+        if (self.lo..self.hi).contains(&i) {
+            self.force[i] = vec3::sub(self.force[i], f_j);
+            self.torque[i] = vec3::add(self.torque[i], t_i);
+        }
+    }
+    #[inline(always)]
+    fn dead(&mut self, _k: usize) {}
+}
+
+/// Both threads' broken bonds in bond order, each once (a bond across the
+/// cut is in both lists, with the same values).
+fn merge_broken(a: &[Broken], b: &[Broken]) -> Vec<Broken> {
+    let mut all: Vec<Broken> = a.iter().chain(b).copied().collect();
+    all.sort_by_key(|x| x.0);
+    all.dedup_by_key(|x| x.0);
+    all
+}
+
+/// Each wall's force and work over all slots in sphere order: main's
+/// `0..c`, then the helper's (as `add_pairs_and_walls` sums them).
+fn reduce_walls(walls: &mut [Wall], lo: &[Vec<WallSlot>], hi: &[Vec<WallSlot>], dt: f64) {
+    for ((w, a), b) in walls.iter_mut().zip(lo).zip(hi) {
+        let mut fw = vec3::ZERO;
+        let mut power = 0.0;
+        for s in a.iter().chain(b) {
+            if !s.active || (s.energy == 0.0 && s.f == vec3::ZERO) {
+                continue;
+            }
+            fw = vec3::sub(fw, s.f);
+            power += vec3::dot(s.f, w.velocity);
+        }
+        w.force = fw;
+        w.work_j += power * dt;
+    }
+}
+
+/// The helper thread of a stretch: its range's bonds, wall slots and pairs,
+/// forces and integration for `m` steps; returns its share.
+fn helper_loop(mut part: Part, sh: Shared<'_>) -> Part {
+    let dt = sh.params.dt;
+    for step in 0..sh.m {
+        let last = step + 1 == sh.m;
+        // 1.
+        part.bonds(sh.law, dt);
+        lock(sh.helper_broken).clone_from(&part.broken);
+        part.slots(&mut write(sh.helper_slots), dt);
+        // main builds the pair list of this step after its own fetch
+        let mut spins = 0u32;
+        while sh.pairs_ready.load(Ordering::Acquire) <= step {
+            sh.barrier.check();
+            spins = pause(spins);
+        }
+        {
+            let intact = &part.intact;
+            pair_pass(&mut write(sh.pairs_hi), sh.params, &part.p, dt, |k| {
+                intact[k]
+            });
+        }
+        sh.barrier.wait();
+        // 2.
+        {
+            let (lo, hi) = (read(sh.pairs_lo), read(sh.pairs_hi));
+            part.add_pairs_and_slots(&lo, &hi, &read(sh.helper_slots));
+        }
+        part.integrate(last, dt);
+        if last {
+            break;
+        }
+        part.publish(sh.pub_helper);
+        sh.barrier.wait();
+        // 3.
+        let lo = part.lo;
+        part.fetch(sh.pub_main, 0, lo);
+    }
+    part
 }
 
 #[cfg(test)]
 mod tests {
     use super::{BreakOnPanic, Choice, SpinBarrier, HEALTH_INTERVAL};
-    use crate::dem::{CompressionConfig, CompressionTest};
+    use crate::dem::{CompressionConfig, CompressionTest, PeerStructure};
 
     #[test]
-    #[should_panic(expected = "helper thread of the two-thread split panicked")]
+    #[should_panic(expected = "other thread of the two-thread split panicked")]
     fn a_dead_helper_turns_the_wait_into_a_panic_not_a_hang() {
         let b = SpinBarrier::new();
         std::thread::scope(|s| {
@@ -421,32 +781,58 @@ mod tests {
         assert_eq!(forced.pick(full), (true, false));
     }
 
+    /// Runs `steps` steps of `c` serially and on the forced split from the
+    /// same start and compares the bits; returns the bonds broken.
+    fn split_matches_serial(mut c: CompressionConfig, steps: u64) -> usize {
+        c.threads = 1;
+        let mut one = CompressionTest::new(c.clone()).unwrap().system().clone();
+        one.run(steps).unwrap();
+        c.threads = 2;
+        let mut two = CompressionTest::new(c).unwrap().system().clone();
+        // the split alone (no switching to serial)
+        two.split_choice.force_split = true;
+        two.run(steps).unwrap();
+        assert_eq!(two.broken_bonds, one.broken_bonds);
+        assert_eq!(
+            two.energy().released_by_breakage_j.to_bits(),
+            one.energy().released_by_breakage_j.to_bits()
+        );
+        assert_eq!(two.state_hash(), one.state_hash(), "1 and 2 threads differ");
+        for (a, b) in two.walls.iter().zip(&one.walls) {
+            assert_eq!(a.force.map(f64::to_bits), b.force.map(f64::to_bits));
+            assert_eq!(a.work_j.to_bits(), b.work_j.to_bits());
+        }
+        assert_eq!(two.bpm, one.bpm, "LAMMPS-kinematics states differ");
+        assert_eq!(two.rebuilds(), one.rebuilds());
+        one.broken_bonds
+    }
+
     /// The split must give the serial bits also once bonds break (the
-    /// golden-hash test covers the intact phase of the default pellet).
+    /// golden-hash test covers the intact phase of the default pellet), with
+    /// and without the Hertz contact between bonded spheres.
     #[test]
     fn two_threads_match_one_bitwise_through_bond_breakage() {
-        let mut c = CompressionConfig::default();
-        c.pellet.diameter_mm = 3.0;
-        c.pellet.length_mm = 3.0;
-        c.pellet.packing_fraction = 0.45;
-        c.loading.max_travel_mm = 0.6;
-        c.threads = 1;
-        let r = CompressionTest::new(c.clone())
-            .unwrap()
-            .run(&mut ())
-            .unwrap();
-        let broken = r.curve.last().map(|row| row.broken_bonds).unwrap_or(0);
-        assert!(broken > 0, "no bond broke: the test must exercise breakage");
-        // the same steps on the split alone (no switching to serial)
-        c.threads = 2;
-        let mut sys = CompressionTest::new(c).unwrap().system().clone();
-        sys.split_choice.force_split = true;
-        sys.run(r.steps).unwrap();
-        assert_eq!(sys.broken_bonds, broken);
-        assert_eq!(
-            sys.energy().released_by_breakage_j.to_bits(),
-            r.energy.released_by_breakage_j.to_bits()
-        );
-        assert_eq!(sys.state_hash(), r.state_hash, "1 and 2 threads differ");
+        for hertz_between_bonded in [true, false] {
+            let mut c = CompressionConfig::default();
+            c.pellet.diameter_mm = 3.0;
+            c.pellet.length_mm = 3.0;
+            c.pellet.packing_fraction = 0.45;
+            c.contact.hertz_between_bonded = hertz_between_bonded;
+            let dt = CompressionTest::new(c.clone()).unwrap().system().params.dt;
+            // 0.6 mm of travel at the default 50 mm/s
+            let steps = (0.6e-3 / 50e-3 / dt) as u64;
+            let broken = split_matches_serial(c, steps);
+            assert!(broken > 0, "no bond broke: the test must exercise breakage");
+        }
+    }
+
+    /// The same on the LAMMPS peer's R = 0.5 mm structure with its preset
+    /// (LAMMPS bond kinematics and lever arms), intact phase.
+    #[test]
+    fn two_threads_match_one_bitwise_on_the_peer_preset() {
+        let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../data/peers/lammps/data/init_r05.data");
+        let c = CompressionConfig::lammps_peer(PeerStructure::R05, data);
+        split_matches_serial(c, 3000);
     }
 }
