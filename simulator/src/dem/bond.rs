@@ -901,6 +901,18 @@ mod tests {
         })
     }
 
+    /// The hot loop streams the bonds: the LAMMPS kinematics' state lives
+    /// in its side table (`bond_bpm::BpmState`), not in every bond (216
+    /// bytes with it, 8 % slower at R = 0.5 in the last session).
+    #[test]
+    fn a_bond_stays_within_two_cache_lines() {
+        assert!(
+            std::mem::size_of::<Bond>() <= 128,
+            "{}",
+            std::mem::size_of::<Bond>()
+        );
+    }
+
     fn bits(v: V3) -> [u64; 3] {
         v.map(f64::to_bits)
     }

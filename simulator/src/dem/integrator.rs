@@ -18,14 +18,17 @@
 //!
 //! **Threads.** A run is serial unless `threads > 1` (campaigns parallelise
 //! across runs instead, and the serial path is the default). With
-//! `threads > 1`, [`System::run`] uses a persistent two-thread split
-//! (`integrator/split.rs`): one helper thread, started once per
-//! [`HEALTH_INTERVAL`] steps (the divergence check runs between), takes the
-//! upper part of the bonds; the calling thread takes the lower part and the
-//! wall slots, then adds the helper's bond outputs after its own (so the
-//! per-sphere order above is kept), and runs the pairs, the reduction and
-//! the Verlet kicks. A spin barrier separates the phases (two per step).
-//! Because both paths give the same bits, a parallel run times them
+//! `threads > 1`, [`System::run`] uses a persistent two-thread split of the
+//! spheres (`integrator/split.rs`): one helper thread, started once per
+//! [`HEALTH_INTERVAL`] steps (the divergence check runs between), owns the
+//! upper range of the spheres and the calling thread the lower one; each
+//! computes the bonds and candidate pairs of its range (a bond across the
+//! cut on both threads, identically), adds outputs onto its own spheres
+//! only, in the order above, and integrates them; the calling thread also
+//! reduces the wall forces, books broken bonds and rebuilds the neighbour
+//! list. Two spin barriers per step. The LAMMPS bond kinematics (side
+//! table) is split the same way. Because both paths give the same bits, a
+//! parallel run times them
 //! against each other now and then and takes the split only while it is
 //! measured faster (on a busy machine a spinning helper can lose its core
 //! and make the split slower than serial). [`System::step`] is always

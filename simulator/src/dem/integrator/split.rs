@@ -3,39 +3,46 @@
 //!
 //! The spheres are cut once per stretch into a lower range `0..c`, owned by
 //! the calling (main) thread, and an upper range `c..n`, owned by one
-//! helper thread; `c` balances the bonds touching each range (main, which
-//! also runs the serial phase, takes fewer). The helper is started once per
-//! stretch of steps up to the next divergence check (at most
-//! [`HEALTH_INTERVAL`] steps) and lives for all of them. Each thread keeps a
-//! full copy of the spheres and private copies of the bonds touching its
-//! range, in bond order; a bond across the cut is computed by both threads
-//! from the same inputs, so both copies stay identical, and each thread
-//! adds a bond's output only onto its own spheres. Per step:
+//! helper thread; `c` balances the bonds and candidate pairs of the two
+//! ranges (main, which also runs the little serial work, takes a little
+//! less). The helper is started once per stretch of steps up to the next
+//! divergence check (at most [`HEALTH_INTERVAL`] steps) and lives for all
+//! of them. Each thread keeps a full copy of the spheres and private copies
+//! of the bonds touching its range, in bond order; a bond across the cut is
+//! computed by both threads from the same inputs, so both copies stay
+//! identical, and each thread adds a bond's output only onto its own
+//! spheres. The pair list (sorted by `(i, j)`) is cut at the first pair
+//! with `i >= c`; each thread evaluates its part. Per step:
 //!
-//! 1. both: zero the own spheres' forces, bond pass (outputs onto own
-//!    spheres), wall slots of the own spheres;
-//! 2. barrier; main: neighbour list (if due), books the bonds broken in
-//!    this step (both threads' lists merged in bond order), runs the pairs,
-//!    reduces each wall's force and work over all slots in sphere order;
-//! 3. barrier; both: add the touching pairs' outputs (in pair order) and
-//!    the walls' (wall by wall) onto the own spheres, second half kick, and
-//!    (but in the last step) the next step's half kick and drift of the own
-//!    spheres; each publishes its range and main moves the walls;
-//! 4. barrier; each copies the other's range into its copy.
+//! 1. both: zero the own spheres' forces, own bonds (outputs onto own
+//!    spheres), own wall slots, own pairs (the helper first waits for main
+//!    to have built this step's pair list, see 3);
+//! 2. barrier; both: add the touching pairs' outputs (all pairs, in pair
+//!    order) and the walls' (wall by wall) onto the own spheres, second half
+//!    kick, the next step's half kick and drift of the own spheres, publish
+//!    the own range; main also reduces each wall's force and work over all
+//!    slots in sphere order, books the bonds broken in this step (both
+//!    threads' lists merged in bond order) and moves the walls;
+//! 3. barrier; each copies the other's range into its copy; main then
+//!    checks the skin and rebuilds the pair list if due (with the bonds
+//!    intact before the next step, as the serial step does) and flags it
+//!    ready.
 //!
 //! Every sphere thus receives its bond contributions in bond order, then
 //! pairs, then walls, with the serial operations: the results are bitwise
-//! those of the serial path. The first half kick and drift of a stretch run
-//! before the helper starts; at its end the bonds, wall slots and the
-//! helper's range go back into the system.
+//! those of the serial path. The first half kick, drift and neighbour check
+//! of a stretch run before the helper starts, and its last step ends after
+//! the second half kick; then the bonds, wall slots, pairs and the helper's
+//! range go back into the system.
 //!
 //! Safe Rust only: what one thread hands to the other (its published range,
-//! the helper's wall slots and broken bonds, the pair list) sits in a
-//! `Mutex` or `RwLock`, each taken once per phase and uncontended because
-//! the barriers order the phases.
+//! the helper's wall slots and broken bonds, the two parts of the pair
+//! list) sits in a `Mutex` or `RwLock`, each taken once per phase and
+//! uncontended because the barriers (and the ready flag) order the phases.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Mutex, MutexGuard, PoisonError, RwLock, RwLockReadGuard, RwLockWriteGuard};
+use std::time::Instant;
 
 use super::super::bond::{update_bonds, Bond, BondLaw, BondSink, Ends};
 use super::super::bond_bpm::BpmState;
@@ -143,6 +150,9 @@ pub(crate) struct Choice {
     probe: [f64; 2],
     /// Whether the split is the current choice.
     use_split: bool,
+    /// Work (in bonds) that main takes less than the balance of [`cut`]
+    /// gives it, learnt from the barrier waits (see [`Choice::learn`]).
+    shift: f64,
 }
 
 impl Choice {
@@ -157,6 +167,21 @@ impl Choice {
             1 if full => (true, true),
             _ => (self.use_split, false),
         }
+    }
+
+    /// Moves the cut towards balance after a split stretch: `waited` is the
+    /// time each thread (main, helper) spent at the barrier after its own
+    /// bonds, pairs and slots, `busy` the time both spent on them, `units`
+    /// the work of both in the units of [`cut`]. Half the measured gap is
+    /// corrected per stretch; any cut gives the same bits.
+    fn learn(&mut self, waited: [f64; 2], busy: f64, units: f64) {
+        if busy <= 0.0 || units <= 0.0 {
+            return;
+        }
+        // main waited for the helper: main can take more (less shift)
+        let gap = (waited[0] - waited[1]) / (busy / units);
+        let limit = 0.25 * units;
+        self.shift = (self.shift - 0.5 * gap).clamp(-limit, limit);
     }
 
     fn record(&mut self, split: bool, probe: bool, seconds: f64, m: u64) {
@@ -230,7 +255,8 @@ fn stretch(sys: &mut System, m: u64) {
         sys.rebuild_now = false;
         sys.rebuild();
     }
-    let c = cut(&sys.bonds, &sys.pairs, n);
+    let extra = MAIN_EXTRA * n as f64 + sys.split_choice.shift;
+    let (c, units) = cut(&sys.bonds, &sys.pairs, n, extra);
     let (lo, hi) = split_pairs(std::mem::take(&mut sys.pairs), c);
     let (pairs_lo, pairs_hi) = (RwLock::new(lo), RwLock::new(hi));
     let mut main_slots: Vec<Vec<WallSlot>> =
@@ -265,6 +291,7 @@ fn stretch(sys: &mut System, m: u64) {
         for step in 0..m {
             let last = step + 1 == m;
             // 1. own bonds, own pairs, own wall slots
+            let t0 = Instant::now();
             main.refresh_walls(&sys.walls);
             main.bonds(&law, dt);
             {
@@ -272,7 +299,7 @@ fn stretch(sys: &mut System, m: u64) {
                 pair_pass(&mut write(&pairs_lo), &params, &main.p, dt, |k| intact[k]);
             }
             main.slots(&mut main_slots, dt);
-            barrier.wait();
+            main.clock(t0, &barrier);
             // 2. pairs and walls onto the own spheres, kicks, drift; the
             // walls' force and work, the bonds broken in this step
             {
@@ -341,6 +368,9 @@ fn stretch(sys: &mut System, m: u64) {
             .unwrap_or_else(PoisonError::into_inner),
     );
     sys.pairs = pairs;
+    let waited = [main.waited, helper.waited];
+    sys.split_choice
+        .learn(waited, main.busy + helper.busy, units);
     main.finish(sys, &main_slots, None);
     helper.finish(sys, &slots, Some(c..n));
 }
@@ -353,11 +383,11 @@ fn split_pairs(mut all: Vec<PairContact>, c: usize) -> (Vec<PairContact>, Vec<Pa
     (all, hi)
 }
 
-/// Where to cut the spheres: the `c` that balances the work of `0..c` (the
-/// bonds touching it, half a unit per candidate pair whose `i` is in it, and
-/// main's serial share, [`MAIN_EXTRA`] per sphere) against that of `c..n`.
-/// Any `c` gives the same bits.
-fn cut(bonds: &[Bond], pairs: &[PairContact], n: usize) -> usize {
+/// Where to cut the spheres: the `c` that balances the work of `0..c` (one
+/// unit per bond touching it, half a unit per candidate pair whose `i` is
+/// in it, plus `extra` for main's serial share) against that of `c..n`.
+/// Returns `c` and the work of both ranges. Any `c` gives the same bits.
+fn cut(bonds: &[Bond], pairs: &[PairContact], n: usize, extra: f64) -> (usize, f64) {
     let mut lo = vec![0.0f64; n + 1];
     let mut hi = vec![0.0f64; n + 1];
     for b in bonds {
@@ -371,18 +401,17 @@ fn cut(bonds: &[Bond], pairs: &[PairContact], n: usize) -> usize {
     }
     // main(c): bonds with min < c and pairs with i < c; helper(c): bonds
     // with max >= c and pairs with i >= c
-    let extra = MAIN_EXTRA * n as f64;
     let (mut main, mut helper) = (0.0, hi.iter().sum::<f64>());
-    let mut best = (f64::INFINITY, n / 2);
+    let mut best = (f64::INFINITY, n / 2, 0.0);
     for c in 1..n {
         main += lo[c - 1];
         helper -= hi[c - 1];
         let cost = (main + extra).max(helper);
         if cost < best.0 {
-            best = (cost, c);
+            best = (cost, c, main + helper);
         }
     }
-    best.1
+    (best.1, best.2)
 }
 
 /// Main's serial share per sphere in the balance of [`cut`], in bonds
@@ -438,6 +467,9 @@ struct Part {
     walls: Vec<WallConsts>,
     /// Own bonds broken in this step.
     broken: Vec<Broken>,
+    /// Seconds spent on phase 1 and waiting at the barrier after it.
+    busy: f64,
+    waited: f64,
 }
 
 impl Part {
@@ -470,7 +502,17 @@ impl Part {
             intact,
             walls,
             broken: Vec::new(),
+            busy: 0.0,
+            waited: 0.0,
         }
+    }
+
+    /// Ends phase 1 (begun at `t0`) at the barrier, timing both.
+    fn clock(&mut self, t0: Instant, barrier: &SpinBarrier) {
+        let t1 = Instant::now();
+        barrier.wait();
+        self.busy += (t1 - t0).as_secs_f64();
+        self.waited += t1.elapsed().as_secs_f64();
     }
 
     /// Takes main's wall constants from the walls (after they moved).
@@ -703,6 +745,7 @@ fn helper_loop(mut part: Part, sh: Shared<'_>) -> Part {
     for step in 0..sh.m {
         let last = step + 1 == sh.m;
         // 1.
+        let t0 = Instant::now();
         part.bonds(sh.law, dt);
         lock(sh.helper_broken).clone_from(&part.broken);
         part.slots(&mut write(sh.helper_slots), dt);
@@ -718,7 +761,7 @@ fn helper_loop(mut part: Part, sh: Shared<'_>) -> Part {
                 intact[k]
             });
         }
-        sh.barrier.wait();
+        part.clock(t0, sh.barrier);
         // 2.
         {
             let (lo, hi) = (read(sh.pairs_lo), read(sh.pairs_hi));
@@ -779,6 +822,20 @@ mod tests {
             ..Choice::default()
         };
         assert_eq!(forced.pick(full), (true, false));
+    }
+
+    #[test]
+    fn the_cut_moves_work_to_the_thread_that_waited() {
+        let mut c = Choice::default();
+        // main waited 0.1 s of 2 s busy over 1000 units: a gap of 50 units
+        c.learn([0.1, 0.0], 2.0, 1000.0);
+        assert_eq!(c.shift, -25.0, "main takes more");
+        c.learn([0.0, 0.3], 2.0, 1000.0);
+        assert_eq!(c.shift, 50.0, "the helper takes more");
+        c.learn([0.0, 100.0], 2.0, 1000.0);
+        assert_eq!(c.shift, 250.0, "bounded");
+        c.learn([1.0, 0.0], 0.0, 0.0);
+        assert_eq!(c.shift, 250.0, "no timing, no change");
     }
 
     /// Runs `steps` steps of `c` serially and on the forced split from the
