@@ -172,16 +172,18 @@ impl Choice {
     /// Moves the cut towards balance after a split stretch: `waited` is the
     /// time each thread (main, helper) spent at the barrier after its own
     /// bonds, pairs and slots, `busy` the time both spent on them, `units`
-    /// the work of both in the units of [`cut`]. Half the measured gap is
-    /// corrected per stretch; any cut gives the same bits.
+    /// the work of both in the units of [`cut`]. A quarter of the measured
+    /// gap is corrected per stretch, and the shift stays within a tenth of
+    /// the work (on a loaded machine the waits are mostly a descheduled
+    /// thread's, which is noise); any cut gives the same bits.
     fn learn(&mut self, waited: [f64; 2], busy: f64, units: f64) {
         if busy <= 0.0 || units <= 0.0 {
             return;
         }
         // main waited for the helper: main can take more (less shift)
         let gap = (waited[0] - waited[1]) / (busy / units);
-        let limit = 0.25 * units;
-        self.shift = (self.shift - 0.5 * gap).clamp(-limit, limit);
+        let limit = 0.1 * units;
+        self.shift = (self.shift - 0.25 * gap).clamp(-limit, limit);
     }
 
     fn record(&mut self, split: bool, probe: bool, seconds: f64, m: u64) {
@@ -829,13 +831,13 @@ mod tests {
         let mut c = Choice::default();
         // main waited 0.1 s of 2 s busy over 1000 units: a gap of 50 units
         c.learn([0.1, 0.0], 2.0, 1000.0);
-        assert_eq!(c.shift, -25.0, "main takes more");
+        assert_eq!(c.shift, -12.5, "main takes more");
         c.learn([0.0, 0.3], 2.0, 1000.0);
-        assert_eq!(c.shift, 50.0, "the helper takes more");
+        assert_eq!(c.shift, 25.0, "the helper takes more");
         c.learn([0.0, 100.0], 2.0, 1000.0);
-        assert_eq!(c.shift, 250.0, "bounded");
+        assert_eq!(c.shift, 100.0, "bounded");
         c.learn([1.0, 0.0], 0.0, 0.0);
-        assert_eq!(c.shift, 250.0, "no timing, no change");
+        assert_eq!(c.shift, 100.0, "no timing, no change");
     }
 
     /// Runs `steps` steps of `c` serially and on the forced split from the
