@@ -28,11 +28,10 @@
 //! reduces the wall forces, books broken bonds and rebuilds the neighbour
 //! list. Two spin barriers per step. The LAMMPS bond kinematics (side
 //! table) is split the same way. Because both paths give the same bits, a
-//! parallel run times them
-//! against each other now and then and takes the split only while it is
-//! measured faster (on a busy machine a spinning helper can lose its core
-//! and make the split slower than serial). [`System::step`] is always
-//! serial.
+//! parallel run times them against each other now and then and takes the
+//! split only while it is measured faster (on a busy machine a spinning
+//! helper can lose its core and make the split slower than serial).
+//! [`System::step`] is always serial.
 //!
 //! **Divergence** is checked every [`HEALTH_INTERVAL`] steps and at the end
 //! of a run: a non-finite position, velocity or spin; a sphere faster than
