@@ -785,7 +785,7 @@ fn helper_loop(mut part: Part, sh: Shared<'_>) -> Part {
 #[cfg(test)]
 mod tests {
     use super::{BreakOnPanic, Choice, SpinBarrier, HEALTH_INTERVAL};
-    use crate::dem::{CompressionConfig, CompressionTest, PeerStructure};
+    use crate::dem::{BondKinematics, CompressionConfig, CompressionTest, PeerStructure};
 
     #[test]
     #[should_panic(expected = "other thread of the two-thread split panicked")]
@@ -882,6 +882,26 @@ mod tests {
             let steps = (0.6e-3 / 50e-3 / dt) as u64;
             let broken = split_matches_serial(c, steps);
             assert!(broken > 0, "no bond broke: the test must exercise breakage");
+        }
+    }
+
+    /// The forced split through a whole default run to fracture (88 596
+    /// steps) and on the peer's R = 0.3 mm structure: heavy, run with
+    /// `cargo test --release -p fertibond -- --ignored split`.
+    #[test]
+    #[ignore]
+    fn two_threads_match_one_bitwise_on_full_runs() {
+        let broken = split_matches_serial(CompressionConfig::default(), 88_596);
+        assert!(
+            broken > 100,
+            "the default run must fracture: {broken} broken"
+        );
+        let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../data/peers/lammps/data/init_r03.data.gz");
+        for kinematics in [BondKinematics::Incremental, BondKinematics::LammpsTotal] {
+            let mut c = CompressionConfig::lammps_peer(PeerStructure::R03, data.clone());
+            c.bond.kinematics = kinematics;
+            split_matches_serial(c, 5_000);
         }
     }
 
