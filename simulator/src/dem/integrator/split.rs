@@ -20,11 +20,11 @@
 //! 2. barrier; both: add the touching pairs' outputs (all pairs, in pair
 //!    order) and the walls' (wall by wall) onto the own spheres, second half
 //!    kick, the next step's half kick and drift of the own spheres, publish
-//!    the own range; main also reduces each wall's force and work over all
+//!    them (see 3); main also reduces each wall's force and work over all
 //!    slots in sphere order, books the bonds broken in this step (both
 //!    threads' lists merged in bond order) and moves the walls;
-//! 3. barrier; each copies the other's range into its copy; main then
-//!    checks the skin and rebuilds the pair list if due (with the bonds
+//! 3. barrier; main copies the helper's range into its copy, the helper
+//!    the spheres of main's that its bonds reach; main then checks the skin and rebuilds the pair list if due (with the bonds
 //!    intact before the next step, as the serial step does) and flags it
 //!    ready.
 //!
@@ -265,6 +265,7 @@ fn stretch(sys: &mut System, m: u64) {
         sys.walls.iter().map(|w| w.slots[..c].to_vec()).collect();
     let helper_slots = RwLock::new(sys.walls.iter().map(|w| w.slots[c..].to_vec()).collect());
     let helper = Part::new(sys, c, n, Some(sys.particles.clone()));
+    let ghosts = ghosts(&helper.bonds, c);
     let mut main = Part::new(sys, 0, c, None);
     let helper_broken = Mutex::new(Vec::new());
     let pub_main = Mutex::new(Published::default());
@@ -279,6 +280,7 @@ fn stretch(sys: &mut System, m: u64) {
         pairs_lo: &pairs_lo,
         pairs_hi: &pairs_hi,
         pairs_ready: &pairs_ready,
+        ghosts: &ghosts,
         barrier: &barrier,
         law: &law,
         params: &params,
@@ -332,7 +334,7 @@ fn stretch(sys: &mut System, m: u64) {
                 break;
             }
             move_walls(&mut sys.walls, dt);
-            main.publish(&pub_main);
+            main.publish_some(&pub_main, &ghosts);
             barrier.wait();
             // 3. the helper's range, then the next step's neighbour list
             main.fetch(&pub_helper, c, n);
@@ -375,6 +377,20 @@ fn stretch(sys: &mut System, m: u64) {
         .learn(waited, main.busy + helper.busy, units);
     main.finish(sys, &main_slots, None);
     helper.finish(sys, &slots, Some(c..n));
+}
+
+/// Main's spheres that the helper's bonds reach: all it reads of main's
+/// range (its pairs, `c <= i < j`, and its wall slots are its own
+/// spheres'), so all main hands it each step.
+fn ghosts(helper_bonds: &[Bond], c: usize) -> Vec<u32> {
+    let mut g: Vec<u32> = helper_bonds
+        .iter()
+        .flat_map(|b| [b.i, b.j])
+        .filter(|&k| (k as usize) < c)
+        .collect();
+    g.sort_unstable();
+    g.dedup();
+    g
 }
 
 /// The pair list (sorted by `(i, j)`) cut into the pairs whose `i` is below
@@ -440,6 +456,8 @@ struct Shared<'a> {
     pairs_hi: &'a RwLock<Vec<PairContact>>,
     /// `s + 1` once the pair list of step `s` (of the stretch) is built.
     pairs_ready: &'a AtomicU64,
+    /// Main's spheres that the helper reads (see [`ghosts`]).
+    ghosts: &'a [u32],
     barrier: &'a SpinBarrier,
     law: &'a BondLaw,
     params: &'a EngineParams,
@@ -646,6 +664,29 @@ impl Part {
         o.omega.extend_from_slice(&self.p.omega[r]);
     }
 
+    /// Hands the spheres `idx` (of the own range) over.
+    fn publish_some(&self, to: &Mutex<Published>, idx: &[u32]) {
+        let mut o = lock(to);
+        let p = &self.p;
+        o.pos.clear();
+        o.pos.extend(idx.iter().map(|&k| p.pos[k as usize]));
+        o.vel.clear();
+        o.vel.extend(idx.iter().map(|&k| p.vel[k as usize]));
+        o.omega.clear();
+        o.omega.extend(idx.iter().map(|&k| p.omega[k as usize]));
+    }
+
+    /// Takes the spheres `idx` from what the other thread published.
+    fn fetch_some(&mut self, from: &Mutex<Published>, idx: &[u32]) {
+        let o = lock(from);
+        for (x, &k) in idx.iter().enumerate() {
+            let k = k as usize;
+            self.p.pos[k] = o.pos[x];
+            self.p.vel[k] = o.vel[x];
+            self.p.omega[k] = o.omega[x];
+        }
+    }
+
     /// Takes the other thread's range `lo..hi` from what it published.
     fn fetch(&mut self, from: &Mutex<Published>, lo: usize, hi: usize) {
         let o = lock(from);
@@ -776,8 +817,7 @@ fn helper_loop(mut part: Part, sh: Shared<'_>) -> Part {
         part.publish(sh.pub_helper);
         sh.barrier.wait();
         // 3.
-        let lo = part.lo;
-        part.fetch(sh.pub_main, 0, lo);
+        part.fetch_some(sh.pub_main, sh.ghosts);
     }
     part
 }
