@@ -18,18 +18,20 @@
 //!
 //! **Threads.** A run is serial unless `threads > 1` (campaigns parallelise
 //! across runs instead, and the serial path is the default). With
-//! `threads > 1`, [`System::run`] uses a persistent two-thread split
-//! (`integrator/split.rs`): one helper thread, started once per
-//! [`HEALTH_INTERVAL`] steps (the divergence check runs between), takes the
-//! upper part of the bonds; the calling thread takes the lower part and the
-//! wall slots, then adds the helper's bond outputs after its own (so the
-//! per-sphere order above is kept), and runs the pairs, the reduction and
-//! the Verlet kicks. A spin barrier separates the phases (two per step).
-//! Because both paths give the same bits, a parallel run times them
-//! against each other now and then and takes the split only while it is
-//! measured faster (on a busy machine a spinning helper can lose its core
-//! and make the split slower than serial). [`System::step`] is always
-//! serial.
+//! `threads > 1`, [`System::run`] uses a persistent two-thread split of the
+//! spheres (`integrator/split.rs`): one helper thread, started once per
+//! [`HEALTH_INTERVAL`] steps (the divergence check runs between), owns the
+//! upper range of the spheres and the calling thread the lower one; each
+//! computes the bonds and candidate pairs of its range (a bond across the
+//! cut on both threads, identically), adds outputs onto its own spheres
+//! only, in the order above, and integrates them; the calling thread also
+//! reduces the wall forces, books broken bonds and rebuilds the neighbour
+//! list. Two spin barriers per step. The LAMMPS bond kinematics (side
+//! table) is split the same way. Because both paths give the same bits, a
+//! parallel run times them against each other now and then and takes the
+//! split only while it is measured faster (on a busy machine a spinning
+//! helper can lose its core and make the split slower than serial).
+//! [`System::step`] is always serial.
 //!
 //! **Divergence** is checked every [`HEALTH_INTERVAL`] steps and at the end
 //! of a run: a non-finite position, velocity or spin; a sphere faster than
@@ -39,7 +41,8 @@
 
 use std::collections::HashMap;
 
-use super::bond::{update_bonds, Accumulate, Bond, BondLaw, BondOut, Ends};
+use super::bond::{update_bonds, Accumulate, Bond, BondKinematics, BondLaw, Ends};
+use super::bond_bpm::BpmState;
 use super::contact_sphere_sphere::{HertzMindlin, PairContact};
 use super::contact_sphere_wall::{Wall, WallSlot};
 use super::error::DemError;
@@ -301,6 +304,9 @@ pub struct System {
     pub particles: Particles,
     /// The bonds.
     pub bonds: Vec<Bond>,
+    /// The side table of [`BondKinematics::LammpsTotal`], one entry per
+    /// bond; empty for the default kinematics (sized by `bpm_table`).
+    pub(super) bpm: Vec<BpmState>,
     /// The bond law.
     pub bond_law: BondLaw,
     /// The walls.
@@ -314,8 +320,6 @@ pub struct System {
     /// Bonds broken so far.
     pub broken_bonds: usize,
     pub(super) pairs: Vec<PairContact>,
-    /// Outputs of the helper thread's bonds (scratch of the threaded run).
-    pub(super) split_out: Vec<BondOut>,
     /// Which path a parallel run takes (see `integrator/split.rs`).
     pub(crate) split_choice: split::Choice,
     pub(super) bond_of: HashMap<(u32, u32), u32>,
@@ -353,6 +357,7 @@ impl System {
         let mut s = System {
             particles,
             bonds,
+            bpm: Vec::new(),
             bond_law,
             walls,
             params,
@@ -360,7 +365,6 @@ impl System {
             time: 0.0,
             broken_bonds: 0,
             pairs: Vec::new(),
-            split_out: Vec::new(),
             split_choice: split::Choice::default(),
             bond_of,
             pos_at_build: Vec::new(),
@@ -411,7 +415,21 @@ impl System {
         self.pairs.iter().filter(|c| c.touching).count()
     }
 
+    /// Sizes the side table of the bond kinematics to the bonds (empty
+    /// unless the law is [`BondKinematics::LammpsTotal`]; new bonds start
+    /// unevaluated).
+    pub(super) fn bpm_table(&mut self) {
+        let n = match self.bond_law.kinematics {
+            BondKinematics::LammpsTotal => self.bonds.len(),
+            BondKinematics::Incremental => 0,
+        };
+        if self.bpm.len() != n {
+            self.bpm.resize(n, BpmState::default());
+        }
+    }
+
     fn compute_forces(&mut self, dt: f64) {
+        self.bpm_table();
         let law = self.bond_law;
         // 1. bonds: each adds its output straight onto the spheres, in bond
         // order (the first contributions after zeroing)
@@ -429,7 +447,7 @@ impl System {
             force: &mut p.force,
             torque: &mut p.torque,
         };
-        let broke = update_bonds(&mut self.bonds, &mut sink, &law, ends, dt);
+        let broke = update_bonds(&mut self.bonds, &mut self.bpm, &mut sink, &law, ends, dt);
         // 2. wall slots
         let p = &self.particles;
         for w in self.walls.iter_mut() {
