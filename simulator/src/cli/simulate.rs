@@ -105,6 +105,16 @@ pub struct Overrides {
     /// Write VTK frames every this much travel (mm).
     #[arg(long)]
     vtk_every_mm: Option<f64>,
+    /// Sensitivity studies: move every initial sphere centre by a seeded
+    /// displacement, each coordinate uniform in [-A, A] (m), before the
+    /// bonds and plates are set up (so the bonds start unstrained). Meant
+    /// for amplitudes far below any physical length (e.g. 1e-12); at most
+    /// 1e-3 of the smallest sphere radius. Off by default.
+    #[arg(long)]
+    perturb_positions_m: Option<f64>,
+    /// Seed of `--perturb-positions-m` (ChaCha8 stream).
+    #[arg(long, default_value_t = 1)]
+    perturb_seed: u64,
 }
 
 /// Break rule on the command line.
@@ -306,6 +316,35 @@ fn config_from(args: &SimulateArgs) -> anyhow::Result<CompressionConfig> {
     Ok(cfg)
 }
 
+/// Adds a seeded uniform displacement in `[-amp, amp]` to each coordinate
+/// of each sphere centre (`--perturb-positions-m`).
+fn perturb_positions(
+    pellet: &mut fertibond::dem::Pellet,
+    amp: f64,
+    seed: u64,
+) -> anyhow::Result<()> {
+    use rand::{Rng, SeedableRng};
+    let rmin = pellet
+        .particles
+        .radius
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min);
+    let limit = 1e-3 * rmin;
+    if !(amp.is_finite() && amp >= 0.0 && amp <= limit) {
+        anyhow::bail!(
+            "--perturb-positions-m = {amp}: must lie in [0, {limit:e}] m (1e-3 of the smallest sphere radius)"
+        );
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    for x in pellet.particles.pos.iter_mut() {
+        for c in x.iter_mut() {
+            *c += rng.gen_range(-amp..=amp);
+        }
+    }
+    Ok(())
+}
+
 struct Bar(indicatif::ProgressBar);
 
 impl Progress for Bar {
@@ -321,7 +360,10 @@ impl Progress for Bar {
 pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
     let cfg = config_from(&a)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let pellet = cfg.pellet.build().context("building the pellet")?;
+    let mut pellet = cfg.pellet.build().context("building the pellet")?;
+    if let Some(amp) = a.over.perturb_positions_m {
+        perturb_positions(&mut pellet, amp, a.over.perturb_seed)?;
+    }
     if let Some(p) = &a.over.export_lammps {
         lammps_io::write(p, &pellet.to_lammps())?;
     }
