@@ -204,9 +204,17 @@ fn peer_preset_matches_lammps_r05() {
 
 /// `cargo test --release -p fertibond-validation --test dem_peer -- --ignored`
 ///
-/// The R = 0.3 mm peak (329.7 N at 2.185 mm): about 440 000 steps.
+/// The R = 0.3 mm peak (329.7 N at 2.185 mm): about 440 000 steps. Fails
+/// (290.14 N at 1.940 mm, -12.0 %) and stays ignored. What is known
+/// (VALIDATION.md, "R = 0.3 mm: sensitivity"): up to the final collapse our
+/// curve follows the peer's within about 1 % in load and 0.3 % in intact
+/// bonds; the peak is the load at which the damaged pellet collapses, and
+/// that travel moves with sub-physical perturbations (time step x 0.999:
+/// 303.74 N at 2.042 mm; `scripts/peer_r03_ensemble.sh` runs the ensemble).
+/// A single-run 5 % criterion on this peak therefore tests one draw of a
+/// chaotic event; the test is kept as the criterion, not weakened.
 #[test]
-#[ignore = "full R = 0.3 peer run: tens of minutes"]
+#[ignore = "full R = 0.3 peer run: tens of minutes; fails (-12 %), see VALIDATION.md"]
 fn peer_preset_matches_lammps_peak_r03() {
     let (peak, at) = peer_peak(&peer_curve("fd_r03_np2.csv"));
     let c = CompressionConfig::lammps_peer(PeerStructure::R03, peer_data("init_r03.data.gz"));
