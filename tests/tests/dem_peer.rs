@@ -210,9 +210,12 @@ fn peer_preset_matches_lammps_r05() {
 /// curve follows the peer's within about 1 % in load and 0.3 % in intact
 /// bonds; the peak is the load at which the damaged pellet collapses, and
 /// that travel moves with sub-physical perturbations (time step x 0.999:
-/// 303.74 N at 2.042 mm; `scripts/peer_r03_ensemble.sh` runs the ensemble).
-/// A single-run 5 % criterion on this peak therefore tests one draw of a
-/// chaotic event; the test is kept as the criterion, not weakened.
+/// 303.74 N at 2.042 mm; initial positions +- 1e-12 m: 416.90 N at
+/// 2.485 mm), and so does LAMMPS's (1 rank instead of the peer's 2:
+/// 286.53 N at 1.920 mm). `scripts/peer_r03_ensemble.sh` runs the
+/// ensemble. A single-run 5 % criterion on this peak therefore tests one
+/// draw of a chaotic event; the test is kept as the criterion, not
+/// weakened.
 #[test]
 #[ignore = "full R = 0.3 peer run: tens of minutes; fails (-12 %), see VALIDATION.md"]
 fn peer_preset_matches_lammps_peak_r03() {
