@@ -14,8 +14,12 @@
 # VARIANT: `base`, `dt0999` (dt = 0.999e-7 s), `pos:SEED` (1e-12 m jitter
 # with that seed), `lammps-np1` (needs LMP=/path/to/lmp). Default:
 # `dt0999 pos:1 pos:2`.
-# One R = 0.3 run is ~430 000 steps, about 15 min of one core (ours) or
-# 12 min (LAMMPS, one rank) on a quiet machine.
+# One R = 0.3 run is 430 000-540 000 steps: 22-24 min of wall time for ours
+# on one thread under load 5-11 (about 15 min on a quiet core), LAMMPS one
+# rank similar. The LAMMPS run is capped at 2.6 mm of travel (the peer's
+# 2-rank run stopped there by the deck's own rule; a 1-rank run that
+# collapses early is compacted afterwards and its load rises past the
+# first peak, so the rule alone would run it to 5 mm).
 set -euo pipefail
 OUT=${1:?usage: $0 OUTDIR [VARIANT ...]}
 shift
@@ -53,7 +57,7 @@ for v in "${VARIANTS[@]}"; do
       cp "$ROOT/data/peers/lammps/in.pellet" "$dir/"
       (cd "$dir" && OMP_NUM_THREADS=1 /usr/bin/time -f "%e s" "$LMP" -in in.pellet \
         -log log.lammps -screen none -var tag r03_np1 -var R 0.3e-3 -var dt 1e-7 \
-        -var dmax 5.0e-3 -var dpre 0.8e-3 -var nout 500 -var dchunk 0.05e-3 \
+        -var dmax 2.6e-3 -var dpre 0.8e-3 -var nout 500 -var dchunk 0.05e-3 \
         -var fdrop 0.3 -var dpast 0.2e-3) 2>&1 | tail -1
       echo "$v: $(summarise "$dir/fd_r03_np1.csv" disp_mm F_top_N n_bonds)"
       continue ;;
