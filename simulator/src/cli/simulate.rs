@@ -333,12 +333,7 @@ fn perturb_positions(
     seed: u64,
 ) -> anyhow::Result<()> {
     use rand::{Rng, SeedableRng};
-    let rmin = pellet
-        .particles
-        .radius
-        .iter()
-        .cloned()
-        .fold(f64::INFINITY, f64::min);
+    let rmin = pellet.particles.min_radius();
     let limit = 1e-3 * rmin;
     if !(amp.is_finite() && amp >= 0.0 && amp <= limit) {
         anyhow::bail!(

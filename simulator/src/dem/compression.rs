@@ -429,12 +429,7 @@ impl CompressionTest {
     pub fn with_pellet(config: CompressionConfig, pellet: Pellet) -> Result<Self, DemError> {
         config.validate()?;
         let rb = config.bond.bond_radius_m();
-        let rmin = pellet
-            .particles
-            .radius
-            .iter()
-            .cloned()
-            .fold(f64::INFINITY, f64::min);
+        let rmin = pellet.particles.min_radius();
         if rb > rmin {
             return Err(DemError::invalid(
                 "bond.bond_radius_mm",

@@ -38,6 +38,11 @@ impl Particles {
     pub fn is_empty(&self) -> bool {
         self.pos.is_empty()
     }
+
+    /// The smallest sphere radius (m); infinite when there are no spheres.
+    pub fn min_radius(&self) -> f64 {
+        self.radius.iter().copied().fold(f64::INFINITY, f64::min)
+    }
     /// Adds a sphere at rest.
     pub fn push(&mut self, pos: V3, radius: f64, density: f64) -> Result<(), DemError> {
         positive("sphere radius", radius)?;
