@@ -44,6 +44,15 @@ pub(crate) struct WallSlot {
     pub active: bool,
 }
 
+impl WallSlot {
+    /// Whether the slot adds anything this step (active, and not an exact
+    /// zero: a sphere that only just touches adds nothing).
+    #[inline]
+    pub fn contributes(&self) -> bool {
+        self.active && !(self.energy == 0.0 && self.f == vec3::ZERO)
+    }
+}
+
 impl Wall {
     /// A new wall; `normal` is normalised.
     pub fn new(point: V3, normal: V3, velocity: V3, law: HertzMindlin) -> Self {

@@ -245,7 +245,7 @@ pub(super) fn add_pairs_and_walls(
         let mut fw = vec3::ZERO;
         let mut power = 0.0;
         for (k, s) in w.slots.iter().enumerate() {
-            if !s.active || (s.energy == 0.0 && s.f == vec3::ZERO) {
+            if !s.contributes() {
                 continue;
             }
             force[k] = vec3::add(force[k], s.f);
@@ -480,8 +480,10 @@ impl System {
         );
     }
 
-    /// Advances one step (always serial).
-    pub fn step(&mut self) -> Result<(), DemError> {
+    /// The first half of a step: half kick and drift of every sphere, the
+    /// walls' move, and the neighbour list rebuilt when the skin is used up
+    /// or a bond broke (shared by [`System::step`] and the split).
+    fn begin_step(&mut self) {
         let dt = self.params.dt;
         {
             let p = &mut self.particles;
@@ -501,6 +503,12 @@ impl System {
             self.rebuild_now = false;
             self.rebuild();
         }
+    }
+
+    /// Advances one step (always serial).
+    pub fn step(&mut self) -> Result<(), DemError> {
+        let dt = self.params.dt;
+        self.begin_step();
         self.compute_forces(dt);
         {
             let p = &mut self.particles;

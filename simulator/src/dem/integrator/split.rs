@@ -239,24 +239,7 @@ fn stretch(sys: &mut System, m: u64) {
     sys.bpm_table();
     // the first step's half kick, drift, walls and neighbour list (the
     // loop does the later ones)
-    {
-        let p = &mut sys.particles;
-        kick(
-            Some(&mut p.pos),
-            &mut p.vel,
-            &mut p.omega,
-            &p.mass,
-            &p.inertia,
-            &p.force,
-            &p.torque,
-            dt,
-        );
-    }
-    move_walls(&mut sys.walls, dt);
-    if moved(&sys.particles.pos, &sys.pos_at_build, params.skin) || sys.rebuild_now {
-        sys.rebuild_now = false;
-        sys.rebuild();
-    }
+    sys.begin_step();
     let extra = MAIN_EXTRA * n as f64 + sys.split_choice.shift;
     let (c, units) = cut(&sys.bonds, &sys.pairs, n, extra);
     let (lo, hi) = split_pairs(std::mem::take(&mut sys.pairs), c);
@@ -612,7 +595,7 @@ impl Part {
         }
         for w in slots {
             for (o, s) in w.iter().enumerate() {
-                if !s.active || (s.energy == 0.0 && s.f == vec3::ZERO) {
+                if !s.contributes() {
                     continue;
                 }
                 let k = lo + o;
@@ -770,7 +753,7 @@ fn reduce_walls(walls: &mut [Wall], lo: &[Vec<WallSlot>], hi: &[Vec<WallSlot>], 
         let mut fw = vec3::ZERO;
         let mut power = 0.0;
         for s in a.iter().chain(b) {
-            if !s.active || (s.energy == 0.0 && s.f == vec3::ZERO) {
+            if !s.contributes() {
                 continue;
             }
             fw = vec3::sub(fw, s.f);
