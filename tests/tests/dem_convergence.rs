@@ -3,8 +3,8 @@
 //! 4 x 4 mm pellet (43 spheres at seed 1) so the default suite stays fast.
 
 use fertibond::dem::convergence::{
-    parse_seeds, run_all, run_one, ConvergenceError, Ensemble, Factor, StudyConfig, StudyResult,
-    Verdict,
+    parse_runs_csv, parse_seeds, reuse_runs, run_all, run_one, ConvergenceError, Ensemble, Factor,
+    StudyConfig, StudyResult, Verdict,
 };
 use fertibond::dem::{CompressionConfig, Packing};
 
@@ -138,6 +138,38 @@ fn study_pairs_the_runs_and_writes_one_row_per_run() {
         Err(ConvergenceError::RunsFile { .. })
     ));
 
+    // Reuse: a speed-only study over seeds 1-4 takes seeds 1-3's base and
+    // halved-speed rows from the file and plans seed 4's two runs; the dt
+    // rows match nothing of it. A study at another base speed reuses no row.
+    let earlier = parse_runs_csv(&csv).unwrap();
+    let mut more = study();
+    more.seeds = vec![1, 2, 3, 4];
+    more.dt_levels = 0;
+    let plan = more.plan().unwrap();
+    let reused = reuse_runs(&plan, &earlier);
+    let fresh: Vec<(u64, &str)> = plan
+        .iter()
+        .zip(&reused)
+        .filter(|(_, r)| r.is_none())
+        .map(|(p, _)| (p.seed, p.factor.map_or("base", Factor::name)))
+        .collect();
+    assert_eq!(fresh, [(4, "base"), (4, "speed")]);
+    for (p, r) in plan.iter().zip(&reused) {
+        if let Some(r) = r {
+            let orig = res
+                .runs
+                .iter()
+                .find(|o| (o.seed, o.study, o.level) == (r.seed, r.study, r.level))
+                .unwrap();
+            assert_eq!(r.y2_n, orig.y2_n, "seed {} {}", p.seed, r.study);
+        }
+    }
+    let mut slower = more.clone();
+    slower.base.loading.plate_speed_mm_per_s = 50.0;
+    assert!(reuse_runs(&slower.plan().unwrap(), &earlier)
+        .iter()
+        .all(Option::is_none));
+
     // Determinism: a run repeated alone gives the study's record.
     let again = run_one(&specs[3]);
     let first = &res.runs[3];
@@ -153,11 +185,17 @@ fn verdicts_on_synthetic_changes() {
     // Tight around +0.1 %: the whole interval inside +-1 %.
     let met = Ensemble::of(&[(1, 0.000), (2, 0.001), (3, 0.002), (4, 0.001)]);
     assert_eq!(met.verdict(t), Verdict::Met);
-    // Mean +3 %: outside, whatever the spread.
+    // Mean +3 %, interval [+0.52, +5.48] % (below): the mean is outside
+    // but the interval reaches inside +-1 %, so nothing is shown either way.
     let not_met = Ensemble::of(&[(1, 0.02), (2, 0.04), (3, 0.03)]);
-    assert_eq!(not_met.verdict(t), Verdict::NotMet);
-    let not_met_neg = Ensemble::of(&[(1, -0.02), (2, -0.04), (3, -0.03)]);
-    assert_eq!(not_met_neg.verdict(t), Verdict::NotMet);
+    assert!(not_met.ci_low > 0.0 && not_met.ci_low < t);
+    assert_eq!(not_met.verdict(t), Verdict::Undecided);
+    // Tight around +-3 %: the whole interval outside.
+    let shown = Ensemble::of(&[(1, 0.029), (2, 0.031), (3, 0.030)]);
+    assert!(shown.ci_low > t);
+    assert_eq!(shown.verdict(t), Verdict::NotMet);
+    let shown_neg = Ensemble::of(&[(1, -0.029), (2, -0.031), (3, -0.030)]);
+    assert_eq!(shown_neg.verdict(t), Verdict::NotMet);
     // Mean +0.5 %, spread of several per cent: straddles the threshold.
     let und = Ensemble::of(&[(1, -0.02), (2, 0.03), (3, 0.005)]);
     assert!(und.mean.abs() < t && und.ci_high > t);

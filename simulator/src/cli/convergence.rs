@@ -72,6 +72,13 @@ pub struct ConvergenceArgs {
     /// seeds, levels and base) instead of running; it must hold every run.
     #[arg(long)]
     from_runs: Option<PathBuf>,
+    /// Reuse the runs of earlier studies (their `runs.csv`; repeatable):
+    /// a planned run whose seed, study, level, time-step fraction and plate
+    /// speed match a successful row is taken from it instead of run again.
+    /// The files must come from the same base configuration (preset or
+    /// config and flags): `runs.csv` does not record the rest.
+    #[arg(long, value_name = "RUNS_CSV")]
+    reuse_runs: Vec<PathBuf>,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -124,16 +131,33 @@ pub fn run(a: ConvergenceArgs) -> anyhow::Result<ExitCode> {
             .with_context(|| format!("in {}", path.display()))?;
         return finish(&study, StudyResult::analyse(&study, runs), &a.out);
     }
+    let mut earlier = Vec::new();
+    for path in &a.reuse_runs {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        earlier.extend(
+            convergence::parse_runs_csv(&text).with_context(|| format!("in {}", path.display()))?,
+        );
+    }
+    let reused = convergence::reuse_runs(&specs, &earlier);
+    let todo: Vec<convergence::RunSpec> = specs
+        .iter()
+        .zip(&reused)
+        .filter(|(_, r)| r.is_none())
+        .map(|(s, _)| s.clone())
+        .collect();
     eprintln!(
-        "{} runs ({} seeds), {} in parallel",
+        "{} runs ({} seeds), {} reused from earlier runs.csv, {} to run, {} in parallel",
         specs.len(),
         study.seeds.len(),
+        specs.len() - todo.len(),
+        todo.len(),
         a.threads
     );
     let bar = if a.quiet {
         indicatif::ProgressBar::hidden()
     } else {
-        let b = indicatif::ProgressBar::new(specs.len() as u64);
+        let b = indicatif::ProgressBar::new(todo.len() as u64);
         if let Ok(style) = indicatif::ProgressStyle::with_template(
             "convergence [{elapsed_precise}] {bar:30} {pos}/{len} runs, ETA {eta}  {msg}",
         ) {
@@ -141,7 +165,32 @@ pub fn run(a: ConvergenceArgs) -> anyhow::Result<ExitCode> {
         }
         b
     };
+    // every finished run goes to runs.partial.csv at once, so that a study
+    // cut short loses nothing: rerun it with --reuse-runs on that file
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let partial_path = a.out.join("runs.partial.csv");
+    let partial = std::sync::Mutex::new(
+        std::fs::File::create(&partial_path)
+            .with_context(|| format!("creating {}", partial_path.display()))?,
+    );
+    {
+        use std::io::Write;
+        let mut f = partial
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        f.write_all(convergence::RUNS_CSV_HEADER.as_bytes())
+            .with_context(|| format!("writing {}", partial_path.display()))?;
+    }
     let done = |r: &convergence::RunRecord| {
+        {
+            use std::io::Write;
+            let mut f = partial
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            if let Err(e) = f.write_all(r.csv_row().as_bytes()).and_then(|_| f.flush()) {
+                bar.println(format!("cannot append to {}: {e}", partial_path.display()));
+            }
+        }
         match &r.error {
             Some(e) => bar.println(format!(
                 "run seed {} {} level {} failed: {e}",
@@ -157,9 +206,18 @@ pub fn run(a: ConvergenceArgs) -> anyhow::Result<ExitCode> {
         }
         bar.inc(1);
     };
-    let runs = convergence::run_all(&specs, a.threads, &done)?;
+    let mut fresh = convergence::run_all(&todo, a.threads, &done)?.into_iter();
     bar.finish_and_clear();
-    finish(&study, StudyResult::analyse(&study, runs), &a.out)
+    // back into plan order
+    let runs = reused
+        .into_iter()
+        .map(|r| r.or_else(|| fresh.next()))
+        .collect::<Option<Vec<_>>>()
+        .context("internal: fewer fresh runs than planned")?;
+    let code = finish(&study, StudyResult::analyse(&study, runs), &a.out)?;
+    // runs.csv now holds every run
+    let _ = std::fs::remove_file(&partial_path);
+    Ok(code)
 }
 
 /// Writes the outputs and prints the verdicts.

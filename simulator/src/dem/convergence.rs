@@ -27,8 +27,10 @@
 //!
 //! **Verdict** against a threshold `T` (issue #3: 1 % for the time step,
 //! 2 % for the speed; applied to Y2): *met* when the whole interval lies in
-//! `(-T, T)`, *not met* when the mean lies outside `[-T, T]`, *undecided*
-//! otherwise (more seeds narrow the interval). The largest single-packing
+//! `(-T, T)`, *not met* when the whole interval lies outside `[-T, T]`
+//! (the change is shown to exceed `T`), *undecided* otherwise (more seeds
+//! narrow the interval; a mean outside `[-T, T]` with an interval that
+//! reaches inside is undecided, not a failure shown). The largest single-packing
 //! `|d_s|` is reported too (the single-packing criterion): it is the wrong
 //! test for a brittle cascade, since it grows with the number of packings
 //! tried even when the mean change is zero.
@@ -346,6 +348,34 @@ fn stop_name(s: StopReason) -> &'static str {
     }
 }
 
+/// The header line of `runs.csv` (with its newline).
+pub const RUNS_CSV_HEADER: &str = "seed,study,level,dt_s,timestep_fraction,speed_mm_per_s,y2_n,y1_mm,peak_reached,steps,stop,wall_s,error\n";
+
+impl RunRecord {
+    /// This record as one `runs.csv` line (with its newline).
+    pub fn csv_row(&self) -> String {
+        let opt = |v: Option<f64>, p: usize| v.map_or(String::new(), |v| format!("{v:.p$e}"));
+        format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{:.2},{}\n",
+            self.seed,
+            self.study,
+            self.level,
+            opt(self.dt_s, 6),
+            self.timestep_fraction,
+            self.speed_mm_per_s,
+            self.y2_n.map_or(String::new(), |v| format!("{v}")),
+            self.y1_mm.map_or(String::new(), |v| format!("{v}")),
+            self.peak_reached.map_or(String::new(), |v| v.to_string()),
+            self.steps.map_or(String::new(), |v| v.to_string()),
+            self.stop,
+            self.wall_s,
+            self.error
+                .as_deref()
+                .map_or(String::new(), |e| format!("\"{}\"", e.replace('"', "'"))),
+        )
+    }
+}
+
 /// Runs one spec; errors become a failed record.
 pub fn run_one(spec: &RunSpec) -> RunRecord {
     let t0 = std::time::Instant::now();
@@ -413,13 +443,112 @@ pub fn run_all(
     }
 }
 
+/// Parses a `runs.csv` written by [`StudyResult::runs_csv`], whatever
+/// study it came from (no check against a plan).
+pub fn parse_runs_csv(text: &str) -> Result<Vec<RunRecord>, ConvergenceError> {
+    let bad = |line: usize, msg: String| ConvergenceError::RunsFile { line, msg };
+    let mut rd = csv::Reader::from_reader(text.as_bytes());
+    let mut out = Vec::new();
+    for (k, row) in rd.records().enumerate() {
+        let line = k + 2;
+        let row = row.map_err(|e| bad(line, e.to_string()))?;
+        if row.len() != 13 {
+            return Err(bad(line, format!("{} fields, expected 13", row.len())));
+        }
+        let field = |i: usize| row.get(i).unwrap_or("").trim();
+        fn num<T: std::str::FromStr>(
+            s: &str,
+            name: &str,
+            line: usize,
+        ) -> Result<Option<T>, ConvergenceError> {
+            if s.is_empty() {
+                return Ok(None);
+            }
+            s.parse().map(Some).map_err(|_| ConvergenceError::RunsFile {
+                line,
+                msg: format!("`{name}` = {s:?} is not a number"),
+            })
+        }
+        let need =
+            |v: Option<f64>, name: &str| v.ok_or_else(|| bad(line, format!("`{name}` is empty")));
+        let study_name = match field(1) {
+            "base" => "base",
+            "dt" => "dt",
+            "speed" => "speed",
+            other => return Err(bad(line, format!("`study` = {other:?}: base, dt or speed"))),
+        };
+        let peak_reached = match field(8) {
+            "" => None,
+            "true" => Some(true),
+            "false" => Some(false),
+            other => return Err(bad(line, format!("`peak_reached` = {other:?}"))),
+        };
+        out.push(RunRecord {
+            seed: num(field(0), "seed", line)?
+                .ok_or_else(|| bad(line, "`seed` is empty".into()))?,
+            study: study_name,
+            level: num(field(2), "level", line)?
+                .ok_or_else(|| bad(line, "`level` is empty".into()))?,
+            dt_s: num(field(3), "dt_s", line)?,
+            timestep_fraction: need(
+                num(field(4), "timestep_fraction", line)?,
+                "timestep_fraction",
+            )?,
+            speed_mm_per_s: need(num(field(5), "speed_mm_per_s", line)?, "speed_mm_per_s")?,
+            y2_n: num(field(6), "y2_n", line)?,
+            y1_mm: num(field(7), "y1_mm", line)?,
+            peak_reached,
+            steps: num(field(9), "steps", line)?,
+            stop: field(10).to_string(),
+            wall_s: num(field(11), "wall_s", line)?.unwrap_or(0.0),
+            error: Some(field(12).to_string()).filter(|e| !e.is_empty()),
+        });
+    }
+    Ok(out)
+}
+
+/// Splits a plan into the runs that `done` (the records of earlier
+/// studies, e.g. [`parse_runs_csv`] of their `runs.csv`) already holds and
+/// those still to run. A record is reused for a spec when it has the
+/// spec's seed, study and level, the same time-step fraction and plate
+/// speed, and when a time step was fixed (`time.timestep_s`), the same step
+/// (to the 7 digits `runs.csv` keeps);
+/// failed records are never reused (they run again). The records carry no
+/// other setting: the caller must give files of the same base configuration
+/// (the CLI says so). Returns, in plan order, `Some(record)` for a reused
+/// run and `None` for one to run.
+pub fn reuse_runs(specs: &[RunSpec], done: &[RunRecord]) -> Vec<Option<RunRecord>> {
+    specs
+        .iter()
+        .map(|sp| {
+            let name = sp.factor.map_or("base", Factor::name);
+            done.iter()
+                .find(|r| {
+                    r.seed == sp.seed
+                        && r.study == name
+                        && r.level == sp.level
+                        && r.error.is_none()
+                        && r.y2_n.is_some()
+                        && r.timestep_fraction == sp.config.time.timestep_fraction
+                        && r.speed_mm_per_s == sp.config.loading.plate_speed_mm_per_s
+                        && sp
+                            .config
+                            .time
+                            .timestep_s
+                            .is_none_or(|dt| r.dt_s.is_some_and(|d| (d / dt - 1.0).abs() < 1e-6))
+                })
+                .cloned()
+        })
+        .collect()
+}
+
 /// The verdict of a criterion on an ensemble.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Verdict {
     /// The whole interval lies within +-threshold.
     Met,
-    /// The mean lies outside +-threshold.
+    /// The whole interval lies outside +-threshold.
     NotMet,
     /// Neither: the interval straddles a threshold.
     Undecided,
@@ -504,7 +633,7 @@ impl Ensemble {
     pub fn verdict(&self, threshold: f64) -> Verdict {
         if self.mean.is_nan() {
             Verdict::Undecided
-        } else if self.mean.abs() > threshold {
+        } else if self.ci_low > threshold || self.ci_high < -threshold {
             Verdict::NotMet
         } else if self.ci_low > -threshold && self.ci_high < threshold {
             Verdict::Met
@@ -670,30 +799,9 @@ impl StudyResult {
 
     /// `runs.csv`: one row per run.
     pub fn runs_csv(&self) -> String {
-        let mut s = String::from(
-            "seed,study,level,dt_s,timestep_fraction,speed_mm_per_s,y2_n,y1_mm,peak_reached,steps,stop,wall_s,error\n",
-        );
-        let opt = |v: Option<f64>, p: usize| v.map_or(String::new(), |v| format!("{v:.p$e}"));
+        let mut s = String::from(RUNS_CSV_HEADER);
         for r in &self.runs {
-            let _ = writeln!(
-                s,
-                "{},{},{},{},{},{},{},{},{},{},{},{:.2},{}",
-                r.seed,
-                r.study,
-                r.level,
-                opt(r.dt_s, 6),
-                r.timestep_fraction,
-                r.speed_mm_per_s,
-                r.y2_n.map_or(String::new(), |v| format!("{v}")),
-                r.y1_mm.map_or(String::new(), |v| format!("{v}")),
-                r.peak_reached.map_or(String::new(), |v| v.to_string()),
-                r.steps.map_or(String::new(), |v| v.to_string()),
-                r.stop,
-                r.wall_s,
-                r.error
-                    .as_deref()
-                    .map_or(String::new(), |e| format!("\"{}\"", e.replace('"', "'"))),
-            );
+            s.push_str(&r.csv_row());
         }
         s
     }
@@ -706,65 +814,8 @@ impl StudyResult {
         study: &StudyConfig,
         text: &str,
     ) -> Result<Vec<RunRecord>, ConvergenceError> {
+        let out = parse_runs_csv(text)?;
         let bad = |line: usize, msg: String| ConvergenceError::RunsFile { line, msg };
-        let mut rd = csv::Reader::from_reader(text.as_bytes());
-        let mut out = Vec::new();
-        for (k, row) in rd.records().enumerate() {
-            let line = k + 2;
-            let row = row.map_err(|e| bad(line, e.to_string()))?;
-            if row.len() != 13 {
-                return Err(bad(line, format!("{} fields, expected 13", row.len())));
-            }
-            let field = |i: usize| row.get(i).unwrap_or("").trim();
-            fn num<T: std::str::FromStr>(
-                s: &str,
-                name: &str,
-                line: usize,
-            ) -> Result<Option<T>, ConvergenceError> {
-                if s.is_empty() {
-                    return Ok(None);
-                }
-                s.parse().map(Some).map_err(|_| ConvergenceError::RunsFile {
-                    line,
-                    msg: format!("`{name}` = {s:?} is not a number"),
-                })
-            }
-            let need = |v: Option<f64>, name: &str| {
-                v.ok_or_else(|| bad(line, format!("`{name}` is empty")))
-            };
-            let study_name = match field(1) {
-                "base" => "base",
-                "dt" => "dt",
-                "speed" => "speed",
-                other => return Err(bad(line, format!("`study` = {other:?}: base, dt or speed"))),
-            };
-            let peak_reached = match field(8) {
-                "" => None,
-                "true" => Some(true),
-                "false" => Some(false),
-                other => return Err(bad(line, format!("`peak_reached` = {other:?}"))),
-            };
-            out.push(RunRecord {
-                seed: num(field(0), "seed", line)?
-                    .ok_or_else(|| bad(line, "`seed` is empty".into()))?,
-                study: study_name,
-                level: num(field(2), "level", line)?
-                    .ok_or_else(|| bad(line, "`level` is empty".into()))?,
-                dt_s: num(field(3), "dt_s", line)?,
-                timestep_fraction: need(
-                    num(field(4), "timestep_fraction", line)?,
-                    "timestep_fraction",
-                )?,
-                speed_mm_per_s: need(num(field(5), "speed_mm_per_s", line)?, "speed_mm_per_s")?,
-                y2_n: num(field(6), "y2_n", line)?,
-                y1_mm: num(field(7), "y1_mm", line)?,
-                peak_reached,
-                steps: num(field(9), "steps", line)?,
-                stop: field(10).to_string(),
-                wall_s: num(field(11), "wall_s", line)?.unwrap_or(0.0),
-                error: Some(field(12).to_string()).filter(|e| !e.is_empty()),
-            });
-        }
         let specs = study.plan()?;
         for sp in &specs {
             let name = sp.factor.map_or("base", Factor::name);
@@ -876,8 +927,8 @@ impl StudyResult {
             "Base: time step {} of the critical time{}, plate speed {} mm/s, max travel {} mm. \
              Seeds: {:?}. Paired change `d = Y(halved) / Y(before) - 1` per packing; \
              {:.0} % Student-t interval over packings. Verdict on Y2: met when the whole \
-             interval lies within +-threshold, not met when the mean lies outside, \
-             undecided otherwise.\n",
+             interval lies within +-threshold, not met when the whole interval lies \
+             outside, undecided otherwise.\n",
             b.time.timestep_fraction,
             b.time
                 .timestep_s
