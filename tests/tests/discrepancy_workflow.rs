@@ -214,3 +214,55 @@ fn a_regeneration_directory_is_a_model() {
     println!("{}: {}", dg.effect, dg.reason);
     assert!(dg.gap_before.mean_relative_error.is_finite());
 }
+
+/// The structure tests (one per response and covariate, Bonferroni) and the
+/// naming (cross-validated evidence pooled over the responses) are separate
+/// decisions. Swelling at strength 0.5, scatter seed 4 (a case of the full
+/// confusion matrix) is named while no single test reaches the family-wise
+/// level; the disagreement must then still give the leading covariate and
+/// say why, not `none` beside a named effect.
+#[test]
+fn an_effect_named_without_a_significant_single_test_says_why() {
+    let m = model();
+    let (rows, _) = generate(
+        &m,
+        &SynthSpec {
+            effect: Some(EffectKind::Swelling),
+            strength: 0.5,
+            seed: 4,
+            replicates: 20,
+        },
+    )
+    .unwrap();
+    let d = Measured::parse(&to_csv(&rows, &CurveColumns::Features), "synth", None).unwrap();
+    let dg = diagnose(
+        &d,
+        &m,
+        &Options {
+            seed: 4 ^ 0xd1a9,
+            ..Options::default()
+        },
+    );
+    assert_eq!(dg.effect, "swelling", "{}", dg.reason);
+    assert!(!dg.disagreement.structured);
+    assert_eq!(dg.disagreement.covariate, "moisture");
+    let note = dg.disagreement.note.as_deref().unwrap_or("");
+    assert!(note.contains("family-wise"), "{note}");
+    let js = report::json(&dg);
+    assert_eq!(js["disagreement"]["covariate"], "moisture");
+    // a structured diagnosis carries no such note
+    let (rows, _) = generate(
+        &m,
+        &SynthSpec {
+            effect: Some(EffectKind::BondWeakening),
+            strength: 1.0,
+            seed: 4,
+            replicates: 20,
+        },
+    )
+    .unwrap();
+    let d = Measured::parse(&to_csv(&rows, &CurveColumns::Features), "synth", None).unwrap();
+    let dg = diagnose(&d, &m, &Options::default());
+    assert!(dg.disagreement.structured);
+    assert!(dg.disagreement.note.is_none());
+}

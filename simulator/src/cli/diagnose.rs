@@ -139,6 +139,9 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
             .unwrap_or_else(|| "-".into()),
         100.0 * d.disagreement.size
     );
+    if let Some(n) = &d.disagreement.note {
+        println!("note: {n}");
+    }
     for c in &d.candidates {
         println!(
             "  {:>15}: evidence {:8.1}  threshold {:6.2} %  wettest magnitude {:.3}",

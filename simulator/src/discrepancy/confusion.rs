@@ -28,6 +28,8 @@ pub struct Case {
     pub gap_before: f64,
     /// Gap after.
     pub gap_after: f64,
+    /// Whether the structure tests found the residuals structured.
+    pub structured: bool,
     /// The response where the disagreement was most structured.
     pub region: String,
     /// Its gap before (mean relative error of the moisture means).
@@ -59,6 +61,9 @@ pub struct Confusion {
     pub region_systematic_halved: f64,
     /// Fraction of effect cases answered with a wrong library name.
     pub wrong_name: f64,
+    /// Fraction of named-effect answers whose residuals the structure tests
+    /// did not call structured (the two decisions disagree).
+    pub named_unstructured: f64,
     /// Wall time (s).
     pub wall_time_s: f64,
 }
@@ -130,6 +135,7 @@ pub fn run(
             region_systematic_before: region_sys(&d.gap_before),
             region_systematic_after: region_sys(&d.gap_after),
             region: d.disagreement.response.clone(),
+            structured: d.disagreement.structured,
         })
     };
     #[cfg(feature = "parallel")]
@@ -186,6 +192,7 @@ pub fn run(
                 .count(),
             eff.len(),
         ),
+        named_unstructured: frac(named.iter().filter(|c| !c.structured).count(), named.len()),
         wall_time_s: start.elapsed().as_secs_f64(),
         cases,
     })
@@ -222,13 +229,14 @@ impl Confusion {
             s.push('\n');
         }
         s.push_str(&format!(
-            "right effect {:.1} %, wrong effect named {:.1} %, none on no-effect data {:.1} %, when named: max-load gap halved {:.1} %, gap in the disagreeing region halved {:.1} %, its systematic (noise-corrected) gap halved {:.1} % ({} cases, {:.2} s)\n",
+            "right effect {:.1} %, wrong effect named {:.1} %, none on no-effect data {:.1} %, when named: max-load gap halved {:.1} %, gap in the disagreeing region halved {:.1} %, its systematic (noise-corrected) gap halved {:.1} %, named with residuals the structure tests call unstructured {:.1} % ({} cases, {:.2} s)\n",
             100.0 * self.right_effect,
             100.0 * self.wrong_name,
             100.0 * self.right_none,
             100.0 * self.gap_halved,
             100.0 * self.region_gap_halved,
             100.0 * self.region_systematic_halved,
+            100.0 * self.named_unstructured,
             self.cases.len(),
             self.wall_time_s
         ));

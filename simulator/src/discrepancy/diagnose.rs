@@ -123,6 +123,10 @@ pub struct Disagreement {
     pub slope_per_pct: Option<f64>,
     /// All tests.
     pub tests: Vec<StructureTest>,
+    /// Set when an effect is named although no single structure test
+    /// reaches the family-wise level: the two decisions are separate tests
+    /// (the evidence pools every response), and this says so.
+    pub note: Option<String>,
 }
 
 /// One candidate's fit and score.
@@ -570,7 +574,7 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
         }
     }
     let size = means.last().map(|m| m.1.exp() - 1.0).unwrap_or(0.0);
-    let disagreement = Disagreement {
+    let mut disagreement = Disagreement {
         structured,
         covariate: if structured {
             most.map(|t| t.covariate.clone()).unwrap_or_default()
@@ -583,6 +587,7 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
         size,
         slope_per_pct: hinge.map(|h| h.1),
         tests,
+        note: None,
     };
     // candidates
     let noise_known = sig.iter().zip(&st.n[0]).any(|(s, _)| *s > 0.0) && sig[0] > 0.0;
@@ -690,6 +695,29 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
             Some(Effect { kind: *k, law: c.law }),
         )
     };
+    if augmented.is_some() && !disagreement.structured {
+        // named on the pooled evidence while no single test reaches the
+        // family-wise level: give the leading test's covariate, and say why
+        let lead = disagreement
+            .tests
+            .iter()
+            .filter(|t| t.p_value.is_finite())
+            .min_by(|a, b| a.p_value.total_cmp(&b.p_value))
+            .cloned();
+        if let Some(t) = lead {
+            disagreement.covariate = t.covariate.clone();
+            disagreement.note = Some(format!(
+                "no single structure test reaches the family-wise level (smallest p = {:.2e} \
+                 for {} along {}, against {:.1e} = {STRUCTURE_ALPHA} / {} tests); the \
+                 cross-validated evidence pools every response and clears its threshold",
+                t.p_value,
+                t.response,
+                t.covariate,
+                STRUCTURE_ALPHA / ntests,
+                ntests
+            ));
+        }
+    }
     // separating measurement for ties
     let separating = (tied.len() > 1).then(|| {
         let mut scores: Vec<(Response, f64)> = Response::ALL

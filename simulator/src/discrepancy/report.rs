@@ -99,6 +99,9 @@ pub fn markdown(d: &Diagnosis, data_origin: &str, model: &Model) -> String {
             .unwrap_or_else(|| "-".into()),
         100.0 * g.size
     ));
+    if let Some(n) = &g.note {
+        s.push_str(&format!("Note: {n}.\n\n"));
+    }
     for t in &g.tests {
         s.push_str(&format!(
             "| {} | `{}` | {} | {:.3} | {:.3e} |\n",
