@@ -30,6 +30,8 @@ pub struct Case {
     pub gap_after: f64,
     /// Whether the structure tests found the residuals structured.
     pub structured: bool,
+    /// Every candidate's evidence (2 ln scale), best first.
+    pub evidences: Vec<(String, f64)>,
     /// The response where the disagreement was most structured.
     pub region: String,
     /// Its gap before (mean relative error of the moisture means).
@@ -136,6 +138,11 @@ pub fn run(
             region_systematic_after: region_sys(&d.gap_after),
             region: d.disagreement.response.clone(),
             structured: d.disagreement.structured,
+            evidences: d
+                .candidates
+                .iter()
+                .map(|c| (c.effect.clone(), c.evidence))
+                .collect(),
         })
     };
     #[cfg(feature = "parallel")]
