@@ -13,6 +13,25 @@ fn model() -> Model {
     Model::load(&data_dir().join("discrepancy/model")).expect("model dir")
 }
 
+/// A `synth` file of `effect` at `strength`, read back as a user would.
+fn synth_file(
+    m: &Model,
+    effect: EffectKind,
+    strength: f64,
+    seed: u64,
+    replicates: usize,
+    cols: &CurveColumns,
+) -> Measured {
+    let spec = SynthSpec {
+        effect: Some(effect),
+        strength,
+        seed,
+        replicates,
+    };
+    let (rows, _) = generate(m, &spec).unwrap();
+    Measured::parse(&to_csv(&rows, cols), "synth", None).unwrap()
+}
+
 #[test]
 fn synthetic_file_names_no_effect_and_has_only_measurement_columns() {
     let m = model();
@@ -102,17 +121,14 @@ fn paper_table9_without_replicates_claims_nothing() {
 #[test]
 fn augmented_model_reproduces_the_diagnosis_and_regenerates_coefficients() {
     let m = model();
-    let (rows, _) = generate(
+    let d = synth_file(
         &m,
-        &SynthSpec {
-            effect: Some(EffectKind::BondWeakening),
-            strength: 1.0,
-            seed: 9,
-            replicates: 8,
-        },
-    )
-    .unwrap();
-    let d = Measured::parse(&to_csv(&rows, &CurveColumns::None), "synth", None).unwrap();
+        EffectKind::BondWeakening,
+        1.0,
+        9,
+        8,
+        &CurveColumns::None,
+    );
     let dg = diagnose(&d, &m, &Options::default());
     assert_ne!(dg.effect, "none", "{}", dg.reason);
     let dir = tempfile::tempdir().unwrap();
@@ -224,17 +240,14 @@ fn a_regeneration_directory_is_a_model() {
 #[test]
 fn an_effect_named_without_a_significant_single_test_says_why() {
     let m = model();
-    let (rows, _) = generate(
+    let d = synth_file(
         &m,
-        &SynthSpec {
-            effect: Some(EffectKind::Swelling),
-            strength: 0.5,
-            seed: 4,
-            replicates: 20,
-        },
-    )
-    .unwrap();
-    let d = Measured::parse(&to_csv(&rows, &CurveColumns::Features), "synth", None).unwrap();
+        EffectKind::Swelling,
+        0.5,
+        4,
+        20,
+        &CurveColumns::Features,
+    );
     let dg = diagnose(
         &d,
         &m,
@@ -251,17 +264,14 @@ fn an_effect_named_without_a_significant_single_test_says_why() {
     let js = report::json(&dg);
     assert_eq!(js["disagreement"]["covariate"], "moisture");
     // a structured diagnosis carries no such note
-    let (rows, _) = generate(
+    let d = synth_file(
         &m,
-        &SynthSpec {
-            effect: Some(EffectKind::BondWeakening),
-            strength: 1.0,
-            seed: 4,
-            replicates: 20,
-        },
-    )
-    .unwrap();
-    let d = Measured::parse(&to_csv(&rows, &CurveColumns::Features), "synth", None).unwrap();
+        EffectKind::BondWeakening,
+        1.0,
+        4,
+        20,
+        &CurveColumns::Features,
+    );
     let dg = diagnose(&d, &m, &Options::default());
     assert!(dg.disagreement.structured);
     assert!(dg.disagreement.note.is_none());
