@@ -71,7 +71,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::bond_bpm::BpmState;
+use super::bond_bpm::{self, BpmState, Orientations};
 use super::error::{non_negative, positive, DemError};
 use super::vec3::{self, V3};
 
@@ -265,7 +265,7 @@ impl BondLaw {
 
     /// Whether a bond state meets the failure rule (strengths scaled by the
     /// bond's `strength_scale`).
-    #[inline]
+    #[inline(always)]
     pub fn fails(&self, b: &Bond) -> bool {
         let s = b.strength_scale;
         match self.criterion {
@@ -480,7 +480,7 @@ pub(crate) fn update_bonds<S: BondSink + ?Sized>(
     dt: f64,
 ) -> usize {
     if law.kinematics == BondKinematics::LammpsTotal {
-        return update_bonds_total(bonds, bpm, sink, law, p, dt);
+        return update_bonds_total(bonds, bpm, None, sink, law, p, dt);
     }
     let mut scratch = Scratch::new();
     let mut broke = 0;
@@ -494,11 +494,17 @@ pub(crate) fn update_bonds<S: BondSink + ?Sized>(
     broke
 }
 
-/// [`update_bonds`] for [`BondKinematics::LammpsTotal`] (the peer preset):
-/// bond by bond through [`super::bond_bpm::update`], same sink contract.
-fn update_bonds_total<S: BondSink + ?Sized>(
+/// [`update_bonds`] for [`BondKinematics::LammpsTotal`] (the peer preset),
+/// same sink contract. With `orient` (the serial path) every sphere's
+/// orientation is integrated once ([`super::bond_bpm::advance`]) and the
+/// bonds read it ([`super::bond_bpm::update_shared`]); without (the
+/// two-thread split, through [`update_bonds`]) each bond integrates its own
+/// copies of its two spheres' orientations ([`super::bond_bpm::update`]).
+/// Both give the same bits.
+pub(crate) fn update_bonds_total<S: BondSink + ?Sized>(
     bonds: &mut [Bond],
     bpm: &mut [BpmState],
+    orient: Option<&mut Orientations>,
     sink: &mut S,
     law: &BondLaw,
     p: Ends<'_>,
@@ -506,17 +512,35 @@ fn update_bonds_total<S: BondSink + ?Sized>(
 ) -> usize {
     assert_eq!(bpm.len(), bonds.len(), "one bpm state per bond");
     let mut broke = 0;
-    for (k, (b, st)) in bonds.iter_mut().zip(bpm.iter_mut()).enumerate() {
-        b.broke_now = false;
-        if !b.intact {
+    let mut emit = |sink: &mut S, k: usize, b: &Bond, out: Option<(V3, V3, V3)>| match out {
+        Some((f_j, t_i, t_j)) => sink.live(k, b.i as usize, b.j as usize, f_j, t_i, t_j),
+        None => {
+            broke += 1;
             sink.dead(k);
-            continue;
         }
-        match super::bond_bpm::update(b, st, law, p, dt) {
-            Some((f_j, t_i, t_j)) => sink.live(k, b.i as usize, b.j as usize, f_j, t_i, t_j),
-            None => {
-                broke += 1;
-                sink.dead(k);
+    };
+    match orient {
+        Some(o) => {
+            let fresh = bond_bpm::advance(o, bonds, bpm, p.omega, dt);
+            for (k, (b, st)) in bonds.iter_mut().zip(bpm.iter_mut()).enumerate() {
+                b.broke_now = false;
+                if !b.intact {
+                    sink.dead(k);
+                    continue;
+                }
+                let out = bond_bpm::update_shared(b, st, o, fresh.as_deref(), law, p, dt);
+                emit(sink, k, b, out);
+            }
+        }
+        None => {
+            for (k, (b, st)) in bonds.iter_mut().zip(bpm.iter_mut()).enumerate() {
+                b.broke_now = false;
+                if !b.intact {
+                    sink.dead(k);
+                    continue;
+                }
+                let out = bond_bpm::update(b, st, law, p, dt);
+                emit(sink, k, b, out);
             }
         }
     }

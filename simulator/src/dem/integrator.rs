@@ -41,8 +41,10 @@
 
 use std::collections::HashMap;
 
-use super::bond::{update_bonds, Accumulate, Bond, BondKinematics, BondLaw, Ends};
-use super::bond_bpm::BpmState;
+use super::bond::{
+    update_bonds, update_bonds_total, Accumulate, Bond, BondKinematics, BondLaw, Ends,
+};
+use super::bond_bpm::{BpmState, Orientations};
 use super::contact_sphere_sphere::{HertzMindlin, PairContact};
 use super::contact_sphere_wall::{Wall, WallSlot};
 use super::error::DemError;
@@ -307,6 +309,9 @@ pub struct System {
     /// The side table of [`BondKinematics::LammpsTotal`], one entry per
     /// bond; empty for the default kinematics (sized by `bpm_table`).
     pub(super) bpm: Vec<BpmState>,
+    /// The spheres' orientations of [`BondKinematics::LammpsTotal`] on the
+    /// serial path (`bond_bpm::Orientations`); empty otherwise.
+    bpm_orient: Orientations,
     /// The bond law.
     pub bond_law: BondLaw,
     /// The walls.
@@ -358,6 +363,7 @@ impl System {
             particles,
             bonds,
             bpm: Vec::new(),
+            bpm_orient: Orientations::default(),
             bond_law,
             walls,
             params,
@@ -417,19 +423,28 @@ impl System {
 
     /// Sizes the side table of the bond kinematics to the bonds (empty
     /// unless the law is [`BondKinematics::LammpsTotal`]; new bonds start
-    /// unevaluated).
+    /// unevaluated), for the two-thread split, which integrates the bonds'
+    /// own orientation copies: the serial path's per-sphere table is then
+    /// stale until the next serial evaluation takes it back from them.
     pub(super) fn bpm_table(&mut self) {
+        self.size_bpm_table();
+        self.bpm_orient.invalidate();
+    }
+
+    /// [`System::bpm_table`] without the invalidation (the serial path).
+    fn size_bpm_table(&mut self) {
         let n = match self.bond_law.kinematics {
             BondKinematics::LammpsTotal => self.bonds.len(),
             BondKinematics::Incremental => 0,
         };
         if self.bpm.len() != n {
             self.bpm.resize(n, BpmState::default());
+            self.bpm_orient.expect_new_bonds();
         }
     }
 
     fn compute_forces(&mut self, dt: f64) {
-        self.bpm_table();
+        self.size_bpm_table();
         let law = self.bond_law;
         // 1. bonds: each adds its output straight onto the spheres, in bond
         // order (the first contributions after zeroing)
@@ -447,7 +462,13 @@ impl System {
             force: &mut p.force,
             torque: &mut p.torque,
         };
-        let broke = update_bonds(&mut self.bonds, &mut self.bpm, &mut sink, &law, ends, dt);
+        let (bonds, bpm, orient) = (&mut self.bonds, &mut self.bpm, &mut self.bpm_orient);
+        let broke = match law.kinematics {
+            BondKinematics::LammpsTotal => {
+                update_bonds_total(bonds, bpm, Some(orient), &mut sink, &law, ends, dt)
+            }
+            BondKinematics::Incremental => update_bonds(bonds, bpm, &mut sink, &law, ends, dt),
+        };
         // 2. wall slots
         let p = &self.particles;
         for w in self.walls.iter_mut() {
