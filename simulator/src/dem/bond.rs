@@ -495,12 +495,11 @@ pub(crate) fn update_bonds<S: BondSink + ?Sized>(
 }
 
 /// [`update_bonds`] for [`BondKinematics::LammpsTotal`] (the peer preset),
-/// same sink contract. With `orient` (the serial path) every sphere's
-/// orientation is integrated once ([`super::bond_bpm::advance`]) and the
-/// bonds read it ([`super::bond_bpm::update_shared`]); without (the
+/// same sink contract ([`super::bond_bpm::update_bonds`]). With `orient`
+/// (the serial path) every sphere's orientation is integrated once
+/// ([`super::bond_bpm::advance`]) and the bonds read it; without (the
 /// two-thread split, through [`update_bonds`]) each bond integrates its own
-/// copies of its two spheres' orientations ([`super::bond_bpm::update`]).
-/// Both give the same bits.
+/// copies of its two spheres' orientations. Both give the same bits.
 pub(crate) fn update_bonds_total<S: BondSink + ?Sized>(
     bonds: &mut [Bond],
     bpm: &mut [BpmState],
@@ -511,40 +510,14 @@ pub(crate) fn update_bonds_total<S: BondSink + ?Sized>(
     dt: f64,
 ) -> usize {
     assert_eq!(bpm.len(), bonds.len(), "one bpm state per bond");
-    let mut broke = 0;
-    let mut emit = |sink: &mut S, k: usize, b: &Bond, out: Option<(V3, V3, V3)>| match out {
-        Some((f_j, t_i, t_j)) => sink.live(k, b.i as usize, b.j as usize, f_j, t_i, t_j),
-        None => {
-            broke += 1;
-            sink.dead(k);
-        }
-    };
     match orient {
         Some(o) => {
             let fresh = bond_bpm::advance(o, bonds, bpm, p.omega, dt);
-            for (k, (b, st)) in bonds.iter_mut().zip(bpm.iter_mut()).enumerate() {
-                b.broke_now = false;
-                if !b.intact {
-                    sink.dead(k);
-                    continue;
-                }
-                let out = bond_bpm::update_shared(b, st, o, fresh.as_deref(), law, p, dt);
-                emit(sink, k, b, out);
-            }
+            let src = bond_bpm::Source::Spheres(o, fresh.as_deref());
+            bond_bpm::update_bonds(bonds, bpm, src, sink, law, p, dt)
         }
-        None => {
-            for (k, (b, st)) in bonds.iter_mut().zip(bpm.iter_mut()).enumerate() {
-                b.broke_now = false;
-                if !b.intact {
-                    sink.dead(k);
-                    continue;
-                }
-                let out = bond_bpm::update(b, st, law, p, dt);
-                emit(sink, k, b, out);
-            }
-        }
+        None => bond_bpm::update_bonds(bonds, bpm, bond_bpm::Source::Copies, sink, law, p, dt),
     }
-    broke
 }
 
 /// The per-lane arrays of one block, reused across blocks (lanes past the

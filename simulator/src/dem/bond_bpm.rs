@@ -38,7 +38,7 @@
 //! lab frame) for output and for the failure rule; `Bond::energy` is the
 //! quadratic form of them.
 
-use super::bond::{Bond, BondLaw};
+use super::bond::{Bond, BondLaw, BondSink, Ends};
 use super::vec3::{self, V3};
 
 /// A quaternion `[w, x, y, z]`.
@@ -199,30 +199,6 @@ fn unit_or_zero(v: V3) -> V3 {
     }
 }
 
-/// Advances `b` (with its state `st`) by one step in the total formulation
-/// and returns its output (force on j, torques on i and j), or breaks it
-/// (sets `intact = false`, `broke_now = true`) and returns `None`. The bond
-/// integrates its own copies of its spheres' orientations (the path of the
-/// two-thread split, and of bonds that are not `shared`).
-pub(crate) fn update(
-    b: &mut Bond,
-    st: &mut BpmState,
-    law: &BondLaw,
-    p: super::bond::Ends<'_>,
-    dt: f64,
-) -> Option<(V3, V3, V3)> {
-    let (i1, i2) = (b.i as usize, b.j as usize);
-    let r = vec3::sub(p.pos[i1], p.pos[i2]);
-    if !st.set {
-        st.r0 = r;
-        st.r0_mag = vec3::norm(r);
-        st.set = true;
-    }
-    st.q_i = richardson(st.q_i, p.omega[i1], 0.5 * dt);
-    st.q_j = richardson(st.q_j, p.omega[i2], 0.5 * dt);
-    evaluate(b, law, r, st.r0, st.r0_mag, st.q_i, st.q_j)
-}
-
 /// Advances every sphere's entry of `o` by one step (its spin from `omega`)
 /// after [`Orientations::sync`]; returns, while new bonds may be evaluated,
 /// which entries were exactly the identity before the step.
@@ -247,132 +223,352 @@ pub(crate) fn advance(
     was_identity
 }
 
-/// [`update`] on the serial path, after [`advance`]: a `shared` bond reads
-/// its spheres' orientations from `o` (and stores them as its copies);
-/// `was_identity` is what [`advance`] returned (for bonds evaluated for the
-/// first time).
-pub(crate) fn update_shared(
-    b: &mut Bond,
-    st: &mut BpmState,
-    o: &Orientations,
-    was_identity: Option<&[bool]>,
-    law: &BondLaw,
-    p: super::bond::Ends<'_>,
-    dt: f64,
-) -> Option<(V3, V3, V3)> {
+/// Where the bonds' orientations come from in [`update_bonds`].
+#[derive(Clone, Copy)]
+pub(crate) enum Source<'a> {
+    /// Each bond integrates its own copies (the two-thread split).
+    Copies,
+    /// The per-sphere table after [`advance`], and what [`advance`]
+    /// returned (the serial path); bonds that are not `shared` still
+    /// integrate their own copies.
+    Spheres(&'a Orientations, Option<&'a [bool]>),
+}
+
+/// Bonds per block of [`update_bonds`] (as for the incremental law).
+const BLOCK: usize = 8;
+
+/// One value per bond of a block.
+type Lane = [f64; BLOCK];
+
+/// A bond's step before its forces: sets its reference vector on its first
+/// evaluation (and whether it is `shared`), brings its two orientations to
+/// this step (read from the table or integrated, see [`Source`]), and
+/// returns its current vector `r = x_1 - x_2`.
+#[inline(always)]
+fn prepare(b: &Bond, st: &mut BpmState, src: Source<'_>, p: Ends<'_>, dt: f64) -> V3 {
     let (i1, i2) = (b.i as usize, b.j as usize);
-    if !st.set {
-        st.shared = was_identity.is_some_and(|w| w[i1] && w[i2]);
-    }
-    if !st.shared {
-        return update(b, st, law, p, dt);
-    }
     let r = vec3::sub(p.pos[i1], p.pos[i2]);
     if !st.set {
+        st.shared = matches!(src, Source::Spheres(_, Some(w)) if w[i1] && w[i2]);
         st.r0 = r;
         st.r0_mag = vec3::norm(r);
         st.set = true;
     }
-    st.q_i = o.q[i1];
-    st.q_j = o.q[i2];
-    evaluate(b, law, r, st.r0, st.r0_mag, st.q_i, st.q_j)
+    match src {
+        Source::Spheres(o, _) if st.shared => {
+            st.q_i = o.q[i1];
+            st.q_j = o.q[i2];
+        }
+        _ => {
+            st.q_i = richardson(st.q_i, p.omega[i1], 0.5 * dt);
+            st.q_j = richardson(st.q_j, p.omega[i2], 0.5 * dt);
+        }
+    }
+    r
 }
 
-/// The forces of the module docs for a bond with the current vector `r`,
-/// reference `r0` (length `r0_mag`) and orientations `q1`, `q2` of its
-/// spheres.
-#[inline(always)]
-fn evaluate(
-    b: &mut Bond,
+/// Advances the intact bonds by one step in the total formulation (the
+/// equations of the module docs) and hands each bond's output (force on j,
+/// torques on i and j) to `sink`, in bond order; a bond that fails is
+/// broken (`intact = false`, `broke_now = true`) and adds nothing. Returns
+/// the number of bonds that broke.
+///
+/// **Layout.** As [`super::bond`]'s incremental law: the bonds go in
+/// blocks of [`BLOCK`]; each bond of a block is prepared ([`prepare`]) and
+/// its inputs copied into per-lane arrays; straight loops over the lanes
+/// then compute the geometry up to the three `acos` arguments, the `acos`
+/// (library calls, one lane at a time), and the forces, torques and stored
+/// values; a last loop applies the failure rule and emits. Each lane
+/// performs exactly the floating-point operations of the bond-by-bond
+/// form (`reference` in the tests), so the bits are the same; the lanes of
+/// broken bonds (and the padding of the last block) compute thrown-away
+/// values and skip the `acos`.
+pub(crate) fn update_bonds<S: BondSink + ?Sized>(
+    bonds: &mut [Bond],
+    bpm: &mut [BpmState],
+    src: Source<'_>,
+    sink: &mut S,
     law: &BondLaw,
-    r: V3,
-    r0: V3,
-    r0_mag: f64,
-    q1: Quat,
-    q2: Quat,
-) -> Option<(V3, V3, V3)> {
-    let s = b.stiffness_scale;
-    let (kr, ks, kt, kb) = (law.k_n * s, law.k_t * s, law.k_twist * s, law.k_bend * s);
-    let r_mag = vec3::norm(r);
-    let rinv = 1.0 / r_mag;
-    // normal force, in sphere 2's frame
-    let q2inv = qconj(q2);
-    let rb = qrot(q2inv, r);
-    let fr = kr * (r_mag - r0_mag);
-    let f_rot = vec3::scale(rb, fr * rinv);
-    // shear from the bond's rotation relative to sphere 2
-    let gamma = acos_limit(vec3::dot(r0, rb) * rinv / r0_mag);
-    let sdir = unit_or_zero(vec3::cross(rb, vec3::cross(rb, r0)));
-    let mut fs = vec3::scale(sdir, ks * r_mag * gamma);
-    let tdir = unit_or_zero(vec3::cross(r0, rb));
-    let mut ts = vec3::scale(tdir, 0.5 * r_mag * ks * r_mag * gamma);
-    // the frame m that takes z onto r_b (Wang & Mora 2009)
-    let sq = std::f64::consts::SQRT_2 * 0.5;
-    let mut mq = [sq * ((r_mag + rb[2]).max(0.0) * rinv).sqrt(), 0.0, 0.0, 0.0];
-    let rxy = (rb[0] * rb[0] + rb[1] * rb[1]).sqrt();
-    if rxy != 0.0 {
-        let m = -sq / rxy * ((r_mag - rb[2]).max(0.0) * rinv).sqrt();
-        mq[1] = m * rb[1];
-        mq[2] = -m * rb[0];
+    p: Ends<'_>,
+    dt: f64,
+) -> usize {
+    let mut l = Lanes::new();
+    let mut broke = 0;
+    for (n, (blk, sts)) in bonds
+        .chunks_mut(BLOCK)
+        .zip(bpm.chunks_mut(BLOCK))
+        .enumerate()
+    {
+        broke += update_block(blk, sts, n * BLOCK, src, sink, law, p, dt, &mut l);
     }
-    // relative rotation of sphere 1 against sphere 2, in frame m
-    let q21 = qmul(qmul(qconj(mq), qmul(q2inv, q1)), mq);
-    let t = (q21[0] * q21[0] + q21[3] * q21[3]).sqrt();
-    let mut psi = if t != 0.0 {
-        2.0 * acos_limit(q21[0] / t)
-    } else {
-        0.0
-    };
-    if q21[3] < 0.0 {
-        psi = -psi;
+    broke
+}
+
+/// The per-lane arrays of one block, reused from block to block (lanes of
+/// broken bonds and past the end of a short last block keep earlier,
+/// finite values).
+struct Lanes {
+    live: [bool; BLOCK],
+    r: [Lane; 3],
+    r0: [Lane; 3],
+    r0_mag: Lane,
+    q1: [Lane; 4],
+    q2: [Lane; 4],
+    s: Lane,
+    r_mag: Lane,
+    rinv: Lane,
+    fr: Lane,
+    f_rot: [Lane; 3],
+    sdir: [Lane; 3],
+    tdir: [Lane; 3],
+    mq: [Lane; 4],
+    q21: [Lane; 4],
+    t: Lane,
+    c_gamma: Lane,
+    c_psi: Lane,
+    c_theta: Lane,
+    gamma: Lane,
+    acos_psi: Lane,
+    theta: Lane,
+    fs: [Lane; 3],
+    ts: [Lane; 3],
+    tb: [Lane; 3],
+    tt: [Lane; 3],
+    f_t: [Lane; 3],
+    m_t: [Lane; 3],
+    m_n: Lane,
+    f_j: [Lane; 3],
+    t_i: [Lane; 3],
+    t_j: [Lane; 3],
+}
+
+impl Lanes {
+    fn new() -> Self {
+        const Z: Lane = [0.0; BLOCK];
+        const O: Lane = [1.0; BLOCK];
+        Lanes {
+            live: [false; BLOCK],
+            // unit lengths and identity orientations in unused lanes
+            r: [O, Z, Z],
+            r0: [O, Z, Z],
+            r0_mag: O,
+            q1: [O, Z, Z, Z],
+            q2: [O, Z, Z, Z],
+            s: O,
+            r_mag: O,
+            rinv: O,
+            fr: Z,
+            f_rot: [Z; 3],
+            sdir: [Z; 3],
+            tdir: [Z; 3],
+            mq: [O, Z, Z, Z],
+            q21: [O, Z, Z, Z],
+            t: O,
+            c_gamma: O,
+            c_psi: O,
+            c_theta: O,
+            gamma: Z,
+            acos_psi: Z,
+            theta: Z,
+            fs: [Z; 3],
+            ts: [Z; 3],
+            tb: [Z; 3],
+            tt: [Z; 3],
+            f_t: [Z; 3],
+            m_t: [Z; 3],
+            m_n: Z,
+            f_j: [Z; 3],
+            t_i: [Z; 3],
+            t_j: [Z; 3],
+        }
     }
-    if q21[3] == 0.0 {
-        psi = 0.0;
+}
+
+#[inline(always)]
+fn at<const N: usize>(a: &[Lane; N], k: usize) -> [f64; N] {
+    std::array::from_fn(|c| a[c][k])
+}
+
+#[inline(always)]
+fn put<const N: usize>(a: &mut [Lane; N], k: usize, v: [f64; N]) {
+    for c in 0..N {
+        a[c][k] = v[c];
     }
-    let theta = acos_limit(q21[0] * q21[0] - q21[1] * q21[1] - q21[2] * q21[2] + q21[3] * q21[3]);
-    let out_plane = q21[0] * q21[0] + q21[3] * q21[3];
-    let in_plane = q21[1] * q21[1] + q21[2] * q21[2];
-    let (cos_phi, sin_phi) = if in_plane == 0.0 {
-        (0.0, 0.0)
-    } else if out_plane == 0.0 {
-        (q21[2] / in_plane.sqrt(), -q21[1] / in_plane.sqrt())
-    } else {
-        let d = (out_plane * in_plane).sqrt();
-        (
-            (q21[1] * q21[3] + q21[0] * q21[2]) / d,
-            (q21[2] * q21[3] - q21[0] * q21[1]) / d,
-        )
-    };
-    let tb = qrot(mq, [-kb * theta * sin_phi, kb * theta * cos_phi, 0.0]);
-    let tt = qrot(mq, [0.0, 0.0, kt * psi]);
-    let fsp = [
-        -0.5 * ks * r_mag * theta * cos_phi,
-        -0.5 * ks * r_mag * theta * sin_phi,
-        0.0,
-    ];
-    let tsp = [
-        0.25 * ks * r_mag * r_mag * theta * sin_phi,
-        -0.25 * ks * r_mag * r_mag * theta * cos_phi,
-        0.0,
-    ];
-    fs = vec3::add(fs, qrot(mq, fsp));
-    ts = vec3::add(ts, qrot(mq, tsp));
-    // stored values (lab frame) for output and the failure rule
-    b.f_n = -fr;
-    b.f_t = qrot(q2, fs);
-    b.m_t = qrot(q2, tb);
-    b.m_n = vec3::norm(tt);
-    if law.fails(b) {
-        b.intact = false;
-        b.broke_now = true;
-        return None;
+}
+
+/// One block of [`update_bonds`] (at most [`BLOCK`] bonds, the first of
+/// index `first`).
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn update_block<S: BondSink + ?Sized>(
+    blk: &mut [Bond],
+    sts: &mut [BpmState],
+    first: usize,
+    src: Source<'_>,
+    sink: &mut S,
+    law: &BondLaw,
+    p: Ends<'_>,
+    dt: f64,
+    l: &mut Lanes,
+) -> usize {
+    // 1. prepare and gather
+    for (k, (b, st)) in blk.iter_mut().zip(sts.iter_mut()).enumerate() {
+        b.broke_now = false;
+        l.live[k] = b.intact;
+        if !b.intact {
+            continue;
+        }
+        let r = prepare(b, st, src, p, dt);
+        put(&mut l.r, k, r);
+        put(&mut l.r0, k, st.r0);
+        l.r0_mag[k] = st.r0_mag;
+        put(&mut l.q1, k, st.q_i);
+        put(&mut l.q2, k, st.q_j);
+        l.s[k] = b.stiffness_scale;
     }
-    let tbt = vec3::add(tt, tb);
-    Some((
-        qrot(q2, vec3::add(f_rot, fs)),
-        qrot(q2, vec3::sub(ts, tbt)),
-        qrot(q2, vec3::add(ts, tbt)),
-    ))
+    for k in blk.len()..BLOCK {
+        l.live[k] = false;
+    }
+    // 2. geometry up to the acos arguments
+    for k in 0..BLOCK {
+        let (r, r0, q1, q2) = (at(&l.r, k), at(&l.r0, k), at(&l.q1, k), at(&l.q2, k));
+        let r0_mag = l.r0_mag[k];
+        let kr = law.k_n * l.s[k];
+        let r_mag = vec3::norm(r);
+        let rinv = 1.0 / r_mag;
+        // normal force, in sphere 2's frame
+        let q2inv = qconj(q2);
+        let rb = qrot(q2inv, r);
+        let fr = kr * (r_mag - r0_mag);
+        put(&mut l.f_rot, k, vec3::scale(rb, fr * rinv));
+        // shear from the bond's rotation relative to sphere 2
+        l.c_gamma[k] = vec3::dot(r0, rb) * rinv / r0_mag;
+        put(
+            &mut l.sdir,
+            k,
+            unit_or_zero(vec3::cross(rb, vec3::cross(rb, r0))),
+        );
+        put(&mut l.tdir, k, unit_or_zero(vec3::cross(r0, rb)));
+        // the frame m that takes z onto r_b (Wang & Mora 2009)
+        let sq = std::f64::consts::SQRT_2 * 0.5;
+        let mut mq = [sq * ((r_mag + rb[2]).max(0.0) * rinv).sqrt(), 0.0, 0.0, 0.0];
+        let rxy = (rb[0] * rb[0] + rb[1] * rb[1]).sqrt();
+        if rxy != 0.0 {
+            let m = -sq / rxy * ((r_mag - rb[2]).max(0.0) * rinv).sqrt();
+            mq[1] = m * rb[1];
+            mq[2] = -m * rb[0];
+        }
+        // relative rotation of sphere 1 against sphere 2, in frame m
+        let q21 = qmul(qmul(qconj(mq), qmul(q2inv, q1)), mq);
+        let t = (q21[0] * q21[0] + q21[3] * q21[3]).sqrt();
+        l.c_psi[k] = q21[0] / t;
+        l.c_theta[k] = q21[0] * q21[0] - q21[1] * q21[1] - q21[2] * q21[2] + q21[3] * q21[3];
+        put(&mut l.mq, k, mq);
+        put(&mut l.q21, k, q21);
+        l.t[k] = t;
+        l.r_mag[k] = r_mag;
+        l.rinv[k] = rinv;
+        l.fr[k] = fr;
+    }
+    // 3. the acos, lane by lane (library calls), live bonds only
+    for k in 0..BLOCK {
+        if l.live[k] {
+            l.gamma[k] = acos_limit(l.c_gamma[k]);
+            l.acos_psi[k] = acos_limit(l.c_psi[k]);
+            l.theta[k] = acos_limit(l.c_theta[k]);
+        }
+    }
+    // 4. shear, bending and twist in sphere 2's frame
+    for k in 0..BLOCK {
+        let s = l.s[k];
+        let (ks, kt, kb) = (law.k_t * s, law.k_twist * s, law.k_bend * s);
+        let (r_mag, gamma, theta) = (l.r_mag[k], l.gamma[k], l.theta[k]);
+        let (mq, q21) = (at(&l.mq, k), at(&l.q21, k));
+        let mut fs = vec3::scale(at(&l.sdir, k), ks * r_mag * gamma);
+        let mut ts = vec3::scale(at(&l.tdir, k), 0.5 * r_mag * ks * r_mag * gamma);
+        let mut psi = if l.t[k] != 0.0 {
+            2.0 * l.acos_psi[k]
+        } else {
+            0.0
+        };
+        if q21[3] < 0.0 {
+            psi = -psi;
+        }
+        if q21[3] == 0.0 {
+            psi = 0.0;
+        }
+        let out_plane = q21[0] * q21[0] + q21[3] * q21[3];
+        let in_plane = q21[1] * q21[1] + q21[2] * q21[2];
+        let (cos_phi, sin_phi) = if in_plane == 0.0 {
+            (0.0, 0.0)
+        } else if out_plane == 0.0 {
+            (q21[2] / in_plane.sqrt(), -q21[1] / in_plane.sqrt())
+        } else {
+            let d = (out_plane * in_plane).sqrt();
+            (
+                (q21[1] * q21[3] + q21[0] * q21[2]) / d,
+                (q21[2] * q21[3] - q21[0] * q21[1]) / d,
+            )
+        };
+        let tb = qrot(mq, [-kb * theta * sin_phi, kb * theta * cos_phi, 0.0]);
+        let tt = qrot(mq, [0.0, 0.0, kt * psi]);
+        let fsp = [
+            -0.5 * ks * r_mag * theta * cos_phi,
+            -0.5 * ks * r_mag * theta * sin_phi,
+            0.0,
+        ];
+        let tsp = [
+            0.25 * ks * r_mag * r_mag * theta * sin_phi,
+            -0.25 * ks * r_mag * r_mag * theta * cos_phi,
+            0.0,
+        ];
+        fs = vec3::add(fs, qrot(mq, fsp));
+        ts = vec3::add(ts, qrot(mq, tsp));
+        put(&mut l.fs, k, fs);
+        put(&mut l.ts, k, ts);
+        put(&mut l.tb, k, tb);
+        put(&mut l.tt, k, tt);
+    }
+    // 5. stored values and outputs in the lab frame
+    for k in 0..BLOCK {
+        let q2 = at(&l.q2, k);
+        let (fs, ts, tb, tt) = (at(&l.fs, k), at(&l.ts, k), at(&l.tb, k), at(&l.tt, k));
+        put(&mut l.f_t, k, qrot(q2, fs));
+        put(&mut l.m_t, k, qrot(q2, tb));
+        l.m_n[k] = vec3::norm(tt);
+        let tbt = vec3::add(tt, tb);
+        put(&mut l.f_j, k, qrot(q2, vec3::add(at(&l.f_rot, k), fs)));
+        put(&mut l.t_i, k, qrot(q2, vec3::sub(ts, tbt)));
+        put(&mut l.t_j, k, qrot(q2, vec3::add(ts, tbt)));
+    }
+    // 6. the failure rule, and emit
+    let mut broke = 0;
+    for (k, b) in blk.iter_mut().enumerate() {
+        if !l.live[k] {
+            sink.dead(first + k);
+            continue;
+        }
+        b.f_n = -l.fr[k];
+        b.f_t = at(&l.f_t, k);
+        b.m_t = at(&l.m_t, k);
+        b.m_n = l.m_n[k];
+        if law.fails(b) {
+            b.intact = false;
+            b.broke_now = true;
+            broke += 1;
+            sink.dead(first + k);
+            continue;
+        }
+        sink.live(
+            first + k,
+            b.i as usize,
+            b.j as usize,
+            at(&l.f_j, k),
+            at(&l.t_i, k),
+            at(&l.t_j, k),
+        );
+    }
+    broke
 }
 
 #[cfg(test)]
@@ -385,6 +581,104 @@ mod tests {
 
     fn bits(v: V3) -> [u64; 3] {
         v.map(f64::to_bits)
+    }
+
+    /// The bond-by-bond form of the forces (as the code stood before the
+    /// blocks) for a bond with the current vector `r`, reference `r0`
+    /// (length `r0_mag`) and orientations `q1`, `q2` of its spheres: the
+    /// reference the blocks must match bit for bit.
+    fn reference(
+        b: &mut Bond,
+        law: &BondLaw,
+        r: V3,
+        r0: V3,
+        r0_mag: f64,
+        q1: Quat,
+        q2: Quat,
+    ) -> Option<(V3, V3, V3)> {
+        let s = b.stiffness_scale;
+        let (kr, ks, kt, kb) = (law.k_n * s, law.k_t * s, law.k_twist * s, law.k_bend * s);
+        let r_mag = vec3::norm(r);
+        let rinv = 1.0 / r_mag;
+        // normal force, in sphere 2's frame
+        let q2inv = qconj(q2);
+        let rb = qrot(q2inv, r);
+        let fr = kr * (r_mag - r0_mag);
+        let f_rot = vec3::scale(rb, fr * rinv);
+        // shear from the bond's rotation relative to sphere 2
+        let gamma = acos_limit(vec3::dot(r0, rb) * rinv / r0_mag);
+        let sdir = unit_or_zero(vec3::cross(rb, vec3::cross(rb, r0)));
+        let mut fs = vec3::scale(sdir, ks * r_mag * gamma);
+        let tdir = unit_or_zero(vec3::cross(r0, rb));
+        let mut ts = vec3::scale(tdir, 0.5 * r_mag * ks * r_mag * gamma);
+        // the frame m that takes z onto r_b (Wang & Mora 2009)
+        let sq = std::f64::consts::SQRT_2 * 0.5;
+        let mut mq = [sq * ((r_mag + rb[2]).max(0.0) * rinv).sqrt(), 0.0, 0.0, 0.0];
+        let rxy = (rb[0] * rb[0] + rb[1] * rb[1]).sqrt();
+        if rxy != 0.0 {
+            let m = -sq / rxy * ((r_mag - rb[2]).max(0.0) * rinv).sqrt();
+            mq[1] = m * rb[1];
+            mq[2] = -m * rb[0];
+        }
+        // relative rotation of sphere 1 against sphere 2, in frame m
+        let q21 = qmul(qmul(qconj(mq), qmul(q2inv, q1)), mq);
+        let t = (q21[0] * q21[0] + q21[3] * q21[3]).sqrt();
+        let mut psi = if t != 0.0 {
+            2.0 * acos_limit(q21[0] / t)
+        } else {
+            0.0
+        };
+        if q21[3] < 0.0 {
+            psi = -psi;
+        }
+        if q21[3] == 0.0 {
+            psi = 0.0;
+        }
+        let theta =
+            acos_limit(q21[0] * q21[0] - q21[1] * q21[1] - q21[2] * q21[2] + q21[3] * q21[3]);
+        let out_plane = q21[0] * q21[0] + q21[3] * q21[3];
+        let in_plane = q21[1] * q21[1] + q21[2] * q21[2];
+        let (cos_phi, sin_phi) = if in_plane == 0.0 {
+            (0.0, 0.0)
+        } else if out_plane == 0.0 {
+            (q21[2] / in_plane.sqrt(), -q21[1] / in_plane.sqrt())
+        } else {
+            let d = (out_plane * in_plane).sqrt();
+            (
+                (q21[1] * q21[3] + q21[0] * q21[2]) / d,
+                (q21[2] * q21[3] - q21[0] * q21[1]) / d,
+            )
+        };
+        let tb = qrot(mq, [-kb * theta * sin_phi, kb * theta * cos_phi, 0.0]);
+        let tt = qrot(mq, [0.0, 0.0, kt * psi]);
+        let fsp = [
+            -0.5 * ks * r_mag * theta * cos_phi,
+            -0.5 * ks * r_mag * theta * sin_phi,
+            0.0,
+        ];
+        let tsp = [
+            0.25 * ks * r_mag * r_mag * theta * sin_phi,
+            -0.25 * ks * r_mag * r_mag * theta * cos_phi,
+            0.0,
+        ];
+        fs = vec3::add(fs, qrot(mq, fsp));
+        ts = vec3::add(ts, qrot(mq, tsp));
+        // stored values (lab frame) for output and the failure rule
+        b.f_n = -fr;
+        b.f_t = qrot(q2, fs);
+        b.m_t = qrot(q2, tb);
+        b.m_n = vec3::norm(tt);
+        if law.fails(b) {
+            b.intact = false;
+            b.broke_now = true;
+            return None;
+        }
+        let tbt = vec3::add(tt, tb);
+        Some((
+            qrot(q2, vec3::add(f_rot, fs)),
+            qrot(q2, vec3::sub(ts, tbt)),
+            qrot(q2, vec3::add(ts, tbt)),
+        ))
     }
 
     /// The serial path (one orientation per sphere, read by the shared
@@ -502,5 +796,94 @@ mod tests {
             "late bonds on turned spheres keep own copies"
         );
         assert!(st_s[..30].iter().filter(|s| s.shared).count() > 20);
+    }
+
+    /// The blocks against the bond-by-bond reference, bit for bit, on
+    /// turned orientations, for full and partial blocks, broken bonds and
+    /// bonds that break now.
+    #[test]
+    fn blocks_match_the_bond_by_bond_reference_bitwise() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut u = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut p = Particles::default();
+        for _ in 0..30 {
+            p.push([1e-3 * u(), 1e-3 * u(), 1e-3 * u()], 2e-4, 1500.0)
+                .unwrap();
+        }
+        for k in 0..p.len() {
+            p.omega[k] = [2e3 * u(), 2e3 * u(), 2e3 * u()];
+        }
+        let law = BondLaw::new(&BondParams {
+            kinematics: BondKinematics::LammpsTotal,
+            criterion: BreakCriterion::Summed,
+            ..BondParams::default()
+        });
+        let dt = 1e-5;
+        let mut bonds = Vec::new();
+        let mut sts = Vec::new();
+        for k in 0..37u32 {
+            let (i, j) = (k % 30, (k * 7 + 3) % 30);
+            let (i, j) = if i == j { (i, (j + 1) % 30) } else { (i, j) };
+            let mut b = Bond::new(i, j, [1.0, 0.0, 0.0]);
+            b.stiffness_scale = 1.0 + 0.3 * u();
+            b.strength_scale = if k % 5 == 0 { 1e-3 } else { 1e3 };
+            b.intact = k % 11 != 4;
+            bonds.push(b);
+            // a reference vector off the current one, turned orientations
+            let r = vec3::sub(p.pos[i as usize], p.pos[j as usize]);
+            let r0 = vec3::add(r, [1e-5 * u(), 1e-5 * u(), 1e-5 * u()]);
+            let q = |u: &mut dyn FnMut() -> f64| qnormalize([1.0, 0.1 * u(), 0.1 * u(), 0.1 * u()]);
+            sts.push(BpmState {
+                r0,
+                r0_mag: vec3::norm(r0),
+                set: true,
+                shared: false,
+                q_i: q(&mut u),
+                q_j: q(&mut u),
+            });
+        }
+        let (mut a, mut sa) = (bonds.clone(), sts.clone());
+        let mut out = vec![BondOut::default(); a.len()];
+        let broke = update_bonds(
+            &mut a,
+            &mut sa,
+            Source::Copies,
+            &mut out[..],
+            &law,
+            Ends::of(&p),
+            dt,
+        );
+        let mut broke_ref = 0;
+        for k in 0..bonds.len() {
+            let (b, st) = (&mut bonds[k], &mut sts[k]);
+            b.broke_now = false;
+            let o = if b.intact {
+                let r = prepare(b, st, Source::Copies, Ends::of(&p), dt);
+                reference(b, &law, r, st.r0, st.r0_mag, st.q_i, st.q_j)
+            } else {
+                None
+            };
+            broke_ref += b.broke_now as usize;
+            assert_eq!(sa[k], *st, "bond {k}");
+            let x = &a[k];
+            assert_eq!((x.intact, x.broke_now), (b.intact, b.broke_now), "bond {k}");
+            assert_eq!(x.f_n.to_bits(), b.f_n.to_bits(), "bond {k}");
+            assert_eq!(x.m_n.to_bits(), b.m_n.to_bits(), "bond {k}");
+            assert_eq!(bits(x.f_t), bits(b.f_t), "bond {k}");
+            assert_eq!(bits(x.m_t), bits(b.m_t), "bond {k}");
+            assert_eq!(out[k].live, o.is_some(), "bond {k}");
+            if let Some((f_j, t_i, t_j)) = o {
+                assert_eq!(bits(out[k].f_j), bits(f_j), "bond {k}");
+                assert_eq!(bits(out[k].t_i), bits(t_i), "bond {k}");
+                assert_eq!(bits(out[k].t_j), bits(t_j), "bond {k}");
+            }
+        }
+        assert_eq!(broke, broke_ref);
+        assert!(broke > 0, "the test must exercise breakage");
     }
 }
