@@ -4,11 +4,11 @@
 //! the LAMMPS peer preset ([`super::bond::BondKinematics::LammpsTotal`]).
 //!
 //! Each bond keeps its reference vector `r0 = x_1 - x_2` (sphere 1 = the
-//! bond's `i`, sphere 2 = its `j`) from its first evaluation, and its own
-//! copies `q_1`, `q_2` of the two spheres' orientations, integrated every
-//! step from the half-step angular velocities as LAMMPS's `fix
-//! nve/bpm/sphere` does (`MathExtra::richardson_sphere`, step `dt/2`); all
-//! start at the identity. With `r = x_1 - x_2`, `r_b = q_2^* r q_2` (the
+//! bond's `i`, sphere 2 = its `j`) from its first evaluation, and the
+//! orientations `q_1`, `q_2` of its two spheres, integrated every step from
+//! the half-step angular velocities as LAMMPS's `fix nve/bpm/sphere` does
+//! (`MathExtra::richardson_sphere`, step `dt/2`) from the identity at the
+//! bond's first evaluation. With `r = x_1 - x_2`, `r_b = q_2^* r q_2` (the
 //! bond in sphere 2's frame):
 //!
 //! - normal: `F_r = k_r (|r| - |r0|)` along `r` (positive in tension);
@@ -23,10 +23,23 @@
 //!   ([`super::bond::BreakCriterion`]) reaches 1 with `F_r`, `|F_s|`,
 //!   `|T_b|`, `|T_t|`.
 //!
-//! **State.** The reference vector and the two orientations live in a side
-//! table of `BpmState`, one per bond, that only this kinematics allocates
-//! and touches (`System` keeps it next to its bonds, empty for the default
-//! incremental law, whose [`Bond`] then stays small).
+//! **State.** The reference vector and the bond's copies of the two
+//! orientations live in a side table of `BpmState`, one per bond, that only
+//! this kinematics allocates and touches (`System` keeps it next to its
+//! bonds, empty for the default incremental law, whose [`Bond`] then stays
+//! small). On the serial path the orientations are integrated once per
+//! sphere and step (`Orientations`, as LAMMPS keeps one per atom) instead
+//! of twice per bond: a bond first evaluated while both its spheres' entries
+//! are exactly the identity (all bonds of a run, which are evaluated when
+//! the system is built) starts, integrates and reads bitwise the same
+//! values, so it only stores them as its copies; any other bond integrates
+//! its own. The two-thread split integrates the copies of every bond (it
+//! keeps per-thread copies of the bonds), and the next serial step takes
+//! the per-sphere table back from them. Both paths give the same bits.
+//!
+//! **Layout.** The bonds go in blocks of 8 with per-lane arrays, as the
+//! incremental law's (`bond::update_bonds`); only the three `acos` stay
+//! library calls, lane by lane.
 //!
 //! These are path-independent values: the shear force is `k_s |r| gamma`
 //! with the *current* length, where the incremental law of

@@ -8,7 +8,9 @@
 //!    (bond increments are then exactly `v_{n+1/2} dt`);
 //! 4. `v += dt/2 F/m`, `omega += dt/2 T/I`.
 //!
-//! Spheres need no orientation: every law uses angular velocities only.
+//! Spheres need no orientation: every law uses angular velocities only,
+//! except the LAMMPS bond kinematics, which integrates one per sphere in
+//! its bond pass (`bond_bpm`).
 //! This is the symplectic leapfrog/Verlet scheme for the conservative part.
 //!
 //! **Determinism.** Every sphere's force and torque are summed in one
