@@ -71,7 +71,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::bond_bpm::BpmState;
+use super::bond_bpm::{self, BpmState, Orientations};
 use super::error::{non_negative, positive, DemError};
 use super::vec3::{self, V3};
 
@@ -265,7 +265,7 @@ impl BondLaw {
 
     /// Whether a bond state meets the failure rule (strengths scaled by the
     /// bond's `strength_scale`).
-    #[inline]
+    #[inline(always)]
     pub fn fails(&self, b: &Bond) -> bool {
         let s = b.strength_scale;
         match self.criterion {
@@ -480,7 +480,7 @@ pub(crate) fn update_bonds<S: BondSink + ?Sized>(
     dt: f64,
 ) -> usize {
     if law.kinematics == BondKinematics::LammpsTotal {
-        return update_bonds_total(bonds, bpm, sink, law, p, dt);
+        return update_bonds_total(bonds, bpm, None, sink, law, p, dt);
     }
     let mut scratch = Scratch::new();
     let mut broke = 0;
@@ -494,33 +494,30 @@ pub(crate) fn update_bonds<S: BondSink + ?Sized>(
     broke
 }
 
-/// [`update_bonds`] for [`BondKinematics::LammpsTotal`] (the peer preset):
-/// bond by bond through [`super::bond_bpm::update`], same sink contract.
-fn update_bonds_total<S: BondSink + ?Sized>(
+/// [`update_bonds`] for [`BondKinematics::LammpsTotal`] (the peer preset),
+/// same sink contract ([`super::bond_bpm::update_bonds`]). With `orient`
+/// (the serial path) every sphere's orientation is integrated once
+/// ([`super::bond_bpm::advance`]) and the bonds read it; without (the
+/// two-thread split, through [`update_bonds`]) each bond integrates its own
+/// copies of its two spheres' orientations. Both give the same bits.
+pub(crate) fn update_bonds_total<S: BondSink + ?Sized>(
     bonds: &mut [Bond],
     bpm: &mut [BpmState],
+    orient: Option<&mut Orientations>,
     sink: &mut S,
     law: &BondLaw,
     p: Ends<'_>,
     dt: f64,
 ) -> usize {
     assert_eq!(bpm.len(), bonds.len(), "one bpm state per bond");
-    let mut broke = 0;
-    for (k, (b, st)) in bonds.iter_mut().zip(bpm.iter_mut()).enumerate() {
-        b.broke_now = false;
-        if !b.intact {
-            sink.dead(k);
-            continue;
+    match orient {
+        Some(o) => {
+            let fresh = bond_bpm::advance(o, bonds, bpm, p.omega, dt);
+            let src = bond_bpm::Source::Spheres(o, fresh.as_deref());
+            bond_bpm::update_bonds(bonds, bpm, src, sink, law, p, dt)
         }
-        match super::bond_bpm::update(b, st, law, p, dt) {
-            Some((f_j, t_i, t_j)) => sink.live(k, b.i as usize, b.j as usize, f_j, t_i, t_j),
-            None => {
-                broke += 1;
-                sink.dead(k);
-            }
-        }
+        None => bond_bpm::update_bonds(bonds, bpm, bond_bpm::Source::Copies, sink, law, p, dt),
     }
-    broke
 }
 
 /// The per-lane arrays of one block, reused across blocks (lanes past the
