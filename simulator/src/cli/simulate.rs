@@ -435,6 +435,13 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
                 peer_file(&a.peer_data, PeerStructure::R05),
             ),
         ),
+        (
+            "peer R=0.3 mm, LAMMPS kinematics (preset)",
+            CompressionConfig::lammps_peer(
+                PeerStructure::R03,
+                peer_file(&a.peer_data, PeerStructure::R03),
+            ),
+        ),
         ("default pellet", CompressionConfig::default()),
     ];
     let lmp = a
@@ -468,18 +475,27 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     };
     println!("case,lammps_ranks,steps,lammps_seconds,lammps_particle_steps_per_s,ours_1_thread_over_lammps");
-    for (name, which) in [
-        ("peer R=0.5 mm", PeerStructure::R05),
-        ("peer R=0.3 mm", PeerStructure::R03),
+    // one LAMMPS run per structure, set against both of our bond laws on it
+    for (names, which) in [
+        (
+            ["peer R=0.5 mm", "peer R=0.5 mm, LAMMPS kinematics (preset)"],
+            PeerStructure::R05,
+        ),
+        (
+            ["peer R=0.3 mm", "peer R=0.3 mm, LAMMPS kinematics (preset)"],
+            PeerStructure::R03,
+        ),
     ] {
         let (sec, ps) =
             lammps_measure(&lmp, &super::shipped_fallback(&a.peer_data), which, a.steps)?;
-        let ratio = ours_1t
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, o)| format!("{:.2}", o / ps))
-            .unwrap_or_else(|| "-".to_string());
-        println!("{name},1,{},{sec:.3},{ps:.4e},{ratio}", a.steps);
+        for name in names {
+            let ratio = ours_1t
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map(|(_, o)| format!("{:.2}", o / ps))
+                .unwrap_or_else(|| "-".to_string());
+            println!("{name},1,{},{sec:.3},{ps:.4e},{ratio}", a.steps);
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
