@@ -4,11 +4,13 @@
 //! touching it at the start (plane at the extreme sphere surface). The
 //! bottom plate is fixed; the top plate descends at constant speed. The
 //! paper loads at 30 mm/min; we accelerate to 50 mm/s (the peer deck's
-//! 0.05 m/s). The paired speed study over 16 packings in `VALIDATION.md`
-//! (`fertibond convergence`) finds a mean peak change of -1.55 % for
-//! 50 -> 25 mm/s and +1.69 % for 25 -> 12.5 mm/s, each with a 95 %
-//! interval of about +-2 %: the 2 % criterion is undecided, not
-//! shown, for the 50 mm/s default. The
+//! 0.05 m/s). The paired study over 128 packings in `VALIDATION.md`
+//! (`fertibond convergence`, `data/convergence/default-pellet-128/`) finds
+//! a mean peak change of -0.58 % (95 % interval [-1.37, +0.22] %) for
+//! 50 -> 25 mm/s and -0.15 % ([-0.92, +0.62] %) for halving the default
+//! time step: the 2 % and 1 % criteria hold for the mean over
+//! packings (a single packing's peak moves by up to 16 %: a brittle
+//! cascade). The
 //! plates' orientation is fixed (normal z); the pellet's is set by
 //! `pellet.orientation`.
 //!

@@ -970,15 +970,15 @@ impl StudyResult {
              (`n = (1.96 sd / (threshold - |mean|))^2`):"
         );
         for h in &self.halvings {
-            let _ = writeln!(
-                s,
-                "- {}: {}",
-                h.label(),
+            let need = if h.verdict == Verdict::Met {
+                format!("met with the {} packings run", h.y2.n)
+            } else {
                 h.y2.packings_for_met(h.threshold).map_or(
                     "none suffices (the mean is not inside the threshold)".to_string(),
-                    |n| format!("about {n:.0}")
+                    |n| format!("about {n:.0}"),
                 )
-            );
+            };
+            let _ = writeln!(s, "- {}: {need}", h.label());
         }
         let _ = writeln!(
             s,
