@@ -258,6 +258,60 @@ pub(super) fn add_pairs_and_walls(
     }
 }
 
+/// The divergence checks of the module docs on spheres `p` and `walls` at
+/// `(step, time)`, given the energy at the start `initial_j` (the split
+/// runs them on its own copy of the spheres).
+pub(super) fn check_health(
+    p: &Particles,
+    walls: &[Wall],
+    params: &EngineParams,
+    (step, time_s): (u64, f64),
+    initial_j: f64,
+) -> Result<(), DemError> {
+    let fail = |cause: String| DemError::Diverged {
+        step,
+        time_s,
+        cause,
+    };
+    let vmax2 = params.max_speed * params.max_speed;
+    for k in 0..p.len() {
+        if !(vec3::is_finite(p.pos[k]) && vec3::is_finite(p.vel[k]) && vec3::is_finite(p.omega[k]))
+        {
+            return Err(fail(format!(
+                "sphere {k} has a non-finite position, velocity or spin"
+            )));
+        }
+        if vec3::norm2(p.pos[k]) > 1.0 {
+            return Err(fail(format!("lost sphere {k}: it left the 1 m box")));
+        }
+        for (wi, w) in walls.iter().enumerate() {
+            if w.distance(p.pos[k]) < 0.0 {
+                return Err(fail(format!(
+                    "lost sphere {k}: its centre passed through wall {wi}"
+                )));
+            }
+        }
+        let v2 = vec3::norm2(p.vel[k]);
+        if v2 > vmax2 {
+            return Err(fail(format!(
+                "runaway: sphere {k} moves at {:.3e} m/s, above max_speed {:.3e} m/s",
+                v2.sqrt(),
+                params.max_speed
+            )));
+        }
+    }
+    // the kinetic energy as `System::energy` computes it (the rest of the
+    // account is not needed here)
+    let kinetic_j = p.kinetic_energy();
+    let input = initial_j + walls.iter().map(|w| w.work_j.abs()).sum::<f64>();
+    if kinetic_j > 10.0 * input + 1e-9 {
+        return Err(fail(format!(
+            "runaway kinetic energy {kinetic_j:.3e} J, more than ten times the energy put in ({input:.3e} J)"
+        )));
+    }
+    Ok(())
+}
+
 /// Run-time options of the engine.
 #[derive(Debug, Clone, Copy)]
 pub struct EngineParams {
@@ -546,50 +600,13 @@ impl System {
 
     /// The divergence checks (see the module docs).
     pub fn check_health(&self) -> Result<(), DemError> {
-        let p = &self.particles;
-        let fail = |cause: String| DemError::Diverged {
-            step: self.step,
-            time_s: self.time,
-            cause,
-        };
-        let vmax2 = self.params.max_speed * self.params.max_speed;
-        for k in 0..p.len() {
-            if !(vec3::is_finite(p.pos[k])
-                && vec3::is_finite(p.vel[k])
-                && vec3::is_finite(p.omega[k]))
-            {
-                return Err(fail(format!(
-                    "sphere {k} has a non-finite position, velocity or spin"
-                )));
-            }
-            if vec3::norm2(p.pos[k]) > 1.0 {
-                return Err(fail(format!("lost sphere {k}: it left the 1 m box")));
-            }
-            for (wi, w) in self.walls.iter().enumerate() {
-                if w.distance(p.pos[k]) < 0.0 {
-                    return Err(fail(format!(
-                        "lost sphere {k}: its centre passed through wall {wi}"
-                    )));
-                }
-            }
-            let v2 = vec3::norm2(p.vel[k]);
-            if v2 > vmax2 {
-                return Err(fail(format!(
-                    "runaway: sphere {k} moves at {:.3e} m/s, above max_speed {:.3e} m/s",
-                    v2.sqrt(),
-                    self.params.max_speed
-                )));
-            }
-        }
-        let e = self.energy();
-        let input = self.initial_j + self.walls.iter().map(|w| w.work_j.abs()).sum::<f64>();
-        if e.kinetic_j > 10.0 * input + 1e-9 {
-            return Err(fail(format!(
-                "runaway kinetic energy {:.3e} J, more than ten times the energy put in ({input:.3e} J)",
-                e.kinetic_j
-            )));
-        }
-        Ok(())
+        check_health(
+            &self.particles,
+            &self.walls,
+            &self.params,
+            (self.step, self.time),
+            self.initial_j,
+        )
     }
 
     /// The energy account now.

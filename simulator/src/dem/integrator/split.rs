@@ -1,63 +1,82 @@
 //! The persistent two-thread split of a run (`threads > 1`): a split of
-//! the *spheres*.
+//! the *spheres*, with one barrier per step.
 //!
-//! The spheres are cut once per stretch into a lower range `0..c`, owned by
-//! the calling (main) thread, and an upper range `c..n`, owned by one
+//! The spheres are cut once per session into a lower range `0..c`, owned
+//! by the calling (main) thread, and an upper range `c..n`, owned by one
 //! helper thread; `c` balances the bonds and candidate pairs of the two
-//! ranges (main, which also runs the little serial work, takes a little
-//! less). The helper is started once per stretch of steps up to the next
-//! divergence check (at most [`HEALTH_INTERVAL`] steps) and lives for all
-//! of them. Each thread keeps a full copy of the spheres and private copies
-//! of the bonds touching its range, in bond order; a bond across the cut is
-//! computed by both threads from the same inputs, so both copies stay
-//! identical, and each thread adds a bond's output only onto its own
-//! spheres. The pair list (sorted by `(i, j)`) is cut at the first pair
-//! with `i >= c`; each thread evaluates its part. Per step:
+//! ranges. A session runs consecutive split stretches (from one divergence
+//! check to the next, [`HEALTH_INTERVAL`] steps) with one helper thread,
+//! until the run ends or [`Choice`] is due to time the serial path again.
 //!
-//! 1. both: zero the own spheres' forces, own bonds (outputs onto own
-//!    spheres), own wall slots, own pairs (the helper first waits for main
-//!    to have built this step's pair list, see 3);
-//! 2. barrier; both: add the touching pairs' outputs (all pairs, in pair
-//!    order) and the walls' (wall by wall) onto the own spheres, second half
-//!    kick, the next step's half kick and drift of the own spheres, publish
-//!    them (see 3); main also reduces each wall's force and work over all
-//!    slots in sphere order, books the bonds broken in this step (both
-//!    threads' lists merged in bond order) and moves the walls;
-//! 3. barrier; main copies the helper's range into its copy, the helper
-//!    the spheres of main's that its bonds reach; main then checks the skin and rebuilds the pair list if due (with the bonds
-//!    intact before the next step, as the serial step does) and flags it
-//!    ready.
+//! Each thread keeps a full copy of the spheres (its own range current,
+//! the others refreshed as needed), copies of the bonds touching its range
+//! (bond order) and of the candidate pairs touching it (`(i, j)` order),
+//! and its range's wall slots. A bond or pair across the cut is computed by
+//! both threads from the same inputs, so both copies stay identical, and
+//! each thread adds outputs only onto its own spheres. Each thread hands the
+//! other, per step, only the spheres that the other's bonds and pairs reach
+//! ("ghosts": the own ends of the cross bonds and pairs, which both threads
+//! list identically). Per step `s`, on both threads:
+//!
+//! 1. zero the own forces; the own bonds (outputs onto own spheres, in
+//!    bond order), wall slots, pairs; the touching pairs' outputs (pair
+//!    order) and then the walls' (wall by wall, by sphere) onto the own
+//!    spheres; second half kick; the next step's half kick and drift of the
+//!    own spheres, and whether one of them has used up half the skin;
+//! 2. publish the ghosts, that flag, the own bonds broken in this step and
+//!    the forces of the own contributing wall slots (in sphere order) in
+//!    slot `s mod 2` of the own double buffer; **barrier**;
+//! 3. take the other's ghosts; main completes step `s`'s serial reduction:
+//!    each wall's force `F_w = -sum_k f_k` and work `W += dt sum_k f_k .
+//!    v_w` over the slots in sphere order (its own list, then the
+//!    helper's, as one running sum) and the bonds broken in step `s` (both
+//!    lists merged in bond order), and moves the walls;
+//! 4. both threads decide the neighbour-list rebuild from the same inputs
+//!    (either flag of 1, or a bond broken in step `s` on either side); on a
+//!    rebuild they swap their whole ranges (one more barrier), each builds
+//!    the list from the full positions with its own bonds' intact flags and
+//!    keeps the pairs touching its range, then both re-list their ghosts.
+//!
+//! The double buffer makes one barrier enough: the reader of slot `s mod 2`
+//! reads it before reaching the barrier of step `s + 1`, which the writer
+//! must pass before it writes that slot again (step `s + 2`).
+//!
+//! At a divergence check (a stretch boundary) step 1 stops after the second
+//! half kick: the threads swap their whole ranges, main runs the check on
+//! its full copy and tells the helper whether to go on (one barrier), then
+//! both do the half kick and drift and swap ghosts (one barrier) before
+//! step 4. The first half kick, drift and neighbour check of a session run
+//! before the helper starts, and its last step ends after the second half
+//! kick; then the bonds, wall slots, pairs and the helper's range go back
+//! into the system.
 //!
 //! Every sphere thus receives its bond contributions in bond order, then
-//! pairs, then walls, with the serial operations: the results are bitwise
-//! those of the serial path. The first half kick, drift and neighbour check
-//! of a stretch run before the helper starts, and its last step ends after
-//! the second half kick; then the bonds, wall slots, pairs and the helper's
-//! range go back into the system.
+//! pairs, then walls, with the serial operations, and the serial reductions
+//! (walls, breakage) run in the serial order: the results are bitwise those
+//! of the serial path.
 //!
-//! Safe Rust only: what one thread hands to the other (its published range,
-//! the helper's wall slots and broken bonds, the two parts of the pair
-//! list) sits in a `Mutex` or `RwLock`, each taken once per phase and
-//! uncontended because the barriers (and the ready flag) order the phases.
+//! Safe Rust only: what one thread hands the other sits in a `Mutex`, taken
+//! once per phase and uncontended because the barriers order the phases.
 
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
-use std::sync::{Mutex, MutexGuard, PoisonError, RwLock, RwLockReadGuard, RwLockWriteGuard};
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Mutex, MutexGuard, PoisonError};
 use std::time::Instant;
 
 use super::super::bond::{update_bonds, Bond, BondLaw, BondSink, Ends};
 use super::super::bond_bpm::BpmState;
 use super::super::contact_sphere_sphere::PairContact;
-use super::super::contact_sphere_wall::{Wall, WallSlot};
+use super::super::contact_sphere_wall::WallSlot;
 use super::super::error::DemError;
 use super::super::particles::Particles;
 use super::super::vec3::{self, V3};
 use super::{
-    account_breakage, kick, move_walls, moved, pair_pass, rebuild_list, released_energy, wall_pass,
-    EngineParams, System, WallConsts, HEALTH_INTERVAL,
+    account_breakage, check_health, kick, move_walls, moved, pair_pass, rebuild_list,
+    released_energy, wall_pass, EngineParams, System, WallConsts, HEALTH_INTERVAL,
 };
 
 /// A barrier for two threads that spins (then yields, on a busy machine)
-/// instead of sleeping: a phase here lasts tens of microseconds.
+/// instead of sleeping: a step here lasts tens of microseconds.
 struct SpinBarrier {
     arrived: AtomicUsize,
     generation: AtomicUsize,
@@ -107,14 +126,6 @@ fn pause(spins: u32) -> u32 {
         std::thread::yield_now();
     }
     spins.saturating_add(1)
-}
-
-fn read<T>(l: &RwLock<T>) -> RwLockReadGuard<'_, T> {
-    l.read().unwrap_or_else(PoisonError::into_inner)
-}
-
-fn write<T>(l: &RwLock<T>) -> RwLockWriteGuard<'_, T> {
-    l.write().unwrap_or_else(PoisonError::into_inner)
 }
 
 fn lock<T>(l: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -169,13 +180,38 @@ impl Choice {
         }
     }
 
-    /// Moves the cut towards balance after a split stretch: `waited` is the
-    /// time each thread (main, helper) spent at the barrier after its own
-    /// bonds, pairs and slots, `busy` the time both spent on them, `units`
-    /// the work of both in the units of [`cut`]. A quarter of the measured
-    /// gap is corrected per stretch, and the shift stays within a tenth of
-    /// the work (on a loaded machine the waits are mostly a descheduled
-    /// thread's, which is noise); any cut gives the same bits.
+    /// The stretches (their steps) that one split session runs from step
+    /// `step` on, with `left` steps to go: a split probe alone, or the split
+    /// stretches up to the next probe or serial stretch (empty if the next
+    /// stretch is serial). Only a probe changes the choice, so the plan is
+    /// exact.
+    fn plan(&self, mut step: u64, mut left: u64) -> Vec<u64> {
+        let mut c = self.clone();
+        let mut out = Vec::new();
+        while left > 0 {
+            let m = left.min(HEALTH_INTERVAL - step % HEALTH_INTERVAL);
+            let (split, probe) = c.pick(m);
+            if !split || (probe && !out.is_empty()) {
+                break;
+            }
+            out.push(m);
+            if probe {
+                break;
+            }
+            c.record(split, probe, 0.0, m);
+            step += m;
+            left -= m;
+        }
+        out
+    }
+
+    /// Moves the cut towards balance after a session: `waited` is the
+    /// time each thread (main, helper) spent at the step barriers, `busy`
+    /// the time both spent on their steps, `units` the work of both in the
+    /// units of [`cut`]. A quarter of the measured gap is corrected per
+    /// session, and the shift stays within a tenth of the work (on a loaded
+    /// machine the waits are mostly a descheduled thread's, which is noise);
+    /// any cut gives the same bits.
     fn learn(&mut self, waited: [f64; 2], busy: f64, units: f64) {
         if busy <= 0.0 || units <= 0.0 {
             return;
@@ -201,7 +237,8 @@ impl Choice {
 }
 
 /// [`System::run`] when parallel: stretches up to each divergence check,
-/// each on the split or serially (see [`Choice`]).
+/// each on the split or serially (see [`Choice`]); consecutive split
+/// stretches share one session (one helper thread).
 pub(super) fn run(sys: &mut System, n: u64) -> Result<(), DemError> {
     let mut left = n;
     while left > 0 {
@@ -211,183 +248,258 @@ pub(super) fn run(sys: &mut System, n: u64) -> Result<(), DemError> {
         } else {
             sys.split_choice.pick(m)
         };
-        let t0 = std::time::Instant::now();
         if split {
-            stretch(sys, m);
+            let plan = sys.split_choice.plan(sys.step, left);
+            let seconds = session(sys, &plan)?;
+            for (&m, &t) in plan.iter().zip(&seconds) {
+                sys.split_choice.record(true, probe, t, m);
+                left -= m;
+            }
+            // (the checks between the session's stretches ran inside it)
+            if sys.step % HEALTH_INTERVAL == 0 {
+                sys.check_health()?;
+            }
         } else {
+            let t0 = Instant::now();
             for _ in 0..m {
                 sys.step()?;
             }
-        }
-        let seconds = t0.elapsed().as_secs_f64();
-        sys.split_choice.record(split, probe, seconds, m);
-        left -= m;
-        // (a serial stretch has run the check in `step`)
-        if split && sys.step % HEALTH_INTERVAL == 0 {
-            sys.check_health()?;
+            let seconds = t0.elapsed().as_secs_f64();
+            sys.split_choice.record(false, probe, seconds, m);
+            left -= m;
         }
     }
     Ok(())
 }
 
-/// `m` steps (no divergence check inside) on two threads.
-fn stretch(sys: &mut System, m: u64) {
+/// One split session: the stretches of `plan` (their steps) with the
+/// divergence checks between them; returns the seconds of each stretch
+/// (the session's setup and write-back excluded: the session shares them
+/// among its stretches).
+fn session(sys: &mut System, plan: &[u64]) -> Result<Vec<f64>, DemError> {
+    let total: u64 = plan.iter().sum();
     let n = sys.particles.len();
-    let dt = sys.params.dt;
     let law = sys.bond_law;
     let params = sys.params;
     sys.bpm_table();
     // the first step's half kick, drift, walls and neighbour list (the
-    // loop does the later ones)
+    // threads do the later ones)
     sys.begin_step();
     let extra = MAIN_EXTRA * n as f64 + sys.split_choice.shift;
     let (c, units) = cut(&sys.bonds, &sys.pairs, n, extra);
-    let (lo, hi) = split_pairs(std::mem::take(&mut sys.pairs), c);
-    let (pairs_lo, pairs_hi) = (RwLock::new(lo), RwLock::new(hi));
-    let mut main_slots: Vec<Vec<WallSlot>> =
-        sys.walls.iter().map(|w| w.slots[..c].to_vec()).collect();
-    let helper_slots = RwLock::new(sys.walls.iter().map(|w| w.slots[c..].to_vec()).collect());
-    let helper = Part::new(sys, c, n, Some(sys.particles.clone()));
-    let ghosts = ghosts(&helper.bonds, c);
-    let mut main = Part::new(sys, 0, c, None);
-    let helper_broken = Mutex::new(Vec::new());
-    let pub_main = Mutex::new(Published::default());
-    let pub_helper = Mutex::new(Published::default());
-    let pairs_ready = AtomicU64::new(1);
+    let helper = Part::new(sys, c..n, 0..c, Some(sys.particles.clone()));
+    let mut main = Part::new(sys, 0..c, c..n, None);
+    sys.pairs = Vec::new();
+    let bond_of = std::mem::take(&mut sys.bond_of);
+    let posts: [[Mutex<Post>; 2]; 2] = Default::default();
+    let whole: [Mutex<Post>; 2] = Default::default();
+    let stop = AtomicBool::new(false);
     let barrier = SpinBarrier::new();
-    let shared = Shared {
-        helper_slots: &helper_slots,
-        helper_broken: &helper_broken,
-        pub_main: &pub_main,
-        pub_helper: &pub_helper,
-        pairs_lo: &pairs_lo,
-        pairs_hi: &pairs_hi,
-        pairs_ready: &pairs_ready,
-        ghosts: &ghosts,
+    let sh = Shared {
+        posts: &posts,
+        whole: &whole,
+        stop: &stop,
         barrier: &barrier,
         law: &law,
         params: &params,
-        m,
+        bond_of: &bond_of,
+        first: sys.step,
+        total,
     };
-    let helper = std::thread::scope(|s| {
+    let mut lead = Lead {
+        sys,
+        seconds: Vec::with_capacity(plan.len()),
+        mark: Instant::now(),
+    };
+    let (done, helper) = std::thread::scope(|s| {
         let h = s.spawn(move || {
-            let _guard = BreakOnPanic(shared.barrier);
-            helper_loop(helper, shared)
+            let _guard = BreakOnPanic(sh.barrier);
+            let mut helper = helper;
+            // the helper's drive has no check to fail
+            let _ = drive(&mut helper, HELPER, &sh, None);
+            helper
         });
-        let _guard = BreakOnPanic(shared.barrier);
-        for step in 0..m {
-            let last = step + 1 == m;
-            // 1. own bonds, own pairs, own wall slots
-            let t0 = Instant::now();
-            main.refresh_walls(&sys.walls);
-            main.bonds(&law, dt);
-            {
-                let intact = &main.intact;
-                pair_pass(&mut write(&pairs_lo), &params, &main.p, dt, |k| intact[k]);
+        let _guard = BreakOnPanic(sh.barrier);
+        let done = drive(&mut main, MAIN, &sh, Some(&mut lead));
+        let helper = h.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
+        (done, helper)
+    });
+    let Lead {
+        sys,
+        mut seconds,
+        mark,
+    } = lead;
+    if done.is_ok() {
+        // the serial reduction of the last step
+        let post = lock(&posts[HELPER][((total - 1) % 2) as usize]);
+        finish_step(sys, &mut main, &post, params.dt);
+        seconds.push(mark.elapsed().as_secs_f64());
+    }
+    sys.split_choice
+        .learn([main.waited, helper.waited], main.busy + helper.busy, units);
+    sys.bond_of = bond_of;
+    main.finish(sys);
+    helper.finish(sys);
+    done.map(|()| seconds)
+}
+
+/// Index of main's and the helper's buffers in [`Shared`].
+const MAIN: usize = 0;
+const HELPER: usize = 1;
+
+/// The calling thread's extra share of a session: the system (less what
+/// the parts hold) and the timing of the stretches.
+struct Lead<'a> {
+    sys: &'a mut System,
+    seconds: Vec<f64>,
+    /// When the current stretch began.
+    mark: Instant,
+}
+
+/// The serial end of step `s` on main (module docs, 3): each wall's force
+/// and work over the contributing slots in sphere order (main's, then the
+/// helper's `post`), and the bonds broken in the step.
+fn finish_step(sys: &mut System, main: &mut Part, post: &Post, dt: f64) {
+    for (w, (a, b)) in sys
+        .walls
+        .iter_mut()
+        .zip(main.wall_f.iter().zip(&post.wall_f))
+    {
+        let mut fw = vec3::ZERO;
+        let mut power = 0.0;
+        for f in a.iter().chain(b) {
+            fw = vec3::sub(fw, *f);
+            power += vec3::dot(*f, w.velocity);
+        }
+        w.force = fw;
+        w.work_j += power * dt;
+    }
+    if !main.broken.is_empty() || !post.broken.is_empty() {
+        let now = merge_broken(&main.broken, &post.broken);
+        account_breakage(
+            now.into_iter(),
+            &mut sys.broken_bonds,
+            &mut sys.rebuild_now,
+            &mut main.p.broken_bonds,
+            &mut sys.released_j,
+        );
+    }
+}
+
+/// Which spheres a thread publishes.
+#[derive(Clone, Copy, PartialEq)]
+enum Spheres {
+    /// The own spheres that the other thread reads (see [`Part::links`]).
+    Ghosts,
+    /// The whole own range.
+    Whole,
+    /// None (the last step of a session).
+    None,
+}
+
+/// The steps of one thread (module docs): `me` is [`MAIN`] (with `lead`)
+/// or [`HELPER`]. Returns the divergence found at a check (main only).
+fn drive(
+    part: &mut Part,
+    me: usize,
+    sh: &Shared<'_>,
+    mut lead: Option<&mut Lead<'_>>,
+) -> Result<(), DemError> {
+    let dt = sh.params.dt;
+    let skin = sh.params.skin;
+    let other = 1 - me;
+    for s in 0..sh.total {
+        let last = s + 1 == sh.total;
+        // a divergence check follows this step
+        let check = !last && (sh.first + s + 1) % HEALTH_INTERVAL == 0;
+        let slot = (s % 2) as usize;
+        // 1. forces, kicks, drift
+        let t0 = Instant::now();
+        part.forces(sh.law, sh.params, dt);
+        part.second_half(dt);
+        let drift = !last && !check;
+        if drift {
+            part.first_half(dt, skin);
+        }
+        if let Some(l) = lead.as_deref_mut() {
+            l.sys.step += 1;
+            l.sys.time += dt;
+            if drift {
+                move_walls(&mut l.sys.walls, dt);
             }
-            main.slots(&mut main_slots, dt);
-            main.clock(t0, &barrier);
-            // 2. pairs and walls onto the own spheres, kicks, drift; the
-            // walls' force and work, the bonds broken in this step
-            {
-                let (lo, hi, hs) = (read(&pairs_lo), read(&pairs_hi), read(&helper_slots));
-                main.add_pairs_and_slots(&lo, &hi, &main_slots);
-                main.integrate(last, dt);
-                reduce_walls(&mut sys.walls, &main_slots, &hs, dt);
+        }
+        // 2. publish, barrier
+        let what = match (last, check) {
+            (true, _) => Spheres::None,
+            (false, true) => Spheres::Whole,
+            (false, false) => Spheres::Ghosts,
+        };
+        part.post(&mut lock(&sh.posts[me][slot]), what);
+        if last {
+            break;
+        }
+        part.clock(t0, sh.barrier);
+        // 3. the other's spheres; main: the serial end of step s
+        let (mut other_moved, other_broke) = {
+            let post = lock(&sh.posts[other][slot]);
+            part.take(&post, what);
+            if let Some(l) = lead.as_deref_mut() {
+                finish_step(l.sys, part, &post, dt);
             }
-            {
-                let hb = lock(&helper_broken);
-                if !main.broken.is_empty() || !hb.is_empty() {
-                    let now = merge_broken(&main.broken, &hb);
-                    for &(k, ..) in &now {
-                        main.intact[k] = false;
-                    }
-                    account_breakage(
-                        now.into_iter(),
-                        &mut sys.broken_bonds,
-                        &mut sys.rebuild_now,
-                        &mut main.p.broken_bonds,
-                        &mut sys.released_j,
-                    );
+            (post.moved, !post.broken.is_empty())
+        };
+        if check {
+            if let Some(l) = lead.as_deref_mut() {
+                let now = Instant::now();
+                l.seconds.push((now - l.mark).as_secs_f64());
+                l.mark = now;
+                let sys = &*l.sys;
+                let health = check_health(
+                    &part.p,
+                    &sys.walls,
+                    &sys.params,
+                    (sys.step, sys.time),
+                    sys.initial_j,
+                );
+                if let Err(e) = health {
+                    sh.stop.store(true, Ordering::Release);
+                    sh.barrier.wait();
+                    return Err(e);
                 }
             }
-            sys.step += 1;
-            sys.time += dt;
-            if last {
-                break;
+            sh.barrier.wait();
+            if sh.stop.load(Ordering::Acquire) {
+                return Ok(());
             }
-            move_walls(&mut sys.walls, dt);
-            main.publish_some(&pub_main, &ghosts);
-            barrier.wait();
-            // 3. the helper's range, then the next step's neighbour list
-            main.fetch(&pub_helper, c, n);
-            if moved(&main.p.pos, &sys.pos_at_build, params.skin) || sys.rebuild_now {
-                sys.rebuild_now = false;
-                let (mut lo, mut hi) = (write(&pairs_lo), write(&pairs_hi));
-                let mut all = std::mem::take(&mut *lo);
-                all.append(&mut hi);
-                let intact = &main.intact;
-                rebuild_list(
-                    &main.p,
-                    &params,
-                    &sys.bond_of,
-                    &|k| intact[k],
-                    &mut all,
-                    &mut sys.pos_at_build,
-                    &mut sys.rebuilds,
-                );
-                (*lo, *hi) = split_pairs(all, c);
+            // the half kick and drift that step 1 left out, and the ghosts
+            part.first_half(dt, skin);
+            if let Some(l) = lead.as_deref_mut() {
+                move_walls(&mut l.sys.walls, dt);
             }
-            pairs_ready.store(step + 2, Ordering::Release);
+            part.post(&mut lock(&sh.posts[me][slot]), Spheres::Ghosts);
+            sh.barrier.wait();
+            let post = lock(&sh.posts[other][slot]);
+            part.take(&post, Spheres::Ghosts);
+            other_moved = post.moved;
         }
-        h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))
-    });
-    // back into the system
-    let slots = helper_slots
-        .into_inner()
-        .unwrap_or_else(PoisonError::into_inner);
-    let mut pairs = pairs_lo
-        .into_inner()
-        .unwrap_or_else(PoisonError::into_inner);
-    pairs.append(
-        &mut pairs_hi
-            .into_inner()
-            .unwrap_or_else(PoisonError::into_inner),
-    );
-    sys.pairs = pairs;
-    let waited = [main.waited, helper.waited];
-    sys.split_choice
-        .learn(waited, main.busy + helper.busy, units);
-    main.finish(sys, &main_slots, None);
-    helper.finish(sys, &slots, Some(c..n));
-}
-
-/// Main's spheres that the helper's bonds reach: all it reads of main's
-/// range (its pairs, `c <= i < j`, and its wall slots are its own
-/// spheres'), so all main hands it each step.
-fn ghosts(helper_bonds: &[Bond], c: usize) -> Vec<u32> {
-    let mut g: Vec<u32> = helper_bonds
-        .iter()
-        .flat_map(|b| [b.i, b.j])
-        .filter(|&k| (k as usize) < c)
-        .collect();
-    g.sort_unstable();
-    g.dedup();
-    g
-}
-
-/// The pair list (sorted by `(i, j)`) cut into the pairs whose `i` is below
-/// `c` (main's) and the rest (the helper's).
-fn split_pairs(mut all: Vec<PairContact>, c: usize) -> (Vec<PairContact>, Vec<PairContact>) {
-    let k = all.partition_point(|p| (p.i as usize) < c);
-    let hi = all.split_off(k);
-    (all, hi)
+        // 4. the neighbour list, decided alike on both threads
+        if part.moved || other_moved || !part.broken.is_empty() || other_broke {
+            part.post(&mut lock(&sh.whole[me]), Spheres::Whole);
+            sh.barrier.wait();
+            part.take(&lock(&sh.whole[other]), Spheres::Whole);
+            part.rebuild(sh.params, sh.bond_of);
+            if let Some(l) = lead.as_deref_mut() {
+                l.sys.rebuild_now = false;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Where to cut the spheres: the `c` that balances the work of `0..c` (one
-/// unit per bond touching it, half a unit per candidate pair whose `i` is
-/// in it, plus `extra` for main's serial share) against that of `c..n`.
-/// Returns `c` and the work of both ranges. Any `c` gives the same bits.
+/// unit per bond touching it, half a unit per candidate pair touching it,
+/// plus `extra` for main's serial share) against that of `c..n`. Returns
+/// `c` and the work of both ranges. Any `c` gives the same bits.
 fn cut(bonds: &[Bond], pairs: &[PairContact], n: usize, extra: f64) -> (usize, f64) {
     let mut lo = vec![0.0f64; n + 1];
     let mut hi = vec![0.0f64; n + 1];
@@ -398,10 +510,10 @@ fn cut(bonds: &[Bond], pairs: &[PairContact], n: usize, extra: f64) -> (usize, f
     }
     for p in pairs {
         lo[p.i as usize] += 0.5;
-        hi[p.i as usize] += 0.5;
+        hi[p.j as usize] += 0.5;
     }
     // main(c): bonds with min < c and pairs with i < c; helper(c): bonds
-    // with max >= c and pairs with i >= c
+    // with max >= c and pairs with j >= c
     let (mut main, mut helper) = (0.0, hi.iter().sum::<f64>());
     let mut best = (f64::INFINITY, n / 2, 0.0);
     for c in 1..n {
@@ -415,76 +527,105 @@ fn cut(bonds: &[Bond], pairs: &[PairContact], n: usize, extra: f64) -> (usize, f
     (best.1, best.2)
 }
 
-/// Main's serial share per sphere in the balance of [`cut`], in bonds
-/// (moving check, wall reduction, copying the helper's range).
-const MAIN_EXTRA: f64 = 0.1;
+/// Main's serial share per sphere in the balance of [`cut`], in bonds (the
+/// wall reduction and the breakage book-keeping of each step).
+const MAIN_EXTRA: f64 = 0.02;
 
-/// What one thread hands the other after its integration: its range's
-/// positions, velocities and spins.
+/// What one thread hands the other after a step (one of two buffers, by
+/// step parity) or for a rebuild: positions, velocities and spins of some
+/// own spheres (see [`Spheres`]), whether an own sphere has used up half
+/// the skin, the own bonds broken in the step and the forces of the own
+/// contributing wall slots, wall by wall, in sphere order.
 #[derive(Default)]
-struct Published {
+struct Post {
     pos: Vec<V3>,
     vel: Vec<V3>,
     omega: Vec<V3>,
+    moved: bool,
+    broken: Vec<Broken>,
+    wall_f: Vec<Vec<V3>>,
 }
 
 /// What both threads reach (all references and constants).
 #[derive(Clone, Copy)]
 struct Shared<'a> {
-    helper_slots: &'a RwLock<Vec<Vec<WallSlot>>>,
-    helper_broken: &'a Mutex<Vec<Broken>>,
-    pub_main: &'a Mutex<Published>,
-    pub_helper: &'a Mutex<Published>,
-    pairs_lo: &'a RwLock<Vec<PairContact>>,
-    pairs_hi: &'a RwLock<Vec<PairContact>>,
-    /// `s + 1` once the pair list of step `s` (of the stretch) is built.
-    pairs_ready: &'a AtomicU64,
-    /// Main's spheres that the helper reads (see [`ghosts`]).
-    ghosts: &'a [u32],
+    /// Each thread's double buffer of posts (`[MAIN]`, `[HELPER]`).
+    posts: &'a [[Mutex<Post>; 2]; 2],
+    /// Each thread's whole range, for a rebuild.
+    whole: &'a [Mutex<Post>; 2],
+    /// Set by main when a check failed: the helper stops.
+    stop: &'a AtomicBool,
     barrier: &'a SpinBarrier,
     law: &'a BondLaw,
     params: &'a EngineParams,
-    m: u64,
+    bond_of: &'a HashMap<(u32, u32), u32>,
+    /// The system's step at the start of the session.
+    first: u64,
+    /// Steps in the session.
+    total: u64,
 }
 
 /// A bond broken in this step: `(index, i, j, released energy)`.
 type Broken = (usize, usize, usize, f64);
 
-/// One thread's share of a stretch.
+/// One thread's share of a session.
 struct Part {
     /// The own spheres.
     lo: usize,
     hi: usize,
+    /// The other thread's.
+    other: std::ops::Range<usize>,
     /// A full copy of the spheres (main's is the system's): the own range
-    /// is advanced here, the other refreshed every step.
+    /// is advanced here, the ghosts refreshed every step, the rest at a
+    /// rebuild or check.
     p: Particles,
     /// Copies of the bonds touching the own range, in bond order, their
     /// indices and (LAMMPS kinematics only) their side-table entries.
     bonds: Vec<Bond>,
     idx: Vec<u32>,
     bpm: Vec<BpmState>,
-    /// Which bonds hold, by bond index (exact for the own bonds; main's
-    /// also takes the helper's breaks, for the neighbour list).
+    /// Which bonds hold, by bond index (exact for the own bonds).
     intact: Vec<bool>,
-    /// The walls' constants.
+    /// The candidate pairs touching the own range, in `(i, j)` order.
+    pairs: Vec<PairContact>,
+    /// Positions at the last neighbour-list build.
+    pos_at_build: Vec<V3>,
+    /// Neighbour-list builds in this session.
+    rebuilds: u64,
+    /// The own spheres the other thread reads and the other's spheres this
+    /// one reads, ascending (see [`Part::links`]).
+    export: Vec<u32>,
+    import: Vec<u32>,
+    /// The walls' constants and the own range's slots of each wall.
     walls: Vec<WallConsts>,
+    slots: Vec<Vec<WallSlot>>,
+    /// The forces of the own contributing slots in this step, by wall.
+    wall_f: Vec<Vec<V3>>,
     /// Own bonds broken in this step.
     broken: Vec<Broken>,
-    /// Seconds spent on phase 1 and waiting at the barrier after it.
+    /// Whether an own sphere has used up half the skin (after a drift).
+    moved: bool,
+    /// Seconds spent on the steps and waiting at the step barrier.
     busy: f64,
     waited: f64,
 }
 
 impl Part {
-    /// The share of `lo..hi`, with `p` the helper's copy of the spheres
+    /// The share of `own`, with `p` the helper's copy of the spheres
     /// (`None`: main, which takes the system's).
-    fn new(sys: &mut System, lo: usize, hi: usize, p: Option<Particles>) -> Self {
-        let own = |k: u32| (lo..hi).contains(&(k as usize));
+    fn new(
+        sys: &mut System,
+        own: std::ops::Range<usize>,
+        other: std::ops::Range<usize>,
+        p: Option<Particles>,
+    ) -> Self {
+        let (lo, hi) = (own.start, own.end);
+        let mine = |k: u32| own.contains(&(k as usize));
         let mut idx = Vec::new();
         let mut bonds = Vec::new();
         let mut bpm = Vec::new();
         for (k, b) in sys.bonds.iter().enumerate() {
-            if own(b.i) || own(b.j) {
+            if mine(b.i) || mine(b.j) {
                 idx.push(k as u32);
                 bonds.push(*b);
                 if !sys.bpm.is_empty() {
@@ -492,25 +633,70 @@ impl Part {
                 }
             }
         }
+        let pairs = sys
+            .pairs
+            .iter()
+            .filter(|c| mine(c.i) || mine(c.j))
+            .copied()
+            .collect();
         let intact = sys.bonds.iter().map(|b| b.intact).collect();
         let walls = sys.walls.iter().map(WallConsts::of).collect();
+        let slots = sys.walls.iter().map(|w| w.slots[lo..hi].to_vec()).collect();
         let p = p.unwrap_or_else(|| std::mem::take(&mut sys.particles));
-        Part {
+        let mut part = Part {
             lo,
             hi,
+            other,
             p,
             bonds,
             idx,
             bpm,
             intact,
+            pairs,
+            pos_at_build: sys.pos_at_build.clone(),
+            rebuilds: 0,
+            export: Vec::new(),
+            import: Vec::new(),
+            wall_f: vec![Vec::new(); sys.walls.len()],
             walls,
+            slots,
             broken: Vec::new(),
+            moved: false,
             busy: 0.0,
             waited: 0.0,
-        }
+        };
+        part.links();
+        part
     }
 
-    /// Ends phase 1 (begun at `t0`) at the barrier, timing both.
+    /// Lists the ghosts both ways: the own and the other's ends of the
+    /// bonds and pairs across the cut. The other thread holds the same
+    /// cross bonds and pairs, so its lists are these two swapped.
+    fn links(&mut self) {
+        let own = self.lo..self.hi;
+        let (mut export, mut import) = (Vec::new(), Vec::new());
+        let ends = self.bonds.iter().map(|b| (b.i, b.j));
+        for (i, j) in ends.chain(self.pairs.iter().map(|c| (c.i, c.j))) {
+            match (own.contains(&(i as usize)), own.contains(&(j as usize))) {
+                (true, false) => {
+                    export.push(i);
+                    import.push(j);
+                }
+                (false, true) => {
+                    export.push(j);
+                    import.push(i);
+                }
+                _ => {}
+            }
+        }
+        for l in [&mut export, &mut import] {
+            l.sort_unstable();
+            l.dedup();
+        }
+        (self.export, self.import) = (export, import);
+    }
+
+    /// Ends a step's work (begun at `t0`) at the step barrier, timing both.
     fn clock(&mut self, t0: Instant, barrier: &SpinBarrier) {
         let t1 = Instant::now();
         barrier.wait();
@@ -518,10 +704,47 @@ impl Part {
         self.waited += t1.elapsed().as_secs_f64();
     }
 
-    /// Takes main's wall constants from the walls (after they moved).
-    fn refresh_walls(&mut self, walls: &[Wall]) {
-        for (c, w) in self.walls.iter_mut().zip(walls) {
-            *c = WallConsts::of(w);
+    /// The own spheres' forces and torques (module docs, 1): bonds, wall
+    /// slots, pairs, then the pairs' and walls' outputs; notes the bonds
+    /// that break and the contributing slots' forces.
+    fn forces(&mut self, law: &BondLaw, params: &EngineParams, dt: f64) {
+        self.bonds(law, dt);
+        for (w, s) in self.walls.iter().zip(self.slots.iter_mut()) {
+            wall_pass(*w, self.lo, s, &self.p, dt);
+        }
+        {
+            let intact = &self.intact;
+            pair_pass(&mut self.pairs, params, &self.p, dt, |k| intact[k]);
+        }
+        let (lo, hi) = (self.lo, self.hi);
+        let own = |k: usize| (lo..hi).contains(&k);
+        let p = &mut self.p;
+        let (force, torque) = (&mut p.force, &mut p.torque);
+        for c in &self.pairs {
+            if !c.touching {
+                continue;
+            }
+            let (i, j) = (c.i as usize, c.j as usize);
+            if own(j) {
+                force[j] = vec3::add(force[j], c.out_f_j);
+                torque[j] = vec3::add(torque[j], c.out_t_j);
+            }
+            if own(i) {
+                force[i] = vec3::sub(force[i], c.out_f_j);
+                torque[i] = vec3::add(torque[i], c.out_t_i);
+            }
+        }
+        for (w, f) in self.slots.iter().zip(self.wall_f.iter_mut()) {
+            f.clear();
+            for (o, s) in w.iter().enumerate() {
+                if !s.contributes() {
+                    continue;
+                }
+                let k = lo + o;
+                force[k] = vec3::add(force[k], s.f);
+                torque[k] = vec3::add(torque[k], s.t);
+                f.push(s.f);
+            }
         }
     }
 
@@ -559,55 +782,8 @@ impl Part {
         }
     }
 
-    /// The own range's `slots` of each wall.
-    fn slots(&self, slots: &mut [Vec<WallSlot>], dt: f64) {
-        for (w, s) in self.walls.iter().zip(slots.iter_mut()) {
-            wall_pass(*w, self.lo, s, &self.p, dt);
-        }
-    }
-
-    /// The touching pairs' outputs (main's pairs, then the helper's: the
-    /// `(i, j)` order) and then the walls' onto the own spheres, with the
-    /// operations of `add_pairs_and_walls`.
-    fn add_pairs_and_slots(
-        &mut self,
-        lo_pairs: &[PairContact],
-        hi_pairs: &[PairContact],
-        slots: &[Vec<WallSlot>],
-    ) {
-        let (lo, hi) = (self.lo, self.hi);
-        let own = |k: usize| (lo..hi).contains(&k);
-        let p = &mut self.p;
-        let (force, torque) = (&mut p.force, &mut p.torque);
-        for c in lo_pairs.iter().chain(hi_pairs) {
-            if !c.touching {
-                continue;
-            }
-            let (i, j) = (c.i as usize, c.j as usize);
-            if own(j) {
-                force[j] = vec3::add(force[j], c.out_f_j);
-                torque[j] = vec3::add(torque[j], c.out_t_j);
-            }
-            if own(i) {
-                force[i] = vec3::sub(force[i], c.out_f_j);
-                torque[i] = vec3::add(torque[i], c.out_t_i);
-            }
-        }
-        for w in slots {
-            for (o, s) in w.iter().enumerate() {
-                if !s.contributes() {
-                    continue;
-                }
-                let k = lo + o;
-                force[k] = vec3::add(force[k], s.f);
-                torque[k] = vec3::add(torque[k], s.t);
-            }
-        }
-    }
-
-    /// The second half kick of the own spheres and, unless `last`, the next
-    /// step's half kick and drift (and the walls' constants' move).
-    fn integrate(&mut self, last: bool, dt: f64) {
+    /// The second half kick of the own spheres.
+    fn second_half(&mut self, dt: f64) {
         let r = self.lo..self.hi;
         let p = &mut self.p;
         kick(
@@ -617,89 +793,134 @@ impl Part {
             &p.mass[r.clone()],
             &p.inertia[r.clone()],
             &p.force[r.clone()],
+            &p.torque[r],
+            dt,
+        );
+        self.moved = false;
+    }
+
+    /// The next step's half kick and drift of the own spheres, the walls'
+    /// constants' move, and whether an own sphere has used up half the
+    /// skin.
+    fn first_half(&mut self, dt: f64, skin: f64) {
+        let r = self.lo..self.hi;
+        let p = &mut self.p;
+        kick(
+            Some(&mut p.pos[r.clone()]),
+            &mut p.vel[r.clone()],
+            &mut p.omega[r.clone()],
+            &p.mass[r.clone()],
+            &p.inertia[r.clone()],
+            &p.force[r.clone()],
             &p.torque[r.clone()],
             dt,
         );
-        if !last {
-            kick(
-                Some(&mut p.pos[r.clone()]),
-                &mut p.vel[r.clone()],
-                &mut p.omega[r.clone()],
-                &p.mass[r.clone()],
-                &p.inertia[r.clone()],
-                &p.force[r.clone()],
-                &p.torque[r.clone()],
-                dt,
-            );
-            move_wall_consts(&mut self.walls, dt);
-        }
+        move_wall_consts(&mut self.walls, dt);
+        self.moved = moved(&p.pos[r.clone()], &self.pos_at_build[r], skin);
     }
 
-    /// Hands the own range's positions, velocities and spins over.
-    fn publish(&self, to: &Mutex<Published>) {
-        let r = self.lo..self.hi;
-        let mut o = lock(to);
-        o.pos.clear();
-        o.pos.extend_from_slice(&self.p.pos[r.clone()]);
-        o.vel.clear();
-        o.vel.extend_from_slice(&self.p.vel[r.clone()]);
-        o.omega.clear();
-        o.omega.extend_from_slice(&self.p.omega[r]);
-    }
-
-    /// Hands the spheres `idx` (of the own range) over.
-    fn publish_some(&self, to: &Mutex<Published>, idx: &[u32]) {
-        let mut o = lock(to);
+    /// Fills `o` with the step's hand-over (see [`Post`]).
+    fn post(&self, o: &mut Post, what: Spheres) {
         let p = &self.p;
         o.pos.clear();
-        o.pos.extend(idx.iter().map(|&k| p.pos[k as usize]));
         o.vel.clear();
-        o.vel.extend(idx.iter().map(|&k| p.vel[k as usize]));
         o.omega.clear();
-        o.omega.extend(idx.iter().map(|&k| p.omega[k as usize]));
+        match what {
+            Spheres::Ghosts => {
+                for &k in &self.export {
+                    let k = k as usize;
+                    o.pos.push(p.pos[k]);
+                    o.vel.push(p.vel[k]);
+                    o.omega.push(p.omega[k]);
+                }
+            }
+            Spheres::Whole => {
+                let r = self.lo..self.hi;
+                o.pos.extend_from_slice(&p.pos[r.clone()]);
+                o.vel.extend_from_slice(&p.vel[r.clone()]);
+                o.omega.extend_from_slice(&p.omega[r]);
+            }
+            Spheres::None => {}
+        }
+        o.moved = self.moved;
+        o.broken.clone_from(&self.broken);
+        o.wall_f.clone_from(&self.wall_f);
     }
 
-    /// Takes the spheres `idx` from what the other thread published.
-    fn fetch_some(&mut self, from: &Mutex<Published>, idx: &[u32]) {
-        let o = lock(from);
-        for (x, &k) in idx.iter().enumerate() {
-            let k = k as usize;
-            self.p.pos[k] = o.pos[x];
-            self.p.vel[k] = o.vel[x];
-            self.p.omega[k] = o.omega[x];
+    /// Takes the other thread's spheres from its hand-over `o`.
+    fn take(&mut self, o: &Post, what: Spheres) {
+        let p = &mut self.p;
+        match what {
+            Spheres::Ghosts => {
+                for (x, &k) in self.import.iter().enumerate() {
+                    let k = k as usize;
+                    p.pos[k] = o.pos[x];
+                    p.vel[k] = o.vel[x];
+                    p.omega[k] = o.omega[x];
+                }
+            }
+            Spheres::Whole => {
+                let r = self.other.clone();
+                p.pos[r.clone()].copy_from_slice(&o.pos);
+                p.vel[r.clone()].copy_from_slice(&o.vel);
+                p.omega[r].copy_from_slice(&o.omega);
+            }
+            Spheres::None => {}
         }
     }
 
-    /// Takes the other thread's range `lo..hi` from what it published.
-    fn fetch(&mut self, from: &Mutex<Published>, lo: usize, hi: usize) {
-        let o = lock(from);
-        self.p.pos[lo..hi].copy_from_slice(&o.pos);
-        self.p.vel[lo..hi].copy_from_slice(&o.vel);
-        self.p.omega[lo..hi].copy_from_slice(&o.omega);
+    /// Rebuilds the neighbour list from the full positions (after a swap of
+    /// the ranges), keeps the pairs touching the own range (their history
+    /// comes from the own old pairs, which hold every such pair's) and
+    /// re-lists the ghosts.
+    fn rebuild(&mut self, params: &EngineParams, bond_of: &HashMap<(u32, u32), u32>) {
+        let intact = &self.intact;
+        rebuild_list(
+            &self.p,
+            params,
+            bond_of,
+            &|k| intact[k],
+            &mut self.pairs,
+            &mut self.pos_at_build,
+            &mut self.rebuilds,
+        );
+        let own = self.lo..self.hi;
+        self.pairs
+            .retain(|c| own.contains(&(c.i as usize)) || own.contains(&(c.j as usize)));
+        self.links();
     }
 
-    /// Writes the bonds and wall slots back into `sys`, and the spheres:
-    /// main's copy whole (`r` `None`), the helper's own range.
-    fn finish(self, sys: &mut System, slots: &[Vec<WallSlot>], r: Option<std::ops::Range<usize>>) {
+    /// Writes the bonds, pairs, wall slots and spheres back into `sys`:
+    /// main's (range `0..c`) first, whose copy of the spheres becomes the
+    /// system's, then the helper's, which adds its range and the pairs
+    /// only it holds.
+    fn finish(self, sys: &mut System) {
         for (b, &k) in self.bonds.iter().zip(&self.idx) {
             sys.bonds[k as usize] = *b;
         }
         for (s, &k) in self.bpm.iter().zip(&self.idx) {
             sys.bpm[k as usize] = *s;
         }
-        for (w, s) in sys.walls.iter_mut().zip(slots) {
+        for (w, s) in sys.walls.iter_mut().zip(&self.slots) {
             w.slots[self.lo..self.hi].copy_from_slice(s);
         }
-        match r {
-            None => sys.particles = self.p,
-            Some(r) => {
-                let (d, s) = (&mut sys.particles, &self.p);
-                d.pos[r.clone()].copy_from_slice(&s.pos[r.clone()]);
-                d.vel[r.clone()].copy_from_slice(&s.vel[r.clone()]);
-                d.omega[r.clone()].copy_from_slice(&s.omega[r.clone()]);
-                d.force[r.clone()].copy_from_slice(&s.force[r.clone()]);
-                d.torque[r.clone()].copy_from_slice(&s.torque[r]);
-            }
+        if self.lo == 0 {
+            sys.particles = self.p;
+            sys.pairs = self.pairs;
+            sys.pos_at_build = self.pos_at_build;
+            sys.rebuilds += self.rebuilds;
+        } else {
+            let r = self.lo..self.hi;
+            let (d, s) = (&mut sys.particles, &self.p);
+            d.pos[r.clone()].copy_from_slice(&s.pos[r.clone()]);
+            d.vel[r.clone()].copy_from_slice(&s.vel[r.clone()]);
+            d.omega[r.clone()].copy_from_slice(&s.omega[r.clone()]);
+            d.force[r.clone()].copy_from_slice(&s.force[r.clone()]);
+            d.torque[r].copy_from_slice(&s.torque[self.lo..self.hi]);
+            // main holds every pair with i < c (sorted: these come after)
+            let lo = self.lo as u32;
+            sys.pairs
+                .extend(self.pairs.iter().filter(|c| c.i >= lo).copied());
         }
     }
 }
@@ -744,65 +965,6 @@ fn merge_broken(a: &[Broken], b: &[Broken]) -> Vec<Broken> {
     all.sort_by_key(|x| x.0);
     all.dedup_by_key(|x| x.0);
     all
-}
-
-/// Each wall's force and work over all slots in sphere order: main's
-/// `0..c`, then the helper's (as `add_pairs_and_walls` sums them).
-fn reduce_walls(walls: &mut [Wall], lo: &[Vec<WallSlot>], hi: &[Vec<WallSlot>], dt: f64) {
-    for ((w, a), b) in walls.iter_mut().zip(lo).zip(hi) {
-        let mut fw = vec3::ZERO;
-        let mut power = 0.0;
-        for s in a.iter().chain(b) {
-            if !s.contributes() {
-                continue;
-            }
-            fw = vec3::sub(fw, s.f);
-            power += vec3::dot(s.f, w.velocity);
-        }
-        w.force = fw;
-        w.work_j += power * dt;
-    }
-}
-
-/// The helper thread of a stretch: its range's bonds, wall slots and pairs,
-/// forces and integration for `m` steps; returns its share.
-fn helper_loop(mut part: Part, sh: Shared<'_>) -> Part {
-    let dt = sh.params.dt;
-    for step in 0..sh.m {
-        let last = step + 1 == sh.m;
-        // 1.
-        let t0 = Instant::now();
-        part.bonds(sh.law, dt);
-        lock(sh.helper_broken).clone_from(&part.broken);
-        part.slots(&mut write(sh.helper_slots), dt);
-        // main builds the pair list of this step after its own fetch
-        let mut spins = 0u32;
-        while sh.pairs_ready.load(Ordering::Acquire) <= step {
-            sh.barrier.check();
-            spins = pause(spins);
-        }
-        {
-            let intact = &part.intact;
-            pair_pass(&mut write(sh.pairs_hi), sh.params, &part.p, dt, |k| {
-                intact[k]
-            });
-        }
-        part.clock(t0, sh.barrier);
-        // 2.
-        {
-            let (lo, hi) = (read(sh.pairs_lo), read(sh.pairs_hi));
-            part.add_pairs_and_slots(&lo, &hi, &read(sh.helper_slots));
-        }
-        part.integrate(last, dt);
-        if last {
-            break;
-        }
-        part.publish(sh.pub_helper);
-        sh.barrier.wait();
-        // 3.
-        part.fetch_some(sh.pub_main, sh.ghosts);
-    }
-    part
 }
 
 #[cfg(test)]
