@@ -969,7 +969,7 @@ fn merge_broken(a: &[Broken], b: &[Broken]) -> Vec<Broken> {
 
 #[cfg(test)]
 mod tests {
-    use super::{BreakOnPanic, Choice, SpinBarrier, HEALTH_INTERVAL};
+    use super::{BreakOnPanic, Choice, SpinBarrier, HEALTH_INTERVAL, PROBE_EVERY};
     use crate::dem::{BondKinematics, CompressionConfig, CompressionTest, PeerStructure};
 
     #[test]
@@ -1009,6 +1009,42 @@ mod tests {
             ..Choice::default()
         };
         assert_eq!(forced.pick(full), (true, false));
+    }
+
+    #[test]
+    fn a_session_runs_the_split_stretches_up_to_the_next_probe() {
+        let full = HEALTH_INTERVAL;
+        let mut c = Choice::default();
+        c.record(false, true, 2.0, full);
+        assert_eq!(
+            c.plan(full, 100 * full),
+            vec![full],
+            "the split probe alone"
+        );
+        c.record(true, true, 1.0, full);
+        let plan = c.plan(2 * full, 100 * full);
+        assert_eq!(
+            plan,
+            vec![full; PROBE_EVERY as usize - 2],
+            "up to the next probe"
+        );
+        assert_eq!(
+            c.plan(2 * full + 7, full),
+            vec![full - 7, 7],
+            "to the checks"
+        );
+        let mut serial = Choice::default();
+        serial.record(false, true, 1.0, full);
+        serial.record(true, true, 2.0, full);
+        assert!(serial.plan(2 * full, 10 * full).is_empty(), "serial chosen");
+        let forced = Choice {
+            force_split: true,
+            ..Choice::default()
+        };
+        assert_eq!(
+            forced.plan(0, 20 * full + 3),
+            [vec![full; 20], vec![3]].concat()
+        );
     }
 
     #[test]
@@ -1068,6 +1104,31 @@ mod tests {
             let broken = split_matches_serial(c, steps);
             assert!(broken > 0, "no bond broke: the test must exercise breakage");
         }
+    }
+
+    /// A divergence found by a check inside a split session (here in the
+    /// helper's range) stops the run at the same step, with the same cause
+    /// and the same state, as on the serial path.
+    #[test]
+    fn a_divergence_inside_a_session_stops_as_the_serial_run_does() {
+        let mut c = CompressionConfig::default();
+        c.pellet.diameter_mm = 3.0;
+        c.pellet.length_mm = 3.0;
+        c.pellet.packing_fraction = 0.45;
+        let run = |threads: usize| {
+            let mut c = c.clone();
+            c.threads = threads;
+            let mut s = CompressionTest::new(c).unwrap().system().clone();
+            s.split_choice.force_split = true;
+            let k = s.particles.len() - 1;
+            // three times max_speed (100 m/s): the first check fails
+            s.particles.vel[k] = [300.0, 0.0, 0.0];
+            let e = s.run(4 * HEALTH_INTERVAL).unwrap_err();
+            (e.to_string(), s.step, s.state_hash())
+        };
+        let one = run(1);
+        assert_eq!(one.1, HEALTH_INTERVAL, "{}", one.0);
+        assert_eq!(run(2), one);
     }
 
     /// The forced split through a whole default run to fracture (88 596
