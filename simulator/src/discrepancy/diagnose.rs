@@ -537,7 +537,9 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
     let most = tests
         .iter()
         .filter(|t| t.p_value.is_finite())
-        .min_by(|a, b| a.p_value.total_cmp(&b.p_value));
+        .min_by(|a, b| a.p_value.total_cmp(&b.p_value))
+        .cloned();
+    let most = most.as_ref();
     let structured = most.is_some_and(|t| t.p_value < STRUCTURE_ALPHA / ntests);
     // change point on the most structured response (moisture hinge)
     let kk = most
@@ -698,13 +700,7 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
     if augmented.is_some() && !disagreement.structured {
         // named on the pooled evidence while no single test reaches the
         // family-wise level: give the leading test's covariate, and say why
-        let lead = disagreement
-            .tests
-            .iter()
-            .filter(|t| t.p_value.is_finite())
-            .min_by(|a, b| a.p_value.total_cmp(&b.p_value))
-            .cloned();
-        if let Some(t) = lead {
+        if let Some(t) = most {
             disagreement.covariate = t.covariate.clone();
             disagreement.note = Some(format!(
                 "no single structure test reaches the family-wise level (smallest p = {:.2e} \
