@@ -165,6 +165,32 @@ pub struct BenchArgs {
     /// variable `FERTIBOND_LMP`; neither given: LAMMPS is not measured).
     #[arg(long)]
     lammps: Option<PathBuf>,
+    /// Rounds: every case, and LAMMPS, is timed once per round, the codes
+    /// interleaved, and the summary reports the median and range over the
+    /// rounds (ratios are formed within each round).
+    #[arg(long, default_value_t = 3)]
+    rounds: u32,
+    /// Cases to time (all by default): `r05`, `r03` (the peer structures
+    /// with our bond law), `r05-lammps-kinematics`,
+    /// `r03-lammps-kinematics` (the peer preset), `default` (the default
+    /// pellet). LAMMPS is timed on the peer structures of the chosen cases.
+    #[arg(long, value_delimiter = ',', value_enum)]
+    cases: Vec<BenchCase>,
+}
+
+/// A case of `fertibond bench`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum BenchCase {
+    /// The R = 0.5 mm peer structure, our (incremental) bond law.
+    R05,
+    /// The R = 0.3 mm peer structure, our (incremental) bond law.
+    R03,
+    /// The R = 0.5 mm peer preset (LAMMPS kinematics).
+    R05LammpsKinematics,
+    /// The R = 0.3 mm peer preset (LAMMPS kinematics).
+    R03LammpsKinematics,
+    /// The default pellet.
+    Default,
 }
 
 /// Times the peer deck `in.pellet` (next to the data directory) in LAMMPS
@@ -414,8 +440,49 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The case name of a peer structure (its LAMMPS rows use it too).
+fn peer_name(which: PeerStructure) -> &'static str {
+    match which {
+        PeerStructure::R05 => "peer R=0.5 mm",
+        PeerStructure::R03 => "peer R=0.3 mm",
+    }
+}
+
+/// The SIMD features this binary was compiled for, as `bench` reports them.
+fn built_vector_features() -> String {
+    let features = [
+        ("sse2", cfg!(target_feature = "sse2")),
+        ("avx", cfg!(target_feature = "avx")),
+        ("avx2", cfg!(target_feature = "avx2")),
+        ("fma", cfg!(target_feature = "fma")),
+        ("avx512f", cfg!(target_feature = "avx512f")),
+        ("neon", cfg!(target_feature = "neon")),
+    ];
+    let on: Vec<&str> = features.iter().filter(|f| f.1).map(|f| f.0).collect();
+    if on.is_empty() {
+        "none".to_string()
+    } else {
+        on.join(" ")
+    }
+}
+
 /// Runs `fertibond bench`.
+///
+/// The machine this runs on may be shared: its wall clock can scatter by
+/// 1.5-2x between consecutive runs. So every case (and LAMMPS) is timed
+/// once per round, the rounds interleave the codes, and the summary gives
+/// the median and the range over rounds of each figure and of each ratio
+/// formed *within* a round (ours against LAMMPS, two threads against one).
 pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
+    if a.rounds == 0 {
+        anyhow::bail!("--rounds must be at least 1 (got 0)");
+    }
+    if a.threads.is_empty() || a.threads.contains(&0) {
+        anyhow::bail!(
+            "--threads must list thread counts of at least 1 (got {:?})",
+            a.threads
+        );
+    }
     // The peer cases time our own (incremental) bond law on the peer's
     // structure and step, as the speed figures always have; the LAMMPS
     // kinematics of the peer preset are timed as a case of their own.
@@ -425,77 +492,149 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
         c.contact.lever_arms = LeverArms::ContactPoint;
         c
     };
-    let cases = [
-        ("peer R=0.5 mm", incremental(PeerStructure::R05)),
-        ("peer R=0.3 mm", incremental(PeerStructure::R03)),
+    let preset = |which| CompressionConfig::lammps_peer(which, peer_file(&a.peer_data, which));
+    // (case, its name, config, the peer structure it shares with LAMMPS)
+    let all = [
+        (BenchCase::R05, "peer R=0.5 mm", Some(PeerStructure::R05)),
+        (BenchCase::R03, "peer R=0.3 mm", Some(PeerStructure::R03)),
         (
+            BenchCase::R05LammpsKinematics,
             "peer R=0.5 mm, LAMMPS kinematics (preset)",
-            CompressionConfig::lammps_peer(
-                PeerStructure::R05,
-                peer_file(&a.peer_data, PeerStructure::R05),
-            ),
+            Some(PeerStructure::R05),
         ),
         (
+            BenchCase::R03LammpsKinematics,
             "peer R=0.3 mm, LAMMPS kinematics (preset)",
-            CompressionConfig::lammps_peer(
-                PeerStructure::R03,
-                peer_file(&a.peer_data, PeerStructure::R03),
-            ),
+            Some(PeerStructure::R03),
         ),
-        ("default pellet", CompressionConfig::default()),
+        (BenchCase::Default, "default pellet", None),
     ];
+    let cases: Vec<_> = all
+        .into_iter()
+        .filter(|(k, _, _)| a.cases.is_empty() || a.cases.contains(k))
+        .map(|(k, name, peer)| {
+            let cfg = match (k, peer) {
+                (BenchCase::R05 | BenchCase::R03, Some(w)) => incremental(w),
+                (_, Some(w)) => preset(w),
+                (_, None) => CompressionConfig::default(),
+            };
+            (name, cfg, peer)
+        })
+        .collect();
+    let structures: Vec<PeerStructure> = [PeerStructure::R05, PeerStructure::R03]
+        .into_iter()
+        .filter(|w| cases.iter().any(|c| c.2 == Some(*w)))
+        .collect();
     let lmp = a
         .lammps
         .clone()
         .or_else(|| std::env::var_os("FERTIBOND_LMP").map(PathBuf::from));
-    let mut ours_1t = Vec::new();
-    println!("case,threads,spheres,bonds,dt_s,steps,seconds,particle_steps_per_s,bond_steps_per_s");
-    for (name, cfg) in cases {
-        for &t in &a.threads {
-            let f = bench::measure(name, cfg.clone(), t, a.steps)?;
-            if t == 1 {
-                ours_1t.push((name, f.particle_steps_per_s));
+    eprintln!(
+        "built for vector features: {} (set by .cargo/config.toml's target-cpu; figures of other builds are not comparable)",
+        built_vector_features()
+    );
+    eprintln!(
+        "{} round(s) of {} steps per case{}",
+        a.rounds,
+        a.steps,
+        if lmp.is_some() {
+            ", LAMMPS timed in every round"
+        } else {
+            ""
+        }
+    );
+    // (round, case, threads) -> particle-steps/s; LAMMPS as threads 0
+    let mut rate = std::collections::BTreeMap::<(u32, &str, usize), f64>::new();
+    let mut lammps = std::collections::BTreeMap::<(u32, &str), f64>::new();
+    println!("round,code,case,threads,spheres,bonds,dt_s,steps,seconds,particle_steps_per_s,bond_steps_per_s");
+    for round in 1..=a.rounds {
+        for (name, cfg, _) in &cases {
+            for &t in &a.threads {
+                let f = bench::measure(name, cfg.clone(), t, a.steps)?;
+                rate.insert((round, name, t), f.particle_steps_per_s);
+                println!(
+                    "{round},fertibond,{},{},{},{},{:.3e},{},{:.3},{:.4e},{:.4e}",
+                    f.case,
+                    f.threads,
+                    f.spheres,
+                    f.bonds,
+                    f.dt_s,
+                    f.steps,
+                    f.seconds,
+                    f.particle_steps_per_s,
+                    f.bond_steps_per_s
+                );
             }
-            println!(
-                "{},{},{},{},{:.3e},{},{:.3},{:.4e},{:.4e}",
-                f.case,
-                f.threads,
-                f.spheres,
-                f.bonds,
-                f.dt_s,
-                f.steps,
-                f.seconds,
-                f.particle_steps_per_s,
-                f.bond_steps_per_s
-            );
+        }
+        if let Some(lmp) = &lmp {
+            for (which, name) in [
+                (PeerStructure::R05, "peer R=0.5 mm"),
+                (PeerStructure::R03, "peer R=0.3 mm"),
+            ] {
+                let (sec, ps) =
+                    lammps_measure(lmp, &super::shipped_fallback(&a.peer_data), which, a.steps)?;
+                lammps.insert((round, name), ps);
+                println!("{round},lammps,{name},1,,,,{},{sec:.3},{ps:.4e},", a.steps);
+            }
         }
     }
-    let Some(lmp) = lmp else {
-        println!("(LAMMPS is not measured: give --lammps PATH or set FERTIBOND_LMP; the peer README's figures: 1.17-1.23 M particle-steps/s at R=0.5 and 1.04-1.05 M at R=0.3 on one core)");
-        return Ok(ExitCode::SUCCESS);
+    println!();
+    println!("summary,case,threads,figure,median,min,max,rounds");
+    let spread = |v: &mut Vec<f64>| -> (f64, f64, f64) {
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        let med = if n % 2 == 1 {
+            v[n / 2]
+        } else {
+            0.5 * (v[n / 2 - 1] + v[n / 2])
+        };
+        (med, v[0], v[n - 1])
     };
-    println!("case,lammps_ranks,steps,lammps_seconds,lammps_particle_steps_per_s,ours_1_thread_over_lammps");
-    // one LAMMPS run per structure, set against both of our bond laws on it
-    for (names, which) in [
-        (
-            ["peer R=0.5 mm", "peer R=0.5 mm, LAMMPS kinematics (preset)"],
-            PeerStructure::R05,
-        ),
-        (
-            ["peer R=0.3 mm", "peer R=0.3 mm, LAMMPS kinematics (preset)"],
-            PeerStructure::R03,
-        ),
-    ] {
-        let (sec, ps) =
-            lammps_measure(&lmp, &super::shipped_fallback(&a.peer_data), which, a.steps)?;
-        for name in names {
-            let ratio = ours_1t
-                .iter()
-                .find(|(n, _)| *n == name)
-                .map(|(_, o)| format!("{:.2}", o / ps))
-                .unwrap_or_else(|| "-".to_string());
-            println!("{name},1,{},{sec:.3},{ps:.4e},{ratio}", a.steps);
+    let line = |case: &str, t: String, what: &str, mut v: Vec<f64>| {
+        if v.is_empty() {
+            return;
         }
+        let n = v.len();
+        let (med, lo, hi) = spread(&mut v);
+        println!("summary,{case},{t},{what},{med:.4e},{lo:.4e},{hi:.4e},{n}");
+    };
+    let rounds = || 1..=a.rounds;
+    for (name, _, peer) in &cases {
+        for &t in &a.threads {
+            let v = rounds()
+                .filter_map(|r| rate.get(&(r, *name, t)).copied())
+                .collect();
+            line(name, t.to_string(), "particle_steps_per_s", v);
+            if t == 1 {
+                if let Some(peer_name) = peer.map(peer_name) {
+                    let v = rounds()
+                        .filter_map(|r| {
+                            Some(rate.get(&(r, *name, 1))? / lammps.get(&(r, peer_name))?)
+                        })
+                        .collect();
+                    line(name, "1".into(), "ours_over_lammps_1_core", v);
+                }
+            } else if a.threads.contains(&1) {
+                let v = rounds()
+                    .filter_map(|r| Some(rate.get(&(r, *name, t))? / rate.get(&(r, *name, 1))?))
+                    .collect();
+                line(name, t.to_string(), "speed_up_over_1_thread", v);
+            }
+        }
+    }
+    for name in structures.iter().map(|&w| peer_name(w)) {
+        let v = rounds()
+            .filter_map(|r| lammps.get(&(r, name)).copied())
+            .collect();
+        line(
+            &format!("LAMMPS {name}"),
+            "1".into(),
+            "particle_steps_per_s",
+            v,
+        );
+    }
+    if lmp.is_none() {
+        println!("(LAMMPS is not measured: give --lammps PATH or set FERTIBOND_LMP; the peer README's figures: 1.17-1.23 M particle-steps/s at R=0.5 and 1.04-1.05 M at R=0.3 on one core)");
     }
     Ok(ExitCode::SUCCESS)
 }
