@@ -33,9 +33,10 @@
 //! are exactly the identity (all bonds of a run, which are evaluated when
 //! the system is built) starts, integrates and reads bitwise the same
 //! values, so it only stores them as its copies; any other bond integrates
-//! its own. The two-thread split integrates the copies of every bond (it
-//! keeps per-thread copies of the bonds), and the next serial step takes
-//! the per-sphere table back from them. Both paths give the same bits.
+//! its own. Each thread of the two-thread split keeps its own table and
+//! advances the entries of its bonds' ends (own spheres and ghosts) only;
+//! the next serial step takes the per-sphere table back from the bonds'
+//! copies. Both paths give the same bits.
 //!
 //! **Layout.** The bonds go in blocks of 8 with per-lane arrays, as the
 //! incremental law's (`bond::update_bonds`); only the three `acos` stay
@@ -96,17 +97,23 @@ impl Default for BpmState {
 
 /// The orientation of every sphere, integrated once per sphere and step
 /// with the same operations as the bonds' copies ([`richardson`], step
-/// `dt/2`, from the identity at the table's creation), for the serial
-/// path of [`super::bond::BondKinematics::LammpsTotal`] (LAMMPS integrates
-/// one quaternion per atom in the same way).
+/// `dt/2`, from the identity at the table's creation), for
+/// [`super::bond::BondKinematics::LammpsTotal`] (LAMMPS integrates one
+/// quaternion per atom in the same way).
 ///
-/// The two-thread split does not advance it: it integrates the bonds'
-/// copies. It then marks the table stale ([`Orientations::invalidate`]);
-/// the next serial evaluation takes every sphere's entry back from the
-/// copies of an intact shared bond of it. An entry of a sphere without one
-/// is read by no bond again, except by a bond first evaluated later, which
-/// is shared only if the entry is exactly the identity, where its own copy
-/// would start too.
+/// The serial path keeps one table and advances every entry. Each thread of
+/// the two-thread split keeps its own copy ([`Orientations::for_split`])
+/// and advances only the entries its bonds read (the ends of its bonds,
+/// own spheres and ghosts, whose angular velocities it holds every step):
+/// an entry advanced on both threads goes through the same operations on
+/// the same inputs, so both copies, and the serial table, agree bitwise.
+/// A shared bond stores the entries it reads as its copies every step, so
+/// after a split the serial table is marked stale
+/// ([`Orientations::invalidate`]) and the next serial evaluation takes
+/// every sphere's entry back from the copies of an intact shared bond of
+/// it. An entry of a sphere without one is read by no bond again, except by
+/// a bond first evaluated later, which is shared only if the entry is
+/// exactly the identity, where its own copy would start too.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Orientations {
     q: Vec<Quat>,
@@ -115,6 +122,9 @@ pub(crate) struct Orientations {
     /// Whether bonds may be evaluated for the first time in the next
     /// evaluation (the bond table grew or the table was created).
     pending: bool,
+    /// The entries to advance, ascending (a split thread's: the ends of its
+    /// bonds); `None`: all.
+    only: Option<Vec<u32>>,
 }
 
 impl Orientations {
@@ -123,6 +133,20 @@ impl Orientations {
     pub(crate) fn invalidate(&mut self) {
         self.current = false;
         self.pending = true;
+    }
+
+    /// A split thread's copy of the table, advancing only the entries
+    /// `ends` (the ends of that thread's bonds): stale, so that its first
+    /// evaluation takes the entries back from the thread's bonds' copies.
+    pub(crate) fn for_split(&self, mut ends: Vec<u32>) -> Self {
+        ends.sort_unstable();
+        ends.dedup();
+        Orientations {
+            q: self.q.clone(),
+            current: false,
+            pending: true,
+            only: Some(ends),
+        }
     }
 
     /// Notes that bonds not yet evaluated may be evaluated next.
@@ -212,9 +236,10 @@ fn unit_or_zero(v: V3) -> V3 {
     }
 }
 
-/// Advances every sphere's entry of `o` by one step (its spin from `omega`)
-/// after [`Orientations::sync`]; returns, while new bonds may be evaluated,
-/// which entries were exactly the identity before the step.
+/// Advances the spheres' entries of `o` (every entry, or those it lists)
+/// by one step (their spins from `omega`) after [`Orientations::sync`];
+/// returns, while new bonds may be evaluated, which entries were exactly the
+/// identity before the step.
 pub(crate) fn advance(
     o: &mut Orientations,
     bonds: &[Bond],
@@ -230,8 +255,18 @@ pub(crate) fn advance(
     });
     o.pending = false;
     let dtq = 0.5 * dt;
-    for (q, &w) in o.q.iter_mut().zip(omega) {
-        *q = richardson(*q, w, dtq);
+    match &o.only {
+        None => {
+            for (q, &w) in o.q.iter_mut().zip(omega) {
+                *q = richardson(*q, w, dtq);
+            }
+        }
+        Some(list) => {
+            for &k in list {
+                let k = k as usize;
+                o.q[k] = richardson(o.q[k], omega[k], dtq);
+            }
+        }
     }
     was_identity
 }

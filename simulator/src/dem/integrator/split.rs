@@ -63,8 +63,10 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Mutex, MutexGuard, PoisonError};
 use std::time::Instant;
 
-use super::super::bond::{update_bonds, Bond, BondLaw, BondSink, Ends};
-use super::super::bond_bpm::BpmState;
+use super::super::bond::{
+    update_bonds, update_bonds_total, Bond, BondKinematics, BondLaw, BondSink, Ends,
+};
+use super::super::bond_bpm::{BpmState, Orientations};
 use super::super::contact_sphere_sphere::PairContact;
 use super::super::contact_sphere_wall::WallSlot;
 use super::super::error::DemError;
@@ -584,6 +586,10 @@ struct Part {
     bonds: Vec<Bond>,
     idx: Vec<u32>,
     bpm: Vec<BpmState>,
+    /// (LAMMPS kinematics only) this thread's table of the spheres'
+    /// orientations, advanced for the ends of its bonds
+    /// ([`Orientations::for_split`]).
+    orient: Orientations,
     /// Which bonds hold, by bond index (exact for the own bonds).
     intact: Vec<bool>,
     /// The candidate pairs touching the own range, in `(i, j)` order.
@@ -642,6 +648,9 @@ impl Part {
         let intact = sys.bonds.iter().map(|b| b.intact).collect();
         let walls = sys.walls.iter().map(WallConsts::of).collect();
         let slots = sys.walls.iter().map(|w| w.slots[lo..hi].to_vec()).collect();
+        let orient = sys
+            .bpm_orient
+            .for_split(bonds.iter().flat_map(|b: &Bond| [b.i, b.j]).collect());
         let p = p.unwrap_or_else(|| std::mem::take(&mut sys.particles));
         let mut part = Part {
             lo,
@@ -651,6 +660,7 @@ impl Part {
             bonds,
             idx,
             bpm,
+            orient,
             intact,
             pairs,
             pos_at_build: sys.pos_at_build.clone(),
@@ -768,7 +778,14 @@ impl Part {
             lo,
             hi,
         };
-        let broke = update_bonds(&mut self.bonds, &mut self.bpm, &mut sink, law, ends, dt);
+        let (bonds, bpm) = (&mut self.bonds, &mut self.bpm);
+        let broke = match law.kinematics {
+            BondKinematics::LammpsTotal => {
+                let orient = Some(&mut self.orient);
+                update_bonds_total(bonds, bpm, orient, &mut sink, law, ends, dt)
+            }
+            BondKinematics::Incremental => update_bonds(bonds, bpm, &mut sink, law, ends, dt),
+        };
         self.broken.clear();
         if broke > 0 {
             for (b, &k) in self.bonds.iter().zip(&self.idx) {
@@ -1063,14 +1080,20 @@ mod tests {
 
     /// Runs `steps` steps of `c` serially and on the forced split from the
     /// same start and compares the bits; returns the bonds broken.
-    fn split_matches_serial(mut c: CompressionConfig, steps: u64) -> usize {
+    fn split_matches_serial(c: CompressionConfig, steps: u64) -> usize {
+        // the split alone (no switching to serial)
+        split_matches_serial_with(c, steps, true)
+    }
+
+    /// [`split_matches_serial`], with `force`: the split alone, else the
+    /// run's own choice between the split and the serial path.
+    fn split_matches_serial_with(mut c: CompressionConfig, steps: u64, force: bool) -> usize {
         c.threads = 1;
         let mut one = CompressionTest::new(c.clone()).unwrap().system().clone();
         one.run(steps).unwrap();
         c.threads = 2;
         let mut two = CompressionTest::new(c).unwrap().system().clone();
-        // the split alone (no switching to serial)
-        two.split_choice.force_split = true;
+        two.split_choice.force_split = force;
         two.run(steps).unwrap();
         assert_eq!(two.broken_bonds, one.broken_bonds);
         assert_eq!(
@@ -1102,6 +1125,28 @@ mod tests {
             // 0.6 mm of travel at the default 50 mm/s
             let steps = (0.6e-3 / 50e-3 / dt) as u64;
             let broken = split_matches_serial(c, steps);
+            assert!(broken > 0, "no bond broke: the test must exercise breakage");
+        }
+    }
+
+    /// The LAMMPS kinematics on the split (each thread advancing the
+    /// orientations of its bonds' ends in its own table) through bond
+    /// breakage: forced, and with the run's own choice, which times a
+    /// serial stretch, then a split one, then keeps the faster (so the
+    /// serial table goes stale in a split session and is taken back from
+    /// the bonds' copies afterwards).
+    #[test]
+    fn lammps_kinematics_split_matches_serial_through_breakage_and_path_switches() {
+        let mut c = CompressionConfig::default();
+        c.pellet.diameter_mm = 3.0;
+        c.pellet.length_mm = 3.0;
+        c.pellet.packing_fraction = 0.45;
+        c.bond.kinematics = BondKinematics::LammpsTotal;
+        let dt = CompressionTest::new(c.clone()).unwrap().system().params.dt;
+        let steps = (0.6e-3 / 50e-3 / dt) as u64;
+        assert!(steps > 3 * HEALTH_INTERVAL, "the run must switch paths");
+        for force in [true, false] {
+            let broken = split_matches_serial_with(c.clone(), steps, force);
             assert!(broken > 0, "no bond broke: the test must exercise breakage");
         }
     }
