@@ -530,7 +530,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
         .clone()
         .or_else(|| std::env::var_os("FERTIBOND_LMP").map(PathBuf::from));
     eprintln!(
-        "built for vector features: {} (set by .cargo/config.toml's target-cpu; figures of other builds are not comparable)",
+        "built for vector features: {} (from the build's target-cpu: native by .cargo/config.toml unless RUSTFLAGS overrides it; figures of builds for other features are not comparable)",
         built_vector_features()
     );
     eprintln!(

@@ -1097,7 +1097,7 @@ impl StudyResult {
                 .iter()
                 .map(|&(s, c)| (x_of(s) + off, 100.0 * c))
                 .collect();
-            chart = chart.with(Series::markers(&h.label(), pts));
+            chart = chart.with(Series::markers(&h.label(), pts).with_colour(k));
         }
         let x_ens = seeds.len() as f64 + 1.5;
         for (k, h) in self.halvings.iter().enumerate() {
@@ -1107,27 +1107,30 @@ impl StudyResult {
                 continue;
             }
             let (c, w) = (0.06, 0.1);
-            chart = chart.with(Series::line(
-                &format!(
-                    "{}: mean {:+.2} %, 95 % CI [{:+.2}, {:+.2}] %",
-                    h.label(),
-                    m,
-                    lo,
-                    hi
-                ),
-                vec![
-                    (x - c, lo),
-                    (x + c, lo),
-                    (x, lo),
-                    (x, m),
-                    (x - w, m),
-                    (x + w, m),
-                    (x, m),
-                    (x, hi),
-                    (x - c, hi),
-                    (x + c, hi),
-                ],
-            ));
+            chart = chart.with(
+                Series::line(
+                    &format!(
+                        "{}: mean {:+.2} %, 95 % CI [{:+.2}, {:+.2}] %",
+                        h.label(),
+                        m,
+                        lo,
+                        hi
+                    ),
+                    vec![
+                        (x - c, lo),
+                        (x + c, lo),
+                        (x, lo),
+                        (x, m),
+                        (x - w, m),
+                        (x + w, m),
+                        (x, m),
+                        (x, hi),
+                        (x - c, hi),
+                        (x + c, hi),
+                    ],
+                )
+                .with_colour(k),
+            );
         }
         let mut thresholds: Vec<f64> = self.halvings.iter().map(|h| h.threshold).collect();
         thresholds.sort_by(f64::total_cmp);

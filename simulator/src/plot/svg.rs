@@ -31,6 +31,9 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Line or markers.
     pub style: SeriesStyle,
+    /// Index into the colour cycle (`None`: the series' position), so that
+    /// series that belong together share a colour.
+    pub colour: Option<usize>,
 }
 
 impl Series {
@@ -40,6 +43,7 @@ impl Series {
             name: name.into(),
             points,
             style: SeriesStyle::Line,
+            colour: None,
         }
     }
 
@@ -49,7 +53,14 @@ impl Series {
             name: name.into(),
             points,
             style: SeriesStyle::Markers,
+            colour: None,
         }
+    }
+
+    /// The same series drawn in colour `k` of the cycle.
+    pub fn with_colour(mut self, k: usize) -> Self {
+        self.colour = Some(k);
+        self
     }
 }
 
@@ -248,7 +259,7 @@ impl Chart {
             }
         }
         for (k, se) in self.series.iter().enumerate() {
-            let c = COLOURS[k % COLOURS.len()];
+            let c = COLOURS[se.colour.unwrap_or(k) % COLOURS.len()];
             let fin: Vec<(f64, f64)> = se
                 .points
                 .iter()
@@ -435,6 +446,21 @@ mod tests {
         let t = ticks(0.0, 10.0, 5);
         assert_eq!(t, vec![0.0, 2.0, 4.0, 6.0, 8.0, 10.0]);
         assert_eq!(ticks(1.0, 1.0, 5), vec![1.0]);
+    }
+
+    #[test]
+    fn series_given_a_colour_share_it_and_others_cycle_by_position() {
+        let svg = Chart::new("c", "x", "y")
+            .with(Series::markers("a", vec![(0.0, 0.0)]))
+            .with(Series::markers("b", vec![(1.0, 1.0)]))
+            .with(Series::line("a's bar", vec![(0.0, 1.0), (1.0, 1.0)]).with_colour(0))
+            .with(Series::line("third", vec![(0.0, 2.0), (1.0, 2.0)]))
+            .render();
+        let stroke = |c: &str| svg.matches(&format!(r#"stroke="{c}""#)).count();
+        // the bar takes the first series' colour, the unnamed fourth its own
+        assert_eq!(stroke(COLOURS[0]), 1, "{svg}");
+        assert_eq!(stroke(COLOURS[2]), 0);
+        assert_eq!(stroke(COLOURS[3]), 1);
     }
 
     #[test]
