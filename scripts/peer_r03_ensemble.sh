@@ -12,8 +12,9 @@
 # Usage (from the repository root, after `cargo build --release`):
 #   scripts/peer_r03_ensemble.sh OUTDIR [VARIANT ...]
 # VARIANT: `base`, `dt0999` (dt = 0.999e-7 s), `pos:SEED` (1e-12 m jitter
-# with that seed), `lammps-np1` (needs LMP=/path/to/lmp), `lammps-np1-dt0999`
-# (the same with dt = 0.999e-7 s, another draw of LAMMPS's collapse). Default:
+# with that seed), `lammps-np1` (needs LMP=/path/to/lmp), `lammps-np1:DT`
+# (the same with the time step DT in s, e.g. 0.999e-7: another draw of
+# LAMMPS's collapse). Default:
 # `dt0999 pos:1 pos:2`.
 # One R = 0.3 run is 430 000-540 000 steps: 22-24 min of wall time for ours
 # on one thread under load 5-11 (about 15 min on a quiet core), LAMMPS one
@@ -52,9 +53,9 @@ for v in "${VARIANTS[@]}"; do
     base) extra=() ;;
     dt0999) extra=(--timestep-s 0.999e-7) ;;
     pos:*) extra=(--perturb-positions-m 1e-12 --perturb-seed "${v#pos:}") ;;
-    lammps-np1|lammps-np1-dt0999)
+    lammps-np1|lammps-np1:*)
       : "${LMP:?set LMP=/path/to/lmp for $v}"
-      ldt=1e-7; [ "$v" = lammps-np1-dt0999 ] && ldt=0.999e-7
+      ldt=1e-7; [ "$v" != lammps-np1 ] && ldt=${v#lammps-np1:}
       mkdir -p "$dir"
       cp "$ROOT/data/peers/lammps/in.pellet" "$dir/"
       (cd "$dir" && OMP_NUM_THREADS=1 /usr/bin/time -f "%e s" "$LMP" -in in.pellet \

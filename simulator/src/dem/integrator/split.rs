@@ -1110,16 +1110,22 @@ mod tests {
         one.broken_bonds
     }
 
+    /// A 3 mm pellet, loosely packed: few spheres, bonds break early.
+    fn small_pellet() -> CompressionConfig {
+        let mut c = CompressionConfig::default();
+        c.pellet.diameter_mm = 3.0;
+        c.pellet.length_mm = 3.0;
+        c.pellet.packing_fraction = 0.45;
+        c
+    }
+
     /// The split must give the serial bits also once bonds break (the
     /// golden-hash test covers the intact phase of the default pellet), with
     /// and without the Hertz contact between bonded spheres.
     #[test]
     fn two_threads_match_one_bitwise_through_bond_breakage() {
         for hertz_between_bonded in [true, false] {
-            let mut c = CompressionConfig::default();
-            c.pellet.diameter_mm = 3.0;
-            c.pellet.length_mm = 3.0;
-            c.pellet.packing_fraction = 0.45;
+            let mut c = small_pellet();
             c.contact.hertz_between_bonded = hertz_between_bonded;
             let dt = CompressionTest::new(c.clone()).unwrap().system().params.dt;
             // 0.6 mm of travel at the default 50 mm/s
@@ -1137,10 +1143,7 @@ mod tests {
     /// the bonds' copies afterwards).
     #[test]
     fn lammps_kinematics_split_matches_serial_through_breakage_and_path_switches() {
-        let mut c = CompressionConfig::default();
-        c.pellet.diameter_mm = 3.0;
-        c.pellet.length_mm = 3.0;
-        c.pellet.packing_fraction = 0.45;
+        let mut c = small_pellet();
         c.bond.kinematics = BondKinematics::LammpsTotal;
         let dt = CompressionTest::new(c.clone()).unwrap().system().params.dt;
         let steps = (0.6e-3 / 50e-3 / dt) as u64;
@@ -1156,10 +1159,7 @@ mod tests {
     /// and the same state, as on the serial path.
     #[test]
     fn a_divergence_inside_a_session_stops_as_the_serial_run_does() {
-        let mut c = CompressionConfig::default();
-        c.pellet.diameter_mm = 3.0;
-        c.pellet.length_mm = 3.0;
-        c.pellet.packing_fraction = 0.45;
+        let c = small_pellet();
         let run = |threads: usize| {
             let mut c = c.clone();
             c.threads = threads;
