@@ -67,7 +67,12 @@ for v in "${VARIANTS[@]}"; do
     *) echo "unknown variant $v" >&2; exit 2 ;;
   esac
   "$BIN" simulate --preset peer-r03 --threads 1 --quiet --out "$dir" "${extra[@]}" \
-    > "$dir.log" 2>&1 || { echo "$v: run failed, see $dir.log"; continue; }
+    > "$dir.log" 2>&1 || {
+      echo "$v: run failed, see $dir.log"
+      [ -f "$dir/curve.partial.csv" ] &&
+        echo "$v (partial curve, up to the failure): $(summarise "$dir/curve.partial.csv" displacement_mm load_top_N intact_bonds)"
+      continue
+    }
   grep -E "Y1|Y2|steps in" "$dir.log" | tr '\n' ' '
   echo
   echo "$v: $(summarise "$dir/curve.csv" displacement_mm load_top_N intact_bonds)"

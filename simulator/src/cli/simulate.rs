@@ -26,7 +26,9 @@ pub struct SimulateArgs {
     /// unknown keys are refused. Replaces the preset.
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Output directory (curve.csv, summary.json, optional VTK frames).
+    /// Output directory (curve.csv, summary.json, optional VTK frames; a
+    /// run that stops with an error leaves curve.partial.csv instead: the
+    /// curve up to the stretch in which the error was found).
     #[arg(long)]
     out: PathBuf,
     /// Starting preset when no `--config` is given.
@@ -407,8 +409,23 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
         test = test.with_vtk(&a.out);
     }
     eprintln!("time step {:.3e} s", test.dt());
+    let partial = a.out.join("curve.partial.csv");
+    // a stale partial curve of an earlier run must not pass for this one's
+    let _ = std::fs::remove_file(&partial);
+    let test = test.with_partial_curve(&partial);
+    let kept = |e: fertibond::dem::DemError| {
+        let e = anyhow::Error::new(e);
+        if partial.exists() {
+            e.context(format!(
+                "the run stopped; its curve up to the last stretch before the failure is in {}",
+                partial.display()
+            ))
+        } else {
+            e
+        }
+    };
     let result = if a.quiet {
-        test.run(&mut ())?
+        test.run(&mut ()).map_err(kept)?
     } else {
         let bar = indicatif::ProgressBar::new(1000);
         bar.set_style(
@@ -418,7 +435,7 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
         let mut b = Bar(bar);
         let r = test.run(&mut b);
         b.0.finish_and_clear();
-        r?
+        r.map_err(kept)?
     };
     result.write_curve_csv(&a.out.join("curve.csv"))?;
     let summary = result.summary_json(&cfg);

@@ -417,6 +417,7 @@ pub struct CompressionTest {
     pellet_stats: PelletStats,
     critical: (f64, &'static str),
     vtk_dir: Option<PathBuf>,
+    partial_curve: Option<PathBuf>,
 }
 
 impl CompressionTest {
@@ -520,12 +521,22 @@ impl CompressionTest {
             pellet_stats: stats,
             critical,
             vtk_dir: None,
+            partial_curve: None,
         })
     }
 
     /// Writes VTK frames into `dir` (every `vtk_every_mm`, default 0.1 mm).
     pub fn with_vtk(mut self, dir: &Path) -> Self {
         self.vtk_dir = Some(dir.to_path_buf());
+        self
+    }
+
+    /// If the run stops with an error (a divergence), writes the curve
+    /// recorded before the stretch in which it was found to `path` (same
+    /// columns as `curve.csv`), so that a long run that fails late keeps
+    /// what it measured; every row there precedes the first failing check.
+    pub fn with_partial_curve(mut self, path: &Path) -> Self {
+        self.partial_curve = Some(path.to_path_buf());
         self
     }
 
@@ -583,7 +594,12 @@ impl CompressionTest {
                 break;
             }
             let n = per_row.min(max_steps - self.system.step);
-            self.system.run(n)?;
+            if let Err(e) = self.system.run(n) {
+                if let Some(path) = &self.partial_curve {
+                    write_curve_rows(path, &curve)?;
+                }
+                return Err(e);
+            }
             let row = self.row();
             if first_break.is_none() && row.broken_bonds > 0 {
                 first_break = Some(row.displacement_mm);
@@ -690,27 +706,32 @@ impl CompressionTest {
     }
 }
 
+/// Writes curve rows as CSV (units in the column names).
+fn write_curve_rows(path: &Path, rows: &[CurveRow]) -> Result<(), DemError> {
+    let mut s = String::from("time_s,displacement_mm,load_top_N,load_bottom_N,intact_bonds,broken_bonds,kinetic_J,bond_elastic_J,contact_elastic_J,wall_work_J,dissipated_J\n");
+    for r in rows {
+        s.push_str(&format!(
+            "{:e},{:.6},{:.6e},{:.6e},{},{},{:e},{:e},{:e},{:e},{:e}\n",
+            r.time_s,
+            r.displacement_mm,
+            r.load_top_n,
+            r.load_bottom_n,
+            r.intact_bonds,
+            r.broken_bonds,
+            r.kinetic_j,
+            r.bond_elastic_j,
+            r.contact_elastic_j,
+            r.wall_work_j,
+            r.dissipated_j
+        ));
+    }
+    std::fs::write(path, s).map_err(|e| DemError::io(path, e))
+}
+
 impl CompressionResult {
     /// Writes the curve as CSV (units in the column names).
     pub fn write_curve_csv(&self, path: &Path) -> Result<(), DemError> {
-        let mut s = String::from("time_s,displacement_mm,load_top_N,load_bottom_N,intact_bonds,broken_bonds,kinetic_J,bond_elastic_J,contact_elastic_J,wall_work_J,dissipated_J\n");
-        for r in &self.curve {
-            s.push_str(&format!(
-                "{:e},{:.6},{:.6e},{:.6e},{},{},{:e},{:e},{:e},{:e},{:e}\n",
-                r.time_s,
-                r.displacement_mm,
-                r.load_top_n,
-                r.load_bottom_n,
-                r.intact_bonds,
-                r.broken_bonds,
-                r.kinetic_j,
-                r.bond_elastic_j,
-                r.contact_elastic_j,
-                r.wall_work_j,
-                r.dissipated_j
-            ));
-        }
-        std::fs::write(path, s).map_err(|e| DemError::io(path, e))
+        write_curve_rows(path, &self.curve)
     }
 
     /// The summary as JSON (keys include `peak_load_N` and
@@ -739,6 +760,7 @@ impl CompressionResult {
 
 #[cfg(test)]
 mod tests {
+    use super::super::integrator::HEALTH_INTERVAL;
     use super::*;
 
     #[test]
@@ -757,6 +779,40 @@ mod tests {
         let c: CompressionConfig = toml::from_str(ok).unwrap();
         assert_eq!(c.bond.normal_stiffness_n_per_m3, 3.0e10);
         assert_eq!(c.pellet, PelletConfig::default());
+    }
+
+    /// A run that diverges keeps, with `with_partial_curve`, every row
+    /// recorded before the stretch in which the failing check fell.
+    #[test]
+    fn a_diverging_run_keeps_its_curve_up_to_the_failing_stretch() {
+        let mut c = CompressionConfig::default();
+        c.pellet.diameter_mm = 3.0;
+        c.pellet.length_mm = 3.0;
+        c.pellet.packing_fraction = 0.45;
+        let mut t = CompressionTest::new(c).unwrap();
+        // one row per step
+        let dt = t.dt();
+        t.config.loading.output_every_mm = dt * t.config.loading.plate_speed_mm_per_s;
+        let k = t.system.particles.len() - 1;
+        // three times the largest speed the checks allow: the first fails
+        t.system.particles.vel[k] = [300.0, 0.0, 0.0];
+        let dir = std::env::temp_dir().join(format!("fertibond-partial-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("curve.partial.csv");
+        let e = t.with_partial_curve(&path).run(&mut ()).unwrap_err();
+        let text = std::fs::read_to_string(&path).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(e.to_string().contains("step 50"), "{e}");
+        // the initial row and steps 1..=49; the stretch of step 50 failed
+        let rows: Vec<&str> = text.lines().skip(1).collect();
+        assert_eq!(rows.len(), HEALTH_INTERVAL as usize, "{text}");
+        let last_t: f64 = rows[rows.len() - 1]
+            .split(',')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!((last_t / dt - 49.0).abs() < 1e-6, "last row at {last_t} s");
     }
 
     #[test]
