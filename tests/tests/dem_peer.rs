@@ -215,7 +215,9 @@ fn peer_preset_matches_lammps_r05() {
 /// 286.53 N at 1.920 mm). `scripts/peer_r03_ensemble.sh` runs the
 /// ensemble. A single-run 5 % criterion on this peak therefore tests one
 /// draw of a chaotic event; the test is kept as the criterion, not
-/// weakened.
+/// weakened. Both codes' ensembles (VALIDATION.md, fifth pass: 11 runs of
+/// ours, 4 of LAMMPS) cannot be told apart: mean -3.9 %, Welch 95 % CI
+/// [-25, +17] %.
 #[test]
 #[ignore = "full R = 0.3 peer run: tens of minutes; fails (-12 %), see VALIDATION.md"]
 fn peer_preset_matches_lammps_peak_r03() {
