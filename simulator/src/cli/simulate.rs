@@ -560,7 +560,8 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
             ""
         }
     );
-    // (round, case, threads) -> particle-steps/s; LAMMPS as threads 0
+    // (round, case, threads) -> particle-steps/s, and (round, structure)
+    // -> LAMMPS's
     let mut rate = std::collections::BTreeMap::<(u32, &str, usize), f64>::new();
     let mut lammps = std::collections::BTreeMap::<(u32, &str), f64>::new();
     println!("round,code,case,threads,spheres,bonds,dt_s,steps,seconds,particle_steps_per_s,bond_steps_per_s");
@@ -584,10 +585,8 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
             }
         }
         if let Some(lmp) = &lmp {
-            for (which, name) in [
-                (PeerStructure::R05, "peer R=0.5 mm"),
-                (PeerStructure::R03, "peer R=0.3 mm"),
-            ] {
+            for &which in &structures {
+                let name = peer_name(which);
                 let (sec, ps) =
                     lammps_measure(lmp, &super::shipped_fallback(&a.peer_data), which, a.steps)?;
                 lammps.insert((round, name), ps);

@@ -595,8 +595,10 @@ impl CompressionTest {
             }
             let n = per_row.min(max_steps - self.system.step);
             if let Err(e) = self.system.run(n) {
+                // the divergence is the error to report: a partial curve that
+                // cannot be written is only missing (the caller checks for it)
                 if let Some(path) = &self.partial_curve {
-                    write_curve_rows(path, &curve)?;
+                    let _ = write_curve_rows(path, &curve);
                 }
                 return Err(e);
             }
@@ -802,8 +804,9 @@ mod tests {
         let e = t.with_partial_curve(&path).run(&mut ()).unwrap_err();
         let text = std::fs::read_to_string(&path).unwrap();
         std::fs::remove_dir_all(&dir).unwrap();
-        assert!(e.to_string().contains("step 50"), "{e}");
-        // the initial row and steps 1..=49; the stretch of step 50 failed
+        let check = HEALTH_INTERVAL;
+        assert!(e.to_string().contains(&format!("step {check}")), "{e}");
+        // the initial row and the steps before the failing check's stretch
         let rows: Vec<&str> = text.lines().skip(1).collect();
         assert_eq!(rows.len(), HEALTH_INTERVAL as usize, "{text}");
         let last_t: f64 = rows[rows.len() - 1]
@@ -812,7 +815,10 @@ mod tests {
             .unwrap()
             .parse()
             .unwrap();
-        assert!((last_t / dt - 49.0).abs() < 1e-6, "last row at {last_t} s");
+        assert!(
+            (last_t / dt - (check - 1) as f64).abs() < 1e-6,
+            "last row at {last_t} s"
+        );
     }
 
     #[test]

@@ -648,9 +648,12 @@ impl Part {
         let intact = sys.bonds.iter().map(|b| b.intact).collect();
         let walls = sys.walls.iter().map(WallConsts::of).collect();
         let slots = sys.walls.iter().map(|w| w.slots[lo..hi].to_vec()).collect();
-        let orient = sys
-            .bpm_orient
-            .for_split(bonds.iter().flat_map(|b: &Bond| [b.i, b.j]).collect());
+        let orient = match sys.bond_law.kinematics {
+            BondKinematics::LammpsTotal => sys
+                .bpm_orient
+                .for_split(bonds.iter().flat_map(|b: &Bond| [b.i, b.j]).collect()),
+            BondKinematics::Incremental => Orientations::default(),
+        };
         let p = p.unwrap_or_else(|| std::mem::take(&mut sys.particles));
         let mut part = Part {
             lo,
