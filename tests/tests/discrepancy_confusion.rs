@@ -13,9 +13,10 @@
 //! asserted is the systematic (noise-corrected) one in the region where the
 //! disagreement was found; the raw max-load gap (the JSON's
 //! `gap_before`/`gap_after`) cannot halve when the effect hardly moves the
-//! max load (cohesion, swelling: their max-load gap before is near the
-//! noise floor of the moisture means, about 1-1.5 %). The raw figures are
-//! printed, not asserted; docs/DISCREPANCY.md reports them.
+//! max load (cohesion: its max-load gap before is near the noise floor of
+//! the moisture means, about 1-1.5 %; rate, at 3-4 %, sometimes misses by a
+//! little). The raw figures are printed, not asserted; docs/DISCREPANCY.md
+//! reports them.
 
 use fertibond::discrepancy::confusion;
 use fertibond::discrepancy::diagnose::Options;
@@ -29,7 +30,8 @@ const REPLICATES: usize = fertibond::discrepancy::synth::DEFAULT_REPLICATES;
 /// every effect was named in 100 % of the detection-power runs
 /// (docs/DISCREPANCY.md, "Detection power"; scatter seeds 101-110, not the
 /// seeds used here). Below 0.5 some effects are not measurable in such data
-/// (the honest answer there is `none`); at 0.5 swelling is named in 90 %.
+/// (the honest answer there is `none`); at 0.5 swelling was named in 90 %
+/// (session 5's swelling; since it acts after bond formation, 100 %).
 const STRENGTHS: [f64; 2] = [0.75, 1.0];
 
 /// Required fraction of right answers (issue 6).

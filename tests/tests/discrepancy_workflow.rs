@@ -233,18 +233,19 @@ fn a_regeneration_directory_is_a_model() {
 
 /// The structure tests (one per response and covariate, Bonferroni) and the
 /// naming (cross-validated evidence pooled over the responses) are separate
-/// decisions. Swelling at strength 0.5, scatter seed 4 (a case of the full
-/// confusion matrix) is named while no single test reaches the family-wise
-/// level; the disagreement must then still give the leading covariate and
-/// say why, not `none` beside a named effect.
+/// decisions. Cohesion at strength 0.25, scatter seed 107 (a case of the
+/// detection-power run in docs/DISCREPANCY.md) is named while no single
+/// test reaches the family-wise level; the disagreement must then still
+/// give the leading covariate and say why, not `none` beside a named
+/// effect.
 #[test]
 fn an_effect_named_without_a_significant_single_test_says_why() {
     let m = model();
     let d = synth_file(
         &m,
-        EffectKind::Swelling,
-        0.5,
-        4,
+        EffectKind::Cohesion,
+        0.25,
+        107,
         20,
         &CurveColumns::Features,
     );
@@ -252,11 +253,11 @@ fn an_effect_named_without_a_significant_single_test_says_why() {
         &d,
         &m,
         &Options {
-            seed: 4 ^ 0xd1a9,
+            seed: 107 ^ 0xd1a9,
             ..Options::default()
         },
     );
-    assert_eq!(dg.effect, "swelling", "{}", dg.reason);
+    assert_eq!(dg.effect, "cohesion", "{}", dg.reason);
     assert!(!dg.disagreement.structured);
     assert_eq!(dg.disagreement.covariate, "moisture");
     let note = dg.disagreement.note.as_deref().unwrap_or("");

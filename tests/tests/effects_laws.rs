@@ -57,10 +57,12 @@ fn each_effect_touches_only_its_inputs() {
         let expect = match k {
             EffectKind::BondSoftening => (true, false, false, false),
             EffectKind::BondWeakening => (false, true, false, false),
-            EffectKind::Swelling => (false, false, true, false),
             EffectKind::Rate => (false, false, false, true),
-            // act on the prepared test (bond removal, contact law)
-            EffectKind::Cohesion | EffectKind::PreDamage => (false, false, false, false),
+            // act on the prepared test (bond removal, contact law, swelling
+            // after bond formation)
+            EffectKind::Cohesion | EffectKind::PreDamage | EffectKind::Swelling => {
+                (false, false, false, false)
+            }
         };
         assert_eq!(
             (bond_stiff, bond_strength, geometry, damping),

@@ -73,7 +73,9 @@ use super::contact_sphere_wall::Wall;
 use super::error::{positive, DemError};
 use super::integrator::{EnergyAccount, EngineParams, System};
 use super::material::{effective_shear, effective_youngs, InteractionCoefficients, Material};
+use super::particles::Particles;
 use super::pellet::{Packing, Pellet, PelletConfig, PelletStats};
+use super::swelling::{self, SwellingReport, SwellingStage};
 use super::timestep;
 use super::vec3;
 
@@ -394,6 +396,8 @@ pub struct CompressionResult {
     pub state_hash: u64,
     /// Wall-clock time (s).
     pub wall_time_s: f64,
+    /// What the swelling stage before loading did, if there was one.
+    pub swelling: Option<SwellingReport>,
     /// The curve.
     #[serde(skip)]
     pub curve: Vec<CurveRow>,
@@ -418,6 +422,7 @@ pub struct CompressionTest {
     critical: (f64, &'static str),
     vtk_dir: Option<PathBuf>,
     partial_curve: Option<PathBuf>,
+    swelling: Option<SwellingStage>,
 }
 
 impl CompressionTest {
@@ -460,24 +465,7 @@ impl CompressionTest {
         wall.lever_arms = c.lever_arms;
         let law = BondLaw::new(&config.bond);
         let p = &pellet.particles;
-        // critical time for the smallest, lightest sphere
-        let (kmin, _) = p
-            .mass
-            .iter()
-            .enumerate()
-            .fold(
-                (0, f64::INFINITY),
-                |(k, m), (i, &mi)| if mi < m { (i, mi) } else { (k, m) },
-            );
-        let rho = p.mass[kmin] / (4.0 / 3.0 * std::f64::consts::PI * p.radius[kmin].powi(3));
-        let t_r = timestep::rayleigh_time(rmin, rho, &c.pellet);
-        let t_b = timestep::bond_time(p.radius[kmin], p.mass[kmin], &law);
-        let critical = timestep::critical_time(t_r, (!pellet.bonds.is_empty()).then_some(t_b));
-        let dt = config
-            .time
-            .timestep_s
-            .unwrap_or(config.time.timestep_fraction * critical.0);
-        timestep::check(dt, critical.0, critical.1)?;
+        let (dt, critical) = time_step(&config, p, &law, !pellet.bonds.is_empty())?;
         // plates touching the pellet
         let mut zlo = f64::INFINITY;
         let mut zhi = f64::NEG_INFINITY;
@@ -522,6 +510,7 @@ impl CompressionTest {
             critical,
             vtk_dir: None,
             partial_curve: None,
+            swelling: None,
         })
     }
 
@@ -547,6 +536,27 @@ impl CompressionTest {
         self
     }
 
+    /// Makes the spheres swell by the linear strain `strain` after their
+    /// bonds formed, before loading (see [`super::swelling`]): radii
+    /// `(1 + strain) R`, masses kept. The time step is re-derived for the
+    /// swollen spheres (their density is lower, so their Rayleigh time is
+    /// shorter) and checked again. `strain = 0` changes nothing.
+    pub fn with_swelling(mut self, strain: f64) -> Result<Self, DemError> {
+        if strain == 0.0 {
+            return Ok(self);
+        }
+        let stage = SwellingStage::new(strain, &self.system.particles)?;
+        let swollen = stage.swollen(&self.system.particles);
+        let bonded = !self.system.bonds.is_empty();
+        let (dt, critical) = time_step(&self.config, &swollen, &self.system.bond_law, bonded)?;
+        let rmax = swollen.radius.iter().cloned().fold(0.0, f64::max);
+        self.system.params.dt = dt;
+        self.system.params.skin = 0.2 * rmax;
+        self.critical = critical;
+        self.swelling = Some(stage);
+        Ok(self)
+    }
+
     /// The engine state.
     pub fn system(&self) -> &System {
         &self.system
@@ -565,6 +575,11 @@ impl CompressionTest {
 
     fn run_inner(mut self, progress: &mut dyn Progress) -> Result<CompressionResult, DemError> {
         let start = std::time::Instant::now();
+        let swelling = match self.swelling.take() {
+            Some(stage) => Some(swelling::run(&mut self.system, &stage)?),
+            None => None,
+        };
+        let broken_before = self.system.broken_bonds;
         let l = self.config.loading.clone();
         let v = l.plate_speed_mm_per_s * 1e-3;
         let dt = self.system.params.dt;
@@ -603,7 +618,7 @@ impl CompressionTest {
                 return Err(e);
             }
             let row = self.row();
-            if first_break.is_none() && row.broken_bonds > 0 {
+            if first_break.is_none() && row.broken_bonds > broken_before {
                 first_break = Some(row.displacement_mm);
             }
             progress.update(row.displacement_mm, l.max_travel_mm, row.load_top_n);
@@ -684,6 +699,7 @@ impl CompressionTest {
             energy: self.system.energy(),
             state_hash: self.system.state_hash(),
             wall_time_s: start.elapsed().as_secs_f64(),
+            swelling,
             curve,
         })
     }
@@ -706,6 +722,31 @@ impl CompressionTest {
             dissipated_j: e.dissipated_j,
         }
     }
+}
+
+/// The time step of a run and the critical time it was set from (the
+/// smallest, lightest sphere's Rayleigh and bond times), checked.
+fn time_step(
+    config: &CompressionConfig,
+    p: &Particles,
+    law: &BondLaw,
+    bonded: bool,
+) -> Result<(f64, (f64, &'static str)), DemError> {
+    let (kmin, _) =
+        p.mass.iter().enumerate().fold(
+            (0, f64::INFINITY),
+            |(k, m), (i, &mi)| if mi < m { (i, mi) } else { (k, m) },
+        );
+    let rho = p.mass[kmin] / (4.0 / 3.0 * std::f64::consts::PI * p.radius[kmin].powi(3));
+    let t_r = timestep::rayleigh_time(p.min_radius(), rho, &config.contact.pellet);
+    let t_b = timestep::bond_time(p.radius[kmin], p.mass[kmin], law);
+    let critical = timestep::critical_time(t_r, bonded.then_some(t_b));
+    let dt = config
+        .time
+        .timestep_s
+        .unwrap_or(config.time.timestep_fraction * critical.0);
+    timestep::check(dt, critical.0, critical.1)?;
+    Ok((dt, critical))
 }
 
 /// Writes curve rows as CSV (units in the column names).
@@ -755,6 +796,7 @@ impl CompressionResult {
             "energy": self.energy,
             "state_hash": format!("{:016x}", self.state_hash),
             "wall_time_s": self.wall_time_s,
+            "swelling": self.swelling,
             "config": config,
         })
     }

@@ -462,6 +462,30 @@ impl System {
         self.initial_j = e.kinetic_j + e.bond_elastic_j + e.contact_elastic_j - e.wall_work_j;
     }
 
+    /// After the sphere radii were changed by hand (the swelling stage):
+    /// the neighbour list is rebuilt before the next force evaluation and
+    /// the energy reference re-recorded (the change is work from outside).
+    pub(super) fn radii_changed(&mut self) {
+        self.rebuild_now = true;
+        self.rebase_energy();
+    }
+
+    /// Restarts the clock and the step count from zero (after a
+    /// preparation stage, so that the test's travel starts there) and
+    /// re-records the energy reference.
+    pub(super) fn restart_clock(&mut self) {
+        self.time = 0.0;
+        self.step = 0;
+        self.rebase_energy();
+    }
+
+    /// The `(i, j)` sphere pairs of the current neighbour list (candidates
+    /// within the skin; without Hertz between bonded spheres, the bonded
+    /// pairs are not among them).
+    pub(super) fn candidate_pairs(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.pairs.iter().map(|c| (c.i as usize, c.j as usize))
+    }
+
     /// Number of neighbour-list builds so far.
     pub fn rebuilds(&self) -> u64 {
         self.rebuilds

@@ -46,6 +46,7 @@ mod neighbor;
 pub mod packing;
 mod particles;
 pub mod pellet;
+pub mod swelling;
 pub mod timestep;
 mod vec3;
 pub mod vtk;

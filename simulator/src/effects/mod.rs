@@ -12,7 +12,7 @@
 //! | `bond_softening` | moisture plasticises the binder: bond stiffness drops | `A, B <- A, B * (1 - 0.6 m)` |
 //! | `bond_weakening` | moisture dissolves / weakens the binder bridges: strength drops | `C, D <- C, D * (1 - 0.6 m)` |
 //! | `pre_damage` | a loosened structure: a fraction of the bonds is missing at formation | fraction `0.5 m` of the bonds removed, seeded |
-//! | `swelling` | spheres and pellet swell with absorbed water, mass conserved | linear strain `eps = 0.1 m` on diameter, length and sphere radius; particle density `/ (1 + eps)^3`; bond radius E unchanged (the binder bridges do not swell) |
+//! | `swelling` | the spheres of the bonded pellet take up water and swell, mass conserved ([`crate::dem::swelling`]) | after bond formation, every sphere radius `<- (1 + eps) R`, `eps = 0.1 m`, particle density `/ (1 + eps)^3`; the dry-formed bonds resist, so the pellet grows by what its bond network lets it and starts its test pre-stressed (bonds in tension, contacts in compression); bond radius E unchanged (the binder bridges do not swell) |
 //! | `rate` | visco-elastic binder: viscous bond damping | bond damping ratio `zeta = m` |
 //!
 //! The scales (0.6, 0.5, 0.1, 1e7 J/m^3, 1) set what `m = 1` means; they
@@ -23,6 +23,24 @@
 //! makes the attraction proportional to the contact area instead); for
 //! moisture softening and weakening of binder bridges in agglomerates, e.g.
 //! Rumpf's bridge-strength picture; swelling with mass conservation.
+//!
+//! **Swelling acts after bond formation** (since session 6). The pellets
+//! are extruded, dried and screened before they take up the water of their
+//! moisture content (paper section 2.1). An earlier version of this
+//! library built the pellet swollen (diameter, length and sphere radius
+//! scaled by `1 + eps`, bonds formed in that state): a geometrically
+//! similar pellet with the same bond count, bond area and strength, whose
+//! splitting load is unchanged up to packing scatter (its sensitivity
+//! surface on the maximum load was `-0.125 m + 0.137 m^2`, +1.2 % at
+//! `m = 1`). Only swelling against dry-formed bonds can loosen or
+//! pre-stress the structure, as the paper's explanation of its high-moisture
+//! error has it. At `m = 1` the mean Hertz contact-radius ratio of the
+//! touching pairs rises from 0.005 to 0.35 (mean bond tension 0.58 N, 10 %
+//! of `C A`; no bond breaks; the pellet's height grows 6.7 %; measured on
+//! the campaign pellet, seed 1): that is beyond the `a / R* <= 0.2` small-
+//! strain bound argued for cohesion below, so the swelling response at
+//! `m > 0.2` (`a / R*` 0.20 at `eps` = 0.02) is an extrapolation of the
+//! Hertz law. The scale 0.1 was not changed.
 //!
 //! **Why `K_MAX` is not larger.** Linear cohesion grows like `delta`, the
 //! Hertz repulsion like `delta^(3/2)`, so two touching spheres with no load
@@ -232,7 +250,7 @@ fn check_magnitude(m: f64) -> Result<(), EffectError> {
 
 /// Applies `kind` at magnitude `m` to the parts of a run configuration that
 /// a config can express (bond parameters, geometry, density, damping).
-/// Cohesion and pre-damage act on the prepared test instead: use
+/// Cohesion, pre-damage and swelling act on the prepared test instead: use
 /// [`run_with_effect`].
 pub fn apply_to_config(
     kind: EffectKind,
@@ -251,17 +269,10 @@ pub fn apply_to_config(
             cfg.bond.critical_normal_stress_pa *= f;
             cfg.bond.critical_shear_stress_pa *= f;
         }
-        EffectKind::Swelling => {
-            let f = 1.0 + SWELLING_MAX * m;
-            cfg.pellet.diameter_mm *= f;
-            cfg.pellet.length_mm *= f;
-            cfg.pellet.sphere_radius_mm *= f;
-            cfg.pellet.density_kg_per_m3 /= f * f * f;
-        }
         EffectKind::Rate => {
             cfg.bond.damping_ratio = RATE_ZETA_MAX * m;
         }
-        EffectKind::Cohesion | EffectKind::PreDamage => {}
+        EffectKind::Cohesion | EffectKind::PreDamage | EffectKind::Swelling => {}
     }
     Ok(())
 }
@@ -314,6 +325,9 @@ pub fn run_with_effect(
     if kind == Some(EffectKind::Cohesion) {
         test = test.with_cohesion(COHESION_K_MAX_J_PER_M3 * m);
     }
+    if kind == Some(EffectKind::Swelling) {
+        test = test.with_swelling(SWELLING_MAX * m).map_err(dem)?;
+    }
     test.run(progress).map_err(dem)
 }
 
@@ -357,14 +371,9 @@ mod tests {
             base.bond.critical_normal_stress_pa
         );
         let mut c = base.clone();
+        // swelling acts on the prepared test (after bond formation)
         apply_to_config(EffectKind::Swelling, 1.0, &mut c).unwrap();
-        // mass conserved: rho * V constant
-        let v0 = base.pellet.diameter_mm.powi(2) * base.pellet.length_mm;
-        let v1 = c.pellet.diameter_mm.powi(2) * c.pellet.length_mm;
-        assert!(
-            (c.pellet.density_kg_per_m3 * v1 / (base.pellet.density_kg_per_m3 * v0) - 1.0).abs()
-                < 1e-12
-        );
+        assert_eq!(c, base);
         assert!(apply_to_config(EffectKind::Rate, 1.5, &mut c).is_err());
     }
 
