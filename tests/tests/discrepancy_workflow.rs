@@ -76,6 +76,7 @@ fn structure_test_false_alarm_rate_on_pure_noise_is_near_its_level() {
     // under the binomial) would mean the test is miscalibrated.
     let m = model();
     let mut alarms = 0;
+    let mut ratios = Vec::new();
     for seed in 100..140 {
         let (rows, _) = generate(
             &m,
@@ -99,8 +100,67 @@ fn structure_test_false_alarm_rate_on_pure_noise_is_near_its_level() {
         if dg.disagreement.structured {
             alarms += 1;
         }
+        ratios.push(dg.gap_before.mean_relative_error / dg.gap_before.noise_floor.unwrap());
     }
     assert!(alarms <= 4, "{alarms} false alarms in 40");
+    // the noise floor is what a right model scores: over these sets the
+    // max-load gap averages one floor (its sd over 40 sets is about 0.05)
+    let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+    eprintln!("gap / noise floor on no-effect data: mean {mean:.3}");
+    assert!(
+        (mean - 1.0).abs() < FLOOR_CALIBRATION_TOL,
+        "gap / noise floor averages {mean:.3}"
+    );
+}
+
+/// Allowed deviation of the mean gap / noise-floor ratio from 1 on
+/// no-effect data (about 3 sd of the mean over 40 sets; a floor without
+/// its `sqrt(2 / pi)` would give about 0.83).
+const FLOOR_CALIBRATION_TOL: f64 = 0.15;
+
+/// Cohesion hardly moves the max load: named from the other responses,
+/// its max-load gap before is under two noise floors, and the diagnosis
+/// says so and names where the gap did close; a bond-weakening gap is far
+/// above its floor and gets no such note.
+#[test]
+fn a_max_load_gap_under_its_noise_floor_is_called_so() {
+    let m = model();
+    let d = synth_file(
+        &m,
+        EffectKind::Cohesion,
+        1.0,
+        1,
+        20,
+        &CurveColumns::Features,
+    );
+    let dg = diagnose(
+        &d,
+        &m,
+        &Options {
+            seed: 1 ^ 0xd1a9,
+            bootstrap: 10,
+            ..Options::default()
+        },
+    );
+    assert_eq!(dg.effect, "cohesion", "{}", dg.reason);
+    let floor = dg.gap_before.noise_floor.unwrap();
+    assert!(dg.gap_before.mean_relative_error < 2.0 * floor);
+    let note = dg.gap_note.as_deref().unwrap_or("");
+    assert!(note.contains("noise floor"), "{note}");
+    assert!(note.contains("systematic"), "{note}");
+    let js = report::json(&dg);
+    assert!(js["gap_noise_floor"].as_f64().unwrap() > 0.0);
+    let d = synth_file(
+        &m,
+        EffectKind::BondWeakening,
+        1.0,
+        1,
+        20,
+        &CurveColumns::Features,
+    );
+    let dg = diagnose(&d, &m, &Options::default());
+    assert_eq!(dg.effect, "bond_weakening");
+    assert!(dg.gap_note.is_none(), "{:?}", dg.gap_note);
 }
 
 #[test]

@@ -148,11 +148,19 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
             c.effect, c.evidence, c.law.threshold_pct, c.wettest_magnitude
         );
     }
+    let floor = d
+        .gap_before
+        .noise_floor
+        .map(|f| format!(" (noise floor of the moisture means {:.2} %)", 100.0 * f))
+        .unwrap_or_default();
     println!(
-        "gap (mean relative error of max load): before {:.2} %, after {:.2} %",
+        "gap (mean relative error of max load): before {:.2} %, after {:.2} %{floor}",
         100.0 * d.gap_before.mean_relative_error,
         100.0 * d.gap_after.mean_relative_error
     );
+    if let Some(n) = &d.gap_note {
+        println!("note: {n}");
+    }
     if let Some(out) = &a.out {
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         std::fs::write(

@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 
-use super::diagnose::{diagnose, Options};
+use super::diagnose::{diagnose, Options, GAP_FLOORS};
 use super::measured::Measured;
 use super::model::Model;
 use super::synth::{generate, to_csv, CurveColumns, SynthSpec};
@@ -28,6 +28,9 @@ pub struct Case {
     pub gap_before: f64,
     /// Gap after.
     pub gap_after: f64,
+    /// Noise floor of the gap before (`Gap::noise_floor`; NaN without
+    /// replicates).
+    pub gap_noise_floor: f64,
     /// Whether the structure tests found the residuals structured.
     pub structured: bool,
     /// Every candidate's evidence (2 ln scale), best first.
@@ -55,6 +58,11 @@ pub struct Confusion {
     pub right_none: f64,
     /// Fraction of named-effect answers whose max-load gap shrank by >= 50 %.
     pub gap_halved: f64,
+    /// Named-effect answers whose max-load gap before is at least
+    /// `diagnose::GAP_FLOORS` noise floors (a gap the data can show closing).
+    pub named_above_floor: usize,
+    /// Fraction of those whose max-load gap shrank by >= 50 %.
+    pub gap_halved_above_floor: f64,
     /// Fraction of named-effect answers whose gap in the region of the
     /// disagreement shrank by >= 50 %.
     pub region_gap_halved: f64,
@@ -132,6 +140,7 @@ pub fn run(
             tied: d.tied.clone(),
             gap_before: d.gap_before.mean_relative_error,
             gap_after: d.gap_after.mean_relative_error,
+            gap_noise_floor: d.gap_before.noise_floor.unwrap_or(f64::NAN),
             region_gap_before: region_gap(&d.gap_before),
             region_gap_after: region_gap(&d.gap_after),
             region_systematic_before: region_sys(&d.gap_before),
@@ -166,7 +175,19 @@ pub fn run(
         .iter()
         .filter(|c| c.answer != "none" && c.answer != "undetermined")
         .collect();
+    let above: Vec<&&Case> = named
+        .iter()
+        .filter(|c| c.gap_before >= GAP_FLOORS * c.gap_noise_floor)
+        .collect();
     Ok(Confusion {
+        named_above_floor: above.len(),
+        gap_halved_above_floor: frac(
+            above
+                .iter()
+                .filter(|c| c.gap_after <= 0.5 * c.gap_before)
+                .count(),
+            above.len(),
+        ),
         right_effect: frac(
             eff.iter().filter(|c| c.answer == c.truth).count(),
             eff.len(),
@@ -236,11 +257,13 @@ impl Confusion {
             s.push('\n');
         }
         s.push_str(&format!(
-            "right effect {:.1} %, wrong effect named {:.1} %, none on no-effect data {:.1} %, when named: max-load gap halved {:.1} %, gap in the disagreeing region halved {:.1} %, its systematic (noise-corrected) gap halved {:.1} %, named with residuals the structure tests call unstructured {:.1} % ({} cases, {:.2} s)\n",
+            "right effect {:.1} %, wrong effect named {:.1} %, none on no-effect data {:.1} %, when named: max-load gap halved {:.1} % ({:.1} % of the {} whose gap before is >= {GAP_FLOORS} noise floors), gap in the disagreeing region halved {:.1} %, its systematic (noise-corrected) gap halved {:.1} %, named with residuals the structure tests call unstructured {:.1} % ({} cases, {:.2} s)\n",
             100.0 * self.right_effect,
             100.0 * self.wrong_name,
             100.0 * self.right_none,
             100.0 * self.gap_halved,
+            100.0 * self.gap_halved_above_floor,
+            self.named_above_floor,
             100.0 * self.region_gap_halved,
             100.0 * self.region_systematic_halved,
             100.0 * self.named_unstructured,

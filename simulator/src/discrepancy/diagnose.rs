@@ -173,7 +173,17 @@ pub struct Gap {
     pub systematic_per_region: Vec<(String, f64)>,
     /// Mean relative error of the max load per moisture (%, fraction).
     pub per_moisture: Vec<(f64, f64)>,
+    /// Noise floor of [`Gap::mean_relative_error`] (fraction): what a model
+    /// that is right on average scores from the scatter of the moisture
+    /// means alone, `mean_g[sqrt(2 / pi) s_g / sqrt(n_g)]` (the mean of
+    /// `|N(0, s^2 / n)|`) over the moistures with at least two samples;
+    /// `None` without replicates.
+    pub noise_floor: Option<f64>,
 }
+
+/// A gap before that is under this many noise floors is not a gap the data
+/// can show closing (see [`Diagnosis::gap_note`]).
+pub const GAP_FLOORS: f64 = 2.0;
 
 /// A 95 % interval.
 #[derive(Debug, Clone, Serialize)]
@@ -225,6 +235,10 @@ pub struct Diagnosis {
     /// Gap of the augmented model (the named effect, or for `undetermined`
     /// the best tied candidate; equal to before for `none`).
     pub gap_after: Gap,
+    /// Set when an effect is named but the max-load gap before is under
+    /// [`GAP_FLOORS`] times its noise floor: the data then show no max-load
+    /// gap to close, and the note names the response whose gap did close.
+    pub gap_note: Option<String>,
     /// The effect the augmented model carries.
     #[serde(skip)]
     pub augmented: Option<Effect>,
@@ -397,6 +411,18 @@ fn gap(obs: &[Obs], groups: &[f64], adj: &dyn Fn(&Obs, usize) -> f64) -> Gap {
         (!e.is_empty()).then(|| e.iter().sum::<f64>() / e.len() as f64)
     };
     g.mean_relative_error = mean_err(0).unwrap_or(f64::NAN);
+    let floors: Vec<f64> = ratio
+        .iter()
+        .zip(&ratio2)
+        .filter(|(r, _)| r[0].1 > 1)
+        .map(|(r, r2)| {
+            let n = r[0].1 as f64;
+            let m = r[0].0 / n;
+            let var = ((r2[0] - n * m * m) / (n - 1.0)).max(0.0);
+            (2.0 / std::f64::consts::PI).sqrt() * (var / n).sqrt()
+        })
+        .collect();
+    g.noise_floor = (!floors.is_empty()).then(|| floors.iter().sum::<f64>() / floors.len() as f64);
     g.per_sample_mean_relative_error = abs_sum / n0.max(1) as f64;
     g.rmse_n = (se / n0.max(1) as f64).sqrt();
     for r in Response::ALL {
@@ -814,6 +840,31 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
         }
     };
     let gap_after = gap(&obs, &gw, &adj);
+    let gap_note = match (&augmented, gap_before.noise_floor) {
+        (Some(_), Some(floor)) if gap_before.mean_relative_error < GAP_FLOORS * floor => {
+            let region = gap_before
+                .systematic_per_region
+                .iter()
+                .zip(&gap_after.systematic_per_region)
+                .max_by(|a, b| (a.0 .1 - a.1 .1).total_cmp(&(b.0 .1 - b.1 .1)));
+            let closed = match region {
+                Some(((r, b), (_, a))) if b > a => format!(
+                    "; the largest reduction is in `{r}`, systematic (noise-corrected) gap {:.2} % -> {:.2} %",
+                    100.0 * b,
+                    100.0 * a
+                ),
+                _ => String::new(),
+            };
+            Some(format!(
+                "the max-load gap before ({:.2} %) is under {GAP_FLOORS} times the noise floor of the \
+                 moisture means ({:.2} %): the data show no max-load gap to close, so its halving \
+                 is not evidence either way{closed}",
+                100.0 * gap_before.mean_relative_error,
+                100.0 * floor
+            ))
+        }
+        _ => None,
+    };
     let residual_points = obs
         .iter()
         .filter_map(|o| {
@@ -844,6 +895,7 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
         disagreement,
         gap_before,
         gap_after,
+        gap_note,
         augmented,
         residual_points,
     }

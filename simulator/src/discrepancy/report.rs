@@ -46,6 +46,12 @@ fn gap_rows(g: &Gap) -> String {
         100.0 * g.mean_relative_error,
         g.rmse_n
     );
+    if let Some(f) = g.noise_floor {
+        s.push_str(&format!(
+            "| noise floor of the mean relative error, max load (a right model's expected score) | {:.2} % |\n",
+            100.0 * f
+        ));
+    }
     for (r, v) in &g.per_region {
         s.push_str(&format!(
             "| mean relative error, `{r}` | {:.2} % |\n",
@@ -139,6 +145,9 @@ pub fn markdown(d: &Diagnosis, data_origin: &str, model: &Model) -> String {
         gap_rows(&d.gap_before),
         gap_rows(&d.gap_after)
     ));
+    if let Some(n) = &d.gap_note {
+        s.push_str(&format!("Note: {n}.\n\n"));
+    }
     for (b, a) in d
         .gap_before
         .per_moisture
@@ -172,6 +181,10 @@ pub fn json(d: &Diagnosis) -> serde_json::Value {
         o.insert(
             "gap_after".into(),
             serde_json::json!(d.gap_after.mean_relative_error),
+        );
+        o.insert(
+            "gap_noise_floor".into(),
+            serde_json::json!(d.gap_before.noise_floor),
         );
         if d.parameters.is_none() {
             o.insert("parameters".into(), serde_json::json!({}));
