@@ -169,7 +169,8 @@ pub struct BenchArgs {
     lammps: Option<PathBuf>,
     /// Rounds: every case, and LAMMPS, is timed once per round, the codes
     /// interleaved, and the summary reports the median and range over the
-    /// rounds (ratios are formed within each round).
+    /// rounds (ratios are formed within each round), and each ratio of the
+    /// best rounds (`*_best_over_best`: the least disturbed run of each).
     #[arg(long, default_value_t = 3)]
     rounds: u32,
     /// Cases to time (all by default): `r05`, `r03` (the peer structures
@@ -489,7 +490,11 @@ fn built_vector_features() -> String {
 /// 1.5-2x between consecutive runs. So every case (and LAMMPS) is timed
 /// once per round, the rounds interleave the codes, and the summary gives
 /// the median and the range over rounds of each figure and of each ratio
-/// formed *within* a round (ours against LAMMPS, two threads against one).
+/// formed *within* a round (ours against LAMMPS, two threads against one),
+/// and the same ratios of the best (fastest) round of each code or thread
+/// count (`*_best_over_best`, one value in all three columns): a busy
+/// machine only ever slows a run down, so the fastest round is the least
+/// disturbed one, as in hyperfine's `min`.
 pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
     if a.rounds == 0 {
         anyhow::bail!("--rounds must be at least 1 (got 0)");
@@ -615,6 +620,20 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
         println!("summary,{case},{t},{what},{med:.4e},{lo:.4e},{hi:.4e},{n}");
     };
     let rounds = || 1..=a.rounds;
+    let best_line = |case: &str, t: String, what: &str, v: f64| {
+        println!(
+            "summary,{case},{t},{what},{v:.4e},{v:.4e},{v:.4e},{}",
+            a.rounds
+        );
+    };
+    fn best<'a>(v: impl Iterator<Item = &'a f64>) -> Option<f64> {
+        v.copied().reduce(f64::max)
+    }
+    let rates = |name: &str, t: usize| -> Vec<f64> {
+        rounds()
+            .filter_map(|r| rate.get(&(r, name, t)).copied())
+            .collect()
+    };
     for (name, _, peer) in &cases {
         for &t in &a.threads {
             let v = rounds()
@@ -629,12 +648,21 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
                         })
                         .collect();
                     line(name, "1".into(), "ours_over_lammps_1_core", v);
+                    let best_lmp = best(rounds().filter_map(|r| lammps.get(&(r, peer_name))));
+                    if let (Some(o), Some(l)) = (best(rates(name, 1).iter()), best_lmp) {
+                        best_line(name, "1".into(), "ours_over_lammps_best_over_best", o / l);
+                    }
                 }
             } else if a.threads.contains(&1) {
                 let v = rounds()
                     .filter_map(|r| Some(rate.get(&(r, *name, t))? / rate.get(&(r, *name, 1))?))
                     .collect();
                 line(name, t.to_string(), "speed_up_over_1_thread", v);
+                if let (Some(b2), Some(b1)) =
+                    (best(rates(name, t).iter()), best(rates(name, 1).iter()))
+                {
+                    best_line(name, t.to_string(), "speed_up_best_over_best", b2 / b1);
+                }
             }
         }
     }
