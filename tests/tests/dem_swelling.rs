@@ -69,6 +69,7 @@ fn two_bonded_spheres_settle_where_bond_tension_balances_hertz() {
     );
     assert!(rel.abs() < TENSION_TOL, "tension off by {rel:+.3e}");
     assert_eq!(sw.bonds_broken, 0);
+    assert_eq!(sw.steps, 4000 + 2000);
     // the pair lies along x: its height is two swollen radii
     assert!(
         (sw.height_growth - eps).abs() < 1e-9,

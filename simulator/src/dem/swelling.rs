@@ -96,6 +96,9 @@ pub struct SwellingReport {
     pub contact_ratio_swollen: f64,
     /// Kinetic energy left at the end of the rest (J).
     pub kinetic_left_j: f64,
+    /// Steps the stage took (ramp and rest; not counted in the run's
+    /// `steps`, which restart at zero for the loading).
+    pub steps: u64,
 }
 
 impl SwellingStage {
@@ -181,7 +184,7 @@ pub(super) fn run(sys: &mut System, stage: &SwellingStage) -> Result<SwellingRep
             &format!("the stage was made for another pellet ({n} spheres)"),
         ));
     }
-    let broken0 = sys.broken_bonds;
+    let (broken0, step0) = (sys.broken_bonds, sys.step);
     set_radii(&mut sys.particles, &stage.dry_radii, 1.0);
     let (lo0, hi0) = z_extent(&sys.particles);
     let contact_ratio_dry = mean_contact_ratio(sys);
@@ -207,6 +210,7 @@ pub(super) fn run(sys: &mut System, stage: &SwellingStage) -> Result<SwellingRep
         w.velocity = velocities[k];
         w.work_j = 0.0;
     }
+    let steps = sys.step - step0;
     sys.restart_clock();
     let intact: Vec<f64> = sys
         .bonds
@@ -227,5 +231,6 @@ pub(super) fn run(sys: &mut System, stage: &SwellingStage) -> Result<SwellingRep
         contact_ratio_dry,
         contact_ratio_swollen: mean_contact_ratio(sys),
         kinetic_left_j: sys.particles.kinetic_energy(),
+        steps,
     })
 }
