@@ -1,5 +1,5 @@
 //! The committed sensitivity cache matches a fresh DEM regeneration of a
-//! slice of it (one effect run; the DEM engine is deterministic, so any
+//! slice of it (two effect runs; the DEM engine is deterministic, so any
 //! difference means the engine changed and the cache must be rebuilt with
 //! `fertibond synth --build-cache data/discrepancy/model`).
 
@@ -10,26 +10,39 @@ use fertibond_validation::data_dir;
 /// Relative tolerance: round-off only (the engine is bitwise deterministic).
 const TOL: f64 = 1e-9;
 
-#[test]
-fn a_fresh_run_reproduces_the_cached_one() {
+/// Reruns the cached run of `effect` at `magnitude` (its first seed) and
+/// compares every response.
+fn fresh_run_matches(effect: EffectKind, magnitude: f64) {
     let cache =
         SensitivityCache::read(&data_dir().join("discrepancy/model/sensitivity.json")).unwrap();
     let stored = cache
         .runs
         .iter()
-        .find(|r| r.effect == Some(EffectKind::BondWeakening) && r.magnitude == 1.0)
-        .expect("a bond_weakening run at magnitude 1 in the cache");
+        .find(|r| r.effect == Some(effect) && (r.magnitude - magnitude).abs() < 1e-12)
+        .unwrap_or_else(|| panic!("a {effect} run at magnitude {magnitude} in the cache"));
     let fresh = run_one(&cache.spec, (stored.effect, stored.magnitude, stored.seed)).unwrap();
     for r in Response::ALL {
         match (stored.get(r), fresh.get(r)) {
             (Some(a), Some(b)) => assert!(
                 (a / b - 1.0).abs() < TOL,
-                "{}: cached {a}, fresh {b}: rebuild the cache",
+                "{effect} {}: cached {a}, fresh {b}: rebuild the cache",
                 r.column()
             ),
             (a, b) => assert_eq!(a.is_some(), b.is_some(), "{}", r.column()),
         }
     }
+}
+
+#[test]
+fn a_fresh_run_reproduces_the_cached_one() {
+    fresh_run_matches(EffectKind::BondWeakening, 1.0);
+}
+
+/// The swelling runs go through the swelling stage before loading
+/// (`dem::swelling`), a path no other cached run takes.
+#[test]
+fn a_fresh_swelling_run_reproduces_the_cached_one() {
+    fresh_run_matches(EffectKind::Swelling, 1.0 / 3.0);
 }
 
 #[test]
