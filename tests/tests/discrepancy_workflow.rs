@@ -32,6 +32,25 @@ fn synth_file(
     Measured::parse(&to_csv(&rows, cols), "synth", None).unwrap()
 }
 
+/// The diagnosis of one confusion-matrix case: the matrix's file (20
+/// replicates, curve features) and its diagnosis seed.
+fn matrix_case(
+    m: &Model,
+    effect: EffectKind,
+    strength: f64,
+    seed: u64,
+) -> fertibond::discrepancy::diagnose::Diagnosis {
+    let d = synth_file(m, effect, strength, seed, 20, &CurveColumns::Features);
+    diagnose(
+        &d,
+        m,
+        &Options {
+            seed: seed ^ 0xd1a9,
+            ..Options::default()
+        },
+    )
+}
+
 #[test]
 fn synthetic_file_names_no_effect_and_has_only_measurement_columns() {
     let m = model();
@@ -125,23 +144,7 @@ const FLOOR_CALIBRATION_TOL: f64 = 0.15;
 #[test]
 fn a_max_load_gap_under_its_noise_floor_is_called_so() {
     let m = model();
-    let d = synth_file(
-        &m,
-        EffectKind::Cohesion,
-        1.0,
-        1,
-        20,
-        &CurveColumns::Features,
-    );
-    let dg = diagnose(
-        &d,
-        &m,
-        &Options {
-            seed: 1 ^ 0xd1a9,
-            bootstrap: 10,
-            ..Options::default()
-        },
-    );
+    let dg = matrix_case(&m, EffectKind::Cohesion, 1.0, 1);
     assert_eq!(dg.effect, "cohesion", "{}", dg.reason);
     let floor = dg.gap_before.noise_floor.unwrap();
     assert!(dg.gap_before.mean_relative_error < 2.0 * floor);
@@ -150,15 +153,7 @@ fn a_max_load_gap_under_its_noise_floor_is_called_so() {
     assert!(note.contains("systematic"), "{note}");
     let js = report::json(&dg);
     assert!(js["gap_noise_floor"].as_f64().unwrap() > 0.0);
-    let d = synth_file(
-        &m,
-        EffectKind::BondWeakening,
-        1.0,
-        1,
-        20,
-        &CurveColumns::Features,
-    );
-    let dg = diagnose(&d, &m, &Options::default());
+    let dg = matrix_case(&m, EffectKind::BondWeakening, 1.0, 1);
     assert_eq!(dg.effect, "bond_weakening");
     assert!(dg.gap_note.is_none(), "{:?}", dg.gap_note);
 }
@@ -301,22 +296,7 @@ fn a_regeneration_directory_is_a_model() {
 #[test]
 fn an_effect_named_without_a_significant_single_test_says_why() {
     let m = model();
-    let d = synth_file(
-        &m,
-        EffectKind::Cohesion,
-        0.25,
-        107,
-        20,
-        &CurveColumns::Features,
-    );
-    let dg = diagnose(
-        &d,
-        &m,
-        &Options {
-            seed: 107 ^ 0xd1a9,
-            ..Options::default()
-        },
-    );
+    let dg = matrix_case(&m, EffectKind::Cohesion, 0.25, 107);
     assert_eq!(dg.effect, "cohesion", "{}", dg.reason);
     assert!(!dg.disagreement.structured);
     assert_eq!(dg.disagreement.covariate, "moisture");
@@ -325,15 +305,7 @@ fn an_effect_named_without_a_significant_single_test_says_why() {
     let js = report::json(&dg);
     assert_eq!(js["disagreement"]["covariate"], "moisture");
     // a structured diagnosis carries no such note
-    let d = synth_file(
-        &m,
-        EffectKind::BondWeakening,
-        1.0,
-        4,
-        20,
-        &CurveColumns::Features,
-    );
-    let dg = diagnose(&d, &m, &Options::default());
+    let dg = matrix_case(&m, EffectKind::BondWeakening, 1.0, 4);
     assert!(dg.disagreement.structured);
     assert!(dg.disagreement.note.is_none());
 }
