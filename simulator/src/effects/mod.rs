@@ -138,7 +138,8 @@ pub enum EffectKind {
     BondWeakening,
     /// Bonds missing at formation (loosened structure).
     PreDamage,
-    /// Swelling of spheres and pellet, density following.
+    /// Swelling of the spheres after their bonds formed (the pellet grows as
+    /// its bonds let it, mass conserved, density following).
     Swelling,
     /// Viscous bond damping (rate effect).
     Rate,
