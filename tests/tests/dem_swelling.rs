@@ -6,8 +6,9 @@ use fertibond::dem::material::effective_youngs;
 use fertibond::dem::{BondLaw, CompressionConfig, CompressionTest, Particles, Pellet, PelletStats};
 
 /// Relative tolerance on the settled bond tension against the analytic
-/// equilibrium (the rest of the stage leaves a small damped oscillation).
-const TENSION_TOL: f64 = 0.01;
+/// equilibrium (the rest of the stage leaves a damped oscillation; measured
+/// 2e-14).
+const TENSION_TOL: f64 = 1e-6;
 
 fn two_bonded_spheres(r: f64) -> Pellet {
     let mut p = Particles::default();
