@@ -42,6 +42,13 @@ pub struct SimulateArgs {
     peer_data: PathBuf,
     #[command(flatten)]
     over: Box<Overrides>,
+    /// Swell every sphere by this linear strain after its bonds formed and
+    /// before loading (0-0.5, mass kept; the bonds hold the swelling
+    /// spheres, so the pellet starts pre-stressed; see `dem::swelling` and
+    /// the `swelling` effect, whose magnitude 1 is 0.1). The stage's report
+    /// goes to summary.json under `swelling`.
+    #[arg(long, allow_negative_numbers = true)]
+    swelling_strain: Option<f64>,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -406,6 +413,9 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
         s.spheres, s.bonds, s.coordination_number, s.packing_fraction, s.particle_density_kg_per_m3
     );
     let mut test = CompressionTest::with_pellet(cfg.clone(), pellet)?;
+    if let Some(eps) = a.swelling_strain {
+        test = test.with_swelling(eps).context("--swelling-strain")?;
+    }
     if cfg.vtk_every_mm.is_some() {
         test = test.with_vtk(&a.out);
     }
@@ -450,6 +460,18 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
     println!("Y2 (peak load)            = {:.3} N", result.peak_load_n);
     if let Some(k) = result.initial_stiffness_n_per_mm {
         println!("initial stiffness         = {k:.2} N/mm");
+    }
+    if let Some(sw) = &result.swelling {
+        eprintln!(
+            "swelling (strain {}): {} bonds broken, pellet height +{:.2} %, mean bond tension {:.3} N, mean a/R* {:.3} -> {:.3}, {} steps before loading",
+            sw.strain,
+            sw.bonds_broken,
+            100.0 * sw.height_growth,
+            sw.mean_bond_tension_n,
+            sw.contact_ratio_dry,
+            sw.contact_ratio_swollen,
+            sw.steps
+        );
     }
     eprintln!(
         "{} steps in {:.1} s; stop: {:?}",
