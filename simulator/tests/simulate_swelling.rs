@@ -2,8 +2,8 @@
 //! report lands in summary.json, and a bad strain is refused with its flag
 //! and value, without a panic.
 
-use std::path::PathBuf;
-use std::process::Command;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 const BIN: &str = env!("CARGO_BIN_EXE_fertibond");
 
@@ -13,34 +13,36 @@ fn out_dir(name: &str) -> PathBuf {
     d
 }
 
-fn config(dir: &std::path::Path) -> PathBuf {
-    std::fs::create_dir_all(dir).unwrap();
-    let p = dir.join("small.toml");
+/// `fertibond simulate --swelling-strain STRAIN` on a small pellet (4 mm x
+/// 4 mm, 0.1 mm of travel) into `dir`.
+fn simulate(dir: &Path, strain: &str) -> Output {
+    let cfg_dir = dir.join("cfg");
+    std::fs::create_dir_all(&cfg_dir).unwrap();
+    let cfg = cfg_dir.join("small.toml");
     std::fs::write(
-        &p,
+        &cfg,
         "[pellet]\ndiameter_mm = 4.0\nlength_mm = 4.0\npacking_fraction = 0.45\n[loading]\nmax_travel_mm = 0.1\n",
     )
     .unwrap();
-    p
+    Command::new(BIN)
+        .args([
+            "simulate",
+            "--quiet",
+            "--swelling-strain",
+            strain,
+            "--config",
+        ])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(dir)
+        .output()
+        .unwrap()
 }
 
 #[test]
 fn the_swelling_report_is_in_the_summary() {
     let dir = out_dir("ok");
-    let cfg = config(&dir.join("cfg"));
-    let out = Command::new(BIN)
-        .args([
-            "simulate",
-            "--quiet",
-            "--swelling-strain",
-            "0.05",
-            "--config",
-        ])
-        .arg(&cfg)
-        .arg("--out")
-        .arg(&dir)
-        .output()
-        .unwrap();
+    let out = simulate(&dir, "0.05");
     assert!(
         out.status.success(),
         "{}",
@@ -58,20 +60,7 @@ fn the_swelling_report_is_in_the_summary() {
 #[test]
 fn a_bad_swelling_strain_is_named() {
     let dir = out_dir("bad");
-    let cfg = config(&dir.join("cfg"));
-    let out = Command::new(BIN)
-        .args([
-            "simulate",
-            "--quiet",
-            "--swelling-strain",
-            "-0.2",
-            "--config",
-        ])
-        .arg(&cfg)
-        .arg("--out")
-        .arg(&dir)
-        .output()
-        .unwrap();
+    let out = simulate(&dir, "-0.2");
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
