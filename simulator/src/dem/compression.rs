@@ -467,12 +467,7 @@ impl CompressionTest {
         let p = &pellet.particles;
         let (dt, critical) = time_step(&config, p, &law, !pellet.bonds.is_empty())?;
         // plates touching the pellet
-        let mut zlo = f64::INFINITY;
-        let mut zhi = f64::NEG_INFINITY;
-        for (x, r) in p.pos.iter().zip(&p.radius) {
-            zlo = zlo.min(x[2] - r);
-            zhi = zhi.max(x[2] + r);
-        }
+        let (zlo, zhi) = p.z_extent();
         let v = config.loading.plate_speed_mm_per_s * 1e-3;
         let walls = vec![
             Wall::new([0.0, 0.0, zlo], [0.0, 0.0, 1.0], vec3::ZERO, wall),

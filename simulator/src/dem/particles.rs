@@ -43,6 +43,17 @@ impl Particles {
     pub fn min_radius(&self) -> f64 {
         self.radius.iter().copied().fold(f64::INFINITY, f64::min)
     }
+
+    /// Vertical extent of the spheres, `(min z - R, max z + R)` (m): where
+    /// plates of normal z touch them.
+    pub fn z_extent(&self) -> (f64, f64) {
+        self.pos
+            .iter()
+            .zip(&self.radius)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (x, r)| {
+                (lo.min(x[2] - r), hi.max(x[2] + r))
+            })
+    }
     /// Adds a sphere at rest.
     pub fn push(&mut self, pos: V3, radius: f64, density: f64) -> Result<(), DemError> {
         positive("sphere radius", radius)?;

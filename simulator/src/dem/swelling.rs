@@ -52,6 +52,7 @@ use serde::Serialize;
 use super::error::DemError;
 use super::integrator::System;
 use super::particles::Particles;
+use super::vec3;
 
 /// Radius increments of the ramp.
 pub const RAMP_CHUNKS: u64 = 100;
@@ -91,8 +92,7 @@ pub struct SwellingReport {
     /// touching sphere pairs in the dry pellet (-).
     pub contact_ratio_dry: f64,
     /// The same after swelling (-): Hertz theory is a small-strain result,
-    /// and the library reads `a / R*` beyond about 0.2-0.3 as the end of
-    /// its range (see `effects`).
+    /// and the library takes `a / R* <= 0.2` as its range (see `effects`).
     pub contact_ratio_swollen: f64,
     /// Kinetic energy left at the end of the rest (J).
     pub kinetic_left_j: f64,
@@ -145,11 +145,7 @@ fn mean_contact_ratio(sys: &System) -> f64 {
     let (mut sum, mut n) = (0.0, 0usize);
     for (i, j) in sys.candidate_pairs() {
         let (ri, rj) = (p.radius[i], p.radius[j]);
-        let d = (0..3)
-            .map(|k| (p.pos[j][k] - p.pos[i][k]).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        let delta = ri + rj - d;
+        let delta = ri + rj - vec3::norm(vec3::sub(p.pos[j], p.pos[i]));
         if delta > 0.0 {
             sum += (delta * (ri + rj) / (ri * rj)).sqrt();
             n += 1;
@@ -160,16 +156,6 @@ fn mean_contact_ratio(sys: &System) -> f64 {
     } else {
         sum / n as f64
     }
-}
-
-/// Vertical extent of the spheres, `(min z - R, max z + R)` (m).
-pub(super) fn z_extent(p: &Particles) -> (f64, f64) {
-    p.pos
-        .iter()
-        .zip(&p.radius)
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (x, r)| {
-            (lo.min(x[2] - r), hi.max(x[2] + r))
-        })
 }
 
 /// Runs the stage on `sys`, whose walls 0 (bottom) and 1 (top) are the
@@ -186,7 +172,7 @@ pub(super) fn run(sys: &mut System, stage: &SwellingStage) -> Result<SwellingRep
     }
     let (broken0, step0) = (sys.broken_bonds, sys.step);
     set_radii(&mut sys.particles, &stage.dry_radii, 1.0);
-    let (lo0, hi0) = z_extent(&sys.particles);
+    let (lo0, hi0) = sys.particles.z_extent();
     let contact_ratio_dry = mean_contact_ratio(sys);
     let clear = 2.0 * stage.strain * (hi0 - lo0) + 1e-3;
     let velocities: Vec<_> = sys.walls.iter().map(|w| w.velocity).collect();
@@ -204,7 +190,7 @@ pub(super) fn run(sys: &mut System, stage: &SwellingStage) -> Result<SwellingRep
     }
     sys.run(stage.hold_steps)?;
     sys.check_health()?;
-    let (lo, hi) = z_extent(&sys.particles);
+    let (lo, hi) = sys.particles.z_extent();
     for (k, w) in sys.walls.iter_mut().enumerate() {
         w.point[2] = if k == 0 { lo } else { hi };
         w.velocity = velocities[k];
@@ -212,22 +198,20 @@ pub(super) fn run(sys: &mut System, stage: &SwellingStage) -> Result<SwellingRep
     }
     let steps = sys.step - step0;
     sys.restart_clock();
-    let intact: Vec<f64> = sys
+    let (tension, intact) = sys
         .bonds
         .iter()
         .filter(|b| b.intact)
-        .map(|b| -b.f_n)
-        .collect();
-    let mean_f_n = if intact.is_empty() {
-        0.0
-    } else {
-        intact.iter().sum::<f64>() / intact.len() as f64
-    };
+        .fold((0.0, 0usize), |(t, n), b| (t - b.f_n, n + 1));
     Ok(SwellingReport {
         strain: stage.strain,
         bonds_broken: sys.broken_bonds - broken0,
         height_growth: (hi - lo) / (hi0 - lo0) - 1.0,
-        mean_bond_tension_n: mean_f_n,
+        mean_bond_tension_n: if intact == 0 {
+            0.0
+        } else {
+            tension / intact as f64
+        },
         contact_ratio_dry,
         contact_ratio_swollen: mean_contact_ratio(sys),
         kinetic_left_j: sys.particles.kinetic_energy(),

@@ -388,41 +388,46 @@ fn gap(obs: &[Obs], groups: &[f64], adj: &dyn Fn(&Obs, usize) -> f64) -> Gap {
             }
         }
     }
-    let systematic = |k: usize| -> Option<f64> {
-        let e: Vec<f64> = ratio
+    // per moisture with at least two samples: the mean m of y / Y and the
+    // variance of that mean, s^2 / n
+    let moments = |k: usize| -> Vec<(f64, f64)> {
+        ratio
             .iter()
             .zip(&ratio2)
             .filter(|(r, _)| r[k].1 > 1)
             .map(|(r, r2)| {
                 let n = r[k].1 as f64;
                 let m = r[k].0 / n;
-                let var = ((r2[k] - n * m * m) / (n - 1.0)).max(0.0);
-                (m - 1.0).powi(2) - var / n
+                (m, ((r2[k] - n * m * m) / (n - 1.0)).max(0.0) / n)
             })
-            .collect();
-        (!e.is_empty()).then(|| (e.iter().sum::<f64>() / e.len() as f64).max(0.0).sqrt())
+            .collect()
+    };
+    let mean = |e: Vec<f64>| (!e.is_empty()).then(|| e.iter().sum::<f64>() / e.len() as f64);
+    let systematic = |k: usize| -> Option<f64> {
+        mean(
+            moments(k)
+                .into_iter()
+                .map(|(m, v)| (m - 1.0).powi(2) - v)
+                .collect(),
+        )
+        .map(|e| e.max(0.0).sqrt())
     };
     let mean_err = |k: usize| -> Option<f64> {
-        let e: Vec<f64> = ratio
-            .iter()
-            .filter(|r| r[k].1 > 0)
-            .map(|r| (r[k].0 / r[k].1 as f64 - 1.0).abs())
-            .collect();
-        (!e.is_empty()).then(|| e.iter().sum::<f64>() / e.len() as f64)
+        mean(
+            ratio
+                .iter()
+                .filter(|r| r[k].1 > 0)
+                .map(|r| (r[k].0 / r[k].1 as f64 - 1.0).abs())
+                .collect(),
+        )
     };
     g.mean_relative_error = mean_err(0).unwrap_or(f64::NAN);
-    let floors: Vec<f64> = ratio
-        .iter()
-        .zip(&ratio2)
-        .filter(|(r, _)| r[0].1 > 1)
-        .map(|(r, r2)| {
-            let n = r[0].1 as f64;
-            let m = r[0].0 / n;
-            let var = ((r2[0] - n * m * m) / (n - 1.0)).max(0.0);
-            (2.0 / std::f64::consts::PI).sqrt() * (var / n).sqrt()
-        })
-        .collect();
-    g.noise_floor = (!floors.is_empty()).then(|| floors.iter().sum::<f64>() / floors.len() as f64);
+    g.noise_floor = mean(
+        moments(0)
+            .into_iter()
+            .map(|(_, v)| (2.0 / std::f64::consts::PI * v).sqrt())
+            .collect(),
+    );
     g.per_sample_mean_relative_error = abs_sum / n0.max(1) as f64;
     g.rmse_n = (se / n0.max(1) as f64).sqrt();
     for r in Response::ALL {
