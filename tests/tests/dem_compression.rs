@@ -87,3 +87,43 @@ fn energy_account_balances_and_plates_agree_before_breakage() {
     assert!(s["peak_load_N"].is_number());
     assert!(s["displacement_at_peak_mm"].is_number());
 }
+
+/// The figures of a run show what its summary says: the peak marker is the
+/// run's (Y1, Y2), and the drawn secant's slope is the reported initial
+/// stiffness, through rows at 20-60 % of the peak before it.
+#[test]
+fn the_figures_show_the_runs_peak_and_stiffness_secant() {
+    use fertibond::dem::curve_figures::{bonds_svg, energy_svg, load_svg};
+    let r = CompressionTest::new(small()).unwrap().run(&mut ()).unwrap();
+    let k = r
+        .initial_stiffness_n_per_mm
+        .expect("the small pellet has a stiffness");
+    let [a, b] = r.stiffness_secant().expect("and its secant");
+    let slope = (b.1 - a.1) / (b.0 - a.0);
+    assert!(
+        (slope - k).abs() <= 1e-12 * k,
+        "secant slope {slope} vs stiffness {k}"
+    );
+    for (x, f) in [a, b] {
+        assert!(
+            x < r.displacement_at_peak_mm,
+            "secant row at {x} mm past the peak"
+        );
+        assert!(
+            (0.2 * r.peak_load_n..=0.6 * r.peak_load_n).contains(&f),
+            "secant row load {f} N outside 20-60 % of the peak {} N",
+            r.peak_load_n
+        );
+    }
+    let svg = load_svg(&r);
+    let label = format!(
+        "Y2 = {:.1} N at Y1 = {:.3} mm",
+        r.peak_load_n, r.displacement_at_peak_mm
+    );
+    assert!(r.peak_reached, "the small pellet reaches its peak");
+    assert!(svg.contains(&label), "the load figure lacks `{label}`");
+    assert!(svg.contains(&format!("initial stiffness {k:.1} N/mm")));
+    for s in [bonds_svg(&r), energy_svg(&r)] {
+        assert!(s.starts_with("<svg") && s.trim_end().ends_with("</svg>"));
+    }
+}

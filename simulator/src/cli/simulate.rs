@@ -26,7 +26,8 @@ pub struct SimulateArgs {
     /// unknown keys are refused. Replaces the preset.
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Output directory (curve.csv, summary.json, optional VTK frames; a
+    /// Output directory (curve.csv, summary.json, the figures curve.svg,
+    /// bonds.svg and energy.svg, optional VTK frames; a
     /// run that stops with an error leaves curve.partial.csv instead: the
     /// curve up to the stretch in which the error was found).
     #[arg(long)]
@@ -449,6 +450,23 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
         r.map_err(kept)?
     };
     result.write_curve_csv(&a.out.join("curve.csv"))?;
+    for (name, svg) in [
+        (
+            "curve.svg",
+            fertibond::dem::curve_figures::load_svg(&result),
+        ),
+        (
+            "bonds.svg",
+            fertibond::dem::curve_figures::bonds_svg(&result),
+        ),
+        (
+            "energy.svg",
+            fertibond::dem::curve_figures::energy_svg(&result),
+        ),
+    ] {
+        let p = a.out.join(name);
+        fertibond::plot::save(&p, &svg).with_context(|| format!("writing {}", p.display()))?;
+    }
     let summary = result.summary_json(&cfg);
     let sp = a.out.join("summary.json");
     std::fs::write(&sp, serde_json::to_string_pretty(&summary)?)

@@ -667,16 +667,8 @@ impl CompressionTest {
                 });
         let ipk = fracture.unwrap_or(imax);
         let pk = curve[ipk].load_top_n;
-        let sel: Vec<&CurveRow> = curve[..ipk]
-            .iter()
-            .filter(|r| r.load_top_n >= 0.2 * pk && r.load_top_n <= 0.6 * pk)
-            .collect();
-        let stiffness = if sel.len() > 1 {
-            let (a, b) = (sel[0], sel[sel.len() - 1]);
-            Some((b.load_top_n - a.load_top_n) / (b.displacement_mm - a.displacement_mm))
-        } else {
-            None
-        };
+        let stiffness = stiffness_secant(&curve[..ipk], pk)
+            .map(|(a, b)| (b.load_top_n - a.load_top_n) / (b.displacement_mm - a.displacement_mm));
         Ok(CompressionResult {
             peak_load_n: pk,
             displacement_at_peak_mm: curve[ipk].displacement_mm,
@@ -766,7 +758,33 @@ fn write_curve_rows(path: &Path, rows: &[CurveRow]) -> Result<(), DemError> {
     std::fs::write(path, s).map_err(|e| DemError::io(path, e))
 }
 
+/// The two rows of the initial-stiffness secant (module docs): the first
+/// and last rows of the curve before the peak (`pre_peak`) whose load lies
+/// between 20 % and 60 % of the peak load `peak_n`; `None` with fewer than
+/// two such rows.
+fn stiffness_secant(pre_peak: &[CurveRow], peak_n: f64) -> Option<(&CurveRow, &CurveRow)> {
+    let mut sel = pre_peak
+        .iter()
+        .filter(|r| r.load_top_n >= 0.2 * peak_n && r.load_top_n <= 0.6 * peak_n);
+    let a = sel.next()?;
+    let b = sel.next_back()?;
+    Some((a, b))
+}
+
 impl CompressionResult {
+    /// The two points `(travel mm, load N)` of the initial-stiffness secant
+    /// (`initial_stiffness_n_per_mm` is its slope), if the curve has them.
+    pub fn stiffness_secant(&self) -> Option<[(f64, f64); 2]> {
+        let ipk = self.curve.iter().position(|r| {
+            r.displacement_mm == self.displacement_at_peak_mm && r.load_top_n == self.peak_load_n
+        })?;
+        let (a, b) = stiffness_secant(&self.curve[..ipk], self.peak_load_n)?;
+        Some([
+            (a.displacement_mm, a.load_top_n),
+            (b.displacement_mm, b.load_top_n),
+        ])
+    }
+
     /// Writes the curve as CSV (units in the column names).
     pub fn write_curve_csv(&self, path: &Path) -> Result<(), DemError> {
         write_curve_rows(path, &self.curve)

@@ -17,6 +17,7 @@
 //! - [`lammps_io`]: read/write LAMMPS data files to share structures with
 //!   the peer;
 //! - [`compression`]: the compression test, its config, curve and summary;
+//!   [`curve_figures`]: its load, breakage and energy charts (SVG);
 //! - [`convergence`]: the paired, ensemble time-step and speed study;
 //! - [`vtk`]: ParaView output; [`mod@bench`]: throughput figures.
 //!
@@ -38,6 +39,7 @@ pub mod compression;
 mod contact_sphere_sphere;
 mod contact_sphere_wall;
 pub mod convergence;
+pub mod curve_figures;
 mod error;
 mod integrator;
 pub mod lammps_io;
