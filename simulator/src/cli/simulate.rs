@@ -9,6 +9,11 @@ use fertibond::dem::{
 };
 
 /// Which preset the run starts from (flags and `--config` then override it).
+/// Above this fraction of the pellet's bar-wave speed the plate speed is
+/// warned about (a rule of thumb: quasi-static loading keeps the plate far
+/// slower than the waves that equilibrate the pellet).
+const QUASI_STATIC_WAVE_FRACTION: f64 = 0.01;
+
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 pub enum Preset {
     /// The paper's set-up on the default random pellet.
@@ -421,6 +426,20 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
         test = test.with_vtk(&a.out);
     }
     eprintln!("time step {:.3e} s", test.dt());
+    // a loading speed that is a sizeable fraction of the pellet's bar-wave
+    // speed sqrt(E / rho) makes an impact, not a quasi-static test
+    let wave_m_per_s = (cfg.contact.pellet.youngs_modulus_pa / s.particle_density_kg_per_m3).sqrt();
+    let plate_m_per_s = 1e-3 * cfg.loading.plate_speed_mm_per_s;
+    if plate_m_per_s > QUASI_STATIC_WAVE_FRACTION * wave_m_per_s {
+        eprintln!(
+            "warning: loading.plate_speed_mm_per_s = {} is {:.1} % of the pellet's bar-wave speed ({:.0} m/s): above {} % the test is an impact, not quasi-static (the default 50 mm/s is {:.3} %)",
+            cfg.loading.plate_speed_mm_per_s,
+            100.0 * plate_m_per_s / wave_m_per_s,
+            wave_m_per_s,
+            100.0 * QUASI_STATIC_WAVE_FRACTION,
+            100.0 * 0.05 / wave_m_per_s
+        );
+    }
     let partial = a.out.join("curve.partial.csv");
     // a stale partial curve of an earlier run must not pass for this one's
     let _ = std::fs::remove_file(&partial);

@@ -493,7 +493,9 @@ impl CompressionTest {
             pair_law: pair,
             hertz_between_bonded: c.hertz_between_bonded,
             skin: 0.2 * rmax,
-            max_speed: 100.0,
+            // the runaway guard: 100 m/s, or 100 times the plate's speed
+            // for a plate that fast (spheres pushed by the plate move with it)
+            max_speed: f64::max(100.0, 100.0 * 1e-3 * config.loading.plate_speed_mm_per_s),
             parallel: config.threads > 1,
         };
         let stats = pellet.stats;
