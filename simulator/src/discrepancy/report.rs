@@ -11,8 +11,12 @@ use super::model::Model;
 use super::DiscrepancyError;
 use crate::plot::{Chart, RefLine, Series};
 
+/// The after-residuals are drawn this far (moisture %) right of the
+/// before-residuals, so that the two clouds do not hide each other.
+const AFTER_OFFSET_PCT: f64 = 0.12;
+
 /// The residual plot: relative max-load residual against moisture, before
-/// and after.
+/// and after, each sample and each moisture group's mean.
 pub fn residual_svg(d: &Diagnosis) -> String {
     let before: Vec<(f64, f64)> = d
         .residual_points
@@ -22,15 +26,32 @@ pub fn residual_svg(d: &Diagnosis) -> String {
     let after: Vec<(f64, f64)> = d
         .residual_points
         .iter()
-        .map(|p| (p.0 + 0.12, 100.0 * p.2))
+        .map(|p| (p.0 + AFTER_OFFSET_PCT, 100.0 * p.2))
         .collect();
     let mut c = Chart::new(
         &format!("Max-load residuals before / after ({})", d.effect),
         "moisture content (%)",
         "relative residual (measured/model - 1, %)",
     )
-    .with(Series::markers("before (current model)", before))
-    .with(Series::markers("after (augmented model)", after))
+    .with(Series::markers("before (current model)", before).with_colour(0))
+    .with(Series::markers("after (augmented model)", after).with_colour(1))
+    .with(
+        Series::line(
+            "before: moisture-group mean",
+            group_means(&d.residual_points, |p| p.1),
+        )
+        .with_colour(0),
+    )
+    .with(
+        Series::line(
+            "after: moisture-group mean",
+            group_means(&d.residual_points, |p| p.2)
+                .into_iter()
+                .map(|(w, r)| (w + AFTER_OFFSET_PCT, r))
+                .collect(),
+        )
+        .with_colour(1),
+    )
     .with_ref(RefLine::Horizontal(0.0, "0".into()));
     if let Some(w) = d.disagreement.change_point_pct {
         if d.disagreement.structured {
@@ -38,6 +59,28 @@ pub fn residual_svg(d: &Diagnosis) -> String {
         }
     }
     c.render()
+}
+
+/// The mean residual (%) of each moisture group (moistures equal to 0.01 %,
+/// as the diagnosis groups them) of the max-load residual points `pts`
+/// (moisture, before, after), the residual picked by `pick`, in moisture
+/// order.
+fn group_means(pts: &[(f64, f64, f64)], pick: fn(&(f64, f64, f64)) -> f64) -> Vec<(f64, f64)> {
+    let mut g: Vec<(i64, f64, usize)> = Vec::new();
+    for p in pts {
+        let key = (p.0 * 100.0).round() as i64;
+        match g.iter_mut().find(|(k, _, _)| *k == key) {
+            Some(e) => {
+                e.1 += pick(p);
+                e.2 += 1;
+            }
+            None => g.push((key, pick(p), 1)),
+        }
+    }
+    g.sort_by_key(|e| e.0);
+    g.into_iter()
+        .map(|(k, sum, n)| (k as f64 / 100.0, 100.0 * sum / n as f64))
+        .collect()
 }
 
 fn gap_rows(g: &Gap) -> String {
@@ -278,4 +321,36 @@ pub fn write_augmented(
     }
     Model::write_file(&file, &dir)?;
     Ok(dev)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::group_means;
+
+    #[test]
+    fn group_means_average_each_moisture_in_order() {
+        // two groups, given out of order; 12.4 and 12.401 are one group
+        let pts = [
+            (15.3, 0.10, -0.02),
+            (12.4, -0.04, 0.01),
+            (15.3, 0.30, 0.04),
+            (12.401, -0.02, 0.03),
+        ];
+        let before = group_means(&pts, |p| p.1);
+        let after = group_means(&pts, |p| p.2);
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        assert_eq!(before.len(), 2);
+        assert!(
+            close(before[0].0, 12.4) && close(before[0].1, -3.0),
+            "{before:?}"
+        );
+        assert!(
+            close(before[1].0, 15.3) && close(before[1].1, 20.0),
+            "{before:?}"
+        );
+        assert!(
+            close(after[0].1, 2.0) && close(after[1].1, 1.0),
+            "{after:?}"
+        );
+    }
 }
