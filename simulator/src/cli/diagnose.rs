@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::Args;
 
-use fertibond::discrepancy::diagnose::{diagnose, Options};
+use fertibond::discrepancy::diagnose::{check_inputs, diagnose, Options};
 use fertibond::discrepancy::measured::Measured;
 use fertibond::discrepancy::model::Model;
 use fertibond::discrepancy::{confusion, report};
@@ -117,7 +117,20 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     let path = a.measured.as_ref().context("--measured FILE is required")?;
+    if let Some(j) = &a.json {
+        super::refuse_overwrite("--json", j, &[("--measured", path)])?;
+    }
     let data = Measured::read(path)?;
+    check_inputs(&data, &model)?;
+    if let Some(out) = &a.out {
+        // an augmented model of an earlier diagnosis into this folder must
+        // not outlive this one's answer
+        let stale = out.join("model");
+        if stale.join("model.json").exists() || stale.join("sensitivity.json").exists() {
+            std::fs::remove_dir_all(&stale)
+                .with_context(|| format!("removing the earlier model {}", stale.display()))?;
+        }
+    }
     let d = diagnose(&data, &model, &opt);
     let js = report::json(&d);
     println!("effect: {}  ({})", d.effect, d.reason);

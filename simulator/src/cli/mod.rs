@@ -80,6 +80,29 @@ fn shipped_fallback(dir: &std::path::Path) -> std::path::PathBuf {
     dir.to_path_buf()
 }
 
+/// Refuses an output path (`flag` = `output`) that is one of the command's
+/// input files (`inputs`: flag and path), so that a typo cannot replace
+/// the data with the results. Paths are compared after resolving links and
+/// `..` (an output that does not exist yet cannot be an input).
+fn refuse_overwrite(
+    flag: &str,
+    output: &std::path::Path,
+    inputs: &[(&str, &std::path::Path)],
+) -> anyhow::Result<()> {
+    let Ok(out) = output.canonicalize() else {
+        return Ok(());
+    };
+    for (in_flag, input) in inputs {
+        if input.canonicalize().is_ok_and(|i| i == out) {
+            anyhow::bail!(
+                "{flag} {} is the {in_flag} input file: writing there would replace it; choose another path",
+                output.display()
+            );
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use clap::CommandFactory;

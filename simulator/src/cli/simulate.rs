@@ -411,6 +411,14 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
         perturb_positions(&mut pellet, amp, a.over.perturb_seed)?;
     }
     if let Some(p) = &a.over.export_lammps {
+        let mut inputs: Vec<(&str, &std::path::Path)> = Vec::new();
+        if let Packing::Lammps(d) = &cfg.pellet.packing {
+            inputs.push(("LAMMPS data (--lammps-data or pellet.packing)", d));
+        }
+        if let Some(c) = &a.config {
+            inputs.push(("--config", c));
+        }
+        super::refuse_overwrite("--export-lammps", p, &inputs)?;
         lammps_io::write(p, &pellet.to_lammps())?;
     }
     let s = pellet.stats;
@@ -421,6 +429,14 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
     let mut test = CompressionTest::with_pellet(cfg.clone(), pellet)?;
     if let Some(eps) = a.swelling_strain {
         test = test.with_swelling(eps).context("--swelling-strain")?;
+    }
+    // frames of an earlier run into this folder must not pass for this one's
+    let stale = fertibond::dem::vtk::remove_frames(&a.out)?;
+    if stale > 0 {
+        eprintln!(
+            "removed {stale} VTK frame files of an earlier run from {}",
+            a.out.display()
+        );
     }
     if cfg.vtk_every_mm.is_some() {
         test = test.with_vtk(&a.out);
@@ -490,11 +506,15 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
     let sp = a.out.join("summary.json");
     std::fs::write(&sp, serde_json::to_string_pretty(&summary)?)
         .with_context(|| format!("writing {}", sp.display()))?;
+    // (`+ 0.0` prints a negative zero as 0)
     println!(
         "Y1 (displacement at peak) = {:.4} mm",
-        result.displacement_at_peak_mm
+        result.displacement_at_peak_mm + 0.0
     );
-    println!("Y2 (peak load)            = {:.3} N", result.peak_load_n);
+    println!(
+        "Y2 (peak load)            = {:.3} N",
+        result.peak_load_n + 0.0
+    );
     if let Some(k) = result.initial_stiffness_n_per_mm {
         println!("initial stiffness         = {k:.2} N/mm");
     }

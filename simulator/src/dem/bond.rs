@@ -75,6 +75,10 @@ use super::bond_bpm::{self, BpmState, Orientations};
 use super::error::{non_negative, positive, DemError};
 use super::vec3::{self, V3};
 
+/// The largest bond damping ratio accepted (critical damping; the `rate`
+/// effect spans 0 to 1).
+pub const MAX_DAMPING_RATIO: f64 = 1.0;
+
 /// Which failure rule a bond uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -127,7 +131,8 @@ pub struct BondParams {
     /// Failure rule (default: separate).
     #[serde(default)]
     pub criterion: BreakCriterion,
-    /// Viscous bond damping ratio zeta (-) (default: 0, undamped as EDEM).
+    /// Viscous bond damping ratio zeta (-) in [0, 1] (default: 0, undamped
+    /// as EDEM).
     #[serde(default)]
     pub damping_ratio: f64,
     /// Deformation measure (default: incremental; `lammps_total` for the
@@ -173,6 +178,13 @@ impl BondParams {
         )?;
         positive("bond.bond_radius_mm", self.bond_radius_mm)?;
         non_negative("bond.damping_ratio", self.damping_ratio)?;
+        if self.damping_ratio > MAX_DAMPING_RATIO {
+            return Err(DemError::invalid(
+                "bond.damping_ratio",
+                self.damping_ratio,
+                "must lie in [0, 1]: the time step is derived for undamped springs, and a sphere's summed bond damping above critical makes the explicit step unstable",
+            ));
+        }
         if self.kinematics == BondKinematics::LammpsTotal && self.damping_ratio > 0.0 {
             return Err(DemError::invalid(
                 "bond.damping_ratio",

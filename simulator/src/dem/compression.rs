@@ -289,6 +289,7 @@ impl CompressionConfig {
         positive("loading.output_every_mm", l.output_every_mm)?;
         positive("loading.chunk_mm", l.chunk_mm)?;
         positive("loading.stop_past_peak_mm", l.stop_past_peak_mm)?;
+
         if !(l.fracture_load_fraction > 0.0 && l.fracture_load_fraction < 1.0) {
             return Err(DemError::invalid(
                 "loading.fracture_load_fraction",
@@ -735,8 +736,38 @@ fn time_step(
         .timestep_s
         .unwrap_or(config.time.timestep_fraction * critical.0);
     timestep::check(dt, critical.0, critical.1)?;
+    let plate_step_m = 1e-3 * config.loading.plate_speed_mm_per_s * dt;
+    let r_min = p.min_radius();
+    if plate_step_m > MAX_PLATE_STEP_FRACTION * r_min {
+        return Err(DemError::invalid(
+            "loading.plate_speed_mm_per_s",
+            config.loading.plate_speed_mm_per_s,
+            &format!(
+                "the plate would move {:.3e} mm per time step ({dt:.3e} s), more than {} % of the smallest sphere radius ({:.3e} mm): contacts could not follow it; lower the speed (the default is 50 mm/s) or the time step",
+                1e3 * plate_step_m,
+                100.0 * MAX_PLATE_STEP_FRACTION,
+                1e3 * r_min
+            ),
+        ));
+    }
+    if 1e-3 * config.loading.max_travel_mm < plate_step_m {
+        return Err(DemError::invalid(
+            "loading.max_travel_mm",
+            config.loading.max_travel_mm,
+            &format!(
+                "is shorter than the plate's travel in one time step ({:.3e} mm): the run would take no step",
+                1e3 * plate_step_m
+            ),
+        ));
+    }
     Ok((dt, critical))
 }
+
+/// The largest plate travel per time step accepted, as a fraction of the
+/// smallest sphere radius (-): Hertz overlaps are a few per mille of the
+/// radius, so a plate that moves further per step jumps through them (the
+/// default, 50 mm/s, moves 4e-5 of the radius per step).
+const MAX_PLATE_STEP_FRACTION: f64 = 0.01;
 
 /// Writes curve rows as CSV (units in the column names).
 fn write_curve_rows(path: &Path, rows: &[CurveRow]) -> Result<(), DemError> {

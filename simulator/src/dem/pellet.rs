@@ -119,6 +119,11 @@ pub struct Pellet {
     pub stats: PelletStats,
 }
 
+/// The most spheres a built pellet may have (a guard against a typo that
+/// would exhaust memory; the default pellet has 297 spheres, the peer's
+/// finest structure 1488).
+pub const MAX_SPHERES: usize = 1_000_000;
+
 impl PelletConfig {
     /// Checks ranges (keys as in the `[pellet]` table).
     pub fn validate(&self) -> Result<(), DemError> {
@@ -144,6 +149,17 @@ impl PelletConfig {
         }
         if !matches!(self.packing, Packing::Lammps(_)) {
             let r = self.sphere_radius_mm;
+            let n = self.estimated_spheres();
+            if n > MAX_SPHERES as f64 {
+                return Err(DemError::invalid(
+                    "pellet.sphere_radius_mm",
+                    r,
+                    &format!(
+                        "a {} mm x {} mm pellet at packing fraction {phi} needs about {n:.3e} spheres of this radius, above the limit of {MAX_SPHERES}",
+                        self.diameter_mm, self.length_mm
+                    ),
+                ));
+            }
             if 2.0 * r > self.diameter_mm || 2.0 * r > self.length_mm {
                 return Err(DemError::invalid(
                     "pellet.sphere_radius_mm",
@@ -156,6 +172,13 @@ impl PelletConfig {
             }
         }
         Ok(())
+    }
+
+    /// The number of spheres the cylinder holds at its packing fraction:
+    /// `phi (pi D^2 L / 4) / (4/3 pi R^3)`.
+    pub fn estimated_spheres(&self) -> f64 {
+        let (d, l, r) = (self.diameter_mm, self.length_mm, self.sphere_radius_mm);
+        self.packing_fraction * (0.25 * d * d * l) / (4.0 / 3.0 * r * r * r)
     }
 
     /// Builds the pellet.

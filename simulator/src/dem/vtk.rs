@@ -8,6 +8,37 @@ use std::path::Path;
 use super::error::DemError;
 use super::integrator::System;
 
+/// Whether `name` is a frame file of [`write_frame`]
+/// (`spheres_NNNNN.vtk` or `bonds_NNNNN.vtk`).
+fn is_frame_name(name: &str) -> bool {
+    ["spheres_", "bonds_"].iter().any(|p| {
+        name.strip_prefix(p)
+            .and_then(|r| r.strip_suffix(".vtk"))
+            .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
+    })
+}
+
+/// Removes the frame files of an earlier run from `dir` (nothing else), so
+/// that a rerun into the same folder cannot leave frames that are not its
+/// own; returns how many were removed. A missing `dir` has none.
+pub fn remove_frames(dir: &Path) -> Result<usize, DemError> {
+    let io = |e: std::io::Error| DemError::io(dir, e);
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
+        Err(e) => return Err(io(e)),
+    };
+    let mut removed = 0;
+    for e in entries {
+        let e = e.map_err(io)?;
+        if e.file_name().to_str().is_some_and(is_frame_name) {
+            std::fs::remove_file(e.path()).map_err(io)?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
+}
+
 /// Writes frame `frame` of `sys` into `dir`.
 pub fn write_frame(dir: &Path, frame: usize, sys: &System) -> Result<(), DemError> {
     let p = &sys.particles;
@@ -65,4 +96,25 @@ pub fn write_frame(dir: &Path, frame: usize, sys: &System) -> Result<(), DemErro
 fn write_all(path: &Path, s: &str) -> Result<(), DemError> {
     let mut f = std::fs::File::create(path).map_err(|e| DemError::io(path, e))?;
     f.write_all(s.as_bytes()).map_err(|e| DemError::io(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_frame_name;
+
+    #[test]
+    fn only_frame_files_are_frame_names() {
+        for n in ["spheres_00000.vtk", "bonds_01234.vtk"] {
+            assert!(is_frame_name(n), "{n}");
+        }
+        for n in [
+            "spheres_.vtk",
+            "spheres_00a01.vtk",
+            "bonds_00001.vtk.bak",
+            "mesh.vtk",
+            "curve.csv",
+        ] {
+            assert!(!is_frame_name(n), "{n}");
+        }
+    }
 }

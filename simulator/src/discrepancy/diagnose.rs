@@ -56,6 +56,7 @@ use statrs::distribution::{ChiSquared, ContinuousCDF, FisherSnedecor, StudentsT}
 use super::campaign::{Response, Surface, NR};
 use super::measured::Measured;
 use super::model::Model;
+use super::DiscrepancyError;
 use crate::effects::{Effect, EffectKind, MoistureLaw};
 
 /// Evidence to name a candidate (2 ln scale).
@@ -447,7 +448,49 @@ fn gap(obs: &[Obs], groups: &[f64], adj: &dyn Fn(&Obs, usize) -> f64) -> Gap {
     g
 }
 
-/// Runs the diagnosis of `data` against `model`.
+/// Fewest moisture levels a diagnosis accepts: a threshold-linear moisture
+/// law has two parameters, so with fewer levels any offset fits exactly and
+/// no moisture effect can be told from a constant one.
+pub const MIN_MOISTURE_LEVELS: usize = 3;
+
+/// Checks that `data` can be diagnosed against `model` (call it before
+/// [`diagnose`]): at least [`MIN_MOISTURE_LEVELS`] moisture levels, and a
+/// positive, finite baseline max load at every sample (a model's linear
+/// moisture law turns negative far outside the moistures it was fitted
+/// to). Errors name the file, line and values.
+pub fn check_inputs(data: &Measured, model: &Model) -> Result<(), DiscrepancyError> {
+    let groups = data.groups();
+    if groups.len() < MIN_MOISTURE_LEVELS {
+        let levels: Vec<String> = groups.iter().map(|g| format!("{} %", g.0)).collect();
+        return Err(DiscrepancyError::Format {
+            path: data.origin.clone(),
+            why: format!(
+                "{} moisture level(s) ({}): fitting a moisture law needs at least {MIN_MOISTURE_LEVELS}",
+                groups.len(),
+                levels.join(", ")
+            ),
+        });
+    }
+    for s in &data.samples {
+        let p = model.predict(Response::MaxLoad, s.moisture_pct, s.length_mm);
+        if !p.is_some_and(|p| p.is_finite() && p > 0.0) {
+            return Err(DiscrepancyError::Row {
+                path: data.origin.clone(),
+                line: s.line,
+                why: format!(
+                    "the model `{}` predicts no positive max load at moisture {} %{} (predicted: {}): the moisture lies outside the range its laws hold for",
+                    model.dir.display(),
+                    s.moisture_pct,
+                    s.length_mm.map(|l| format!(", length {l} mm")).unwrap_or_default(),
+                    p.map(|p| format!("{p:.3} N")).unwrap_or_else(|| "none".into())
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Runs the diagnosis of `data` against `model` (after [`check_inputs`]).
 pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
     let grp = data.groups();
     let gw: Vec<f64> = grp.iter().map(|g| g.0).collect();
@@ -515,7 +558,10 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
             .sum::<f64>()
             / (sig[k] * sig[k]);
         let gcount = g_used.len() as f64;
-        let p = if dfw[k] >= 2.0 {
+        let p = if !x2.is_finite() {
+            // statrs panics on a non-finite argument
+            f64::NAN
+        } else if dfw[k] >= 2.0 {
             FisherSnedecor::new(gcount, dfw[k])
                 .map(|d| 1.0 - d.cdf(x2 / gcount))
                 .unwrap_or(f64::NAN)
@@ -550,7 +596,10 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
                 if sxx > 1e-9 {
                     let b = pts.iter().map(|p| (p.0 - lm) * p.1).sum::<f64>() / sxx;
                     let t = b / (sig[k] / sxx.sqrt());
+                    // statrs panics on a non-finite argument
                     let p = StudentsT::new(0.0, 1.0, dfw[k] - 1.0)
+                        .ok()
+                        .filter(|_| t.is_finite())
                         .map(|d| 2.0 * (1.0 - d.cdf(t.abs())))
                         .unwrap_or(f64::NAN);
                     tests.push(StructureTest {

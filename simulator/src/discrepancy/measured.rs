@@ -9,12 +9,18 @@
 //! `displacement_mm,load_N`). Where a curve is given, the curve features
 //! (pre-peak work ratio, post-peak ratio; [`super::campaign::curve_features`])
 //! that the row leaves empty are computed from it, with the curve's largest
-//! load as the peak. Other columns are ignored. Lines starting with `#` are comments. Every
-//! bad value is reported with its line number and column.
+//! load as the peak; the curve's largest load must match the row's
+//! `max_load_N` to 2 %; a curve whose peak is its first row, or that ends
+//! before 0.1 mm past its peak, is an error (one whose load reaches zero
+//! by then has no post-peak ratio).
+//! Other columns are ignored. Lines starting with `#` are comments; a UTF-8
+//! byte-order mark is dropped. Every bad value is reported with its line
+//! number and column: a column named twice, a `sample_id` used twice, and
+//! values above a column's plausibility ceiling included.
 
 use std::path::{Path, PathBuf};
 
-use super::campaign::{curve_features, Response, NR};
+use super::campaign::{curve_features, Response, NR, POST_PEAK_OFFSET_MM};
 use super::DiscrepancyError;
 
 /// One measured sample.
@@ -72,6 +78,12 @@ impl Measured {
             why: "empty file (no header)".into(),
         })?;
         let cols: Vec<String> = header.split(',').map(|c| c.trim().to_string()).collect();
+        if let Some(d) = duplicate_column(&cols) {
+            return Err(row_err(
+                hline,
+                format!("column `{d}` appears twice in the header ({header})"),
+            ));
+        }
         let find = |name: &str| cols.iter().position(|c| c == name);
         let need = |name: &str| {
             find(name).ok_or_else(|| {
@@ -108,11 +120,19 @@ impl Measured {
                     return Err(row_err(
                         line,
                         format!(
-                            "`{}` = {v} must be finite and {}",
+                            "`{}` = {v:e} must be finite and {}",
                             cols[c],
                             if positive { "> 0" } else { ">= 0" }
                         ),
                     ));
+                }
+                if let Some((limit, why)) = ceiling(&cols[c]) {
+                    if v > limit {
+                        return Err(row_err(
+                            line,
+                            format!("`{}` = {v:e} is above {limit:e}: {why}", cols[c]),
+                        ));
+                    }
                 }
                 Ok(v)
             };
@@ -152,7 +172,31 @@ impl Measured {
                         .iter()
                         .enumerate()
                         .fold(0, |k, (i, r)| if r[1] > c[k][1] { i } else { k });
+                    let curve_err =
+                        |why: String| row_err(line, format!("curve_csv `{}`: {why}", p.display()));
+                    let (fpk, ymax) = (c[ipk][1], y[0].unwrap_or(f64::NAN));
+                    if (fpk - ymax).abs() > CURVE_PEAK_TOL * ymax {
+                        return Err(curve_err(format!(
+                            "its largest load {fpk} N differs from the row's max_load_N = {ymax} N by more than {} %",
+                            100.0 * CURVE_PEAK_TOL
+                        )));
+                    }
                     let (wk, pp) = curve_features(&c, ipk);
+                    let xpk = c[ipk][0];
+                    if y[3].is_none() && wk.is_none() {
+                        return Err(curve_err(format!(
+                            "gives no `{}`: its peak ({fpk} N at {xpk} mm) is its first row",
+                            Response::PrePeakWorkRatio.column()
+                        )));
+                    }
+                    let end = c[c.len() - 1][0];
+                    if y[4].is_none() && pp.is_none() && end < xpk + POST_PEAK_OFFSET_MM {
+                        // (a curve that reaches zero load there legitimately has none)
+                        return Err(curve_err(format!(
+                            "gives no `{}`: it ends at {end} mm, before {POST_PEAK_OFFSET_MM} mm past its peak at {xpk} mm",
+                            Response::PostPeakRatio.column()
+                        )));
+                    }
                     y[3] = y[3].or(wk);
                     y[4] = y[4].or(pp);
                 }
@@ -172,6 +216,14 @@ impl Measured {
                 path: origin.to_string(),
                 why: "no data rows".into(),
             });
+        }
+        for (k, a) in samples.iter().enumerate() {
+            if let Some(b) = samples[..k].iter().find(|b| b.id == a.id) {
+                return Err(row_err(
+                    a.line,
+                    format!("sample_id `{}` already used on line {}", a.id, b.line),
+                ));
+            }
         }
         Ok(Measured {
             origin: origin.to_string(),
@@ -203,10 +255,43 @@ pub fn read_curve(path: &Path) -> Result<Vec<[f64; 2]>, DiscrepancyError> {
     parse_curve(&text, &path.display().to_string())
 }
 
+/// The largest relative difference allowed between a curve's largest load
+/// and its row's `max_load_N` (-): both come from the same record.
+const CURVE_PEAK_TOL: f64 = 0.02;
+
+/// The first non-empty column name that appears twice in `cols` (empty
+/// names, as trailing commas make, may repeat).
+fn duplicate_column(cols: &[String]) -> Option<&str> {
+    cols.iter()
+        .enumerate()
+        .find(|(k, c)| !c.is_empty() && cols[..*k].contains(c))
+        .map(|(_, c)| c.as_str())
+}
+
+/// The plausibility ceiling of a measured column and why (a value above it
+/// is a unit or typing error, not a pellet): `None` for columns without one.
+fn ceiling(col: &str) -> Option<(f64, &'static str)> {
+    Some(match col {
+        "max_load_N" => (1e6, "a pellet's crushing load is newtons to kilonewtons"),
+        "displacement_at_max_mm" => (1e3, "the travel to the peak is millimetres"),
+        "initial_stiffness_N_per_mm" => (1e8, "not a pellet's stiffness"),
+        "pre_peak_work_ratio" | "post_peak_load_ratio" => (
+            1.0,
+            "a ratio to the largest load (or its work) cannot exceed 1",
+        ),
+        "length_mm" => (1e3, "a pellet's length is millimetres"),
+        "loading_speed_mm_per_min" => (1e6, "a compression test loads at mm/min"),
+        _ => return None,
+    })
+}
+
 /// The lines of CSV text that carry content, with their 1-based line
-/// numbers: blank lines and `#` comments are skipped, `\r` is trimmed.
+/// numbers: a UTF-8 byte-order mark (Excel's "CSV UTF-8") is dropped,
+/// blank lines and `#` comments are skipped, `\r` is trimmed.
 fn data_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
-    text.lines()
+    text.strip_prefix('\u{feff}')
+        .unwrap_or(text)
+        .lines()
         .enumerate()
         .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
         .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'))

@@ -142,6 +142,13 @@ impl Model {
         if let Some(e) = &file.effect {
             e.law.validate()?;
         }
+        if let Some(c) = &file.coefficients {
+            // read now, so that a diagnosis does not fail at its very end
+            let src = dir.join(c);
+            let text = std::fs::read_to_string(&src).map_err(|e| DiscrepancyError::io(&src, e))?;
+            crate::export::json::from_str(&text, &src.display().to_string())
+                .map_err(|e| bad(format!("coefficients `{c}`: {e}")))?;
+        }
         let cache = SensitivityCache::read(&dir.join(&file.sensitivity))?;
         Ok(Model {
             dir: dir.to_path_buf(),
