@@ -123,7 +123,9 @@ impl fmt::Display for ErrorFields {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.0 {
             Error::NonFinite(what) => write!(f, "error=non-finite what={}", Token(what)),
-            Error::OutOfRange { value, min, max } => {
+            Error::OutOfRange {
+                value, min, max, ..
+            } => {
                 write!(
                     f,
                     "error=out-of-range value={} min={} max={}",

@@ -38,6 +38,7 @@ impl FactorCoding {
         }
         if half_range <= 0.0 {
             return Err(Error::OutOfRange {
+                what: "factor half range",
                 value: half_range,
                 min: f64::MIN_POSITIVE,
                 max: f64::MAX,

@@ -11,6 +11,8 @@ pub enum Error {
     NonFinite(&'static str),
     /// A value lies outside its validity range `[min, max]`.
     OutOfRange {
+        /// What the value is (an input or a coefficient-set field).
+        what: &'static str,
         /// The offending value.
         value: f64,
         /// The smallest allowed value.
@@ -133,8 +135,19 @@ impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             Error::NonFinite(what) => write!(f, "{what} is not finite"),
-            Error::OutOfRange { value, min, max } => {
-                write!(f, "value {value} is outside its valid range [{min}, {max}]")
+            Error::OutOfRange {
+                what,
+                value,
+                min,
+                max,
+            } => {
+                write!(f, "{what} = {} is outside its valid range ", Num(value))?;
+                match (min == f64::MIN_POSITIVE, max == f64::MAX) {
+                    (true, true) => write!(f, "(0, inf): it must be positive"),
+                    (true, false) => write!(f, "(0, {}]", Num(max)),
+                    (false, true) => write!(f, "[{}, inf)", Num(min)),
+                    (false, false) => write!(f, "[{}, {}]", Num(min), Num(max)),
+                }
             }
             Error::Capacity { what, capacity } => {
                 write!(f, "too many {what}: capacity is {capacity}")
@@ -149,8 +162,11 @@ impl fmt::Display for Error {
                 reachable_max,
             } => write!(
                 f,
-                "target maximum load {target} N is outside the reachable range \
-                 [{reachable_min}, {reachable_max}] N of the design box"
+                "target maximum load {} N is outside the reachable range \
+                 [{}, {}] N of the design box",
+                Num(target),
+                Num(reachable_min),
+                Num(reachable_max)
             ),
             Error::Blob(e) => write!(f, "{e}"),
         }
@@ -158,3 +174,60 @@ impl fmt::Display for Error {
 }
 
 impl core::error::Error for Error {}
+
+/// A number as a person reads it: the coefficient sets store `f32`, so a
+/// value is printed at `f32` precision (`7.4`, not `7.400000095367432`);
+/// magnitudes beyond `f32` in exponent form.
+struct Num(f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        if v.is_finite() && (v == 0.0 || (1e-30..1e30).contains(&v.abs())) {
+            write!(f, "{}", v as f32)
+        } else {
+            write!(f, "{v:e}")
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::Error;
+    use std::string::ToString;
+
+    #[test]
+    fn out_of_range_names_the_value_at_the_precision_it_is_stored() {
+        let e = Error::OutOfRange {
+            what: "moisture",
+            value: 25.0,
+            min: f64::from(7.4_f32),
+            max: f64::from(18.9_f32),
+        };
+        assert_eq!(
+            e.to_string(),
+            "moisture = 25 is outside its valid range [7.4, 18.9]"
+        );
+        let e = Error::OutOfRange {
+            what: "pellet density",
+            value: 0.0,
+            min: f64::MIN_POSITIVE,
+            max: f64::MAX,
+        };
+        assert_eq!(
+            e.to_string(),
+            "pellet density = 0 is outside its valid range (0, inf): it must be positive"
+        );
+        let e = Error::OutOfRange {
+            what: "x",
+            value: 1e300,
+            min: -1.0,
+            max: f64::MAX,
+        };
+        assert_eq!(
+            e.to_string(),
+            "x = 1e300 is outside its valid range [-1, inf)"
+        );
+    }
+}

@@ -107,6 +107,7 @@ impl<T: Real> Pchip<T> {
                     // Bounds in T: no f64 arithmetic on the target.
                     let (tc, th) = (T::of(f.coding.center), T::of(f.coding.half_range));
                     return Err(Error::OutOfRange {
+                        what: "table9 moisture",
                         value: a,
                         min: (tc - th).f64(),
                         max: (tc + th).f64(),

@@ -121,6 +121,7 @@ fn in_range<T: Real>(v: T, lo: T, hi: T, what: &'static str) -> Result<T, Error>
     }
     if v < lo || v > hi {
         return Err(Error::OutOfRange {
+            what,
             value: v.f64(),
             min: lo.f64(),
             max: hi.f64(),

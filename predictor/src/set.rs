@@ -39,6 +39,7 @@ impl Range {
         }
         if self.min >= self.max {
             return Err(Error::OutOfRange {
+                what,
                 value: self.min,
                 min: f64::NEG_INFINITY,
                 max: self.max,
@@ -176,6 +177,7 @@ fn positive(v: f64, what: &'static str) -> Result<(), Error> {
     }
     if v <= 0.0 {
         return Err(Error::OutOfRange {
+            what,
             value: v,
             min: f64::MIN_POSITIVE,
             max: f64::MAX,
@@ -190,6 +192,7 @@ fn poisson(v: f64, what: &'static str) -> Result<(), Error> {
     }
     if !(-1.0..0.5).contains(&v) {
         return Err(Error::OutOfRange {
+            what,
             value: v,
             min: -1.0,
             max: 0.5,
@@ -294,6 +297,7 @@ impl CoefficientSet {
             }
             if !(-1.0..=1.0).contains(&a) {
                 return Err(Error::OutOfRange {
+                    what: "inverse anchor (coded)",
                     value: a,
                     min: -1.0,
                     max: 1.0,
@@ -315,6 +319,7 @@ impl CoefficientSet {
         positive(g.entry_radius_m.min, "smallest entry radius")?;
         if g.safety_factor.min < 1.0 {
             return Err(Error::OutOfRange {
+                what: "smallest safety factor",
                 value: g.safety_factor.min,
                 min: 1.0,
                 max: f64::MAX,

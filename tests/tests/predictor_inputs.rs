@@ -47,6 +47,7 @@ fn out_of_range_inputs_carry_value_and_range() {
     assert_eq!(
         p.predict(5.0, &g(0.1, 1.5)),
         Err(Error::OutOfRange {
+            what: "moisture",
             value: 5.0,
             min: f64::from(lo),
             max: f64::from(hi)

@@ -152,9 +152,16 @@ pub fn run(a: PredictArgs) -> anyhow::Result<ExitCode> {
     let (prediction, sat) = if cfg.saturate {
         predictor.predict_saturating(cfg.moisture_pct, &cfg.geometry)
     } else {
-        let p = predictor.predict(cfg.moisture_pct, &cfg.geometry).with_context(|| {
+        let r = predictor.predict(cfg.moisture_pct, &cfg.geometry);
+        let hint = match (&r, cfg.mode) {
+            (Err(fertibond_predictor::Error::Infeasible { .. }), InverseMode::MinimumDistance) => {
+                " (the moisture-to-load line asks for a load that no bonding parameters inside the Box-Behnken box give: data/PAPER_ERRATA.md, \"Moisture model and inverse\", item 5; `--mode table9` interpolates the paper's own Table 9 parameters instead)"
+            }
+            _ => "",
+        };
+        let p = r.with_context(|| {
             format!(
-                "predicting at moisture {} % (entry radius {} m, safety factor {}) with set {:?}; --saturate clamps instead",
+                "predicting at moisture {} % (entry radius {} m, safety factor {}) with set {:?}{hint}; --saturate clamps instead",
                 cfg.moisture_pct, cfg.geometry.vane_entry_radius_m, cfg.geometry.safety_factor, cfg.set_label
             )
         })?;
