@@ -110,10 +110,11 @@ fn parse_factors(specs: &[String]) -> anyhow::Result<Vec<DesignFactor>> {
         .iter()
         .map(|s| {
             if s.contains('=') {
-                DesignFactor::parse(s).map_err(anyhow::Error::from)
+                DesignFactor::parse(s)
             } else {
-                DesignFactor::new(s.trim(), s.trim(), -1.0, 1.0).map_err(anyhow::Error::from)
+                DesignFactor::new(s.trim(), s.trim(), -1.0, 1.0)
             }
+            .with_context(|| format!("--factor {s:?}"))
         })
         .collect()
 }
@@ -132,26 +133,49 @@ fn write_design(d: Design, common: &Common, factors: &[DesignFactor]) -> anyhow:
         Some(s) => d.randomized(s),
         None => d,
     };
+    d.csv_header(factors)
+        .with_context(|| format!("--factor {}", quoted_list(&common.factors)))?;
     let mut w = sink(&common.output)?;
     d.write_csv(&mut w, factors)?;
     w.flush()?;
     Ok(ExitCode::SUCCESS)
 }
 
-fn write_path(
-    p: &steepest::Path,
-    factors: &[DesignFactor],
-    output: &Option<PathBuf>,
-) -> anyhow::Result<ExitCode> {
-    let mut w = sink(output)?;
+/// The factor specs as given, each quoted (`"A=1,2", "B"`).
+fn quoted_list(specs: &[String]) -> String {
+    specs
+        .iter()
+        .map(|s| format!("{s:?}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The CSV header of a path, checked for repeated columns.
+fn path_header(factors: &[DesignFactor]) -> Result<Vec<String>, doe::DesignError> {
     let mut head = vec!["step".to_string()];
     head.extend(factors.iter().map(|f| format!("coded_{}", f.name)));
     head.extend(factors.iter().map(|f| f.column.clone()));
+    doe::check_unique_columns(&head)?;
+    Ok(head)
+}
+
+fn write_path(
+    p: &steepest::Path,
+    head: &[String],
+    output: &Option<PathBuf>,
+) -> anyhow::Result<ExitCode> {
+    let mut w = sink(output)?;
     writeln!(w, "{}", head.join(","))?;
     for (k, (c, a)) in p.coded.iter().zip(&p.actual).enumerate() {
         let mut row = vec![k.to_string()];
-        row.extend(c.iter().map(|v| format!("{v:.6}")));
-        row.extend(a.iter().map(|v| format!("{}", doe::tidy(*v))));
+        row.extend(c.iter().map(|v| {
+            if v.abs() >= 1e15 {
+                format!("{v:e}")
+            } else {
+                format!("{v:.6}")
+            }
+        }));
+        row.extend(a.iter().map(|v| doe::format_value(doe::tidy(*v))));
         writeln!(w, "{}", row.join(","))?;
     }
     w.flush()?;
@@ -217,7 +241,12 @@ pub fn run(a: DesignArgs) -> anyhow::Result<ExitCode> {
                     format!("--alpha `{s}`: expected face, rotatable or a number")
                 })?),
             };
-            let (d, _) = doe::central_composite(f.len(), al, center_points)?;
+            let (d, _) = doe::central_composite(f.len(), al, center_points)
+                .with_context(|| format!("--alpha {alpha}"))?;
+            if let Err(e @ doe::DesignError::NotFinite { .. }) = d.csv_header(&f) {
+                return Err(anyhow::Error::from(e)
+                    .context(format!("--alpha {alpha}: the axial points are too far out")));
+            }
             write_design(d, &common, &f)
         }
         DesignKind::Steepest {
@@ -239,11 +268,13 @@ pub fn run(a: DesignArgs) -> anyhow::Result<ExitCode> {
                     })?),
                     None => None,
                 };
+                let head = path_header(&f).with_context(|| format!("{}", path.display()))?;
                 let codings: Vec<FactorCoding> = f.iter().map(|x| x.coding).collect();
                 let p = steepest::textbook(
                     &coefs, &codings, base_idx, base_step, None, steps, !descent,
-                )?;
-                write_path(&p, &f, &output)
+                )
+                .with_context(|| format!("--base-step {base_step} --steps {steps}"))?;
+                write_path(&p, &head, &output)
             } else {
                 let (Some(start), Some(step)) = (start, step) else {
                     anyhow::bail!(
@@ -251,9 +282,24 @@ pub fn run(a: DesignArgs) -> anyhow::Result<ExitCode> {
                     );
                 };
                 let f = parse_factors(&factors)?;
+                let head = path_header(&f)
+                    .with_context(|| format!("--factor {}", quoted_list(&factors)))?;
                 let codings: Vec<FactorCoding> = f.iter().map(|x| x.coding).collect();
-                let p = steepest::chosen_steps(&start, &step, &codings, steps)?;
-                write_path(&p, &f, &output)
+                let list = |v: &[f64]| {
+                    v.iter()
+                        .map(|x| doe::format_value(*x))
+                        .collect::<Vec<_>>()
+                        .join(",")
+                };
+                let p =
+                    steepest::chosen_steps(&start, &step, &codings, steps).with_context(|| {
+                        format!(
+                            "--start {} --step {} --steps {steps}",
+                            list(&start),
+                            list(&step)
+                        )
+                    })?;
+                write_path(&p, &head, &output)
             }
         }
     }
@@ -351,6 +397,106 @@ mod tests {
         .unwrap();
         let s = std::fs::read_to_string(dir.path().join("s.csv")).unwrap();
         assert!(s.contains("50400000000,8000000000"), "{s}");
+    }
+
+    /// The error chain of a refused `design` run, as one string.
+    fn refused(args: &[&str]) -> String {
+        format!("{:#}", run(args).unwrap_err())
+    }
+
+    #[test]
+    fn factor_names_that_break_the_csv_are_refused() {
+        for (spec, why) in [
+            ("A,B=1,2", "`,`"),
+            ("A\nB=1,2", "control character"),
+            ("A\"q=1,2", "`\"`"),
+            ("=1,2", "empty"),
+            ("_x=1,2", "empty"),
+            ("A\tB", "control character"),
+        ] {
+            let e = refused(&["pb", "--factor", spec, "--factor", "B"]);
+            assert!(e.contains("--factor") && e.contains(why), "{spec:?}: {e}");
+            assert!(e.contains(&format!("{spec:?}")), "{spec:?}: {e}");
+        }
+        let e = refused(&["pb", "--factor", ""]);
+        assert!(e.contains("empty"), "{e}");
+        // Two factors with one name, or a factor named like a fixed column.
+        let e = refused(&[
+            "bbd", "--factor", "A_x=1,2", "--factor", "A_y=1,2", "--factor", "C",
+        ]);
+        assert!(e.contains("--factor") && e.contains("\"coded_A\""), "{e}");
+        let e = refused(&["pb", "--factor", "run"]);
+        assert!(e.contains("\"run\""), "{e}");
+        let e = refused(&["pb", "--factor", "dummy3", "--factor", "B"]);
+        assert!(e.contains("coded_dummy3"), "{e}");
+        let e = refused(&[
+            "steepest", "--start", "1,1", "--step", "1,1", "--factor", "A_x=1,2", "--factor",
+            "A_y=1,2",
+        ]);
+        assert!(e.contains("--factor") && e.contains("coded_A"), "{e}");
+        // Nothing was written for a refused design.
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("d.csv");
+        assert!(run(&["pb", "--factor", "A,B=1,2", "-o", out.to_str().unwrap()]).is_err());
+        assert!(!out.exists());
+    }
+
+    /// Every line of `path` has the header's number of fields.
+    fn assert_rectangular(path: &std::path::Path) -> String {
+        let text = std::fs::read_to_string(path).unwrap();
+        let n = text.lines().next().unwrap().split(',').count();
+        for l in text.lines() {
+            assert_eq!(l.split(',').count(), n, "{l}\n{text}");
+        }
+        text
+    }
+
+    #[test]
+    fn huge_axial_distances_and_steps_are_refused_or_written_exactly() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("c.csv");
+        let o = out.to_str().unwrap();
+        let e = refused(&[
+            "ccd", "--factor", "A=0,10", "--factor", "B=1,2", "--alpha", "1e308",
+        ]);
+        assert!(e.contains("--alpha 1e308") && e.contains("inf"), "{e}");
+        // A huge finite alpha: the coded column is not saturated to i64.
+        run(&[
+            "ccd", "--factor", "A=1,2", "--factor", "B=1,2", "--alpha", "1e308", "-o", o,
+        ])
+        .unwrap();
+        let text = assert_rectangular(&out);
+        assert!(!text.contains("9223372036854775"), "{text}");
+        assert!(text.contains(",-1e308,0,"), "{text}");
+        let e = refused(&[
+            "steepest", "--factor", "A_x=1,2", "--factor", "B_y=1,2", "--start", "1,1", "--step",
+            "1e308,1", "--steps", "3",
+        ]);
+        assert!(
+            e.contains("--step 1e308,1") && e.contains("factor #1"),
+            "{e}"
+        );
+        let e = refused(&[
+            "steepest", "--factor", "A_x=1,2", "--factor", "B_y=1,2", "--start", "1,1", "--step",
+            "0,0",
+        ]);
+        assert!(
+            e.contains("--step 0,0") && e.contains("every step is 0"),
+            "{e}"
+        );
+        // A large finite step: the start row is exactly the start.
+        run(&[
+            "steepest", "--factor", "A_x=1,2", "--factor", "B_y=1,2", "--start", "1,1", "--step",
+            "1e300,1", "--steps", "2", "-o", o,
+        ])
+        .unwrap();
+        let text = assert_rectangular(&out);
+        assert_eq!(
+            text.lines().nth(1),
+            Some("0,-1.000000,-1.000000,1,1"),
+            "{text}"
+        );
+        assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
     }
 
     #[test]

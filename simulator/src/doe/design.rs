@@ -30,6 +30,53 @@ pub enum DesignError {
         /// Its high level.
         high: f64,
     },
+    /// A factor name or column cannot be written as a CSV header field.
+    #[error("factor {name:?}: {why}")]
+    BadName {
+        /// The name or column as given.
+        name: String,
+        /// What is wrong with it.
+        why: &'static str,
+    },
+    /// Two factors would write the same CSV column.
+    #[error(
+        "column {column:?} would be written twice (factor names must differ; a factor's \
+         name is its column up to the first `_`, and `coded_<name>` is written per factor)"
+    )]
+    DuplicateColumn {
+        /// The repeated column.
+        column: String,
+    },
+    /// A design point decodes to a non-finite actual value.
+    #[error(
+        "factor `{name}`: coded value {} decodes to {actual}, which is not finite",
+        format_value(*.coded)
+    )]
+    NotFinite {
+        /// The factor.
+        name: String,
+        /// The coded value.
+        coded: f64,
+        /// Its decoded (actual) value.
+        actual: f64,
+    },
+    /// A path's step or point is not finite.
+    #[error(
+        "factor #{factor} at step {step} of the path: coded {}, actual {} \
+         (not finite: the step is too large)",
+        format_value(*.coded),
+        format_value(*.actual)
+    )]
+    PathNotFinite {
+        /// The factor, 1-based in the order given.
+        factor: usize,
+        /// The path's step (0: the start).
+        step: usize,
+        /// The coded value there.
+        coded: f64,
+        /// The actual value there.
+        actual: f64,
+    },
     /// The factor list does not match the design.
     #[error("{0}")]
     Mismatch(String),
@@ -51,7 +98,12 @@ pub struct DesignFactor {
 
 impl DesignFactor {
     /// A factor named `name` with column `column` spanning `[low, high]`.
+    ///
+    /// The name and the column must be non-empty and free of `,`, `"` and
+    /// control characters (they become CSV header fields, written unquoted).
     pub fn new(name: &str, column: &str, low: f64, high: f64) -> Result<Self, DesignError> {
+        check_name(name)?;
+        check_name(column)?;
         if !(low.is_finite() && high.is_finite() && low < high) {
             return Err(DesignError::BadRange {
                 name: name.into(),
@@ -81,12 +133,39 @@ impl DesignFactor {
         let lo: f64 = lo.trim().parse().map_err(|_| bad())?;
         let hi: f64 = hi.trim().parse().map_err(|_| bad())?;
         let col = col.trim();
-        if col.is_empty() {
-            return Err(bad());
-        }
         let name = col.split('_').next().unwrap_or(col);
         Self::new(name, col, lo, hi)
     }
+}
+
+/// Refuses a name that cannot be written as an unquoted CSV header field.
+fn check_name(name: &str) -> Result<(), DesignError> {
+    let why = if name.trim().is_empty() {
+        "the name is empty"
+    } else if name.contains(',') {
+        "the name contains `,` (the CSV separator)"
+    } else if name.contains('"') {
+        "the name contains `\"`"
+    } else if name.chars().any(char::is_control) {
+        "the name contains a control character (newline, tab, ...)"
+    } else {
+        return Ok(());
+    };
+    Err(DesignError::BadName {
+        name: name.into(),
+        why,
+    })
+}
+
+/// Refuses a CSV header that names a column twice.
+pub fn check_unique_columns(head: &[String]) -> Result<(), DesignError> {
+    let mut seen = std::collections::HashSet::new();
+    for c in head {
+        if !seen.insert(c.as_str()) {
+            return Err(DesignError::DuplicateColumn { column: c.clone() });
+        }
+    }
+    Ok(())
 }
 
 /// A design: coded points in standard order and the order to run them in.
@@ -176,15 +255,10 @@ impl Design {
             .collect()
     }
 
-    /// Writes the design as CSV, in run order: `run`, `std_order`
-    /// (1-based), `seed` (the randomisation seed on every row, empty for
-    /// standard order), then `coded_<name>` per factor (and
-    /// `coded_dummy<k>`), then the actual value in each factor's column.
-    pub fn write_csv<W: Write>(
-        &self,
-        mut w: W,
-        factors: &[DesignFactor],
-    ) -> Result<(), DesignError> {
+    /// The CSV header [`write_csv`](Self::write_csv) writes, after checking
+    /// that `factors` match the design, that no column is named twice and
+    /// that every point decodes to finite actual values.
+    pub fn csv_header(&self, factors: &[DesignFactor]) -> Result<Vec<String>, DesignError> {
         if factors.len() != self.factors {
             return Err(DesignError::Mismatch(format!(
                 "{} factors given for a {}-factor {} design",
@@ -193,7 +267,6 @@ impl Design {
                 self.kind
             )));
         }
-        let seed = self.seed.map_or(String::new(), |s| s.to_string());
         let mut head = vec![
             "run".to_string(),
             "std_order".to_string(),
@@ -202,6 +275,34 @@ impl Design {
         head.extend(factors.iter().map(|f| format!("coded_{}", f.name)));
         head.extend((1..=self.dummies).map(|k| format!("coded_dummy{k}")));
         head.extend(factors.iter().map(|f| f.column.clone()));
+        check_unique_columns(&head)?;
+        for p in &self.points {
+            for (f, c) in factors.iter().zip(p) {
+                let actual = f.coding.decode(*c);
+                if !actual.is_finite() {
+                    return Err(DesignError::NotFinite {
+                        name: f.name.clone(),
+                        coded: *c,
+                        actual,
+                    });
+                }
+            }
+        }
+        Ok(head)
+    }
+
+    /// Writes the design as CSV, in run order: `run`, `std_order`
+    /// (1-based), `seed` (the randomisation seed on every row, empty for
+    /// standard order), then `coded_<name>` per factor (and
+    /// `coded_dummy<k>`), then the actual value in each factor's column.
+    /// Nothing is written when [`csv_header`](Self::csv_header) refuses.
+    pub fn write_csv<W: Write>(
+        &self,
+        mut w: W,
+        factors: &[DesignFactor],
+    ) -> Result<(), DesignError> {
+        let head = self.csv_header(factors)?;
+        let seed = self.seed.map_or(String::new(), |s| s.to_string());
         writeln!(w, "{}", head.join(","))?;
         for r in 0..self.runs() {
             let s = self.run_order[r];
@@ -212,7 +313,7 @@ impl Design {
                 factors
                     .iter()
                     .zip(p)
-                    .map(|(f, v)| format!("{}", tidy(f.coding.decode(*v)))),
+                    .map(|(f, v)| format_value(tidy(f.coding.decode(*v)))),
             );
             writeln!(w, "{}", row.join(","))?;
         }
@@ -226,8 +327,27 @@ pub fn tidy(v: f64) -> f64 {
     format!("{v:.11e}").parse().unwrap_or(v)
 }
 
+/// Magnitudes from which values are written in scientific notation.
+const SCIENTIFIC_FROM: f64 = 1e15;
+
+/// `v` for a CSV cell: plain decimal (`{}`), or scientific notation from a
+/// magnitude of 10^15 on (so a huge value is not written as hundreds of
+/// digits).
+pub fn format_value(v: f64) -> String {
+    if v.abs() >= SCIENTIFIC_FROM {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// A coded value: an integer as such, else six decimals; scientific from a
+/// magnitude of 10^15 on (an integer there would not fit the `i64` it was
+/// once cast to).
 fn fmt_coded(v: f64) -> String {
-    if v == v.round() {
+    if v.abs() >= SCIENTIFIC_FROM {
+        format!("{v:e}")
+    } else if v == v.round() {
         format!("{}", v as i64)
     } else {
         format!("{v:.6}")

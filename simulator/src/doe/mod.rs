@@ -34,7 +34,7 @@ pub mod steepest;
 
 pub use bbd::box_behnken;
 pub use ccd::{central_composite, CcdAlpha};
-pub use design::{tidy, Design, DesignError, DesignFactor};
+pub use design::{check_unique_columns, format_value, tidy, Design, DesignError, DesignFactor};
 pub use pb::{plackett_burman, PB_RUNS};
 
 /// The most centre points a design accepts (a guard against absurd sizes).

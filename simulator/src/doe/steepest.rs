@@ -59,36 +59,61 @@ fn check_steps(steps: usize) -> Result<(), DesignError> {
     Ok(())
 }
 
+/// The path `x_k = x_0 + k Δx`, refused where a step or a point (coded or
+/// actual) is not finite. Point 0 is the start itself (`0 · Δx` is not
+/// evaluated, so the start stays exact).
 fn build(
     codings: &[FactorCoding],
     start_coded: &[f64],
     step_coded: Vec<f64>,
     steps: usize,
-) -> Path {
+) -> Result<Path, DesignError> {
     let coded: Vec<Vec<f64>> = (0..=steps)
         .map(|k| {
             start_coded
                 .iter()
                 .zip(&step_coded)
-                .map(|(s, d)| s + k as f64 * d)
+                .map(|(s, d)| if k == 0 { *s } else { s + k as f64 * d })
                 .collect()
         })
         .collect();
-    let actual = coded
+    let actual: Vec<Vec<f64>> = coded
         .iter()
         .map(|p| p.iter().zip(codings).map(|(x, c)| c.decode(*x)).collect())
         .collect();
-    let step_actual = step_coded
+    let step_actual: Vec<f64> = step_coded
         .iter()
         .zip(codings)
         .map(|(d, c)| d * c.half_range)
         .collect();
-    Path {
+    for (i, (d, a)) in step_coded.iter().zip(&step_actual).enumerate() {
+        if !(d.is_finite() && a.is_finite()) {
+            return Err(DesignError::PathNotFinite {
+                factor: i + 1,
+                step: 1,
+                coded: *d,
+                actual: *a,
+            });
+        }
+    }
+    for (k, (c, a)) in coded.iter().zip(&actual).enumerate() {
+        for (i, (c, a)) in c.iter().zip(a).enumerate() {
+            if !(c.is_finite() && a.is_finite()) {
+                return Err(DesignError::PathNotFinite {
+                    factor: i + 1,
+                    step: k,
+                    coded: *c,
+                    actual: *a,
+                });
+            }
+        }
+    }
+    Ok(Path {
         coded,
         actual,
         step_coded,
         step_actual,
-    }
+    })
 }
 
 /// The textbook path: `coefficients` are the first-order coded coefficients
@@ -133,7 +158,7 @@ pub fn textbook(
             "start point must hold one finite value per factor".into(),
         ));
     }
-    Ok(build(codings, start, step, steps))
+    build(codings, start, step, steps)
 }
 
 /// The base step of a path that the first-order model predicts reaches the
@@ -227,13 +252,18 @@ pub fn chosen_steps(
             "start and step must be finite".into(),
         ));
     }
+    if step.iter().all(|d| *d == 0.0) {
+        return Err(DesignError::Mismatch(
+            "every step is 0: the path would repeat its start".into(),
+        ));
+    }
     let s: Vec<f64> = start.iter().zip(codings).map(|(a, c)| c.code(*a)).collect();
     let d: Vec<f64> = step
         .iter()
         .zip(codings)
         .map(|(a, c)| a / c.half_range)
         .collect();
-    Ok(build(codings, &s, d, steps))
+    build(codings, &s, d, steps)
 }
 
 /// |b| of a path's base factor: `base` when given (checked against the
@@ -277,6 +307,33 @@ mod tests {
         assert_eq!(p.actual[1], vec![2.0, 12.5]);
         let d = textbook(&[2.0, -1.0], &c, Some(1), 0.5, None, 1, false).unwrap();
         assert_eq!(d.step_coded, vec![-1.0, 0.5]);
+    }
+
+    #[test]
+    fn paths_that_overflow_or_stand_still_are_refused() {
+        let c = [
+            FactorCoding::from_range(1.0, 2.0).unwrap(),
+            FactorCoding::from_range(1.0, 2.0).unwrap(),
+        ];
+        // 1e308 / half_range 0.5 overflows the coded step.
+        let e = chosen_steps(&[1.0, 1.0], &[1e308, 1.0], &c, 3).unwrap_err();
+        assert!(
+            matches!(e, DesignError::PathNotFinite { factor: 1, .. }),
+            "{e}"
+        );
+        // A finite step whose later points overflow.
+        let e = chosen_steps(&[1.0, 1.0], &[1e307, 1.0], &c, 10).unwrap_err();
+        assert!(
+            matches!(e, DesignError::PathNotFinite { step: 9, .. }),
+            "{e}"
+        );
+        let e = textbook(&[2.0, -1.0], &c, None, 1e308, None, 3, true).unwrap_err();
+        assert!(matches!(e, DesignError::PathNotFinite { .. }), "{e}");
+        assert!(chosen_steps(&[1.0, 1.0], &[0.0, 0.0], &c, 3).is_err());
+        // The start row is the start itself.
+        let p = chosen_steps(&[1.0, 1.0], &[1e300, 1.0], &c, 0).unwrap();
+        assert_eq!(p.actual[0], vec![1.0, 1.0]);
+        assert_eq!(p.coded[0], vec![-1.0, -1.0]);
     }
 
     #[test]
