@@ -175,3 +175,25 @@ fn a_stationary_centre_is_left_deterministically() {
     assert!(solve_target(&m, target - 10.0, &TargetOptions::default()).is_err());
     assert!(solve_target(&m, f64::NAN, &TargetOptions::default()).is_err());
 }
+
+#[test]
+fn far_targets_report_the_surface_extreme_on_their_side() {
+    // Table 7's Y2 surface spans about [63.157, 100.769] N over the box; a
+    // target beyond it, however far, reports that end (the Newton iteration
+    // used to stall at coded E = ±0.5 from |target| ≈ 3e5 on, and at the
+    // centre for 1e300).
+    let m = bbd_y2();
+    for target in [110.0, 1e5, 3e5, 1e6, 1e12, 1e300] {
+        let e = solve_target(&m, target, &TargetOptions::default()).unwrap_err();
+        let FitError::TargetUnreachable { closest, at, .. } = e else {
+            panic!("{target}: {e}");
+        };
+        assert!((closest - 100.769).abs() < 1e-3, "{target}: {closest}");
+        assert_eq!(at, vec![1.0, -1.0, 1.0, 1.0], "{target}");
+        let e = solve_target(&m, -target, &TargetOptions::default()).unwrap_err();
+        let FitError::TargetUnreachable { closest, .. } = e else {
+            panic!("{}: {e}", -target);
+        };
+        assert!((closest - 63.157).abs() < 1e-3, "{}: {closest}", -target);
+    }
+}

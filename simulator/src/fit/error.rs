@@ -172,7 +172,11 @@ pub enum FitError {
     #[error("cannot express the fit as a predictor CodedQuadratic: {0}")]
     Predictor(fertibond_predictor::Error),
     /// The target solver found no setting inside the box.
-    #[error("target {target} is not reached inside the design box: the closest value found is {closest} at coded {at:?}")]
+    #[error(
+        "target {} is not reached inside the design box: the closest value found is {} at coded {at:?}",
+        readable(*.target),
+        readable(*.closest)
+    )]
     TargetUnreachable {
         /// The requested response value.
         target: f64,
@@ -181,6 +185,18 @@ pub enum FitError {
         /// Where (coded units).
         at: Vec<f64>,
     },
+}
+
+/// `v` as `{}` prints it, but in scientific notation where that would write
+/// a very large or very small magnitude digit by digit (1e300, not 301
+/// digits).
+pub(crate) fn readable(v: f64) -> String {
+    let a = v.abs();
+    if a >= 1e15 || (a != 0.0 && a < 1e-9) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 impl From<fertibond_predictor::Error> for FitError {

@@ -70,7 +70,9 @@ pub use model::{
 };
 pub use reduce::{reduce, Removed};
 pub use report::{read_coding_file, CoefficientRow, FactorEntry, FitReport, SCHEMA_ID};
-pub use solve::{solve_target, TargetOptions, TargetSolution};
+pub use solve::{
+    box_extremes, solve_target, TargetOptions, TargetSolution, EXACT_EXTREMES_MAX_FACTORS,
+};
 pub use table::RunData;
 pub use terms::{is_parent, parse_term, sort_canonical, term_name, ModelKind};
 
