@@ -104,6 +104,19 @@ pub fn run(a: ConvergenceArgs) -> anyhow::Result<ExitCode> {
     if let Some(v) = a.radius_mm {
         base.pellet.sphere_radius_mm = v;
     }
+    for (flag, v) in [
+        ("--levels", Some(a.levels)),
+        ("--dt-levels", a.dt_levels),
+        ("--speed-levels", a.speed_levels),
+    ] {
+        if let Some(v) = v {
+            if !(2..=convergence::MAX_LEVELS).contains(&v) {
+                anyhow::bail!(
+                    "invalid `{flag}` = {v}: must be 2 or 3 (`--study` picks the factors to halve)"
+                );
+            }
+        }
+    }
     let seeds = convergence::parse_seeds(&a.seeds)?;
     let mut study = StudyConfig::new(base, seeds, a.levels);
     let (dt, sp) = match a.study {

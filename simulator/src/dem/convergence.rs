@@ -58,11 +58,11 @@ pub const MAX_LEVELS: usize = 3;
 #[derive(Debug, thiserror::Error)]
 pub enum ConvergenceError {
     /// A setting is outside its allowed range.
-    #[error("invalid `{key}` = {value}: {limit}")]
+    #[error("invalid `{key}`{}: {limit}", if value.is_empty() { String::new() } else { format!(" = {value}") })]
     InvalidParameter {
         /// The setting's name (flag or key).
         key: String,
-        /// The offending value, as text.
+        /// The offending value, as text (empty: not shown).
         value: String,
         /// The limit it breaks.
         limit: String,
@@ -190,10 +190,18 @@ impl StudyConfig {
     /// Checks every setting; errors name the key and the limit.
     pub fn validate(&self) -> Result<(), ConvergenceError> {
         if self.seeds.len() < 2 {
+            let list: Vec<String> = self.seeds.iter().map(u64::to_string).collect();
             return Err(invalid(
                 "seeds",
-                self.seeds.len(),
-                "need at least 2 packings for a confidence interval",
+                if list.is_empty() {
+                    "(none)".to_string()
+                } else {
+                    list.join(",")
+                },
+                &format!(
+                    "need at least 2 packings for a confidence interval ({} given)",
+                    self.seeds.len()
+                ),
             ));
         }
         let mut s = self.seeds.clone();
@@ -214,7 +222,11 @@ impl StudyConfig {
             }
         }
         if self.dt_levels == 0 && self.speed_levels == 0 {
-            return Err(invalid("study", "none", "study dt, speed or both"));
+            return Err(invalid(
+                "study",
+                "no factor (dt_levels and speed_levels are both 0)",
+                "study dt, speed or both, with 2 or 3 levels",
+            ));
         }
         for (key, t) in [
             ("dt_threshold", self.dt_threshold),
@@ -443,18 +455,65 @@ pub fn run_all(
     }
 }
 
+/// The columns of `runs.csv`, in the order [`RUNS_CSV_HEADER`] writes them.
+const RUNS_CSV_COLUMNS: [&str; 13] = [
+    "seed",
+    "study",
+    "level",
+    "dt_s",
+    "timestep_fraction",
+    "speed_mm_per_s",
+    "y2_n",
+    "y1_mm",
+    "peak_reached",
+    "steps",
+    "stop",
+    "wall_s",
+    "error",
+];
+
 /// Parses a `runs.csv` written by [`StudyResult::runs_csv`], whatever
-/// study it came from (no check against a plan).
+/// study it came from (no check against a plan). Columns are found by their
+/// header names (any order; extra columns are ignored; each of
+/// [`RUNS_CSV_HEADER`]'s columns must appear once). Numbers must be finite;
+/// a time step, time-step fraction or plate speed must be > 0, and so must a
+/// peak load `y2_n` where one is given.
 pub fn parse_runs_csv(text: &str) -> Result<Vec<RunRecord>, ConvergenceError> {
     let bad = |line: usize, msg: String| ConvergenceError::RunsFile { line, msg };
     let mut rd = csv::Reader::from_reader(text.as_bytes());
+    let header = rd.headers().map_err(|e| bad(1, e.to_string()))?.clone();
+    let names: Vec<&str> = header
+        .iter()
+        .map(|h| h.trim().trim_start_matches('\u{feff}'))
+        .collect();
+    let mut col = [0usize; 13];
+    for (slot, want) in col.iter_mut().zip(RUNS_CSV_COLUMNS) {
+        let mut at = names.iter().enumerate().filter(|(_, n)| **n == want);
+        *slot = match (at.next(), at.next()) {
+            (Some((i, _)), None) => i,
+            (None, _) => {
+                return Err(bad(
+                    1,
+                    format!(
+                        "missing column `{want}` (header: {}; expected: {})",
+                        names.join(","),
+                        RUNS_CSV_COLUMNS.join(",")
+                    ),
+                ))
+            }
+            (Some(_), Some(_)) => return Err(bad(1, format!("column `{want}` appears twice"))),
+        };
+    }
+    let [c_seed, c_study, c_level, c_dt, c_frac, c_speed, c_y2, c_y1, c_peak, c_steps, c_stop, c_wall, c_error] =
+        col;
     let mut out = Vec::new();
     for (k, row) in rd.records().enumerate() {
-        let line = k + 2;
+        let line = row
+            .as_ref()
+            .ok()
+            .and_then(|r| r.position())
+            .map_or(k + 2, |p| p.line() as usize);
         let row = row.map_err(|e| bad(line, e.to_string()))?;
-        if row.len() != 13 {
-            return Err(bad(line, format!("{} fields, expected 13", row.len())));
-        }
         let field = |i: usize| row.get(i).unwrap_or("").trim();
         fn num<T: std::str::FromStr>(
             s: &str,
@@ -469,39 +528,54 @@ pub fn parse_runs_csv(text: &str) -> Result<Vec<RunRecord>, ConvergenceError> {
                 msg: format!("`{name}` = {s:?} is not a number"),
             })
         }
+        // A real number: finite, and > 0 where `positive`.
+        let real =
+            |i: usize, name: &str, positive: bool| -> Result<Option<f64>, ConvergenceError> {
+                let v: Option<f64> = num(field(i), name, line)?;
+                match v {
+                    Some(x) if !x.is_finite() => Err(bad(
+                        line,
+                        format!("`{name}` = {:?} is not finite", field(i)),
+                    )),
+                    Some(x) if positive && x <= 0.0 => {
+                        Err(bad(line, format!("`{name}` = {:?} must be > 0", field(i))))
+                    }
+                    v => Ok(v),
+                }
+            };
         let need =
             |v: Option<f64>, name: &str| v.ok_or_else(|| bad(line, format!("`{name}` is empty")));
-        let study_name = match field(1) {
+        let study_name = match field(c_study) {
             "base" => "base",
             "dt" => "dt",
             "speed" => "speed",
             other => return Err(bad(line, format!("`study` = {other:?}: base, dt or speed"))),
         };
-        let peak_reached = match field(8) {
+        let peak_reached = match field(c_peak) {
             "" => None,
             "true" => Some(true),
             "false" => Some(false),
             other => return Err(bad(line, format!("`peak_reached` = {other:?}"))),
         };
         out.push(RunRecord {
-            seed: num(field(0), "seed", line)?
+            seed: num(field(c_seed), "seed", line)?
                 .ok_or_else(|| bad(line, "`seed` is empty".into()))?,
             study: study_name,
-            level: num(field(2), "level", line)?
+            level: num(field(c_level), "level", line)?
                 .ok_or_else(|| bad(line, "`level` is empty".into()))?,
-            dt_s: num(field(3), "dt_s", line)?,
+            dt_s: real(c_dt, "dt_s", true)?,
             timestep_fraction: need(
-                num(field(4), "timestep_fraction", line)?,
+                real(c_frac, "timestep_fraction", true)?,
                 "timestep_fraction",
             )?,
-            speed_mm_per_s: need(num(field(5), "speed_mm_per_s", line)?, "speed_mm_per_s")?,
-            y2_n: num(field(6), "y2_n", line)?,
-            y1_mm: num(field(7), "y1_mm", line)?,
+            speed_mm_per_s: need(real(c_speed, "speed_mm_per_s", true)?, "speed_mm_per_s")?,
+            y2_n: real(c_y2, "y2_n", true)?,
+            y1_mm: real(c_y1, "y1_mm", false)?,
             peak_reached,
-            steps: num(field(9), "steps", line)?,
-            stop: field(10).to_string(),
-            wall_s: num(field(11), "wall_s", line)?.unwrap_or(0.0),
-            error: Some(field(12).to_string()).filter(|e| !e.is_empty()),
+            steps: num(field(c_steps), "steps", line)?,
+            stop: field(c_stop).to_string(),
+            wall_s: real(c_wall, "wall_s", false)?.unwrap_or(0.0),
+            error: Some(field(c_error).to_string()).filter(|e| !e.is_empty()),
         });
     }
     Ok(out)
@@ -1159,5 +1233,108 @@ impl StudyResult {
         let p = dir.join("convergence.svg");
         crate::plot::save(&p, &self.svg()).map_err(io(p.clone()))?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const RUNS: &str = "seed,study,level,dt_s,timestep_fraction,speed_mm_per_s,y2_n,y1_mm,peak_reached,steps,stop,wall_s,error
+1,base,0,3.618991e-7,0.05,50,24.5,0.75,true,2763,fractured,1.09,
+1,dt,1,1.809496e-7,0.025,50,,,,,failed,0.99,\"it broke\"
+";
+
+    /// `RUNS` with its columns in another order (and one extra column).
+    fn reordered() -> String {
+        let order = [12, 7, 6, 0, 1, 2, 3, 4, 5, 8, 9, 10, 11];
+        let mut out = String::from("note,");
+        for (k, line) in RUNS.lines().enumerate() {
+            let mut rd = csv::ReaderBuilder::new()
+                .has_headers(false)
+                .from_reader(line.as_bytes());
+            let rec = rd.records().next().unwrap().unwrap();
+            let fields: Vec<String> = order
+                .iter()
+                .map(|&i| {
+                    let f = rec.get(i).unwrap();
+                    if f.contains(' ') {
+                        format!("\"{f}\"")
+                    } else {
+                        f.to_string()
+                    }
+                })
+                .collect();
+            if k > 0 {
+                out.push_str("x,");
+            }
+            out.push_str(&fields.join(","));
+            out.push('\n');
+        }
+        out
+    }
+
+    fn refusal(text: &str) -> (usize, String) {
+        match parse_runs_csv(text) {
+            Err(ConvergenceError::RunsFile { line, msg }) => (line, msg),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn runs_csv_columns_are_read_by_name() {
+        let a = parse_runs_csv(RUNS).unwrap();
+        assert_eq!(a[0].y2_n, Some(24.5));
+        assert_eq!(a[0].y1_mm, Some(0.75));
+        assert_eq!(a[1].error.as_deref(), Some("it broke"));
+        let text = reordered();
+        assert!(text.starts_with("note,error,y1_mm,y2_n,seed"), "{text}");
+        assert_eq!(parse_runs_csv(&text).unwrap(), a);
+        // Swapped names are swapped values, not ignored.
+        let swapped = RUNS.replacen("y2_n,y1_mm", "y1_mm,y2_n", 1);
+        let s = parse_runs_csv(&swapped).unwrap();
+        assert_eq!((s[0].y2_n, s[0].y1_mm), (Some(0.75), Some(24.5)));
+    }
+
+    #[test]
+    fn runs_csv_refuses_missing_columns_and_bad_loads() {
+        let (line, msg) = refusal(&RUNS.replacen("y2_n", "peak_n", 1));
+        assert_eq!(line, 1);
+        assert!(msg.contains("missing column `y2_n`"), "{msg}");
+        let (line, msg) = refusal(&RUNS.replacen("y1_mm", "y2_n", 1));
+        assert_eq!(line, 1);
+        assert!(msg.contains("`y2_n` appears twice"), "{msg}");
+        for (bad, why) in [
+            ("NaN", "not finite"),
+            ("inf", "not finite"),
+            ("-5", "must be > 0"),
+            ("0", "must be > 0"),
+            ("-0", "must be > 0"),
+        ] {
+            let text = RUNS.replacen(",24.5,", &format!(",{bad},"), 1);
+            let (line, msg) = refusal(&text);
+            assert_eq!(line, 2, "{bad}");
+            assert!(msg.contains("`y2_n`") && msg.contains(why), "{bad}: {msg}");
+        }
+        let (line, msg) = refusal(&RUNS.replacen(",50,,", ",NaN,,", 1));
+        assert_eq!(line, 3);
+        assert!(msg.contains("`speed_mm_per_s`"), "{msg}");
+    }
+
+    #[test]
+    fn study_errors_show_what_was_given() {
+        let mut c = StudyConfig::new(CompressionConfig::default(), vec![0], 2);
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("`seeds` = 0:") && e.contains("(1 given)"), "{e}");
+        c.seeds = vec![1, 2];
+        c.dt_levels = 0;
+        c.speed_levels = 0;
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("both 0"), "{e}");
+        c.dt_levels = 2;
+        c.base.pellet.sphere_radius_mm = 0.0;
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.starts_with("invalid `base configuration`: "), "{e}");
+        assert!(e.contains("sphere_radius_mm"), "{e}");
     }
 }
