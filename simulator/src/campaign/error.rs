@@ -61,6 +61,17 @@ pub enum CampaignError {
         /// The first missing run id.
         first: String,
     },
+    /// An option of the SLURM script cannot be written safely or is not
+    /// a form SLURM accepts.
+    #[error("invalid `{option}` = {value:?}: {why}")]
+    SlurmOption {
+        /// The option, as `fertibond campaign slurm` names it.
+        option: &'static str,
+        /// The value given.
+        value: String,
+        /// What is wrong, and what is accepted.
+        why: String,
+    },
     /// A thread pool could not be built.
     #[error("cannot build a pool of {threads} threads: {why}")]
     Pool {

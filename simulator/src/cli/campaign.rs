@@ -70,13 +70,15 @@ enum CampaignCmd {
         /// The fertibond binary on the cluster.
         #[arg(long, default_value = "fertibond")]
         binary: String,
-        /// Time limit per task (HH:MM:SS).
+        /// Time limit per task, in a SLURM form: MM, MM:SS, HH:MM:SS, D-HH,
+        /// D-HH:MM or D-HH:MM:SS.
         #[arg(long, default_value = "01:00:00")]
         time: String,
-        /// Most tasks at once.
+        /// Most tasks at once (at least 1; default: no limit).
         #[arg(long)]
         max_parallel: Option<usize>,
-        /// SLURM partition.
+        /// SLURM partition (letters, digits, `_`, `-`, `.`; a comma-separated
+        /// list for several).
         #[arg(long)]
         partition: Option<String>,
     },
@@ -116,6 +118,7 @@ pub fn run(a: CampaignArgs) -> anyhow::Result<ExitCode> {
             let n = c.run_pending(threads, quiet)?;
             let recs = campaign::collect(&c)?;
             let failed = report(&recs);
+            report_unreadable(&c, &recs);
             println!("{n} runs done now; {}", dir.join("results.csv").display());
             Ok(if failed > 0 {
                 ExitCode::from(2)
@@ -128,7 +131,10 @@ pub fn run(a: CampaignArgs) -> anyhow::Result<ExitCode> {
                 campaign::run_one(&spec).with_context(|| format!("running {}", spec.display()))?;
             match r.status {
                 RunStatus::Ok => {
-                    println!("{}: Y2 = {:?} N", r.id, r.peak_load_n);
+                    match r.peak_load_n {
+                        Some(y2) => println!("{}: Y2 = {y2} N", r.id),
+                        None => println!("{}: finished, but its result records no Y2", r.id),
+                    }
                     Ok(ExitCode::SUCCESS)
                 }
                 RunStatus::Failed => {
@@ -142,8 +148,14 @@ pub fn run(a: CampaignArgs) -> anyhow::Result<ExitCode> {
             let recs = campaign::collect(&c)?;
             let pending = recs.iter().filter(|(_, r)| r.is_none()).count();
             let failed = report(&recs);
+            let unreadable = report_unreadable(&c, &recs);
+            let unreadable = if unreadable > 0 {
+                format!(" ({unreadable} with an unreadable result.json)")
+            } else {
+                String::new()
+            };
             println!(
-                "{}: {} runs, {pending} pending, {failed} failed",
+                "{}: {} runs, {pending} pending{unreadable}, {failed} failed",
                 dir.join("results.csv").display(),
                 recs.len()
             );
@@ -162,7 +174,7 @@ pub fn run(a: CampaignArgs) -> anyhow::Result<ExitCode> {
             partition,
         } => {
             let c = Campaign::open(&dir)?;
-            let text = campaign::slurm_script(
+            let text = campaign::try_slurm_script(
                 &c,
                 &SlurmOptions {
                     binary,
@@ -170,13 +182,30 @@ pub fn run(a: CampaignArgs) -> anyhow::Result<ExitCode> {
                     max_parallel,
                     partition,
                 },
-            );
+            )?;
             let out = out.unwrap_or_else(|| dir.join("slurm.sh"));
             campaign::store::atomic_write(&out, text.as_bytes())?;
             println!("wrote {}", out.display());
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+/// Says, per run without a finished result, when its `result.json` exists
+/// but cannot be read (it counts as pending and runs again); returns how
+/// many.
+fn report_unreadable(
+    c: &Campaign,
+    recs: &[(campaign::RunSpec, Option<campaign::RunRecord>)],
+) -> usize {
+    let mut n = 0;
+    for (s, _) in recs.iter().filter(|(_, r)| r.is_none()) {
+        if let Some(why) = c.unreadable_result(s) {
+            n += 1;
+            eprintln!("run {}: unreadable result, counted as pending: {why}", s.id);
+        }
+    }
+    n
 }
 
 fn report(recs: &[(campaign::RunSpec, Option<campaign::RunRecord>)]) -> usize {
