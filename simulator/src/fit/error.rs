@@ -52,13 +52,21 @@ pub enum FitError {
     },
     /// The same column was requested twice (e.g. factor `A` given twice, or a
     /// factor that is also the response).
-    #[error("column `{column}` is requested twice (as `{first}` and as `{second}`)")]
+    #[error(
+        "column `{column}` is requested twice (as {first} and as {second}){}",
+        if second.starts_with("the response") {
+            ": the response cannot also be a factor"
+        } else {
+            ""
+        }
+    )]
     DuplicateColumn {
         /// The column.
         column: String,
-        /// The first request.
+        /// The first request, with its role (``factor `A` ``).
         first: String,
-        /// The second request.
+        /// The second request, with its role (``factor `A` `` or
+        /// ``the response `Y` ``).
         second: String,
     },
     /// A cell is not a number.

@@ -201,11 +201,16 @@ impl RunData {
         let mut cols = Vec::with_capacity(factors.len());
         for f in factors {
             let c = match_column(path, &header, f, "factor")?;
-            push_unique(&mut wanted, c, f, &header)?;
+            push_unique(&mut wanted, c, format!("factor `{f}`"), &header)?;
             cols.push(c);
         }
         let rc = match_column(path, &header, response, "response")?;
-        push_unique(&mut wanted, rc, response, &header)?;
+        push_unique(
+            &mut wanted,
+            rc,
+            format!("the response `{response}`"),
+            &header,
+        )?;
 
         let mut x = Vec::new();
         let mut y = Vec::new();
@@ -254,20 +259,22 @@ impl RunData {
     }
 }
 
+/// Records that column `c` is wanted as `what` (`factor `A``, `the response
+/// `Y``), refusing a column wanted twice.
 fn push_unique(
     wanted: &mut Vec<(usize, String)>,
     c: usize,
-    name: &str,
+    what: String,
     header: &[String],
 ) -> Result<(), FitError> {
     if let Some((_, first)) = wanted.iter().find(|(k, _)| *k == c) {
         return Err(FitError::DuplicateColumn {
             column: header[c].clone(),
             first: first.clone(),
-            second: name.to_string(),
+            second: what,
         });
     }
-    wanted.push((c, name.to_string()));
+    wanted.push((c, what));
     Ok(())
 }
 
@@ -356,5 +363,18 @@ mod tests {
         assert!(e.to_string().contains("`Q`"), "{e}");
         let e = RunData::parse_csv(Path::new("t.csv"), csv, "Y", &["A_mm", "A_mm"]).unwrap_err();
         assert!(matches!(e, FitError::DuplicateColumn { .. }), "{e}");
+        assert!(
+            e.to_string()
+                .contains("(as factor `A_mm` and as factor `A_mm`)"),
+            "{e}"
+        );
+        // The response listed among the factors says so.
+        let e = RunData::parse_csv(Path::new("t.csv"), csv, "A_mm", &["A_mm", "Y"]).unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.contains("(as factor `A_mm` and as the response `A_mm`)")
+                && text.contains("the response cannot also be a factor"),
+            "{text}"
+        );
     }
 }
