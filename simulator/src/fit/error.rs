@@ -52,13 +52,21 @@ pub enum FitError {
     },
     /// The same column was requested twice (e.g. factor `A` given twice, or a
     /// factor that is also the response).
-    #[error("column `{column}` is requested twice (as `{first}` and as `{second}`)")]
+    #[error(
+        "column `{column}` is requested twice (as {first} and as {second}){}",
+        if second.starts_with("the response") {
+            ": the response cannot also be a factor"
+        } else {
+            ""
+        }
+    )]
     DuplicateColumn {
         /// The column.
         column: String,
-        /// The first request.
+        /// The first request, with its role (``factor `A` ``).
         first: String,
-        /// The second request.
+        /// The second request, with its role (``factor `A` `` or
+        /// ``the response `Y` ``).
         second: String,
     },
     /// A cell is not a number.
@@ -172,7 +180,11 @@ pub enum FitError {
     #[error("cannot express the fit as a predictor CodedQuadratic: {0}")]
     Predictor(fertibond_predictor::Error),
     /// The target solver found no setting inside the box.
-    #[error("target {target} is not reached inside the design box: the closest value found is {closest} at coded {at:?}")]
+    #[error(
+        "target {} is not reached inside the design box: the closest value found is {} at coded {at:?}",
+        readable(*.target),
+        readable(*.closest)
+    )]
     TargetUnreachable {
         /// The requested response value.
         target: f64,
@@ -181,6 +193,18 @@ pub enum FitError {
         /// Where (coded units).
         at: Vec<f64>,
     },
+}
+
+/// `v` as `{}` prints it, but in scientific notation where that would write
+/// a very large or very small magnitude digit by digit (1e300, not 301
+/// digits).
+pub(crate) fn readable(v: f64) -> String {
+    let a = v.abs();
+    if a >= 1e15 || (a != 0.0 && a < 1e-9) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 impl From<fertibond_predictor::Error> for FitError {
