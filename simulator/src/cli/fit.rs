@@ -312,6 +312,9 @@ fn anova_text(m: &FittedModel, label: &str) -> String {
 pub fn run(a: FitArgs) -> anyhow::Result<ExitCode> {
     let cfg = Config::try_from(a)?;
     let factors: Vec<&str> = cfg.factors.iter().map(String::as_str).collect();
+    if let Some(j) = &cfg.json {
+        super::refuse_overwrite("--json", j, &[("--input", &cfg.input)])?;
+    }
     let data = RunData::read_csv(&cfg.input, &cfg.response, &factors)?;
     let settings = FitSettings::new(cfg.model.clone())
         .with_coding(cfg.settings_coding.clone())?

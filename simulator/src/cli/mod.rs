@@ -95,7 +95,7 @@ fn refuse_overwrite(
     for (in_flag, input) in inputs {
         if input.canonicalize().is_ok_and(|i| i == out) {
             anyhow::bail!(
-                "{flag} {} is the {in_flag} input file: writing there would replace it; choose another path",
+                "{flag} {} is the file given as {in_flag}: writing there would replace it; choose another path",
                 output.display()
             );
         }

@@ -34,7 +34,8 @@ pub struct RegenerateArgs {
     /// Significance level of the screening.
     #[arg(long, default_value_t = 0.05)]
     alpha: f64,
-    /// Moisture (%) whose measured load is the steepest-ascent target.
+    /// Moisture (%) whose measured load is the steepest-ascent target: a
+    /// measured level, to 0.5 %.
     #[arg(long, default_value_t = 12.4)]
     target_moisture: f64,
     /// Worker threads (0: all cores).

@@ -578,6 +578,9 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
     if a.rounds == 0 {
         anyhow::bail!("--rounds must be at least 1 (got 0)");
     }
+    if a.steps == 0 {
+        anyhow::bail!("--steps must be at least 1 (got 0): a rate needs timed steps");
+    }
     if a.threads.is_empty() || a.threads.contains(&0) {
         anyhow::bail!(
             "--threads must list thread counts of at least 1 (got {:?})",

@@ -4,9 +4,11 @@
 //!
 //! CSV with a header row. Required columns: `sample_id`,
 //! `moisture_content_pct` (%), `max_load_N` (N). Optional:
-//! `displacement_at_max_mm` (mm), `length_mm` (mm) and `curve` (a path to a
-//! force-displacement CSV). Other columns are refused, so a typo does not
-//! pass silently. Lines starting with `#` are comments. Each row is one
+//! `displacement_at_max_mm` (mm), `length_mm` (mm) and `curve_csv` (or its
+//! older name `curve`: a path to a force-displacement CSV). The format's
+//! columns that only `diagnose` uses (stiffness, curve features, loading
+//! speed) are accepted and ignored; other columns are refused, so a typo
+//! does not pass silently. Lines starting with `#` are comments. Each row is one
 //! sample; several rows may share a moisture (replicates), and the
 //! moisture-level mean is what the validation compares with. Errors name
 //! the file, the line and the column.
@@ -60,7 +62,7 @@ pub enum InputError {
         source: std::io::Error,
     },
     /// A row or field is wrong.
-    #[error("{path}, line {line}, field `{field}`: {message}")]
+    #[error("{}{}, field `{field}`: {message}", path.display(), line_of(*line))]
     Field {
         /// The file.
         path: PathBuf,
@@ -79,6 +81,16 @@ pub enum InputError {
         /// toml's message, with line, column and key.
         message: String,
     },
+}
+
+/// `, line N`, or nothing for line 0 (an error about the whole file, such
+/// as a TOML key).
+fn line_of(line: u64) -> String {
+    if line == 0 {
+        String::new()
+    } else {
+        format!(", line {line}")
+    }
 }
 
 fn field(path: &Path, line: u64, field: &str, message: impl Into<String>) -> InputError {
@@ -131,13 +143,25 @@ pub struct MoistureLevel {
     pub n: usize,
 }
 
-const MEASURED_COLUMNS: [&str; 6] = [
+/// The columns of the measured-data format (`data/README.md`) that the
+/// regeneration reads (`curve` is the older name of `curve_csv`).
+const MEASURED_COLUMNS: [&str; 7] = [
     "sample_id",
     "moisture_content_pct",
     "max_load_N",
     "displacement_at_max_mm",
     "length_mm",
+    "curve_csv",
     "curve",
+];
+
+/// Columns of the same format that only the discrepancy workflow uses:
+/// accepted and ignored here, so that one file serves both commands.
+const IGNORED_COLUMNS: [&str; 4] = [
+    "initial_stiffness_N_per_mm",
+    "pre_peak_work_ratio",
+    "post_peak_load_ratio",
+    "loading_speed_mm_per_min",
 ];
 
 impl Measured {
@@ -164,15 +188,16 @@ impl Measured {
             .map(str::to_string)
             .collect();
         for (i, h) in header.iter().enumerate() {
-            if !MEASURED_COLUMNS.contains(&h.as_str()) {
+            if !MEASURED_COLUMNS.contains(&h.as_str()) && !IGNORED_COLUMNS.contains(&h.as_str()) {
                 return Err(field(
                     path,
                     1,
                     h,
                     format!(
-                        "unknown column {} (accepted: {})",
+                        "unknown column {} (accepted: {}; ignored: {})",
                         i + 1,
-                        MEASURED_COLUMNS.join(", ")
+                        MEASURED_COLUMNS.join(", "),
+                        IGNORED_COLUMNS.join(", ")
                     ),
                 ));
             }
@@ -192,8 +217,16 @@ impl Measured {
         let (c_d, c_l, c_c) = (
             col("displacement_at_max_mm"),
             col("length_mm"),
-            col("curve"),
+            col("curve_csv").or_else(|| col("curve")),
         );
+        if col("curve_csv").is_some() && col("curve").is_some() {
+            return Err(field(
+                path,
+                1,
+                "curve",
+                "both `curve_csv` and its older name `curve` are given",
+            ));
+        }
         let mut samples = Vec::new();
         for rec in rdr.records() {
             let rec = rec.map_err(|e| {
@@ -416,6 +449,22 @@ impl MaterialFile {
             return Err(field(path, 0, "contact", "no Table 2 rows"));
         }
         for (i, c) in self.contact.iter().enumerate() {
+            let w = c.moisture_content_pct;
+            let key = format!("contact[{i}].moisture_content_pct");
+            if !(w.is_finite() && (0.0..100.0).contains(&w)) {
+                return Err(field(path, 0, &key, format!("{w} is outside [0, 100)")));
+            }
+            if let Some(j) = self.contact[..i]
+                .iter()
+                .position(|d| d.moisture_content_pct == w)
+            {
+                return Err(field(
+                    path,
+                    0,
+                    &key,
+                    format!("moisture {w} % already has a row (contact[{j}])"),
+                ));
+            }
             for (name, [lo, hi]) in c.named() {
                 let key = format!("contact[{i}].{name}");
                 if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo <= hi) {
@@ -576,6 +625,22 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("line 2") && e.contains("max_load_N"), "{e}");
+        // the discrepancy workflow's columns (what `synth` writes) are
+        // accepted and ignored; a typo still is not
+        let m = Measured::parse(
+            p,
+            "sample_id,moisture_content_pct,length_mm,max_load_N,displacement_at_max_mm,initial_stiffness_N_per_mm,pre_peak_work_ratio,post_peak_load_ratio\n\
+             a,7.4,10,90,1.2,80,0.5,0.9\nb,9,10,85,1.1,75,0.5,0.9\n",
+        )
+        .unwrap();
+        assert_eq!(m.samples.len(), 2);
+        let e = Measured::parse(
+            p,
+            "sample_id,moisture_content_pct,max_load_N,curve_csv,curve\na,7.4,90,,\n",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("both `curve_csv`"), "{e}");
         let e = Measured::parse(p, "sample_id,moisture,max_load_N\na,7.4,1\n")
             .unwrap_err()
             .to_string();

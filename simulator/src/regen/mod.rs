@@ -11,7 +11,8 @@
 //! 2. **Steepest ascent.** The centre of the screening design is simulated
 //!    first (campaign `steepest-centre`, response `y_0`); the target `y_T`
 //!    is the measured load nearest `--target-moisture` (default 12.4 %:
-//!    80.1 N for the paper's data). The path starts at the centre and moves
+//!    80.1 N for the paper's data), which must lie within 0.5 % of a
+//!    measured level (checked before any run). The path starts at the centre and moves
 //!    along the first-order gradient of the significant factors (the others
 //!    stay at their centre): `Δx_i = ± s b_i / |b_j|` coded units per step,
 //!    `j` the largest |b|, `+` (ascent) if `y_T > y_0`, `−` (descent)

@@ -115,7 +115,7 @@ pub enum RegenError {
         /// Its value.
         value: String,
         /// The limit.
-        why: &'static str,
+        why: String,
     },
     /// Writing an output failed.
     #[error("cannot write {path}")]
@@ -276,8 +276,10 @@ pub struct AscentStep {
 /// The steepest-ascent stage.
 #[derive(Debug, Clone, Serialize)]
 pub struct AscentSummary {
-    /// Target load (N).
+    /// Target load (N): the measured mean at `target_moisture_pct`.
     pub target_n: f64,
+    /// The measured moisture level whose mean load is the target (%).
+    pub target_moisture_pct: f64,
     /// Ascent (true) or descent.
     pub ascent: bool,
     /// Simulated Y2 at the centre, the path's start (N).
@@ -734,6 +736,40 @@ fn t975(df: usize) -> Option<f64> {
         .map(|t| t.inverse_cdf(0.975))
 }
 
+/// How far `--target-moisture` may lie from the measured level it names (%).
+const TARGET_MOISTURE_TOL_PCT: f64 = 0.5;
+
+/// Checks that `--target-moisture` names a level of `measured` (to
+/// [`TARGET_MOISTURE_TOL_PCT`]), before any simulation runs.
+fn check_target_moisture(
+    measured: &Measured,
+    target_pct: f64,
+    measured_path: &Path,
+) -> Result<(), RegenError> {
+    let levels = measured.levels();
+    let nearest = levels
+        .iter()
+        .map(|l| l.moisture_content_pct)
+        .min_by(|a, b| (a - target_pct).abs().total_cmp(&(b - target_pct).abs()));
+    // (written so that a NaN target fails too)
+    if nearest.is_some_and(|w| (w - target_pct).abs() <= TARGET_MOISTURE_TOL_PCT) {
+        return Ok(());
+    }
+    let listed: Vec<String> = levels
+        .iter()
+        .map(|l| format!("{}", l.moisture_content_pct))
+        .collect();
+    Err(RegenError::Setting {
+        name: "target_moisture",
+        value: target_pct.to_string(),
+        why: format!(
+            "must name a measured moisture level of {} to {TARGET_MOISTURE_TOL_PCT} % (levels: {} %)",
+            measured_path.display(),
+            listed.join(", ")
+        ),
+    })
+}
+
 /// Runs the whole chain and writes `DIR/regeneration.json`, `DIR/report.md`,
 /// the figures and the coefficient files.
 pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
@@ -741,14 +777,14 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         return Err(RegenError::Setting {
             name: "alpha",
             value: opts.alpha.to_string(),
-            why: "must lie in (0, 1)",
+            why: "must lie in (0, 1)".into(),
         });
     }
     if opts.resolution.replicates == 0 {
         return Err(RegenError::Setting {
             name: "replicates",
             value: "0".into(),
-            why: "must be at least 1",
+            why: "must be at least 1".into(),
         });
     }
     let t_all = Instant::now();
@@ -757,6 +793,7 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         .clone()
         .unwrap_or_else(|| opts.data_dir.join("measured/table9_max_load.csv"));
     let measured = Measured::read(&measured_path)?;
+    check_target_moisture(&measured, opts.target_moisture_pct, &measured_path)?;
     let (material, material_file) = load_material(&opts.data_dir, opts.material.as_deref())?;
     let choice = material.choice(Path::new(&material_file))?;
     let (lo, hi) = read_levels(&opts.data_dir)?;
@@ -764,7 +801,7 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         return Err(RegenError::Setting {
             name: "sphere_radius_mm",
             value: opts.resolution.sphere_radius_mm.to_string(),
-            why: "must be at least the largest bond radius E of Table 3",
+            why: "must be at least the largest bond radius E of Table 3".into(),
         });
     }
     std::fs::create_dir_all(&opts.out).map_err(io_err(&opts.out))?;
@@ -1065,6 +1102,7 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
     region_step_actual.copy_from_slice(&region.step_actual);
     let ascent_summary = AscentSummary {
         target_n: target,
+        target_moisture_pct: target_level.moisture_content_pct,
         ascent,
         centre_y2_n: y0,
         base_step_coded: rule.base_step,

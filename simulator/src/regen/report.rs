@@ -273,7 +273,7 @@ pub(crate) fn write(
     let _ = writeln!(
         md,
         "## 2. Steepest {} (paper Table 6)\n\n\
-         Target {:.2} N; simulated centre {:.2} N. Step rule: along the first-order gradient of the \
+         Target {:.2} N (the measured mean at {} %); simulated centre {:.2} N. Step rule: along the first-order gradient of the \
          significant factors, the base factor's coded step s = |target - centre| / (n G) with n = {} and \
          G = |b|²/|b_max| = {:.2} N per coded unit, so that the screening model (shifted through the simulated centre) \
          reaches the target at step {}: s = {:.4}{}. Steps lie at t = 1, 2, ..., n base steps from the centre, then at doubling distances; \
@@ -283,6 +283,7 @@ pub(crate) fn write(
          | step | t | A | B | C | D | E | predicted Y2 | simulated Y2 | Y1 |\n|---|---|---|---|---|---|---|---|---|---|",
         if a.ascent { "ascent" } else { "descent" },
         a.target_n,
+        a.target_moisture_pct,
         a.centre_y2_n,
         a.target_steps,
         a.gain_n_per_unit,
