@@ -37,7 +37,7 @@ pub struct DiagnoseArgs {
     #[arg(long)]
     pub json: Option<PathBuf>,
     /// Relative noise level (log sd) for data without replicates.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub noise_cv: Option<f64>,
     /// Bootstrap resamples.
     #[arg(long, default_value_t = 200)]
@@ -70,6 +70,10 @@ pub struct DiagnoseArgs {
     pub no_curves: bool,
 }
 
+/// The largest `--noise-cv` accepted: a log standard deviation of 1 is a
+/// factor of e of scatter.
+const MAX_NOISE_CV: f64 = 1.0;
+
 /// Runs `fertibond diagnose`.
 pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
     let model =
@@ -81,8 +85,29 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
         .with_context(|| format!("loading the model directory {}", a.model.display()))?;
     if let Some(cv) = a.noise_cv {
         anyhow::ensure!(
-            cv.is_finite() && cv > 0.0,
-            "--noise-cv = {cv}: must be finite and > 0"
+            cv.is_finite() && cv > 0.0 && cv <= MAX_NOISE_CV,
+            "--noise-cv = {cv}: must lie in (0, {MAX_NOISE_CV}] (a log standard deviation; 0.03 is 3 %)"
+        );
+    }
+    if a.confusion_matrix {
+        anyhow::ensure!(
+            a.measured.is_none(),
+            "--confusion-matrix runs on synthetic data: it does not read --measured"
+        );
+        anyhow::ensure!(
+            a.seeds >= 1,
+            "--seeds = 0: the confusion matrix needs at least one seed"
+        );
+        anyhow::ensure!(
+            a.first_seed.checked_add(a.seeds).is_some(),
+            "--first-seed = {} with --seeds = {}: the seeds run past the largest seed {}",
+            a.first_seed,
+            a.seeds,
+            u64::MAX
+        );
+        anyhow::ensure!(
+            !a.strengths.is_empty(),
+            "--strengths: give at least one strength"
         );
     }
     let opt = Options {

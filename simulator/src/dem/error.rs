@@ -43,7 +43,7 @@ pub enum DemError {
     #[error("packing failed: {0}")]
     Packing(String),
     /// A LAMMPS data file could not be read.
-    #[error("{path}: line {line}: {msg}")]
+    #[error("{}{}: {msg}", path.display(), if *line == 0 { String::new() } else { format!(": line {line}") })]
     DataFile {
         /// The file.
         path: PathBuf,

@@ -45,8 +45,9 @@ pub fn parse(text: &str, path: &Path) -> Result<LammpsStructure, DemError> {
         msg,
     };
     let mut section = String::new();
-    let mut atoms: Vec<(u64, f64, f64, V3)> = Vec::new();
-    let mut bonds_raw: Vec<(u64, u64)> = Vec::new();
+    // each with the line it came from
+    let mut atoms: Vec<(u64, f64, f64, V3, usize)> = Vec::new();
+    let mut bonds_raw: Vec<(u64, u64, usize)> = Vec::new();
     let (mut n_atoms, mut n_bonds) = (None, None);
     for (ln, raw) in text.lines().enumerate() {
         let ln = ln + 1;
@@ -78,9 +79,9 @@ pub fn parse(text: &str, path: &Path) -> Result<LammpsStructure, DemError> {
         match section.as_str() {
             "" => {
                 if t.len() >= 2 && t[1] == "atoms" {
-                    n_atoms = Some(int(t[0])? as usize);
+                    n_atoms = Some((int(t[0])? as usize, ln));
                 } else if t.len() >= 2 && t[1] == "bonds" {
-                    n_bonds = Some(int(t[0])? as usize);
+                    n_bonds = Some((int(t[0])? as usize, ln));
                 }
             }
             "Atoms" => {
@@ -100,6 +101,7 @@ pub fn parse(text: &str, path: &Path) -> Result<LammpsStructure, DemError> {
                     0.5 * d,
                     rho,
                     [num(t[5])?, num(t[6])?, num(t[7])?],
+                    ln,
                 ));
             }
             "Bonds" => {
@@ -109,23 +111,27 @@ pub fn parse(text: &str, path: &Path) -> Result<LammpsStructure, DemError> {
                         "a Bonds line needs 4 columns (id type atom1 atom2)".into(),
                     ));
                 }
-                bonds_raw.push((int(t[2])?, int(t[3])?));
+                let (a, b) = (int(t[2])?, int(t[3])?);
+                if a == b {
+                    return Err(err(ln, format!("bond from atom {a} to itself")));
+                }
+                bonds_raw.push((a, b, ln));
             }
             _ => {}
         }
     }
-    if let Some(n) = n_atoms {
+    if let Some((n, hl)) = n_atoms {
         if n != atoms.len() {
             return Err(err(
-                0,
+                hl,
                 format!("header says {n} atoms, Atoms section has {}", atoms.len()),
             ));
         }
     }
-    if let Some(n) = n_bonds {
+    if let Some((n, hl)) = n_bonds {
         if n != bonds_raw.len() {
             return Err(err(
-                0,
+                hl,
                 format!(
                     "header says {n} bonds, Bonds section has {}",
                     bonds_raw.len()
@@ -134,18 +140,27 @@ pub fn parse(text: &str, path: &Path) -> Result<LammpsStructure, DemError> {
         }
     }
     if atoms.is_empty() {
-        return Err(err(0, "no atoms".into()));
+        return Err(err(0, "no atoms (no Atoms section with data lines)".into()));
     }
-    atoms.sort_by_key(|a| a.0);
+    atoms.sort_by_key(|a| (a.0, a.4));
+    if let Some(w) = atoms.windows(2).find(|w| w[0].0 == w[1].0) {
+        return Err(err(
+            w[1].4,
+            format!("atom id {} already used on line {}", w[1].0, w[0].4),
+        ));
+    }
     let ids: Vec<u64> = atoms.iter().map(|a| a.0).collect();
-    let index = |id: u64| -> Result<u32, DemError> {
-        ids.binary_search(&id)
-            .map(|k| k as u32)
-            .map_err(|_| err(0, format!("a bond names atom {id}, which does not exist")))
+    let index = |id: u64, ln: usize| -> Result<u32, DemError> {
+        ids.binary_search(&id).map(|k| k as u32).map_err(|_| {
+            err(
+                ln,
+                format!("the bond names atom {id}, which does not exist"),
+            )
+        })
     };
     let mut bonds = Vec::with_capacity(bonds_raw.len());
-    for (a, b) in bonds_raw {
-        let (i, j) = (index(a)?, index(b)?);
+    for (a, b, ln) in bonds_raw {
+        let (i, j) = (index(a, ln)?, index(b, ln)?);
         bonds.push((i.min(j), i.max(j)));
     }
     bonds.sort_unstable();
@@ -201,3 +216,42 @@ pub fn write(path: &Path, s: &LammpsStructure) -> Result<(), DemError> {
 
 #[allow(dead_code)]
 fn _assert_bufread<R: BufRead>(_: R) {}
+
+#[cfg(test)]
+mod tests {
+    use super::parse;
+    use std::path::Path;
+
+    /// A two-atom data file with `atoms` lines and `bonds` lines.
+    fn file(atoms: &[&str], bonds: &[&str]) -> String {
+        format!(
+            "title\n\n{} atoms\n{} bonds\n\nAtoms # bpm/sphere\n\n{}\n\nBonds\n\n{}\n",
+            atoms.len(),
+            bonds.len(),
+            atoms.join("\n"),
+            bonds.join("\n")
+        )
+    }
+
+    #[test]
+    fn bad_structures_are_named_at_their_line() {
+        let a1 = "1 0 1 1e-3 1000 0 0 0";
+        let a2 = "2 0 1 1e-3 1000 1e-3 0 0";
+        let p = Path::new("s.data");
+        let err =
+            |atoms: &[&str], bonds: &[&str]| parse(&file(atoms, bonds), p).unwrap_err().to_string();
+        assert!(parse(&file(&[a1, a2], &["1 1 1 2"]), p).is_ok());
+        // atoms on lines 8-9, the bond on line 13
+        let e = err(&[a1, a1], &["1 1 1 2"]);
+        assert!(
+            e.contains("line 9") && e.contains("atom id 1 already used on line 8"),
+            "{e}"
+        );
+        let e = err(&[a1, a2], &["1 1 2 2"]);
+        assert!(e.contains("line 13") && e.contains("to itself"), "{e}");
+        let e = err(&[a1, a2], &["1 1 1 7"]);
+        assert!(e.contains("line 13") && e.contains("atom 7"), "{e}");
+        let e = parse("title\n\nnot a data file\n", p).unwrap_err().to_string();
+        assert!(!e.contains("line 0") && e.contains("no atoms"), "{e}");
+    }
+}
