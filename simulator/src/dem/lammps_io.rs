@@ -251,7 +251,9 @@ mod tests {
         assert!(e.contains("line 13") && e.contains("to itself"), "{e}");
         let e = err(&[a1, a2], &["1 1 1 7"]);
         assert!(e.contains("line 13") && e.contains("atom 7"), "{e}");
-        let e = parse("title\n\nnot a data file\n", p).unwrap_err().to_string();
+        let e = parse("title\n\nnot a data file\n", p)
+            .unwrap_err()
+            .to_string();
         assert!(!e.contains("line 0") && e.contains("no atoms"), "{e}");
     }
 }
