@@ -5,7 +5,9 @@
 //!
 //! 1. **moisture → maximum load**: linear, `Y = c0 + c1 (M - M_c)/M_h` (the
 //!    paper's Eq. 12 form, refitted to the measured loads), valid on the
-//!    moisture range of the data (paper: 7.4-18.9 %);
+//!    moisture range of the data (paper: 7.4-18.9 %); a square term `c2 x²`
+//!    is allowed too (the discrepancy workflow's augmented model, whose
+//!    moisture effect bends the line);
 //! 2. **bonding parameters → Y2 (maximum load) and Y1 (displacement at
 //!    peak)**: coded quadratic response surfaces in A, B, D, E ([`CodedQuadratic`],
 //!    the type the simulator's fit engine emits), fitted to Table 7, with C

@@ -87,6 +87,7 @@ pub struct PredictorOf<T> {
     m_inv_half: T,
     m_c0: T,
     m_c1: T,
+    m_c2: T,
     conservative_moisture: T,
     y2: Surface<T>,
     y1: Surface<T>,
@@ -158,6 +159,7 @@ impl<T: Real> PredictorOf<T> {
             m_inv_half: T::ZERO,
             m_c0: T::ZERO,
             m_c1: T::ZERO,
+            m_c2: T::ZERO,
             conservative_moisture: T::ZERO,
             y2: Surface::zero(),
             y1: Surface::zero(),
@@ -188,12 +190,11 @@ impl<T: Real> PredictorOf<T> {
             .ok_or(Error::InvalidModel("moisture model has no factor"))?;
         let c0 = set.moisture_load.coefficient(Term::Intercept);
         let c1 = set.moisture_load.coefficient(Term::Linear(0));
+        let c2 = set.moisture_load.coefficient(Term::Square(0));
         let r = set.moisture_range_pct;
-        // The half range is positive (validated), so c1 carries the slope's sign.
-        if c1 == 0.0 {
+        if c1 == 0.0 && c2 == 0.0 {
             return Err(Error::InvalidModel("moisture model has zero slope"));
         }
-        let conservative = if c1 < 0.0 { r.max } else { r.min };
         for ((c, h), f) in self
             .center
             .iter_mut()
@@ -213,7 +214,26 @@ impl<T: Real> PredictorOf<T> {
         self.m_inv_half = T::ONE / finite::<T>(mf.coding.half_range, "moisture half range")?;
         self.m_c0 = finite(c0, "moisture intercept")?;
         self.m_c1 = finite(c1, "moisture slope")?;
-        self.conservative_moisture = finite(conservative, "moisture range")?;
+        self.m_c2 = finite(c2, "moisture square")?;
+        // The conservative moisture (where a NaN reading goes) gives the
+        // smallest load over the range: an end, or a quadratic's vertex
+        // (computed in `T`: no soft-float f64 in the firmware).
+        let (lo, hi) = self.m_range;
+        let mut conservative = if self.load_unchecked(hi) <= self.load_unchecked(lo) {
+            hi
+        } else {
+            lo
+        };
+        if self.m_c2 > T::ZERO {
+            let vertex = self.m_center - self.m_c1 / (self.m_c2 + self.m_c2) / self.m_inv_half;
+            if vertex > lo
+                && vertex < hi
+                && self.load_unchecked(vertex) < self.load_unchecked(conservative)
+            {
+                conservative = vertex;
+            }
+        }
+        self.conservative_moisture = conservative;
         self.y1 = Surface::compile(&set.displacement)?;
         self.c_pa = finite(set.fixed_c_pa, "fixed C")?;
         self.mode = set.inverse.default_mode;
@@ -249,6 +269,7 @@ impl<T: Real> PredictorOf<T> {
         self.m_inv_half = other.m_inv_half;
         self.m_c0 = other.m_c0;
         self.m_c1 = other.m_c1;
+        self.m_c2 = other.m_c2;
         self.conservative_moisture = other.conservative_moisture;
         self.y2 = other.y2;
         self.y1 = other.y1;
@@ -303,14 +324,17 @@ impl<T: Real> PredictorOf<T> {
         self.inverse.reachable()
     }
 
-    /// Maximum load from moisture (Eq. 12 form), N; checks the range.
+    /// Maximum load from moisture (Eq. 12 form, or with a square term), N;
+    /// checks the range.
     pub fn max_load_n(&self, moisture_pct: T) -> Result<T, Error> {
         let m = in_range(moisture_pct, self.m_range.0, self.m_range.1, "moisture")?;
         Ok(self.load_unchecked(m))
     }
 
     fn load_unchecked(&self, m: T) -> T {
-        self.m_c0 + self.m_c1 * (m - self.m_center) * self.m_inv_half
+        // (a linear set's square term is 0: adding it leaves the bits)
+        let x = (m - self.m_center) * self.m_inv_half;
+        self.m_c0 + self.m_c1 * (m - self.m_center) * self.m_inv_half + self.m_c2 * x * x
     }
 
     /// The coded bonding parameters whose Y2 equals `target_n` (minimum-

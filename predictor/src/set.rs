@@ -264,10 +264,10 @@ impl CoefficientSet {
             .moisture_load
             .terms()
             .iter()
-            .any(|t| !matches!(t.term, Term::Intercept | Term::Linear(0)))
+            .any(|t| !matches!(t.term, Term::Intercept | Term::Linear(0) | Term::Square(0)))
         {
             return Err(Error::InvalidModel(
-                "moisture model must be linear (intercept and slope only)",
+                "moisture model must be linear or quadratic in moisture (intercept, slope, square)",
             ));
         }
         for q in [&self.max_load, &self.displacement] {

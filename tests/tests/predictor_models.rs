@@ -593,3 +593,62 @@ fn clamped_gradient_point_is_the_minimum_distance_point_for_a_linear_surface() {
         }
     }
 }
+
+/// A moisture model with a square term (what `diagnose` writes for an
+/// augmented model): the load follows `c0 + c1 x + c2 x²`, and a NaN
+/// moisture saturates to the moisture of the smallest load in the range,
+/// here the parabola's vertex inside it.
+#[test]
+fn a_quadratic_moisture_model_is_evaluated_and_saturates_to_its_smallest_load() {
+    use fertibond_predictor::{CodedQuadratic, TermCoefficient};
+    let mut set = builtin::paper();
+    let factors = set.moisture_load.factors().to_vec();
+    let (c0, c1, c2) = (70.0, -2.0, 8.0);
+    let terms = [
+        TermCoefficient {
+            term: Term::Intercept,
+            value: c0,
+        },
+        TermCoefficient {
+            term: Term::Linear(0),
+            value: c1,
+        },
+        TermCoefficient {
+            term: Term::Square(0),
+            value: c2,
+        },
+    ];
+    set.moisture_load = CodedQuadratic::new(&factors, &terms).unwrap();
+    let r = ReferencePredictor::new(&set).expect("a quadratic moisture model compiles");
+    let coding = factors[0].coding;
+    for m in [8.0, 12.4, 17.0] {
+        let x = coding.code(m);
+        let want = c0 + c1 * x + c2 * x * x;
+        let got = r.max_load_n(m).unwrap();
+        assert!(
+            (got - want).abs() <= LAW_REL_TOL * want,
+            "{m} %: {got} vs {want}"
+        );
+    }
+    // vertex at x = -c1 / (2 c2) = 0.125 coded, load c0 - c1^2 / (4 c2)
+    let smallest = c0 - c1 * c1 / (4.0 * c2);
+    let (p, sat) = r.predict_saturating(f64::NAN, &geometry());
+    assert!(sat.moisture_non_finite);
+    assert!(
+        (p.max_load_n - smallest).abs() <= LAW_REL_TOL * smallest,
+        "NaN gave {} N, the smallest load in the range is {smallest} N",
+        p.max_load_n
+    );
+    // a cubic term is still refused
+    let mut bad = set.clone();
+    let terms = [TermCoefficient {
+        term: Term::Linear(1),
+        value: 1.0,
+    }];
+    assert!(
+        CodedQuadratic::new(&factors, &terms).is_err() || {
+            bad.moisture_load = CodedQuadratic::new(&factors, &terms).unwrap();
+            Predictor::new(&bad).is_err()
+        }
+    );
+}

@@ -146,8 +146,15 @@ impl Model {
             // read now, so that a diagnosis does not fail at its very end
             let src = dir.join(c);
             let text = std::fs::read_to_string(&src).map_err(|e| DiscrepancyError::io(&src, e))?;
-            crate::export::json::from_str(&text, &src.display().to_string())
-                .map_err(|e| bad(format!("coefficients `{c}`: {e}")))?;
+            crate::export::json::from_str(&text, &src.display().to_string()).map_err(|e| {
+                let mut why = format!("coefficients `{c}`: {e}");
+                let mut cause = std::error::Error::source(&e);
+                while let Some(s) = cause {
+                    why.push_str(&format!(": {s}"));
+                    cause = s.source();
+                }
+                bad(why)
+            })?;
         }
         let cache = SensitivityCache::read(&dir.join(&file.sensitivity))?;
         Ok(Model {
