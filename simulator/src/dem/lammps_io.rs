@@ -149,6 +149,25 @@ pub fn parse(text: &str, path: &Path) -> Result<LammpsStructure, DemError> {
             format!("atom id {} already used on line {}", w[1].0, w[0].4),
         ));
     }
+    // two atoms at one point have no contact normal (the run would go NaN)
+    let mut by_pos: Vec<usize> = (0..atoms.len()).collect();
+    by_pos.sort_by(|&a, &b| {
+        let (p, q) = (atoms[a].3, atoms[b].3);
+        p[0].total_cmp(&q[0])
+            .then(p[1].total_cmp(&q[1]))
+            .then(p[2].total_cmp(&q[2]))
+    });
+    if let Some(w) = by_pos.windows(2).find(|w| atoms[w[0]].3 == atoms[w[1]].3) {
+        let (a, b) = (&atoms[w[0]], &atoms[w[1]]);
+        let (first, second) = if a.4 < b.4 { (a, b) } else { (b, a) };
+        return Err(err(
+            second.4,
+            format!(
+                "atom {} sits at the same point as atom {} (line {})",
+                second.0, first.0, first.4
+            ),
+        ));
+    }
     let ids: Vec<u64> = atoms.iter().map(|a| a.0).collect();
     let index = |id: u64, ln: usize| -> Result<u32, DemError> {
         ids.binary_search(&id).map(|k| k as u32).map_err(|_| {
@@ -251,6 +270,11 @@ mod tests {
         assert!(e.contains("line 13") && e.contains("to itself"), "{e}");
         let e = err(&[a1, a2], &["1 1 1 7"]);
         assert!(e.contains("line 13") && e.contains("atom 7"), "{e}");
+        let e = err(&[a1, "2 0 1 1e-3 1000 0 0 0"], &["1 1 1 2"]);
+        assert!(
+            e.contains("line 9") && e.contains("same point as atom 1 (line 8)"),
+            "{e}"
+        );
         let e = parse("title\n\nnot a data file\n", p)
             .unwrap_err()
             .to_string();

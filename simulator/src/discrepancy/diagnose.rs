@@ -663,8 +663,9 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
         } else {
             "none".into()
         },
-        region: most.map(|t| t.region.clone()).unwrap_or_default(),
-        response: most.map(|t| t.response.clone()).unwrap_or_default(),
+        // (no structure test could run: no replicates and no --noise-cv)
+        region: most.map_or_else(|| "none".into(), |t| t.region.clone()),
+        response: most.map_or_else(|| "none".into(), |t| t.response.clone()),
         change_point_pct: hinge.map(|h| h.0),
         size,
         slope_per_pct: hinge.map(|h| h.1),
