@@ -77,7 +77,7 @@ impl Measured {
             path: origin.to_string(),
             why: "empty file (no header)".into(),
         })?;
-        let cols: Vec<String> = header.split(',').map(|c| c.trim().to_string()).collect();
+        let cols: Vec<String> = fields(header).map_err(|why| row_err(hline, why))?;
         if let Some(d) = duplicate_column(&cols) {
             return Err(row_err(
                 hline,
@@ -105,7 +105,8 @@ impl Measured {
         let c_c = find("curve_csv");
         let mut samples = Vec::new();
         for (line, l) in lines {
-            let f: Vec<&str> = l.split(',').map(|x| x.trim()).collect();
+            let f = fields(l).map_err(|why| row_err(line, why))?;
+            let f: Vec<&str> = f.iter().map(String::as_str).collect();
             if f.len() != cols.len() {
                 return Err(row_err(
                     line,
@@ -255,6 +256,36 @@ pub fn read_curve(path: &Path) -> Result<Vec<[f64; 2]>, DiscrepancyError> {
     parse_curve(&text, &path.display().to_string())
 }
 
+/// The comma-separated fields of one CSV line, trimmed. A field may be
+/// quoted (`"A, B"`, with `""` for a quote inside), as spreadsheets write
+/// text with commas; an unclosed quote is an error.
+fn fields(line: &str) -> Result<Vec<String>, String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut chars = line.chars().peekable();
+    let mut quoted = false;
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', false) if cur.trim().is_empty() => {
+                cur.clear();
+                quoted = true;
+            }
+            ('"', true) if chars.peek() == Some(&'"') => {
+                chars.next();
+                cur.push('"');
+            }
+            ('"', true) => quoted = false,
+            (',', false) => out.push(std::mem::take(&mut cur).trim().to_string()),
+            _ => cur.push(c),
+        }
+    }
+    if quoted {
+        return Err("a quoted field is not closed".into());
+    }
+    out.push(cur.trim().to_string());
+    Ok(out)
+}
+
 /// The largest relative difference allowed between a curve's largest load
 /// and its row's `max_load_N` (-): both come from the same record.
 const CURVE_PEAK_TOL: f64 = 0.02;
@@ -309,7 +340,8 @@ pub fn parse_curve(text: &str, origin: &str) -> Result<Vec<[f64; 2]>, Discrepanc
         path: origin.to_string(),
         why: "empty curve file (no header)".into(),
     })?;
-    let cols: Vec<&str> = header.split(',').map(|c| c.trim()).collect();
+    let cols = fields(header).map_err(|why| err(hl, why))?;
+    let cols: Vec<&str> = cols.iter().map(String::as_str).collect();
     let pos = |n: &str| {
         cols.iter()
             .position(|c| *c == n)
@@ -318,7 +350,8 @@ pub fn parse_curve(text: &str, origin: &str) -> Result<Vec<[f64; 2]>, Discrepanc
     let (cx, cf) = (pos("displacement_mm")?, pos("load_N")?);
     let mut out: Vec<[f64; 2]> = Vec::new();
     for (line, l) in lines {
-        let f: Vec<&str> = l.split(',').map(|x| x.trim()).collect();
+        let f = fields(l).map_err(|why| err(line, why))?;
+        let f: Vec<&str> = f.iter().map(String::as_str).collect();
         if f.len() != cols.len() {
             return Err(err(
                 line,
@@ -359,6 +392,17 @@ pub fn parse_curve(text: &str, origin: &str) -> Result<Vec<[f64; 2]>, Discrepanc
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fields_split_at_commas_outside_quotes() {
+        assert_eq!(fields("a, 7.4 ,90").unwrap(), ["a", "7.4", "90"]);
+        assert_eq!(
+            fields(r#""A, B","7.40",90,"say ""hi""""#).unwrap(),
+            ["A, B", "7.40", "90", r#"say "hi""#]
+        );
+        assert_eq!(fields("a,,").unwrap(), ["a", "", ""]);
+        assert!(fields(r#"a,"open"#).is_err());
+    }
 
     #[test]
     fn bad_rows_name_the_line_and_column() {
