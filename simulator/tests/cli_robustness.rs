@@ -149,6 +149,14 @@ fn diagnose_refuses_files_it_cannot_read_honestly() {
     let f = measured(&dir, "dupid.csv", &header, &rows);
     assert_refused(&diagnose(&f, &[]), &["line 11", &first_id, "line 2"]);
 
+    // ids numbered per moisture level are fine (the same id at another moisture)
+    let mut rows = body.to_vec();
+    let other_level = rows[25].clone();
+    rows[25] = edit(&other_level, col("sample_id"), &first_id);
+    let f = measured(&dir, "perlevel.csv", &header, &rows);
+    let o = diagnose(&f, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+
     // one moisture level: no moisture law can be fitted
     let rows: Vec<String> = body
         .iter()
@@ -190,6 +198,29 @@ fn diagnose_neither_overwrites_its_input_nor_keeps_a_stale_model() {
         &["--json", "--measured", "replace"],
     );
     assert_eq!(std::fs::read_to_string(&f).unwrap(), before);
+
+    // a report folder whose model/ is the model being read
+    let danger = dir.join("danger");
+    let model = danger.join("model");
+    std::fs::create_dir_all(&model).unwrap();
+    let shipped = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/discrepancy/model");
+    for f in ["model.json", "sensitivity.json"] {
+        std::fs::copy(format!("{shipped}/{f}"), model.join(f)).unwrap();
+    }
+    let o = run(&[
+        "diagnose",
+        "--measured",
+        f.to_str().unwrap(),
+        "--model",
+        model.to_str().unwrap(),
+        "--out",
+        danger.to_str().unwrap(),
+    ]);
+    assert_refused(&o, &["--out", "overlaps the --model directory"]);
+    assert!(
+        model.join("model.json").exists(),
+        "the model being read was removed"
+    );
 
     // an augmented model of an earlier diagnosis into the same folder
     let out = dir.join("rep");
@@ -317,5 +348,30 @@ fn simulate_writes_its_figures_and_clears_stale_frames() {
         let s = std::fs::read_to_string(out.join(f)).unwrap();
         assert!(s.starts_with("<svg"), "{f}");
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Curves that end at their peak (a softened pellet that had not broken by
+/// the end of its record) lack a post-peak ratio: the file is still read.
+#[test]
+fn diagnose_reads_synth_curves_that_end_at_their_peak() {
+    let dir = scratch("short-curves");
+    let f = dir.join("m.csv");
+    let o = run(&[
+        "synth",
+        "--effect",
+        "bond_softening",
+        "--strength",
+        "1",
+        "--seed",
+        "2",
+        "--curves",
+        "--out",
+        f.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = diagnose(&f, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("effect: bond_softening"));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -142,19 +142,51 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     let path = a.measured.as_ref().context("--measured FILE is required")?;
-    if let Some(j) = &a.json {
-        super::refuse_overwrite("--json", j, &[("--measured", path)])?;
-    }
     let data = Measured::read(path)?;
     check_inputs(&data, &model)?;
+    if let Some(j) = &a.json {
+        // every file the diagnosis reads
+        let model_files = [
+            a.model.join("model.json"),
+            a.model.join("regeneration.json"),
+            model.dir.join(&model.file.sensitivity),
+        ];
+        let mut inputs: Vec<(&str, &std::path::Path)> = vec![("--measured", path.as_path())];
+        inputs.extend(model_files.iter().map(|f| ("--model", f.as_path())));
+        inputs.extend(
+            data.samples
+                .iter()
+                .filter_map(|s| s.curve.as_deref())
+                .map(|c| ("a curve_csv of --measured", c)),
+        );
+        super::refuse_overwrite("--json", j, &inputs)?;
+    }
     if let Some(out) = &a.out {
+        // the report and the augmented model (DIR/model) must not land in
+        // the model directory being read
+        let m = a.model.canonicalize().ok();
+        let canon = |x: &std::path::Path| x.canonicalize().ok().zip(m.clone());
+        // DIR itself in the model directory, or DIR/model on or above it
+        let report_in_model = canon(out).is_some_and(|(x, m)| x.starts_with(&m));
+        let model_over_model =
+            canon(&out.join("model")).is_some_and(|(x, m)| x == m || m.starts_with(&x));
+        anyhow::ensure!(
+            !report_in_model && !model_over_model,
+            "--out {} overlaps the --model directory {}: the report and the augmented model would be written over the model being read; choose another --out",
+            out.display(),
+            a.model.display()
+        );
         // an augmented model of an earlier diagnosis into this folder must
-        // not outlive this one's answer
+        // not outlive this one's answer (only the files a diagnosis writes)
         let stale = out.join("model");
-        if stale.join("model.json").exists() || stale.join("sensitivity.json").exists() {
-            std::fs::remove_dir_all(&stale)
-                .with_context(|| format!("removing the earlier model {}", stale.display()))?;
+        for f in ["model.json", "sensitivity.json", "coefficients.json"] {
+            let p = stale.join(f);
+            if p.exists() {
+                std::fs::remove_file(&p)
+                    .with_context(|| format!("removing the earlier model file {}", p.display()))?;
+            }
         }
+        let _ = std::fs::remove_dir(&stale); // only if now empty
     }
     let d = diagnose(&data, &model, &opt);
     let js = report::json(&d);

@@ -177,12 +177,25 @@ pub fn parse(text: &str, path: &Path) -> Result<LammpsStructure, DemError> {
             )
         })
     };
-    let mut bonds = Vec::with_capacity(bonds_raw.len());
+    let mut lined = Vec::with_capacity(bonds_raw.len());
     for (a, b, ln) in bonds_raw {
         let (i, j) = (index(a, ln)?, index(b, ln)?);
-        bonds.push((i.min(j), i.max(j)));
+        lined.push((i.min(j), i.max(j), ln));
     }
-    bonds.sort_unstable();
+    lined.sort_unstable();
+    if let Some(w) = lined
+        .windows(2)
+        .find(|w| (w[0].0, w[0].1) == (w[1].0, w[1].1))
+    {
+        return Err(err(
+            w[1].2,
+            format!(
+                "the bond between atoms {} and {} is already listed on line {}",
+                ids[w[1].0 as usize], ids[w[1].1 as usize], w[0].2
+            ),
+        ));
+    }
+    let bonds: Vec<(u32, u32)> = lined.into_iter().map(|(i, j, _)| (i, j)).collect();
     Ok(LammpsStructure {
         pos: atoms.iter().map(|a| a.3).collect(),
         radius: atoms.iter().map(|a| a.1).collect(),
@@ -268,6 +281,11 @@ mod tests {
         );
         let e = err(&[a1, a2], &["1 1 2 2"]);
         assert!(e.contains("line 13") && e.contains("to itself"), "{e}");
+        let e = err(&[a1, a2], &["1 1 1 2", "2 1 2 1"]);
+        assert!(
+            e.contains("line 14") && e.contains("already listed on line 13"),
+            "{e}"
+        );
         let e = err(&[a1, a2], &["1 1 1 7"]);
         assert!(e.contains("line 13") && e.contains("atom 7"), "{e}");
         let e = err(&[a1, "2 0 1 1e-3 1000 0 0 0"], &["1 1 1 2"]);

@@ -10,9 +10,10 @@
 //! (pre-peak work ratio, post-peak ratio; [`super::campaign::curve_features`])
 //! that the row leaves empty are computed from it, with the curve's largest
 //! load as the peak; the curve's largest load must match the row's
-//! `max_load_N` to 2 %; a curve whose peak is its first row, or that ends
-//! before 0.1 mm past its peak, is an error (one whose load reaches zero
-//! by then has no post-peak ratio).
+//! `max_load_N` to 2 %, and a curve whose peak is its first row is an
+//! error. A curve that ends before 0.1 mm past its peak (a test stopped at
+//! the break), or whose load reaches zero by then, has no post-peak ratio:
+//! that sample simply lacks the feature.
 //! Other columns are ignored. Lines starting with `#` are comments; a UTF-8
 //! byte-order mark is dropped. Every bad value is reported with its line
 //! number and column: a column named twice, a `sample_id` used twice, and
@@ -20,7 +21,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::campaign::{curve_features, Response, NR, POST_PEAK_OFFSET_MM};
+use super::campaign::{curve_features, Response, NR};
 use super::DiscrepancyError;
 
 /// One measured sample.
@@ -190,14 +191,6 @@ impl Measured {
                             Response::PrePeakWorkRatio.column()
                         )));
                     }
-                    let end = c[c.len() - 1][0];
-                    if y[4].is_none() && pp.is_none() && end < xpk + POST_PEAK_OFFSET_MM {
-                        // (a curve that reaches zero load there legitimately has none)
-                        return Err(curve_err(format!(
-                            "gives no `{}`: it ends at {end} mm, before {POST_PEAK_OFFSET_MM} mm past its peak at {xpk} mm",
-                            Response::PostPeakRatio.column()
-                        )));
-                    }
                     y[3] = y[3].or(wk);
                     y[4] = y[4].or(pp);
                 }
@@ -218,11 +211,18 @@ impl Measured {
                 why: "no data rows".into(),
             });
         }
+        // (ids numbered per moisture level, 1..n at each, are common)
         for (k, a) in samples.iter().enumerate() {
-            if let Some(b) = samples[..k].iter().find(|b| b.id == a.id) {
+            if let Some(b) = samples[..k]
+                .iter()
+                .find(|b| b.id == a.id && b.moisture_pct == a.moisture_pct)
+            {
                 return Err(row_err(
                     a.line,
-                    format!("sample_id `{}` already used on line {}", a.id, b.line),
+                    format!(
+                        "sample_id `{}` at {} % already used on line {}",
+                        a.id, a.moisture_pct, b.line
+                    ),
                 ));
             }
         }
@@ -290,12 +290,13 @@ fn fields(line: &str) -> Result<Vec<String>, String> {
 /// and its row's `max_load_N` (-): both come from the same record.
 const CURVE_PEAK_TOL: f64 = 0.02;
 
-/// The first non-empty column name that appears twice in `cols` (empty
-/// names, as trailing commas make, may repeat).
+/// The first non-empty column name that appears twice in `cols`, ignoring
+/// case (`max_load_N` and `MAX_LOAD_N` would be one column to a reader);
+/// empty names, as trailing commas make, may repeat.
 fn duplicate_column(cols: &[String]) -> Option<&str> {
     cols.iter()
         .enumerate()
-        .find(|(k, c)| !c.is_empty() && cols[..*k].contains(c))
+        .find(|(k, c)| !c.is_empty() && cols[..*k].iter().any(|d| d.eq_ignore_ascii_case(c)))
         .map(|(_, c)| c.as_str())
 }
 
