@@ -14,6 +14,8 @@ use crate::{CodedQuadratic, Error, FactorName, Term};
 /// The format version of [`CoefficientSet`] and of its blob. Bump it whenever
 /// a field is added, removed or reordered (postcard is not self-describing).
 pub const FORMAT_VERSION: u16 = 1;
+// the version-mismatch message of `CoefficientSet::validate` quotes it
+const _: () = assert!(FORMAT_VERSION == 1);
 
 /// The most knots the Table-9 interpolation table holds.
 pub const MAX_KNOTS: usize = 12;
@@ -250,7 +252,9 @@ impl CoefficientSet {
     /// [`CoefficientSet::from_blob`] also runs.)
     pub fn validate(&self) -> Result<(), Error> {
         if self.format_version != FORMAT_VERSION {
-            return Err(Error::InvalidModel("format_version is not FORMAT_VERSION"));
+            return Err(Error::InvalidModel(
+                "format_version is not the one this build reads (FORMAT_VERSION = 1)",
+            ));
         }
         self.moisture_range_pct.validate("moisture range")?;
         self.moisture_load.validate()?;

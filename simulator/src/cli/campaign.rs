@@ -67,7 +67,9 @@ enum CampaignCmd {
         /// Where to write it (default: DIR/slurm.sh).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// The fertibond binary on the cluster.
+        /// The fertibond binary on the cluster (written as one shell word,
+        /// quoted where needed: give the path itself, shell variables such
+        /// as `$HOME` are not expanded).
         #[arg(long, default_value = "fertibond")]
         binary: String,
         /// Time limit per task, in a SLURM form: MM, MM:SS, HH:MM:SS, D-HH,

@@ -85,7 +85,8 @@ fn load_set(spec: &str) -> anyhow::Result<CoefficientSet> {
     let origin = path.display().to_string();
     let set = if path.extension().is_some_and(|e| e == "json") {
         let text = String::from_utf8(bytes).with_context(|| format!("{origin} is not UTF-8"))?;
-        export::json::from_str(&text, &origin)?
+        export::json::from_str(&text, &origin)
+            .with_context(|| format!("reading coefficient set {origin}"))?
     } else {
         export::blob::from_bytes(&bytes, &origin)?
     };

@@ -151,7 +151,7 @@ impl Measured {
             if w >= 100.0 {
                 return Err(row_err(
                     line,
-                    format!("`moisture_content_pct` = {w} must be below 100"),
+                    format!("`moisture_content_pct` = {w:e} must be below 100"),
                 ));
             }
             let curve = c_c.and_then(|c| {

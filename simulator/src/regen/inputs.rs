@@ -188,6 +188,9 @@ impl Measured {
             .map(str::to_string)
             .collect();
         for (i, h) in header.iter().enumerate() {
+            if h.is_empty() {
+                continue; // a trailing comma (spreadsheets write one on every line)
+            }
             if !MEASURED_COLUMNS.contains(&h.as_str()) && !IGNORED_COLUMNS.contains(&h.as_str()) {
                 return Err(field(
                     path,
@@ -641,6 +644,13 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("both `curve_csv`"), "{e}");
+        // a trailing comma on every line
+        let m = Measured::parse(
+            p,
+            "sample_id,moisture_content_pct,max_load_N,\na,7.4,90,\nb,9,85,\n",
+        )
+        .unwrap();
+        assert_eq!(m.samples.len(), 2);
         let e = Measured::parse(p, "sample_id,moisture,max_load_N\na,7.4,1\n")
             .unwrap_err()
             .to_string();
