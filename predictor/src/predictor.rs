@@ -332,7 +332,8 @@ impl<T: Real> PredictorOf<T> {
     }
 
     fn load_unchecked(&self, m: T) -> T {
-        // (a linear set's square term is 0: adding it leaves the bits)
+        // The linear term keeps its original operation order, and a linear
+        // set's square term is 0: adding it leaves a linear set's bits.
         let x = (m - self.m_center) * self.m_inv_half;
         self.m_c0 + self.m_c1 * (m - self.m_center) * self.m_inv_half + self.m_c2 * x * x
     }

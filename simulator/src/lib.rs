@@ -18,6 +18,7 @@
 //!   `fertibond synth`).
 //! - [`campaign`]: resumable, parallel campaigns of simulations on disk.
 //! - [`regen`]: `fertibond regenerate`, the calibration chain end to end.
+//! - [`error_chain`]: an error and its causes as one line of text.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
@@ -26,6 +27,7 @@ pub mod dem;
 pub mod discrepancy;
 pub mod doe;
 pub mod effects;
+pub mod error_chain;
 pub mod export;
 pub mod fit;
 pub mod plot;

@@ -37,26 +37,11 @@ fn main() -> ExitCode {
     match cli::run(opts) {
         Ok(code) => code,
         Err(err) => {
-            eprintln!("error: {}", error_chain(&err));
+            eprintln!(
+                "error: {}",
+                fertibond::error_chain::error_chain(err.as_ref())
+            );
             ExitCode::FAILURE
         }
     }
-}
-
-/// The error and its causes, `: `-separated (anyhow's `{:#}`), leaving out
-/// a cause whose text the message already carries (library errors that
-/// quote their source would otherwise print it twice).
-fn error_chain(err: &anyhow::Error) -> String {
-    let mut msg = String::new();
-    for cause in err.chain() {
-        let c = cause.to_string();
-        if msg.contains(&c) {
-            continue;
-        }
-        if !msg.is_empty() {
-            msg.push_str(": ");
-        }
-        msg.push_str(&c);
-    }
-    msg
 }

@@ -381,15 +381,7 @@ impl Campaign {
         }
         match store::read_json::<RunRecord>(&p) {
             Ok(_) => None,
-            Err(e) => {
-                let mut msg = e.to_string();
-                let mut src = std::error::Error::source(&e);
-                while let Some(s) = src {
-                    msg.push_str(&format!(": {s}"));
-                    src = s.source();
-                }
-                Some(msg)
-            }
+            Err(e) => Some(crate::error_chain::error_chain(&e)),
         }
     }
 
@@ -568,13 +560,7 @@ fn execute(rd: &Path, spec: &RunSpec) -> Result<RunRecord, CampaignError> {
             rec.state_hash = Some(format!("{:016x}", r.state_hash));
         }
         Ok(Err(e)) => {
-            let mut msg = e.to_string();
-            let mut src = std::error::Error::source(&e);
-            while let Some(s) = src {
-                msg.push_str(&format!(": {s}"));
-                src = s.source();
-            }
-            rec.error = Some(msg);
+            rec.error = Some(crate::error_chain::error_chain(&e));
         }
         Err(panic) => {
             let what = panic

@@ -447,13 +447,14 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
     let wave_m_per_s = (cfg.contact.pellet.youngs_modulus_pa / s.particle_density_kg_per_m3).sqrt();
     let plate_m_per_s = 1e-3 * cfg.loading.plate_speed_mm_per_s;
     if plate_m_per_s > QUASI_STATIC_WAVE_FRACTION * wave_m_per_s {
+        let default_speed = CompressionConfig::default().loading.plate_speed_mm_per_s;
         eprintln!(
-            "warning: loading.plate_speed_mm_per_s = {} is {:.1} % of the pellet's bar-wave speed ({:.0} m/s): above {} % the test is an impact, not quasi-static (the default 50 mm/s is {:.3} %)",
+            "warning: loading.plate_speed_mm_per_s = {} is {:.1} % of the pellet's bar-wave speed ({:.0} m/s): above {} % the test is an impact, not quasi-static (the default {default_speed} mm/s is {:.3} %)",
             cfg.loading.plate_speed_mm_per_s,
             100.0 * plate_m_per_s / wave_m_per_s,
             wave_m_per_s,
             100.0 * QUASI_STATIC_WAVE_FRACTION,
-            100.0 * 0.05 / wave_m_per_s
+            100.0 * 1e-3 * default_speed / wave_m_per_s
         );
     }
     let partial = a.out.join("curve.partial.csv");

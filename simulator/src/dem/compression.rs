@@ -289,7 +289,6 @@ impl CompressionConfig {
         positive("loading.output_every_mm", l.output_every_mm)?;
         positive("loading.chunk_mm", l.chunk_mm)?;
         positive("loading.stop_past_peak_mm", l.stop_past_peak_mm)?;
-
         if !(l.fracture_load_fraction > 0.0 && l.fracture_load_fraction < 1.0) {
             return Err(DemError::invalid(
                 "loading.fracture_load_fraction",
@@ -743,10 +742,11 @@ fn time_step(
             "loading.plate_speed_mm_per_s",
             config.loading.plate_speed_mm_per_s,
             &format!(
-                "the plate would move {:.3e} mm per time step ({dt:.3e} s), more than {} % of the smallest sphere radius ({:.3e} mm): contacts could not follow it; lower the speed (the default is 50 mm/s) or the time step",
+                "the plate would move {:.3e} mm per time step ({dt:.3e} s), more than {} % of the smallest sphere radius ({:.3e} mm): contacts could not follow it; lower the speed (the default is {} mm/s) or the time step",
                 1e3 * plate_step_m,
                 100.0 * MAX_PLATE_STEP_FRACTION,
-                1e3 * r_min
+                1e3 * r_min,
+                LoadingConfig::default().plate_speed_mm_per_s
             ),
         ));
     }

@@ -212,16 +212,15 @@ impl Measured {
             });
         }
         // (ids numbered per moisture level, 1..n at each, are common)
-        for (k, a) in samples.iter().enumerate() {
-            if let Some(b) = samples[..k]
-                .iter()
-                .find(|b| b.id == a.id && b.moisture_pct == a.moisture_pct)
+        let mut seen = std::collections::HashMap::new();
+        for a in &samples {
+            if let Some(first) = seen.insert((a.id.as_str(), moisture_key(a.moisture_pct)), a.line)
             {
                 return Err(row_err(
                     a.line,
                     format!(
-                        "sample_id `{}` at {} % already used on line {}",
-                        a.id, a.moisture_pct, b.line
+                        "sample_id `{}` at {} % already used on line {first}",
+                        a.id, a.moisture_pct
                     ),
                 ));
             }
@@ -237,7 +236,7 @@ impl Measured {
     pub fn groups(&self) -> Vec<(f64, Vec<usize>)> {
         let mut g: Vec<(i64, Vec<usize>)> = Vec::new();
         for (i, s) in self.samples.iter().enumerate() {
-            let key = (s.moisture_pct * 100.0).round() as i64;
+            let key = moisture_key(s.moisture_pct);
             match g.iter_mut().find(|(k, _)| *k == key) {
                 Some((_, v)) => v.push(i),
                 None => g.push((key, vec![i])),
@@ -254,6 +253,12 @@ impl Measured {
 pub fn read_curve(path: &Path) -> Result<Vec<[f64; 2]>, DiscrepancyError> {
     let text = std::fs::read_to_string(path).map_err(|e| DiscrepancyError::io(path, e))?;
     parse_curve(&text, &path.display().to_string())
+}
+
+/// The key of a moisture's group: samples whose moistures agree to 0.01 %
+/// are replicates.
+pub(crate) fn moisture_key(moisture_pct: f64) -> i64 {
+    (moisture_pct * 100.0).round() as i64
 }
 
 /// The comma-separated fields of one CSV line, trimmed. A field may be

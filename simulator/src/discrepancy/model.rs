@@ -147,13 +147,10 @@ impl Model {
             let src = dir.join(c);
             let text = std::fs::read_to_string(&src).map_err(|e| DiscrepancyError::io(&src, e))?;
             crate::export::json::from_str(&text, &src.display().to_string()).map_err(|e| {
-                let mut why = format!("coefficients `{c}`: {e}");
-                let mut cause = std::error::Error::source(&e);
-                while let Some(s) = cause {
-                    why.push_str(&format!(": {s}"));
-                    cause = s.source();
-                }
-                bad(why)
+                bad(format!(
+                    "coefficients `{c}`: {}",
+                    crate::error_chain::error_chain(&e)
+                ))
             })?;
         }
         let cache = SensitivityCache::read(&dir.join(&file.sensitivity))?;

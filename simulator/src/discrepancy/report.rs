@@ -68,7 +68,7 @@ pub fn residual_svg(d: &Diagnosis) -> String {
 fn group_means(pts: &[(f64, f64, f64)], pick: fn(&(f64, f64, f64)) -> f64) -> Vec<(f64, f64)> {
     let mut g: Vec<(i64, f64, usize)> = Vec::new();
     for p in pts {
-        let key = (p.0 * 100.0).round() as i64;
+        let key = super::measured::moisture_key(p.0);
         match g.iter_mut().find(|(k, _, _)| *k == key) {
             Some(e) => {
                 e.1 += pick(p);
