@@ -19,6 +19,7 @@
 //! - [`campaign`]: resumable, parallel campaigns of simulations on disk.
 //! - [`regen`]: `fertibond regenerate`, the calibration chain end to end.
 //! - [`error_chain`]: an error and its causes as one line of text.
+//! - [`stats`]: sample moments and Student's t, shared by every study.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
@@ -32,3 +33,4 @@ pub mod export;
 pub mod fit;
 pub mod plot;
 pub mod regen;
+pub mod stats;

@@ -678,7 +678,7 @@ impl Ensemble {
             let var = changes.iter().map(|c| (c.1 - mean).powi(2)).sum::<f64>() / (nf - 1.0);
             let sd = var.sqrt();
             let se = sd / nf.sqrt();
-            let t = t_quantile(0.5 + CONFIDENCE / 2.0, nf - 1.0);
+            let t = crate::stats::t_quantile(0.5 + CONFIDENCE / 2.0, nf - 1.0).unwrap_or(f64::NAN);
             (sd, se, t, mean - t * se, mean + t * se)
         };
         let mut max_abs = 0.0;
@@ -729,13 +729,6 @@ impl Ensemble {
         (self.n >= 2 && room > 0.0 && self.sd.is_finite())
             .then(|| (1.96 * self.sd / room).powi(2).ceil().max(self.n as f64))
     }
-}
-
-fn t_quantile(p: f64, df: f64) -> f64 {
-    use statrs::distribution::{ContinuousCDF, StudentsT};
-    StudentsT::new(0.0, 1.0, df)
-        .map(|t| t.inverse_cdf(p))
-        .unwrap_or(f64::NAN)
 }
 
 /// One halving of one factor over the ensemble.

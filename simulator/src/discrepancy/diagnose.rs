@@ -51,7 +51,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use statrs::distribution::{ChiSquared, ContinuousCDF, FisherSnedecor, StudentsT};
+use statrs::distribution::{ChiSquared, ContinuousCDF, FisherSnedecor};
 
 use super::campaign::{Response, Surface, NR};
 use super::measured::Measured;
@@ -596,12 +596,7 @@ pub fn diagnose(data: &Measured, model: &Model, opt: &Options) -> Diagnosis {
                 if sxx > 1e-9 {
                     let b = pts.iter().map(|p| (p.0 - lm) * p.1).sum::<f64>() / sxx;
                     let t = b / (sig[k] / sxx.sqrt());
-                    // statrs panics on a non-finite argument
-                    let p = StudentsT::new(0.0, 1.0, dfw[k] - 1.0)
-                        .ok()
-                        .filter(|_| t.is_finite())
-                        .map(|d| 2.0 * (1.0 - d.cdf(t.abs())))
-                        .unwrap_or(f64::NAN);
+                    let p = crate::stats::t_two_sided_p(t, dfw[k] - 1.0).unwrap_or(f64::NAN);
                     tests.push(StructureTest {
                         covariate: name.into(),
                         response: resp.column().into(),

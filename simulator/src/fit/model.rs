@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use fertibond_predictor::{CodedFactor, CodedQuadratic, FactorCoding, Term, TermCoefficient};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
-use statrs::distribution::{ContinuousCDF, FisherSnedecor, StudentsT};
+use statrs::distribution::{ContinuousCDF, FisherSnedecor};
 
 use super::ols::LeastSquares;
 use super::terms::{sort_canonical, term_name};
@@ -430,7 +430,6 @@ fn fit_terms(
     let sse = ls.sse;
     let mse = sse / df_res as f64;
     let perfect = mse <= 1e-28 * sst;
-    let t_dist = StudentsT::new(0.0, 1.0, df_res as f64).ok();
 
     let mut coefficients = Vec::with_capacity(p);
     let mut anova = Vec::with_capacity(p + 5);
@@ -438,10 +437,7 @@ fn fit_terms(
         let est = ls.b[j];
         let se = (mse * ls.c_diag[j]).sqrt();
         let t = if perfect { None } else { Some(est / se) };
-        let pv = match (t, &t_dist) {
-            (Some(t), Some(d)) => Some((2.0 * d.sf(t.abs())).clamp(0.0, 1.0)),
-            _ => None,
-        };
+        let pv = t.and_then(|t| crate::stats::t_two_sided_p(t, df_res as f64));
         let vif = if term == Term::Intercept {
             None
         } else {
@@ -768,12 +764,7 @@ impl FittedModel {
     /// The two-sided critical t value at significance `alpha` on the residual
     /// degrees of freedom (the Pareto chart's limit line).
     pub fn t_critical(&self, alpha: f64) -> Option<f64> {
-        if !(alpha > 0.0 && alpha < 1.0) {
-            return None;
-        }
-        StudentsT::new(0.0, 1.0, self.stats.df_residual as f64)
-            .ok()
-            .map(|d| d.inverse_cdf(1.0 - alpha / 2.0))
+        crate::stats::t_critical(alpha, self.stats.df_residual as f64)
     }
 
     /// The fit in the predictor's exchange type (at most 7 factors, names of

@@ -718,24 +718,6 @@ fn bad(path: &Path, line: u64, field: &str, msg: &str) -> RegenError {
     })
 }
 
-fn mean_sd(v: &[f64]) -> (f64, Option<f64>) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let sd =
-        (v.len() > 1).then(|| (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt());
-    (m, sd)
-}
-
-fn t975(df: usize) -> Option<f64> {
-    use statrs::distribution::{ContinuousCDF, StudentsT};
-    if df == 0 {
-        return None;
-    }
-    StudentsT::new(0.0, 1.0, df as f64)
-        .ok()
-        .map(|t| t.inverse_cdf(0.975))
-}
-
 /// How far `--target-moisture` may lie from the measured level it names (%).
 const TARGET_MOISTURE_TOL_PCT: f64 = 0.5;
 
@@ -1377,9 +1359,12 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         let (mean, sd) = if ok.is_empty() {
             (f64::NAN, None)
         } else {
-            mean_sd(&ok)
+            crate::stats::mean_sd(&ok)
         };
-        let u = match (sd, t975(ok.len().saturating_sub(1))) {
+        let u = match (
+            sd,
+            crate::stats::t_quantile(0.975, ok.len().saturating_sub(1) as f64),
+        ) {
             (Some(sd), Some(t)) => Some(t * (sd * sd / ok.len() as f64 + mse).sqrt()),
             _ => None,
         };
