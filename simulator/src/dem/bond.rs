@@ -114,9 +114,11 @@ impl BondKinematics {
     }
 }
 
-/// The bonding parameters of the paper (factors A-E) and options.
+/// The bonding parameters of the paper (factors A-E) and options. A
+/// `[bond]` table may set any subset of the keys; the rest keep their
+/// defaults.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct BondParams {
     /// Normal stiffness per unit area S_n, factor A (N/m^3) (default: 3.36e10).
     pub normal_stiffness_n_per_m3: f64,
@@ -139,6 +141,24 @@ pub struct BondParams {
     /// peer preset, which takes no damping). Not written when default.
     #[serde(default, skip_serializing_if = "BondKinematics::is_default")]
     pub kinematics: BondKinematics,
+    /// EDEM's separation rule: a bond also breaks when its spheres' centres
+    /// lie farther apart than the sum of their contact radii
+    /// (`pellet.bond_distance_factor` times the sum of the physical radii),
+    /// as in the paper's section 2.3.1 ("or the distance between particles
+    /// exceeds the set contact radius") (default: false). Not written when
+    /// default.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub break_beyond_contact_radius: bool,
+    /// EDEM Bonding V2's bonded disk scale (-): when set, the bond radius is
+    /// this times the smaller sphere's radius and `bond_radius_mm` is not
+    /// used (default: none, the absolute radius `bond_radius_mm`, EDEM's
+    /// legacy "bonded disk radius"). Not written when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bonded_disk_scale: Option<f64>,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 impl Default for BondParams {
@@ -153,6 +173,8 @@ impl Default for BondParams {
             criterion: BreakCriterion::Separate,
             damping_ratio: 0.0,
             kinematics: BondKinematics::Incremental,
+            break_beyond_contact_radius: false,
+            bonded_disk_scale: None,
         }
     }
 }
@@ -185,6 +207,22 @@ impl BondParams {
                 "must lie in [0, 1]: the time step is derived for undamped springs, and a sphere's summed bond damping above critical makes the explicit step unstable",
             ));
         }
+        if let Some(scale) = self.bonded_disk_scale {
+            if !(scale.is_finite() && scale > 0.0 && scale <= 1.0) {
+                return Err(DemError::invalid(
+                    "bond.bonded_disk_scale",
+                    scale,
+                    "must lie in (0, 1]: the bond radius is this times the smaller sphere's radius",
+                ));
+            }
+        }
+        if self.kinematics == BondKinematics::LammpsTotal && self.break_beyond_contact_radius {
+            return Err(DemError::invalid(
+                "bond.break_beyond_contact_radius",
+                "true",
+                "is not implemented with bond.kinematics = lammps_total",
+            ));
+        }
         if self.kinematics == BondKinematics::LammpsTotal && self.damping_ratio > 0.0 {
             return Err(DemError::invalid(
                 "bond.damping_ratio",
@@ -194,9 +232,20 @@ impl BondParams {
         }
         Ok(())
     }
-    /// Bond radius R_B (m).
+    /// Bond radius R_B (m) of the absolute radius `bond_radius_mm`; see
+    /// [`BondParams::bond_radius_for`] for the radius a run uses.
     pub fn bond_radius_m(&self) -> f64 {
         self.bond_radius_mm * 1e-3
+    }
+
+    /// The bond radius R_B (m) between spheres whose smaller radius is
+    /// `min_sphere_radius_m`: `bonded_disk_scale` times it when the scale
+    /// is set, else `bond_radius_mm`.
+    pub fn bond_radius_for(&self, min_sphere_radius_m: f64) -> f64 {
+        match self.bonded_disk_scale {
+            Some(scale) => scale * min_sphere_radius_m,
+            None => self.bond_radius_m(),
+        }
     }
 }
 
@@ -235,9 +284,14 @@ pub struct BondLaw {
 }
 
 impl BondLaw {
-    /// Derives the constants.
+    /// Derives the constants for the absolute bond radius `bond_radius_mm`.
     pub fn new(p: &BondParams) -> Self {
-        let r = p.bond_radius_m();
+        Self::with_radius(p, p.bond_radius_m())
+    }
+
+    /// Derives the constants for bond radius `r` (m) (see
+    /// [`BondParams::bond_radius_for`]).
+    pub fn with_radius(p: &BondParams, r: f64) -> Self {
         let area = std::f64::consts::PI * r * r;
         let j_moment = 0.5 * std::f64::consts::PI * r.powi(4);
         let i_moment = 0.5 * j_moment;
@@ -330,6 +384,11 @@ pub struct Bond {
     pub(crate) frac_i: f64,
     /// Whether the bond broke in the last step (set by [`update_bonds`]).
     pub(crate) broke_now: bool,
+    /// Centre distance beyond which the bond breaks (m) (EDEM's separation
+    /// rule, [`BondParams::break_beyond_contact_radius`]); infinite when the
+    /// rule is off. Single precision (6e-8 relative, 0.06 um on a 1 mm
+    /// bond) so that a bond stays within two cache lines.
+    pub break_distance: f32,
 }
 
 impl Bond {
@@ -354,6 +413,7 @@ impl Bond {
             n_prev: n,
             frac_i: r_i / (r_i + r_j),
             broke_now: false,
+            break_distance: f32::INFINITY,
         }
     }
 
@@ -807,6 +867,10 @@ fn update_block<const DAMP: bool, S: BondSink + ?Sized>(
             }
         }
     }
+    // 3b. EDEM's separation rule (never true for an infinite distance)
+    for (k, b) in blk.iter().enumerate() {
+        fail[k] |= dist_l[k] > f64::from(b.break_distance);
+    }
     // 4. write back (broken bonds keep their state) and emit
     let mut broke = 0;
     for (k, b) in blk.iter_mut().enumerate() {
@@ -880,7 +944,7 @@ mod tests {
         b.f_t = vec3::sub(ft, vec3::scale(v_t, law.k_t * s * dt));
         b.m_n -= law.k_twist * s * w_n * dt;
         b.m_t = vec3::sub(mt, vec3::scale(w_t, law.k_bend * s * dt));
-        if law.fails(b) {
+        if law.fails(b) || dist > f64::from(b.break_distance) {
             b.intact = false;
             b.broke_now = true;
             return None;
@@ -912,7 +976,7 @@ mod tests {
 
     /// The hot loop streams the bonds: the LAMMPS kinematics' state lives
     /// in its side table (`bond_bpm::BpmState`), not in every bond (216
-    /// bytes with it, 8 % slower at R = 0.5 in the last session).
+    /// bytes with it, 8 % slower at R = 0.5).
     #[test]
     fn a_bond_stays_within_two_cache_lines() {
         assert!(
@@ -974,6 +1038,13 @@ mod tests {
             b.stiffness_scale = 1.0 + 0.3 * u();
             b.strength_scale = if k % 5 == 0 { 1e-3 } else { 1.0 + 0.3 * u() };
             b.intact = k % 11 != 4;
+            // the separation rule: some bonds already beyond their limit,
+            // some just inside it
+            if k % 7 == 2 {
+                b.break_distance = (0.999 * vec3::norm(d)) as f32;
+            } else if k % 7 == 5 {
+                b.break_distance = (1.001 * vec3::norm(d)) as f32;
+            }
             bonds.push(b);
         }
         let mut broke_any = 0;

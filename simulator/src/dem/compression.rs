@@ -72,16 +72,23 @@ use super::contact_sphere_sphere::{HertzMindlin, LeverArms, RollingModel, Tangen
 use super::contact_sphere_wall::Wall;
 use super::error::{positive, DemError};
 use super::integrator::{EnergyAccount, EngineParams, System};
-use super::material::{effective_shear, effective_youngs, InteractionCoefficients, Material};
+use super::material::{
+    effective_shear, effective_youngs, CoefficientsPatch, InteractionCoefficients, Material,
+    MaterialPatch,
+};
 use super::particles::Particles;
 use super::pellet::{Packing, Pellet, PelletConfig, PelletStats};
 use super::swelling::{self, SwellingReport, SwellingStage};
 use super::timestep;
 use super::vec3;
 
-/// Contact-model settings.
+/// Contact-model settings. A `[contact]` table may set any subset of the
+/// keys, and each material or coefficient table in it any subset of its
+/// own: the missing keys keep the defaults of their slot (a partial
+/// `plate` is laid over steel, a partial `pellet_plate` over the
+/// pellet-steel medians; see [`ContactPatch`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(try_from = "ContactPatch")]
 pub struct ContactConfig {
     /// Pellet material for the contact law (default: Table 1). Its density
     /// is not used (see `pellet.density_kg_per_m3`).
@@ -105,6 +112,49 @@ pub struct ContactConfig {
     /// configurations (and their campaign hashes) serialise as before.
     #[serde(skip_serializing_if = "LeverArms::is_default")]
     pub lever_arms: LeverArms,
+}
+
+/// The `[contact]` table as written (every key optional), laid over
+/// [`ContactConfig::default`] field by field.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactPatch {
+    /// See [`ContactConfig::pellet`].
+    pub pellet: Option<MaterialPatch>,
+    /// See [`ContactConfig::plate`].
+    pub plate: Option<MaterialPatch>,
+    /// See [`ContactConfig::plate_rigid`].
+    pub plate_rigid: Option<bool>,
+    /// See [`ContactConfig::pellet_pellet`].
+    pub pellet_pellet: Option<CoefficientsPatch>,
+    /// See [`ContactConfig::pellet_plate`].
+    pub pellet_plate: Option<CoefficientsPatch>,
+    /// See [`ContactConfig::tangential_damping`].
+    pub tangential_damping: Option<TangentialDamping>,
+    /// See [`ContactConfig::hertz_between_bonded`].
+    pub hertz_between_bonded: Option<bool>,
+    /// See [`ContactConfig::rolling_model`].
+    pub rolling_model: Option<RollingModel>,
+    /// See [`ContactConfig::lever_arms`].
+    pub lever_arms: Option<LeverArms>,
+}
+
+impl TryFrom<ContactPatch> for ContactConfig {
+    type Error = std::convert::Infallible;
+    fn try_from(p: ContactPatch) -> Result<Self, Self::Error> {
+        let d = ContactConfig::default();
+        Ok(ContactConfig {
+            pellet: p.pellet.unwrap_or_default().over(d.pellet),
+            plate: p.plate.unwrap_or_default().over(d.plate),
+            plate_rigid: p.plate_rigid.unwrap_or(d.plate_rigid),
+            pellet_pellet: p.pellet_pellet.unwrap_or_default().over(d.pellet_pellet),
+            pellet_plate: p.pellet_plate.unwrap_or_default().over(d.pellet_plate),
+            tangential_damping: p.tangential_damping.unwrap_or(d.tangential_damping),
+            hertz_between_bonded: p.hertz_between_bonded.unwrap_or(d.hertz_between_bonded),
+            rolling_model: p.rolling_model.unwrap_or(d.rolling_model),
+            lever_arms: p.lever_arms.unwrap_or(d.lever_arms),
+        })
+    }
 }
 
 impl Default for ContactConfig {
@@ -436,8 +486,8 @@ impl CompressionTest {
     /// As [`CompressionTest::new`] with an already built pellet.
     pub fn with_pellet(config: CompressionConfig, pellet: Pellet) -> Result<Self, DemError> {
         config.validate()?;
-        let rb = config.bond.bond_radius_m();
         let rmin = pellet.particles.min_radius();
+        let rb = config.bond.bond_radius_for(rmin);
         if rb > rmin {
             return Err(DemError::invalid(
                 "bond.bond_radius_mm",
@@ -463,7 +513,7 @@ impl CompressionTest {
         wall.rolling_model = c.rolling_model;
         pair.lever_arms = c.lever_arms;
         wall.lever_arms = c.lever_arms;
-        let law = BondLaw::new(&config.bond);
+        let law = BondLaw::with_radius(&config.bond, rb);
         let p = &pellet.particles;
         let (dt, critical) = time_step(&config, p, &law, !pellet.bonds.is_empty())?;
         // plates touching the pellet
@@ -473,18 +523,18 @@ impl CompressionTest {
             Wall::new([0.0, 0.0, zlo], [0.0, 0.0, 1.0], vec3::ZERO, wall),
             Wall::new([0.0, 0.0, zhi], [0.0, 0.0, -1.0], [0.0, 0.0, -v], wall),
         ];
+        let contact_factor = config.pellet.bond_distance_factor;
         let bonds: Vec<Bond> = pellet
             .bonds
             .iter()
             .map(|&(i, j)| {
                 let d = vec3::sub(p.pos[j as usize], p.pos[i as usize]);
-                Bond::with_radii(
-                    i,
-                    j,
-                    vec3::scale(d, 1.0 / vec3::norm(d)),
-                    p.radius[i as usize],
-                    p.radius[j as usize],
-                )
+                let (ri, rj) = (p.radius[i as usize], p.radius[j as usize]);
+                let mut b = Bond::with_radii(i, j, vec3::scale(d, 1.0 / vec3::norm(d)), ri, rj);
+                if config.bond.break_beyond_contact_radius {
+                    b.break_distance = (contact_factor * (ri + rj)) as f32;
+                }
+                b
             })
             .collect();
         let rmax = p.radius.iter().cloned().fold(0.0, f64::max);

@@ -86,6 +86,56 @@ impl Material {
     }
 }
 
+/// A [`Material`] table as written in a config: any subset of its keys,
+/// laid over the defaults of the slot it fills ([`MaterialPatch::over`]):
+/// `[contact.plate] youngs_modulus_pa = 2e11` keeps steel's density and
+/// Poisson's ratio.
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialPatch {
+    /// Young's modulus (Pa).
+    pub youngs_modulus_pa: Option<f64>,
+    /// Poisson's ratio (-).
+    pub poisson_ratio: Option<f64>,
+    /// Density (kg/m^3).
+    pub density_kg_per_m3: Option<f64>,
+}
+
+impl MaterialPatch {
+    /// `base` with the keys this patch sets.
+    pub fn over(self, base: Material) -> Material {
+        Material {
+            youngs_modulus_pa: self.youngs_modulus_pa.unwrap_or(base.youngs_modulus_pa),
+            poisson_ratio: self.poisson_ratio.unwrap_or(base.poisson_ratio),
+            density_kg_per_m3: self.density_kg_per_m3.unwrap_or(base.density_kg_per_m3),
+        }
+    }
+}
+
+/// An [`InteractionCoefficients`] table as written: any subset of its keys,
+/// laid over the defaults of its slot (pellet-pellet or pellet-plate).
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CoefficientsPatch {
+    /// Coefficient of restitution (-).
+    pub restitution: Option<f64>,
+    /// Coulomb friction coefficient (-).
+    pub friction: Option<f64>,
+    /// Rolling friction coefficient (-).
+    pub rolling_friction: Option<f64>,
+}
+
+impl CoefficientsPatch {
+    /// `base` with the keys this patch sets.
+    pub fn over(self, base: InteractionCoefficients) -> InteractionCoefficients {
+        InteractionCoefficients {
+            restitution: self.restitution.unwrap_or(base.restitution),
+            friction: self.friction.unwrap_or(base.friction),
+            rolling_friction: self.rolling_friction.unwrap_or(base.rolling_friction),
+        }
+    }
+}
+
 /// Effective Hertz modulus E* (Pa) of two bodies; `None` means rigid.
 pub fn effective_youngs(a: &Material, b: Option<&Material>) -> f64 {
     1.0 / (a.e_compliance() + b.map_or(0.0, Material::e_compliance))
