@@ -22,7 +22,7 @@
 //!    `n = ASCENT_TARGET_STEPS` (4) steps: `s = |y_T − y_0| / (n G)`, capped
 //!    at `ASCENT_MAX_BASE_STEP` (1 coded unit) ([`crate::doe::steepest::step_to_target`]).
 //!    Step `k` lies `t_k` base steps from the centre: `t_k = k` up to `n`,
-//!    then `t_k = n 2^(k−n)` (`pipeline::ascent_position`), so that a model
+//!    then `t_k = n 2^(k−n)` (`ascent::ascent_position`), so that a model
 //!    that overestimates the local slope (curvature) still brackets the
 //!    target in a few runs. The steps are simulated `ASCENT_BATCH` (2) at a
 //!    time (campaigns
@@ -67,8 +67,27 @@
 //! 7. **Export.** The regenerated coefficient set (name `regenerated`) as
 //!    JSON, blob and generated Rust module under `DIR/coefficients/`.
 //!
-//! `DIR/report.md` and the SVG figures are written by [`report`];
+//! `DIR/report.md` and the SVG figures are written by [`report`], next to
+//! the paper's tables as [`paper`] reads and refits them;
 //! `DIR/regeneration.json` holds every number of the report.
+//!
+//! # Code layout
+//!
+//! [`regenerate`] (`pipeline.rs`) is the seven stage calls in order, then
+//! the report. Each stage lives in its own file and returns its part of the
+//! result:
+//!
+//! | file | holds |
+//! | --- | --- |
+//! | `options.rs` | [`RegenOptions`], [`Resolution`], the chain's fixed settings (`ASCENT_*`, `BBD_CENTRE_POINTS`, ...) |
+//! | `error.rs` | [`RegenError`] |
+//! | `result.rs` | the result types ([`Regeneration`], [`PbSummary`], [`AscentSummary`], [`BbdSummary`], [`ValidationRow`], ...) |
+//! | `sources.rs` | the measured data, material and Table 3's levels, read and checked before any run |
+//! | `context.rs` | the run builder and the campaign runner every stage uses (stage times, failed runs) |
+//! | `screening.rs`, `ascent.rs`, `box_behnken.rs`, `moisture.rs`, `inverse.rs`, `validation.rs`, `export.rs` | stages 1-7 |
+//! | `paper.rs` | the paper's tables for the comparison (Tables 4 and 7 refitted, 5, 6 and 9 as printed) |
+//! | `report/` | `markdown.rs` (`report.md`), `svg.rs` (figures), `json.rs` (`regeneration.json`) |
+//! | `inputs.rs` | the measured-data and material file formats |
 //!
 //! # Resolutions
 //!
@@ -76,115 +95,28 @@
 //! (the campaign machinery's tests only: not physical).
 
 pub mod inputs;
-mod pipeline;
+pub mod paper;
 pub mod report;
 
-use serde::{Deserialize, Serialize};
+mod ascent;
+mod box_behnken;
+mod context;
+mod error;
+mod export;
+mod inverse;
+mod moisture;
+mod options;
+mod pipeline;
+mod result;
+mod screening;
+mod sources;
+mod validation;
 
-pub use pipeline::{
-    plan_screening, regenerate, AscentStep, AscentSummary, BbdSummary, Factor5, PbSummary,
-    RegenError, RegenOptions, Regeneration, RunRow, ScreeningFactor, StageTime, ValidationRow,
+pub use error::RegenError;
+pub use options::{RegenOptions, Resolution};
+pub use pipeline::regenerate;
+pub use result::{
+    AscentStep, AscentSummary, BbdSummary, Factor5, PbSummary, Regeneration, RunRow,
+    ScreeningFactor, StageTime, ValidationRow,
 };
-
-/// Numerical resolution of every simulation of a regeneration.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Resolution {
-    /// Name (`quick`, `full`, `smoke`).
-    pub name: String,
-    /// Sphere radius (mm). Must be at least the largest bond radius E.
-    pub sphere_radius_mm: f64,
-    /// Top-plate speed (mm/s).
-    pub plate_speed_mm_per_s: f64,
-    /// Largest plate travel (mm).
-    pub max_travel_mm: f64,
-    /// Curve sampling interval (mm).
-    pub output_every_mm: f64,
-    /// Time step as a fraction of the critical time (-).
-    pub timestep_fraction: f64,
-    /// Pellet length (mm).
-    pub length_mm: f64,
-    /// Validation replicates per moisture (different packing seeds).
-    pub replicates: usize,
-}
-
-impl Resolution {
-    /// `--quick`: the DEM engine's default pellet (R = 0.5 mm, about 300
-    /// spheres, 6 mm x 10 mm), the plate at 100 mm/s instead of 50 (the
-    /// engine's convergence study: halving 50 mm/s moves the peak by < 2 %;
-    /// measured here: default pellet at the BBD centre 102.8 N at 50 mm/s,
-    /// 100.2 N at 100 mm/s, -2.5 %), travel capped at 3.5 mm, the paper's
-    /// 10 % time step, 3 validation replicates. About 6 s per run on one
-    /// core. The cap: the paper's peaks lie at 1.0-2.1 mm, but at 2.5 mm
-    /// the strongest screening run (pb-08: A low, B low, C, D, E high) was
-    /// still loading (259.6 N at the cap); with the 3.5 mm cap it fractures
-    /// at 2.78 mm (328.3 N). A run stops 0.2 mm past
-    /// its peak, so the higher cap costs only the runs that would otherwise
-    /// be truncated (pb-08: 44 520 steps against 34 540, x1.29; every other
-    /// screening run is bit-identical to its 2.5 mm result). A run
-    /// that still has not peaked is flagged (`peak_reached` false).
-    pub fn quick() -> Self {
-        Resolution {
-            name: "quick".into(),
-            sphere_radius_mm: 0.5,
-            plate_speed_mm_per_s: 100.0,
-            max_travel_mm: 3.5,
-            output_every_mm: 0.0025,
-            timestep_fraction: 0.1,
-            length_mm: 10.0,
-            replicates: 3,
-        }
-    }
-
-    /// `--full`: R = 0.4 mm spheres (about 580, twice the quick count; the
-    /// finest radius that still admits every bond radius of the paper's
-    /// Tables 3 and 6, E <= 0.39 mm, with E at most the sphere radius), the
-    /// engine's quasi-static 50 mm/s, 5 mm travel, 5 validation
-    /// replicates. The cap: a partial `--full` screening with a 3.5 mm cap
-    /// left pb-08 and pb-09 still loading at the cap (675.5 and 641.1 N);
-    /// the travel at peak grows about 1.3 times from R = 0.5 to 0.4 mm at
-    /// the BBD centre (resolution study), and pb-08 peaks at 3.02 mm in
-    /// `quick`, so about 4 mm is expected; 5 mm leaves a margin, and costs
-    /// only the runs that need it. Not a refinement of `quick` but its own calibration: with
-    /// E an absolute bond radius, the load a parameter set carries grows as
-    /// the spheres shrink (docs/REGENERATION.md, resolution study), so the
-    /// parameters found absorb the resolution.
-    pub fn full() -> Self {
-        Resolution {
-            name: "full".into(),
-            sphere_radius_mm: 0.4,
-            plate_speed_mm_per_s: 50.0,
-            max_travel_mm: 5.0,
-            output_every_mm: 0.0025,
-            timestep_fraction: 0.1,
-            length_mm: 10.0,
-            replicates: 5,
-        }
-    }
-
-    /// `smoke`: for testing the campaign machinery only (the default pellet,
-    /// the plate at 400 mm/s, 0.3 mm travel, about a second per run). Its
-    /// loads are not physical results.
-    pub fn smoke() -> Self {
-        Resolution {
-            name: "smoke".into(),
-            sphere_radius_mm: 0.5,
-            plate_speed_mm_per_s: 400.0,
-            max_travel_mm: 0.3,
-            output_every_mm: 0.01,
-            timestep_fraction: 0.1,
-            length_mm: 10.0,
-            replicates: 2,
-        }
-    }
-
-    /// By name.
-    pub fn named(name: &str) -> Option<Self> {
-        match name {
-            "quick" => Some(Self::quick()),
-            "full" => Some(Self::full()),
-            "smoke" => Some(Self::smoke()),
-            _ => None,
-        }
-    }
-}
+pub use screening::plan_screening;

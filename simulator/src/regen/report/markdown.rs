@@ -1,36 +1,34 @@
-//! `DIR/report.md` and its SVG figures.
-//!
-//! Figures (all SVG, drawn with [`crate::plot`] and [`crate::fit::plots`]):
-//! `fig_curves.svg` (force-displacement curves), `fig_pareto_screening_y2.svg`
-//! (Pareto chart of the screening's |t|), `bbd_y2_reduced_*.svg` (residual
-//! diagnostics of the reduced Box-Behnken model), `fig_moisture.svg`
-//! (maximum load vs moisture with its line, paper Fig. 10),
-//! `fig_validation.svg` (simulated vs measured with the stated 95 % band,
-//! paper Fig. 11).
-//!
-//! The paper's own numbers come from `data/paper-simulation/`: its Table 4
-//! and Table 7 runs are refitted with the same fit engine (so signs and R²
-//! are compared like with like), Table 5's printed p values and Table 9's
-//! parameters are read as printed.
+//! `DIR/report.md`: the regeneration's numbers, section by section, beside
+//! the paper's ([`PaperTables`]), with links to the figures that
+//! [`super::svg`] writes.
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::PathBuf;
 
-use super::pipeline::{Models, RegenError, Regeneration, FACTORS};
-use crate::campaign;
-use crate::fit::{self, FitSettings, ModelKind};
-use crate::plot::{Chart, RefLine, Series};
+use crate::regen::options::ASCENT_BATCH;
+use crate::regen::paper::{PaperTables, PAPER_MEAN_ERROR_PCT, PAPER_SIGNIFICANT_Y2};
+use crate::regen::result::{Regeneration, FACTORS};
 
-/// The paper's significant factors for Y2 (Table 5).
-pub const PAPER_SIGNIFICANT_Y2: [&str; 4] = ["A", "B", "D", "E"];
-/// The paper's mean validation error (Fig. 11), %.
-pub const PAPER_MEAN_ERROR_PCT: f64 = 1.98;
-
-fn save(dir: &Path, name: &str, svg: &str) -> Result<(), RegenError> {
-    let p = dir.join(name);
-    crate::plot::save(&p, svg).map_err(|source| RegenError::Io { path: p, source })
+/// The whole report; `residual_figures` are the residual diagnostics of the
+/// reduced Box-Behnken model, as written.
+pub(crate) fn render(
+    g: &Regeneration,
+    paper: &PaperTables,
+    residual_figures: &[PathBuf],
+) -> String {
+    let mut md = String::new();
+    header(&mut md, g);
+    runs_overview(&mut md, g);
+    screening(&mut md, g, paper);
+    ascent(&mut md, g, paper);
+    box_behnken(&mut md, g, paper, residual_figures);
+    moisture(&mut md, g);
+    validation(&mut md, g, paper);
+    closing(&mut md, g);
+    md
 }
 
+/// A coefficient's sign.
 fn sign(v: f64) -> &'static str {
     if v > 0.0 {
         "+"
@@ -41,6 +39,7 @@ fn sign(v: f64) -> &'static str {
     }
 }
 
+/// `v` to `prec` decimals, `-` if absent.
 fn opt(v: Option<f64>, prec: usize) -> String {
     v.map_or("-".into(), |v| format!("{v:.prec$}"))
 }
@@ -53,6 +52,7 @@ fn capped(v: Option<f64>, peak_reached: Option<bool>) -> String {
     }
 }
 
+/// A p value as Design-Expert prints it.
 fn fmt_p(p: Option<f64>) -> String {
     match p {
         Some(p) if p < 1e-4 => "<0.0001".into(),
@@ -61,39 +61,8 @@ fn fmt_p(p: Option<f64>) -> String {
     }
 }
 
-struct PaperRow {
-    cells: Vec<String>,
-}
-
-fn read_table(path: &Path) -> Option<(Vec<String>, Vec<PaperRow>)> {
-    let text = std::fs::read_to_string(path).ok()?;
-    let mut rdr = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let header = rdr.headers().ok()?.iter().map(str::to_string).collect();
-    let rows = rdr
-        .records()
-        .flatten()
-        .map(|r| PaperRow {
-            cells: r.iter().map(str::to_string).collect(),
-        })
-        .collect();
-    Some((header, rows))
-}
-
-fn cell<'a>(h: &[String], r: &'a PaperRow, name: &str) -> Option<&'a str> {
-    let i = h.iter().position(|c| c == name)?;
-    r.cells.get(i).map(String::as_str)
-}
-
-/// Writes the report and figures into `out`.
-pub(crate) fn write(
-    out: &Path,
-    data_dir: &Path,
-    g: &mut Regeneration,
-    m: &Models,
-) -> Result<(), RegenError> {
-    let mut md = String::new();
+/// Title, resolution, inputs and contact coefficients.
+fn header(md: &mut String, g: &Regeneration) {
     let res = &g.resolution;
     let _ = writeln!(md, "# fertibond regeneration report\n");
     let _ = writeln!(
@@ -124,7 +93,11 @@ pub(crate) fn write(
         c.pellet_plate.friction,
         c.pellet_plate.rolling_friction
     );
+}
 
+/// Stage times, failed runs and runs that did not reach their peak.
+fn runs_overview(md: &mut String, g: &Regeneration) {
+    let res = &g.resolution;
     // Stage times.
     let _ = writeln!(
         md,
@@ -167,16 +140,10 @@ pub(crate) fn write(
         }
         md.push('\n');
     }
+}
 
-    // Screening vs Table 4/5.
-    let paper_pb = fit::fit_csv_full(
-        &data_dir.join("paper-simulation/table4_pb_runs.csv"),
-        "Y2",
-        &FACTORS,
-        &FitSettings::new(ModelKind::Linear),
-    )
-    .ok();
-    let t5 = read_table(&data_dir.join("paper-simulation/table5_pb_anova_paper.csv"));
+/// Section 1: screening against Tables 4 and 5.
+fn screening(md: &mut String, g: &Regeneration, paper: &PaperTables) {
     let _ = writeln!(
         md,
         "## 1. Plackett-Burman screening (paper Tables 4 and 5)\n\n\
@@ -188,14 +155,8 @@ pub(crate) fn write(
     let mut sig_ours = Vec::new();
     let mut sign_agree = 0;
     for (i, f) in g.screening.factors.iter().enumerate() {
-        let pc = paper_pb
-            .as_ref()
-            .map(|pm| pm.coded(fertibond_predictor::Term::Linear(i as u8)));
-        let pp = t5.as_ref().and_then(|(h, rows)| {
-            rows.iter()
-                .find(|r| r.cells.first().map(String::as_str) == Some(f.name.as_str()))
-                .and_then(|r| cell(h, r, "Y2_p").map(str::to_string))
-        });
+        let pc = paper.screening_y2_coded.map(|c| c[i]);
+        let pp = paper.screening_y2_p.get(i).cloned().flatten();
         let paper_sig = PAPER_SIGNIFICANT_Y2.contains(&f.name.as_str());
         let agree = pc.map(|pc| sign(pc) == sign(f.y2_coefficient));
         if agree == Some(true) {
@@ -261,14 +222,11 @@ pub(crate) fn write(
             capped(r.y2_n, r.peak_reached)
         );
     }
-    save(
-        out,
-        "fig_pareto_screening_y2.svg",
-        &fit::plots::pareto(&m.pb_y2, g.screening.alpha),
-    )?;
     let _ = writeln!(md, "\n![Pareto chart](fig_pareto_screening_y2.svg)\n");
+}
 
-    // Steepest ascent vs Table 6.
+/// Section 2: steepest ascent against Table 6.
+fn ascent(md: &mut String, g: &Regeneration, paper: &PaperTables) {
     let a = &g.ascent;
     let _ = writeln!(
         md,
@@ -290,7 +248,7 @@ pub(crate) fn write(
         a.target_steps,
         a.base_step_coded,
         if a.capped { " (capped)" } else { "" },
-        super::pipeline::ASCENT_BATCH,
+        ASCENT_BATCH,
         FACTORS
             .iter()
             .zip(a.step_coded)
@@ -328,30 +286,30 @@ pub(crate) fn write(
          the paper's step 3: A = 3.36e10, B = 2.24e10, D = 3.6e6, E = 0.30 (79.40 N), C at 2.0e7.\n",
         landed[0], landed[1], landed[2], landed[3], landed[4]
     );
-    if let Some((h, rows)) =
-        read_table(&data_dir.join("paper-simulation/table6_steepest_ascent.csv"))
-    {
+    if let Some(t6) = &paper.ascent {
+        let h = &t6.header;
         let _ = writeln!(
             md,
             "Paper Table 6 as printed:\n\n| {} |\n|{}",
             h.join(" | "),
             "---|".repeat(h.len())
         );
-        for r in rows {
-            let _ = writeln!(md, "| {} |", r.cells.join(" | "));
+        for r in &t6.rows {
+            let _ = writeln!(md, "| {} |", r.join(" | "));
         }
         md.push('\n');
     }
+}
 
-    // BBD vs Table 7/8.
+/// Section 3: Box-Behnken against Tables 7 and 8.
+fn box_behnken(
+    md: &mut String,
+    g: &Regeneration,
+    paper: &PaperTables,
+    residual_figures: &[PathBuf],
+) {
     let b = &g.bbd;
-    let paper_bbd = fit::fit_csv_full(
-        &data_dir.join("paper-simulation/table7_bbd_runs.csv"),
-        "Y2",
-        &["A", "B", "D", "E"],
-        &FitSettings::new(ModelKind::Quadratic),
-    )
-    .ok();
+    let pbbd = paper.bbd_y2_full.as_ref();
     let _ = writeln!(
         md,
         "## 3. Box-Behnken (paper Tables 7 and 8)\n\nCentre A = {:.3e}, B = {:.3e}, D = {:.3e}, E = {:.4}; half ranges {:.3e}, {:.3e}, {:.3e}, {:.4}; C = {:.3e} Pa.\n\n\
@@ -360,11 +318,11 @@ pub(crate) fn write(
         b.centre[0], b.centre[1], b.centre[2], b.centre[3],
         b.half_range[0], b.half_range[1], b.half_range[2], b.half_range[3],
         b.c_pa,
-        b.y2_full.r2, b.y2_reduced.r2, opt(paper_bbd.as_ref().map(|p| p.stats.r2), 4),
-        b.y2_full.adj_r2, b.y2_reduced.adj_r2, opt(paper_bbd.as_ref().map(|p| p.stats.adj_r2), 4),
-        opt(b.y2_full.pred_r2, 4), opt(b.y2_reduced.pred_r2, 4), opt(paper_bbd.as_ref().and_then(|p| p.stats.pred_r2), 4),
-        b.y2_full.std_dev, b.y2_reduced.std_dev, opt(paper_bbd.as_ref().map(|p| p.stats.std_dev), 3),
-        b.y2_full.terms.len(), b.y2_reduced.terms.len(), paper_bbd.as_ref().map_or(0, |p| p.coefficients.len()),
+        b.y2_full.r2, b.y2_reduced.r2, opt(pbbd.map(|p| p.stats.r2), 4),
+        b.y2_full.adj_r2, b.y2_reduced.adj_r2, opt(pbbd.map(|p| p.stats.adj_r2), 4),
+        opt(b.y2_full.pred_r2, 4), opt(b.y2_reduced.pred_r2, 4), opt(pbbd.and_then(|p| p.stats.pred_r2), 4),
+        b.y2_full.std_dev, b.y2_reduced.std_dev, opt(pbbd.map(|p| p.stats.std_dev), 3),
+        b.y2_full.terms.len(), b.y2_reduced.terms.len(), pbbd.map_or(0, |p| p.coefficients.len()),
     );
     let _ = writeln!(
         md,
@@ -379,7 +337,7 @@ pub(crate) fn write(
     );
     let _ = writeln!(md, "Full-model ANOVA for Y2, ours vs the paper's Table 7 refitted:\n\n| source | ours: F | ours: p | paper: F | paper: p |\n|---|---|---|---|---|");
     for row in &b.y2_full.anova {
-        let pr = paper_bbd.as_ref().and_then(|p| p.anova_row(&row.term));
+        let pr = pbbd.and_then(|p| p.anova_row(&row.term));
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {} |",
@@ -390,56 +348,28 @@ pub(crate) fn write(
             fmt_p(pr.and_then(|r| r.p))
         );
     }
-    let written =
-        fit::plots::write_all(&m.bbd_y2_reduced, out, "bbd_y2_reduced").map_err(|source| {
-            RegenError::Io {
-                path: out.to_path_buf(),
-                source,
-            }
-        })?;
     md.push_str("\nResidual diagnostics of the reduced model:\n\n");
-    for p in written {
+    for p in residual_figures {
         if let Some(n) = p.file_name() {
             let _ = writeln!(md, "![{0}]({0})", n.to_string_lossy());
         }
     }
     md.push('\n');
+}
 
-    // Moisture model.
+/// Section 4: the moisture line against Eq. 12.
+fn moisture(md: &mut String, g: &Regeneration) {
     let (c0, c1) = g.moisture_line;
     let _ = writeln!(
         md,
         "## 4. Moisture model (paper Eq. 12, Fig. 10)\n\nOurs: Y = {c1:.4} M + {c0:.3} (R² = {:.4}, {} samples); paper: Y = -2.9 M + 116.193.\n\n![max load vs moisture](fig_moisture.svg)\n",
         g.moisture_model.r2, g.moisture_model.runs
     );
-    let pts: Vec<(f64, f64)> = g
-        .validation
-        .iter()
-        .map(|v| (v.moisture_content_pct, v.measured_n))
-        .collect();
-    let (mlo, mhi) = pts
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.0), b.max(p.0))
-        });
-    let chart = Chart::new(
-        "Maximum load vs moisture",
-        "moisture content (%)",
-        "maximum load (N)",
-    )
-    .with(Series::markers("measured (mean per moisture)", pts))
-    .with(Series::line(
-        &format!("fit Y = {c1:.3} M + {c0:.2}"),
-        vec![(mlo, c0 + c1 * mlo), (mhi, c0 + c1 * mhi)],
-    ))
-    .with(Series::line(
-        "paper Eq. 12",
-        vec![(mlo, 116.193 - 2.9 * mlo), (mhi, 116.193 - 2.9 * mhi)],
-    ));
-    save(out, "fig_moisture.svg", &chart.render())?;
+}
 
-    // Parameters and validation vs Table 9.
-    let t9 = read_table(&data_dir.join("paper-simulation/table9_solver_parameters.csv"));
+/// Sections 5-6: parameters per moisture and validation against Table 9
+/// and Fig. 11.
+fn validation(md: &mut String, g: &Regeneration, paper: &PaperTables) {
     let _ = writeln!(
         md,
         "## 5-6. Parameters per moisture and validation (paper Table 9, Fig. 11)\n\n\
@@ -448,17 +378,7 @@ pub(crate) fn write(
         "---|".repeat(17)
     );
     for v in &g.validation {
-        let paper = t9.as_ref().and_then(|(h, rows)| {
-            rows.iter()
-                .find(|r| {
-                    cell(h, r, "moisture_content_pct").and_then(|s| s.parse::<f64>().ok())
-                        == Some(v.moisture_content_pct)
-                })
-                .map(|r| {
-                    ["A_N_per_m3", "B_N_per_m3", "D_Pa", "E_mm"]
-                        .map(|c| cell(h, r, c).unwrap_or("-").to_string())
-                })
-        });
+        let paper = paper.parameters_at(v.moisture_content_pct);
         let p = v.params;
         let pp = paper.unwrap_or_else(|| ["-".into(), "-".into(), "-".into(), "-".into()]);
         let _ = writeln!(
@@ -483,77 +403,10 @@ pub(crate) fn write(
         "\n**Mean relative error**: ours {:.2} %, paper {PAPER_MEAN_ERROR_PCT} % (Fig. 11).\n\n![validation](fig_validation.svg)\n",
         100.0 * g.mean_relative_error
     );
-    let mut chart = Chart::new(
-        "Simulated vs measured maximum load",
-        "measured (N)",
-        "simulated (N)",
-    )
-    .with_ref(RefLine::Diagonal)
-    .with(Series::markers(
-        "simulated mean",
-        g.validation
-            .iter()
-            .map(|v| (v.measured_n, v.simulated_mean_n))
-            .collect(),
-    ));
-    let mut sorted: Vec<_> = g
-        .validation
-        .iter()
-        .filter(|v| v.stated_u95_n.is_some())
-        .collect();
-    sorted.sort_by(|a, b| a.measured_n.total_cmp(&b.measured_n));
-    if !sorted.is_empty() {
-        chart = chart
-            .with(Series::line(
-                "mean + U (95 %)",
-                sorted
-                    .iter()
-                    .map(|v| {
-                        (
-                            v.measured_n,
-                            v.simulated_mean_n + v.stated_u95_n.unwrap_or(0.0),
-                        )
-                    })
-                    .collect(),
-            ))
-            .with(Series::line(
-                "mean - U (95 %)",
-                sorted
-                    .iter()
-                    .map(|v| {
-                        (
-                            v.measured_n,
-                            v.simulated_mean_n - v.stated_u95_n.unwrap_or(0.0),
-                        )
-                    })
-                    .collect(),
-            ));
-    }
-    save(out, "fig_validation.svg", &chart.render())?;
+}
 
-    // Curves.
-    let mut chart = Chart::new(
-        "Force-displacement curves",
-        "plate travel (mm)",
-        "top-plate load (N)",
-    );
-    let chosen = format!("sa-{:02}", g.ascent.chosen);
-    let sa_stage = g
-        .ascent
-        .steps
-        .iter()
-        .find(|s| s.k == g.ascent.chosen)
-        .map_or_else(|| "steepest-centre".to_string(), |s| s.campaign.clone());
-    let mut curves: Vec<(String, String)> = vec![(sa_stage, chosen)];
-    for j in 0..g.validation.len() {
-        curves.push(("validation".into(), format!("val-{:02}-r1", j + 1)));
-    }
-    for (stage, id) in &curves {
-        if let Ok(pts) = campaign::read_curve(&out.join("campaigns").join(stage), id) {
-            chart = chart.with(Series::line(id, pts));
-        }
-    }
-    save(out, "fig_curves.svg", &chart.render())?;
+/// The curves figure, the coefficient set and where every number is.
+fn closing(md: &mut String, g: &Regeneration) {
     let _ = writeln!(md, "## Force-displacement curves\n\nThe chosen steepest-ascent step and the first validation replicate of each moisture.\n\n![curves](fig_curves.svg)\n");
 
     let _ = writeln!(
@@ -572,7 +425,4 @@ pub(crate) fn write(
         let _ = writeln!(md, "- `{f}`");
     }
     let _ = writeln!(md, "\nEvery number above is in `regeneration.json`; every run's spec, result and curve under `campaigns/`.");
-    let p = out.join("report.md");
-    campaign::store::atomic_write(&p, md.as_bytes())?;
-    Ok(())
 }

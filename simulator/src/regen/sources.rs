@@ -1,0 +1,180 @@
+//! What a regeneration starts from: the measured loads and the
+//! steepest-ascent target among them, the material and its contact
+//! coefficients, and Table 3's factor levels
+//! (`data/paper-simulation/table3_pb_levels.csv`: columns `level` (-1 or
+//! +1), `A_N_per_m3`, `B_N_per_m3`, `C_Pa`, `D_Pa`, `E_mm`).
+
+use std::path::{Path, PathBuf};
+
+use super::error::{bad_field, RegenError};
+use super::inputs::{ContactChoice, InputError, MaterialFile, Measured, MoistureLevel};
+use super::options::{RegenOptions, TARGET_MOISTURE_TOL_PCT};
+use super::result::Factor5;
+
+/// Table 3's levels of the screening factors A..E.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FactorLevels {
+    /// Low (-1) level of each factor.
+    pub lo: Factor5,
+    /// High (+1) level of each factor.
+    pub hi: Factor5,
+}
+
+impl FactorLevels {
+    /// The centre of the screening box.
+    pub fn mid(&self) -> Factor5 {
+        std::array::from_fn(|k| 0.5 * (self.lo[k] + self.hi[k]))
+    }
+}
+
+/// The inputs of a regeneration, read and checked before any simulation.
+pub(crate) struct Sources {
+    /// The measured-data file.
+    pub measured_path: PathBuf,
+    /// The measured samples.
+    pub measured: Measured,
+    /// Their moisture levels (mean load per moisture), in the reader's order.
+    pub moisture_levels: Vec<MoistureLevel>,
+    /// The level whose mean load is the steepest-ascent target.
+    pub target: MoistureLevel,
+    /// The pellet material.
+    pub material: MaterialFile,
+    /// Its name in the report (file, or the default tables).
+    pub material_file: String,
+    /// The contact coefficients of every run.
+    pub choice: ContactChoice,
+    /// Table 3's levels.
+    pub levels: FactorLevels,
+}
+
+impl Sources {
+    /// Reads the measured data, the material and Table 3, and checks the
+    /// target moisture and the sphere radius against them.
+    pub fn load(opts: &RegenOptions) -> Result<Self, RegenError> {
+        let measured_path = opts.measured_path();
+        let measured = Measured::read(&measured_path)?;
+        let moisture_levels = measured.levels();
+        let target = target_level(&moisture_levels, opts.target_moisture_pct, &measured_path)?;
+        let (material, material_file) = load_material(&opts.data_dir, opts.material.as_deref())?;
+        let choice = material.choice(Path::new(&material_file))?;
+        let levels = read_levels(&opts.data_dir)?;
+        if levels.hi[4] > opts.resolution.sphere_radius_mm {
+            return Err(RegenError::Setting {
+                name: "sphere_radius_mm",
+                value: opts.resolution.sphere_radius_mm.to_string(),
+                why: "must be at least the largest bond radius E of Table 3".into(),
+            });
+        }
+        Ok(Sources {
+            measured_path,
+            measured,
+            moisture_levels,
+            target,
+            material,
+            material_file,
+            choice,
+            levels,
+        })
+    }
+}
+
+/// The measured level nearest `target_pct` (`--target-moisture`), which
+/// must lie within [`TARGET_MOISTURE_TOL_PCT`] of it.
+fn target_level(
+    levels: &[MoistureLevel],
+    target_pct: f64,
+    measured_path: &Path,
+) -> Result<MoistureLevel, RegenError> {
+    let nearest = levels.iter().min_by(|a, b| {
+        (a.moisture_content_pct - target_pct)
+            .abs()
+            .total_cmp(&(b.moisture_content_pct - target_pct).abs())
+    });
+    // (written so that a NaN target fails too)
+    if let Some(l) =
+        nearest.filter(|l| (l.moisture_content_pct - target_pct).abs() <= TARGET_MOISTURE_TOL_PCT)
+    {
+        return Ok(*l);
+    }
+    let listed: Vec<String> = levels
+        .iter()
+        .map(|l| format!("{}", l.moisture_content_pct))
+        .collect();
+    Err(RegenError::Setting {
+        name: "target_moisture",
+        value: target_pct.to_string(),
+        why: format!(
+            "must name a measured moisture level of {} to {TARGET_MOISTURE_TOL_PCT} % (levels: {} %)",
+            measured_path.display(),
+            listed.join(", ")
+        ),
+    })
+}
+
+/// The material: `--material`, else Tables 1 and 2 under `data/`; with the
+/// name the report gives it.
+pub(crate) fn load_material(
+    data_dir: &Path,
+    material: Option<&Path>,
+) -> Result<(MaterialFile, String), RegenError> {
+    Ok(match material {
+        Some(p) => (MaterialFile::read(p)?, p.display().to_string()),
+        None => (
+            MaterialFile::from_data_dir(data_dir)?,
+            "data/measured/table1_intrinsic.csv + table2_contact_ranges.csv".into(),
+        ),
+    })
+}
+
+/// Reads Table 3's low (-1) and high (+1) levels of A..E from
+/// `data/paper-simulation/table3_pb_levels.csv`.
+pub(crate) fn read_levels(data_dir: &Path) -> Result<FactorLevels, RegenError> {
+    let path = data_dir.join("paper-simulation/table3_pb_levels.csv");
+    let text = std::fs::read_to_string(&path).map_err(|source| InputError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    let mut lo = [f64::NAN; 5];
+    let mut hi = [f64::NAN; 5];
+    let cols = ["A_N_per_m3", "B_N_per_m3", "C_Pa", "D_Pa", "E_mm"];
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let header: Vec<String> = rdr
+        .headers()
+        .map_err(|e| bad_field(&path, 1, "header", &e.to_string()))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| bad_field(&path, 0, "row", &e.to_string()))?;
+        let line = rec.position().map_or(0, |p| p.line());
+        let get = |name: &str| -> Result<f64, RegenError> {
+            let i = header
+                .iter()
+                .position(|h| h == name)
+                .ok_or_else(|| bad_field(&path, 1, name, "missing column"))?;
+            let s = rec.get(i).unwrap_or("");
+            s.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| bad_field(&path, line, name, &format!("{s:?} is not a number")))
+        };
+        let level = get("level")?;
+        let target = if level < 0.0 { &mut lo } else { &mut hi };
+        for (k, c) in cols.iter().enumerate() {
+            target[k] = get(c)?;
+        }
+    }
+    for k in 0..5 {
+        if !(lo[k].is_finite() && hi[k].is_finite() && lo[k] > 0.0 && hi[k] > lo[k]) {
+            return Err(bad_field(
+                &path,
+                0,
+                cols[k],
+                "needs a -1 and a +1 row with 0 < low < high",
+            ));
+        }
+    }
+    Ok(FactorLevels { lo, hi })
+}
