@@ -20,7 +20,7 @@ use super::options::{
     ASCENT_BASE_STEP, ASCENT_BATCH, ASCENT_MAX_BASE_STEP, ASCENT_MAX_STEPS, ASCENT_REFINE_ROUNDS,
     ASCENT_TARGET_STEPS,
 };
-use super::result::{AscentStep, AscentSummary, FACTORS};
+use super::result::{AscentStep, AscentSummary, Factor5, ScreeningFactor, FACTORS};
 use super::screening::Screening;
 use super::sources::Sources;
 use crate::doe::steepest::{self, Path as SteepestPath, TargetStep};
@@ -74,11 +74,9 @@ impl Walk<'_> {
         let specs = kts
             .iter()
             .map(|&(k, t)| {
-                let mut f = [0.0; 5];
-                f.copy_from_slice(&self.path.actual[t]);
                 ctx.spec(
                     format!("sa-{k:02}"),
-                    &f,
+                    &factor5(&self.path.actual[t]),
                     Some(&self.path.coded[t]),
                     ctx.opts.seed,
                 )
@@ -88,15 +86,13 @@ impl Walk<'_> {
         let recs = ctx.stage(&name, specs)?;
         self.batch += 1;
         for ((s, r), &(k, t)) in recs.iter().zip(kts) {
-            let mut coded = [0.0; 5];
-            coded.copy_from_slice(&self.path.coded[t]);
             if r.y2().is_some_and(|y| self.passed(y)) {
                 self.passed_target = true;
             }
             self.steps.push(AscentStep {
                 k,
                 t,
-                coded,
+                coded: factor5(&self.path.coded[t]),
                 actual: factors_of(s),
                 predicted_y2_n: self.rule.predicted(self.y0, t),
                 y2_n: r.y2(),
@@ -205,19 +201,8 @@ pub(crate) fn run(
     sources: &Sources,
     screening: &Screening,
 ) -> Result<AscentSummary, RegenError> {
-    let factors = &screening.summary.factors;
     let target = sources.target.mean_load_n;
-    let any_sig = factors.iter().any(|f| f.significant);
-    let b: Vec<f64> = factors
-        .iter()
-        .map(|f| {
-            if f.significant || !any_sig {
-                f.y2_coefficient
-            } else {
-                0.0
-            }
-        })
-        .collect();
+    let b = gradient(&screening.summary.factors);
     let model = &screening.y2_model;
     let codings: Vec<_> = model.factors.iter().map(|f| f.coding).collect();
     // The centre is simulated first: its load, not the first-order model's
@@ -280,14 +265,6 @@ pub(crate) fn run(
         steps[chosen].y2_n.map_or("-".into(), |y| format!("{y:.2}")),
         truncated.as_deref().map_or(String::new(), |t| format!("; {t}"))
     ));
-    let mut step_coded = [0.0; 5];
-    let mut step_actual = [0.0; 5];
-    if let Some(path) = &path {
-        step_coded.copy_from_slice(&path.step_coded);
-        step_actual.copy_from_slice(&path.step_actual);
-    }
-    let mut region_step_actual = [0.0; 5];
-    region_step_actual.copy_from_slice(&region.step_actual);
     Ok(AscentSummary {
         target_n: target,
         target_moisture_pct: sources.target.moisture_content_pct,
@@ -297,14 +274,38 @@ pub(crate) fn run(
         target_steps: ASCENT_TARGET_STEPS,
         gain_n_per_unit: rule.gain_per_unit,
         capped: rule.capped,
-        step_coded,
-        step_actual,
+        step_coded: path.as_ref().map_or([0.0; 5], |p| factor5(&p.step_coded)),
+        step_actual: path.as_ref().map_or([0.0; 5], |p| factor5(&p.step_actual)),
         steps,
         chosen,
         passed_target,
         truncated,
-        region_step_actual,
+        region_step_actual: factor5(&region.step_actual),
     })
+}
+
+/// The screening's coded Y2 coefficients the path follows: those of the
+/// significant factors (the others stay at the centre), or all of them if
+/// none is significant.
+fn gradient(factors: &[ScreeningFactor]) -> Vec<f64> {
+    let any_sig = factors.iter().any(|f| f.significant);
+    factors
+        .iter()
+        .map(|f| {
+            if f.significant || !any_sig {
+                f.y2_coefficient
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// A path's per-factor vector (one value per factor A..E) as an array.
+fn factor5(v: &[f64]) -> Factor5 {
+    let mut f = [0.0; 5];
+    f.copy_from_slice(v);
+    f
 }
 
 /// The centre run as step 0 of the path.

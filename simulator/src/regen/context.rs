@@ -2,7 +2,7 @@
 //! five factor values into a compression run at the regeneration's
 //! resolution and material; [`Ctx`] runs a stage's runs as a resumable
 //! campaign under `DIR/campaigns/STAGE/`, times the stages and collects
-//! failed runs and runs that did not reach their peak; and the helpers that
+//! failed runs and runs that did not reach their peak; and the functions that
 //! turn a stage's records into table rows and fits.
 
 use std::path::PathBuf;
@@ -209,21 +209,8 @@ impl<'a> Ctx<'a> {
         let v = f(self)?;
         let secs = t0.elapsed().as_secs_f64();
         self.say(&format!("stage {name}: {secs:.2} s"));
-        self.times.push(StageTime::fit(name, secs));
+        self.times.push(StageTime::without_runs(name, secs));
         Ok(v)
-    }
-}
-
-impl StageTime {
-    /// A stage without simulations.
-    pub(crate) fn fit(stage: &str, seconds: f64) -> Self {
-        StageTime {
-            stage: stage.into(),
-            seconds,
-            runs: 0,
-            runs_now: 0,
-            run_seconds_sum: 0.0,
-        }
     }
 }
 

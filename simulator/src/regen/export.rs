@@ -1,6 +1,8 @@
-//! Stage 7, export: the regenerated coefficient set (name `regenerated`)
-//! as JSON, blob and generated Rust module under `DIR/coefficients/`, and
-//! the tables its surfaces were fitted from under `DIR/model/`.
+//! The regeneration's coefficient files: stage 7, export, writes the
+//! regenerated set (name `regenerated`) as JSON, blob and generated Rust
+//! module under `DIR/coefficients/`; [`write_model_tables`] writes the
+//! tables its surfaces are fitted from under `DIR/model/` (called by stage
+//! 5, where the set is built).
 
 use std::path::Path;
 

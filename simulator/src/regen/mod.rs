@@ -56,7 +56,8 @@
 //!    (`fertibond_predictor`, minimum-distance path from the box centre) on
 //!    the full quadratic Y2 surface, at each measured moisture's mean load
 //!    (as the paper's Table 9). Targets outside the surface's reach are
-//!    clamped and flagged.
+//!    clamped and flagged. Stage 5 also writes the tables the set is fitted from,
+//!    `DIR/model/bbd_runs.csv` and `DIR/model/measured.csv`.
 //! 6. **Validation.** Each moisture's parameters simulated on `replicates`
 //!    pellets with packing seeds `seed + 1 ..= seed + n` (none of them the
 //!    calibration pellet). Relative error `|Ȳ_sim − Ȳ_meas| / Ȳ_meas` per
@@ -65,7 +66,8 @@
 //!    (replicate scatter of the mean plus the response surface's residual
 //!    variance), and checks whether the measured load lies within `Ȳ_sim ± U`.
 //! 7. **Export.** The regenerated coefficient set (name `regenerated`) as
-//!    JSON, blob and generated Rust module under `DIR/coefficients/`.
+//!    JSON, blob and generated Rust module under `DIR/coefficients/` (JSON
+//!    only when the predictor refuses the set).
 //!
 //! `DIR/report.md` and the SVG figures are written by [`report`], next to
 //! the paper's tables as [`paper`] reads and refits them;

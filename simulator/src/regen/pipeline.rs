@@ -11,6 +11,7 @@ use super::report;
 use super::result::{Models, Regeneration, StageTime};
 use super::sources::Sources;
 use super::{ascent, box_behnken, export, inverse, moisture, screening, validation};
+use crate::fit::FitReport;
 
 /// Runs the whole chain and writes `DIR/regeneration.json`, `DIR/report.md`,
 /// the figures and the coefficient files.
@@ -35,7 +36,7 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
     )?;
     let coefficient_files = export::run(&mut ctx, &inverse.set, inverse.refusal.is_some())?;
 
-    let mut regen = Regeneration {
+    let regen = Regeneration {
         resolution: opts.resolution.clone(),
         seed: opts.seed,
         measured_file: sources.measured_path.display().to_string(),
@@ -45,7 +46,7 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         screening: screening.summary,
         ascent,
         bbd: bbd.summary,
-        moisture_model: crate::fit::FitReport::new(&moisture.model, &[]),
+        moisture_model: FitReport::new(&moisture.model, &[]),
         moisture_line: moisture.line,
         validation: validation.rows,
         mean_relative_error: validation.mean_relative_error,
@@ -60,18 +61,26 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         pb_y2: screening.y2_model,
         bbd_y2_reduced: bbd.y2_reduced,
     };
+    write_outputs(opts, regen, &models, t_all)
+}
+
+/// Writes the report (stage `report`), adds the total, and writes
+/// `regeneration.json`.
+fn write_outputs(
+    opts: &RegenOptions,
+    mut regen: Regeneration,
+    models: &Models,
+    t_all: Instant,
+) -> Result<Regeneration, RegenError> {
     let t0 = Instant::now();
     let paper = PaperTables::read(&opts.data_dir);
-    report::write(&opts.out, &regen, &models, &paper)?;
+    report::write(&opts.out, &regen, models, &paper)?;
     let secs = t0.elapsed().as_secs_f64();
-    regen.stage_times.push(StageTime::fit("report", secs));
-    regen.stage_times.push(StageTime {
-        stage: "total".into(),
-        seconds: t_all.elapsed().as_secs_f64(),
-        runs: regen.stage_times.iter().map(|s| s.runs).sum(),
-        runs_now: regen.stage_times.iter().map(|s| s.runs_now).sum(),
-        run_seconds_sum: regen.stage_times.iter().map(|s| s.run_seconds_sum).sum(),
-    });
+    regen
+        .stage_times
+        .push(StageTime::without_runs("report", secs));
+    let total = StageTime::total(&regen.stage_times, t_all.elapsed().as_secs_f64());
+    regen.stage_times.push(total);
     if !opts.quiet {
         eprintln!("stage report: {secs:.2} s");
         eprintln!("total: {:.1} s", t_all.elapsed().as_secs_f64());

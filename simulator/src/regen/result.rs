@@ -32,6 +32,31 @@ pub struct StageTime {
     pub run_seconds_sum: f64,
 }
 
+impl StageTime {
+    /// A stage without simulations (a fit, the inverse, the export, the
+    /// report).
+    pub(crate) fn without_runs(stage: &str, seconds: f64) -> Self {
+        StageTime {
+            stage: stage.into(),
+            seconds,
+            runs: 0,
+            runs_now: 0,
+            run_seconds_sum: 0.0,
+        }
+    }
+
+    /// The `total` row over `stages`, with the invocation's wall time.
+    pub(crate) fn total(stages: &[StageTime], seconds: f64) -> Self {
+        StageTime {
+            stage: "total".into(),
+            seconds,
+            runs: stages.iter().map(|s| s.runs).sum(),
+            runs_now: stages.iter().map(|s| s.runs_now).sum(),
+            run_seconds_sum: stages.iter().map(|s| s.run_seconds_sum).sum(),
+        }
+    }
+}
+
 /// One factor of the screening.
 #[derive(Debug, Clone, Serialize)]
 pub struct ScreeningFactor {
