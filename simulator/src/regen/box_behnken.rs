@@ -15,9 +15,9 @@
 
 use super::context::{fit_runs, require_ok, rows, Ctx, Records, Response};
 use super::error::{design_err, fit_err, RegenError};
+use super::levels::FactorLevels;
 use super::options::{ASCENT_BASE_STEP, BBD_CENTRE_POINTS, REDUCE_ALPHA_OUT};
 use super::result::{AscentSummary, BbdSummary, ABDE};
-use super::sources::FactorLevels;
 use crate::campaign::RunSpec;
 use crate::doe;
 use crate::fit::{self, FitReport, FittedModel, ModelKind, Removed};

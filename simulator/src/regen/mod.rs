@@ -85,6 +85,7 @@
 //! | `error.rs` | [`RegenError`] |
 //! | `result.rs` | the result types ([`Regeneration`], [`PbSummary`], [`AscentSummary`], [`BbdSummary`], [`ValidationRow`], ...) |
 //! | `sources.rs` | the measured data, material and Table 3's levels, read and checked before any run |
+//! | `levels.rs` | the reader of Table 3's factor levels |
 //! | `context.rs` | the run builder and the campaign runner every stage uses (stage times, failed runs) |
 //! | `screening.rs`, `ascent.rs`, `box_behnken.rs`, `moisture.rs`, `inverse.rs`, `validation.rs`, `export.rs` | stages 1-7 |
 //! | `paper.rs` | the paper's tables for the comparison (Tables 4 and 7 refitted, 5, 6 and 9 as printed) |
@@ -106,6 +107,7 @@ mod context;
 mod error;
 mod export;
 mod inverse;
+mod levels;
 mod moisture;
 mod options;
 mod pipeline;

@@ -10,9 +10,10 @@ use fertibond_predictor::Term;
 
 use super::context::{fit_runs, require_ok, rows, Ctx, Response, RunBuilder, StageSettings};
 use super::error::{design_err, RegenError};
+use super::levels::{read_levels, FactorLevels};
 use super::options::Resolution;
 use super::result::{PbSummary, ScreeningFactor, FACTORS};
-use super::sources::{load_material, read_levels, FactorLevels};
+use super::sources::load_material;
 use crate::campaign::{self, RunSpec};
 use crate::doe;
 use crate::fit::{FitReport, FittedModel, ModelKind};
