@@ -9,7 +9,10 @@
 //!   factor coding, steepest ascent.
 //! - [`fit`]: least squares on coded units, Design-Expert-style ANOVA,
 //!   reduction, the target solver and diagnostic plots.
-//! - [`dem`]: the bonded-particle engine and the uniaxial compression test.
+//! - [`dem`]: the bonded-particle engine and the uniaxial compression test
+//!   (physics only).
+//! - [`study`]: work above the engine: the convergence study, the
+//!   throughput bench, the LAMMPS peer's driver, a run's files and figures.
 //! - [`plot`]: SVG/PNG figures (Pareto, residual diagnostics, curves).
 //! - [`export`]: the predictor's coefficient set, blob and generated module.
 //! - [`effects`]: the effect library (cohesion, bond softening/weakening,
@@ -34,3 +37,4 @@ pub mod fit;
 pub mod plot;
 pub mod regen;
 pub mod stats;
+pub mod study;

@@ -93,7 +93,7 @@ fn energy_account_balances_and_plates_agree_before_breakage() {
 /// stiffness, through rows at 20-60 % of the peak before it.
 #[test]
 fn the_figures_show_the_runs_peak_and_stiffness_secant() {
-    use fertibond::dem::curve_figures::{bonds_svg, energy_svg, load_svg};
+    use fertibond::study::curve_figures::{bonds_svg, energy_svg, load_svg};
     let r = CompressionTest::new(small()).unwrap().run(&mut ()).unwrap();
     let k = r
         .initial_stiffness_n_per_mm

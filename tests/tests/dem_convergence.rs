@@ -2,11 +2,11 @@
 //! pairing, statistics, verdicts, outputs, failures and determinism, on the
 //! 4 x 4 mm pellet (43 spheres at seed 1) so the default suite stays fast.
 
-use fertibond::dem::convergence::{
-    parse_runs_csv, parse_seeds, reuse_runs, run_all, run_one, ConvergenceError, Ensemble, Factor,
-    StudyConfig, StudyResult, Verdict,
-};
 use fertibond::dem::{CompressionConfig, Packing};
+use fertibond::study::convergence::{
+    parse_runs_csv, parse_seeds, reuse_runs, run_study, ConvergenceError, ConvergenceRun, Ensemble,
+    Factor, PlannedRun, StudyConfig, StudyResult, Verdict,
+};
 
 /// The small pellet of `dem_compression` (breaks within 1.5 mm).
 fn small() -> CompressionConfig {
@@ -29,6 +29,16 @@ fn study() -> StudyConfig {
     StudyConfig::new(c, vec![1, 2, 3], 2)
 }
 
+/// Runs every planned run of `cfg` through a campaign in `dir`.
+fn run_all(
+    cfg: &StudyConfig,
+    specs: &[PlannedRun],
+    dir: &std::path::Path,
+    threads: usize,
+) -> Vec<ConvergenceRun> {
+    run_study(cfg, specs, vec![None; specs.len()], dir, threads, true).unwrap()
+}
+
 fn key_of(e: ConvergenceError) -> String {
     match e {
         ConvergenceError::InvalidParameter { key, .. } => key,
@@ -42,7 +52,8 @@ fn study_pairs_the_runs_and_writes_one_row_per_run() {
     let specs = cfg.plan().unwrap();
     // Per seed: base, dt/2, V/2.
     assert_eq!(specs.len(), 9);
-    let runs = run_all(&specs, 2, &|_| {}).unwrap();
+    let campaign = tempfile::tempdir().unwrap();
+    let runs = run_all(&cfg, &specs, campaign.path(), 2);
     let res = StudyResult::analyse(&cfg, runs);
     assert!(res.failed().is_empty(), "{:?}", res.failed());
     let run = |seed: u64, study: &str| {
@@ -170,8 +181,11 @@ fn study_pairs_the_runs_and_writes_one_row_per_run() {
         .iter()
         .all(Option::is_none));
 
-    // Determinism: a run repeated alone gives the study's record.
-    let again = run_one(&specs[3]);
+    // Determinism: a run repeated alone, in a campaign of its own, gives
+    // the study's record.
+    let alone = tempfile::tempdir().unwrap();
+    let again = run_study(&cfg, &specs[3..4], vec![None], alone.path(), 1, true).unwrap();
+    let again = &again[0];
     let first = &res.runs[3];
     assert_eq!((again.seed, again.study), (2, "base"));
     assert_eq!(again.y2_n, first.y2_n);
@@ -273,8 +287,9 @@ fn a_failed_run_is_reported_with_its_seed() {
     cfg.base.time.timestep_s = Some(1e-3);
     let specs = cfg.plan().unwrap();
     // The fixed step is what is halved.
-    assert_eq!(specs[1].config.time.timestep_s, Some(5e-4));
-    let runs = run_all(&specs, 1, &|_| {}).unwrap();
+    assert_eq!(specs[1].spec.config.time.timestep_s, Some(5e-4));
+    let campaign = tempfile::tempdir().unwrap();
+    let runs = run_all(&cfg, &specs, campaign.path(), 1);
     let res = StudyResult::analyse(&cfg, runs);
     let failed = res.failed();
     assert_eq!(failed.len(), 9);
@@ -310,4 +325,37 @@ fn a_failed_run_is_reported_with_its_seed() {
             .unwrap();
     assert_eq!(s["failed_runs"].as_array().unwrap().len(), 9);
     assert_eq!(s["failed_runs"][3]["seed"], 2);
+}
+
+/// A study runs through a campaign: started again after an interruption
+/// (here: one run's result removed, as a kill before it was written
+/// leaves it), it reruns only the runs without a result and gives the same
+/// rows; the others keep their stored records.
+#[test]
+fn a_study_resumes_from_its_campaign() {
+    let mut cfg = study();
+    cfg.seeds = vec![1, 2];
+    cfg.dt_levels = 0;
+    let specs = cfg.plan().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let first = run_all(&cfg, &specs, dir.path(), 2);
+    let runs = dir.path().join("runs");
+    let result = |id: &str| std::fs::read_to_string(runs.join(id).join("result.json")).unwrap();
+    let kept = result("seed-1-base");
+    std::fs::remove_file(runs.join("seed-2-speed-1").join("result.json")).unwrap();
+    let again = run_all(&cfg, &specs, dir.path(), 1);
+    assert_eq!(result("seed-1-base"), kept, "a finished run ran again");
+    let without_wall = |v: &[ConvergenceRun]| {
+        v.iter()
+            .map(|r| ConvergenceRun {
+                wall_s: 0.0,
+                ..r.clone()
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(without_wall(&again), without_wall(&first));
+    assert_eq!(again[0].wall_s, first[0].wall_s);
+    // The campaign's own table lists every run.
+    let table = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
+    assert_eq!(table.lines().count(), 1 + specs.len());
 }

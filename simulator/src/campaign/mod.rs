@@ -145,6 +145,9 @@ pub struct RunRecord {
     pub peak_reached: Option<bool>,
     /// Time steps taken.
     pub steps: Option<u64>,
+    /// The time step of the run (s); absent in records of older layouts.
+    #[serde(default)]
+    pub dt_s: Option<f64>,
     /// Spheres in the pellet.
     pub spheres: Option<usize>,
     /// Bonds at formation.
@@ -536,6 +539,7 @@ fn execute(rd: &Path, spec: &RunSpec) -> Result<RunRecord, CampaignError> {
         stop_reason: None,
         peak_reached: None,
         steps: None,
+        dt_s: None,
         spheres: None,
         bonds: None,
         state_hash: None,
@@ -555,6 +559,7 @@ fn execute(rd: &Path, spec: &RunSpec) -> Result<RunRecord, CampaignError> {
                 .and_then(|v| v.as_str().map(str::to_string));
             rec.peak_reached = Some(r.peak_reached);
             rec.steps = Some(r.steps);
+            rec.dt_s = Some(r.dt_s);
             rec.spheres = Some(r.pellet.spheres);
             rec.bonds = Some(r.pellet.bonds);
             rec.state_hash = Some(format!("{:016x}", r.state_hash));

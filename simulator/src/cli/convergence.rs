@@ -1,10 +1,11 @@
-//! `fertibond convergence`: the paired, ensemble time-step and speed study
-//! (see `fertibond::dem::convergence`).
-use std::path::PathBuf;
+//! `fertibond convergence`: arguments to a study, its runs through a
+//! campaign in `OUT/campaign`, the analysis written and the verdicts
+//! printed (see `fertibond::study::convergence`).
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
-use fertibond::dem::convergence::{self, StudyConfig, StudyResult};
+use fertibond::study::convergence::{self, StudyConfig, StudyResult};
 
 use super::simulate::Preset;
 
@@ -53,7 +54,9 @@ pub struct ConvergenceArgs {
     /// Runs in parallel (each run single-threaded; 0: one per core).
     #[arg(long, default_value_t = 1)]
     threads: usize,
-    /// Output directory (runs.csv, summary.json, report.md, convergence.svg).
+    /// Output directory (runs.csv, summary.json, report.md, convergence.svg;
+    /// the runs themselves are a campaign in `OUT/campaign`, which a study
+    /// started again with the same settings resumes).
     #[arg(long)]
     out: PathBuf,
     /// Base top-plate speed (mm/s).
@@ -79,17 +82,24 @@ pub struct ConvergenceArgs {
     /// config and flags): `runs.csv` does not record the rest.
     #[arg(long, value_name = "RUNS_CSV")]
     reuse_runs: Vec<PathBuf>,
+    /// Plan the study's campaign in `OUT/campaign` and stop: run it there
+    /// (`fertibond campaign run --dir OUT/campaign`, or as a SLURM job array
+    /// with `fertibond campaign slurm --dir OUT/campaign`), then give this
+    /// command again without the flag to analyse.
+    #[arg(long, conflicts_with = "from_runs")]
+    plan_only: bool,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
 }
 
-/// Runs `fertibond convergence`.
-pub fn run(a: ConvergenceArgs) -> anyhow::Result<ExitCode> {
+/// The study the arguments ask for: the base configuration (preset or
+/// config file, then the flags), the seeds, factors, levels and thresholds.
+fn study_config(a: &ConvergenceArgs) -> anyhow::Result<StudyConfig> {
     let mut base = super::simulate::base_config(
         a.config.as_deref(),
         a.preset,
-        std::path::Path::new("data/peers/lammps/data"),
+        Path::new("data/peers/lammps/data"),
     )?;
     if let Some(v) = a.speed_mm_per_s {
         base.loading.plate_speed_mm_per_s = v;
@@ -136,109 +146,70 @@ pub fn run(a: ConvergenceArgs) -> anyhow::Result<ExitCode> {
     };
     study.dt_threshold = a.dt_threshold_pct / 100.0;
     study.speed_threshold = a.speed_threshold_pct / 100.0;
-    let specs = study.plan()?;
+    Ok(study)
+}
+
+/// Reads a `runs.csv`, naming the file in errors.
+fn read_runs(path: &Path) -> anyhow::Result<String> {
+    std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))
+}
+
+/// Runs `fertibond convergence`.
+pub fn run(a: ConvergenceArgs) -> anyhow::Result<ExitCode> {
+    let study = study_config(&a)?;
+    let plan = study.plan()?;
     if let Some(path) = &a.from_runs {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let runs = StudyResult::read_runs_csv(&study, &text)
+        let runs = StudyResult::read_runs_csv(&study, &read_runs(path)?)
             .with_context(|| format!("in {}", path.display()))?;
         return finish(&study, StudyResult::analyse(&study, runs), &a.out);
     }
     let mut earlier = Vec::new();
     for path in &a.reuse_runs {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         earlier.extend(
-            convergence::parse_runs_csv(&text).with_context(|| format!("in {}", path.display()))?,
+            convergence::parse_runs_csv(&read_runs(path)?)
+                .with_context(|| format!("in {}", path.display()))?,
         );
     }
-    let reused = convergence::reuse_runs(&specs, &earlier);
-    let todo: Vec<convergence::RunSpec> = specs
-        .iter()
-        .zip(&reused)
-        .filter(|(_, r)| r.is_none())
-        .map(|(s, _)| s.clone())
-        .collect();
+    let reused = convergence::reuse_runs(&plan, &earlier);
+    let dir = a.out.join("campaign");
+    let campaign = convergence::plan_campaign(&study, &plan, &reused, &dir)
+        .with_context(|| format!("planning the study's campaign in {}", dir.display()))?;
+    let todo = convergence::to_run(&plan, &reused).len();
+    let pending = match &campaign {
+        Some(c) => c.pending()?.len(),
+        None => 0,
+    };
     eprintln!(
         "{} runs ({} seeds), {} reused from earlier runs.csv, {} to run, {} in parallel",
-        specs.len(),
+        plan.len(),
         study.seeds.len(),
-        specs.len() - todo.len(),
-        todo.len(),
+        plan.len() - todo,
+        pending,
         a.threads
     );
-    let bar = if a.quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        let b = indicatif::ProgressBar::new(todo.len() as u64);
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "convergence [{elapsed_precise}] {bar:30} {pos}/{len} runs, ETA {eta}  {msg}",
-        ) {
-            b.set_style(style);
-        }
-        b
-    };
-    // every finished run goes to runs.partial.csv at once, so that a study
-    // cut short loses nothing: rerun it with --reuse-runs on that file
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let partial_path = a.out.join("runs.partial.csv");
-    let partial = std::sync::Mutex::new(
-        std::fs::File::create(&partial_path)
-            .with_context(|| format!("creating {}", partial_path.display()))?,
-    );
-    {
-        use std::io::Write;
-        let mut f = partial
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-        f.write_all(convergence::RUNS_CSV_HEADER.as_bytes())
-            .with_context(|| format!("writing {}", partial_path.display()))?;
+    if pending < todo {
+        eprintln!(
+            "resuming: {} of the study's runs already finished in {}",
+            todo - pending,
+            dir.display()
+        );
     }
-    let done = |r: &convergence::RunRecord| {
-        {
-            use std::io::Write;
-            let mut f = partial
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner);
-            if let Err(e) = f.write_all(r.csv_row().as_bytes()).and_then(|_| f.flush()) {
-                bar.println(format!("cannot append to {}: {e}", partial_path.display()));
-            }
-        }
-        match &r.error {
-            Some(e) => bar.println(format!(
-                "run seed {} {} level {} failed: {e}",
-                r.seed, r.study, r.level
-            )),
-            None => bar.set_message(format!(
-                "seed {} {} {}: Y2 {:.2} N",
-                r.seed,
-                r.study,
-                r.level,
-                r.y2_n.unwrap_or(f64::NAN)
-            )),
-        }
-        bar.inc(1);
-    };
-    let mut fresh = convergence::run_all(&todo, a.threads, &done)?.into_iter();
-    bar.finish_and_clear();
-    // back into plan order
-    let runs = reused
-        .into_iter()
-        .map(|r| r.or_else(|| fresh.next()))
-        .collect::<Option<Vec<_>>>()
-        .context("internal: fewer fresh runs than planned")?;
-    let code = finish(&study, StudyResult::analyse(&study, runs), &a.out)?;
-    // runs.csv now holds every run
-    let _ = std::fs::remove_file(&partial_path);
-    Ok(code)
+    if a.plan_only {
+        println!(
+            "planned {} ({pending} runs pending); run it with `fertibond campaign run --dir {0}` or `fertibond campaign slurm --dir {0}`, then give this command again without --plan-only",
+            dir.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    if let Some(c) = &campaign {
+        c.run_pending(a.threads, a.quiet)?;
+    }
+    let runs = convergence::collect_runs(campaign.as_ref(), &plan, reused)?;
+    finish(&study, StudyResult::analyse(&study, runs), &a.out)
 }
 
 /// Writes the outputs and prints the verdicts.
-fn finish(
-    study: &StudyConfig,
-    result: StudyResult,
-    out: &std::path::Path,
-) -> anyhow::Result<ExitCode> {
+fn finish(study: &StudyConfig, result: StudyResult, out: &Path) -> anyhow::Result<ExitCode> {
     result
         .write(study, out)
         .with_context(|| format!("writing the study to {}", out.display()))?;

@@ -4,6 +4,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod bench;
 mod campaign;
 mod convergence;
 mod design;
@@ -31,7 +32,7 @@ enum Command {
     /// Run one bonded-DEM uniaxial compression simulation.
     Simulate(simulate::SimulateArgs),
     /// Print DEM engine speed figures (particle-steps/s, bond-steps/s).
-    Bench(simulate::BenchArgs),
+    Bench(bench::BenchArgs),
     /// Evaluate the predictor chain (moisture to load, parameters, spreader limit).
     Predict(predict::PredictArgs),
     /// Write a coefficient blob and a generated Rust module for the predictor.
@@ -54,7 +55,7 @@ pub fn run(opts: Opts) -> anyhow::Result<ExitCode> {
         Command::Design(a) => design::run(a),
         Command::Fit(a) => fit::run(a),
         Command::Simulate(a) => simulate::run(a),
-        Command::Bench(a) => simulate::bench(a),
+        Command::Bench(a) => bench::run(a),
         Command::Predict(a) => predict::run(a),
         Command::Export(a) => predict::export(a),
         Command::Synth(a) => synth::run(*a),

@@ -1,19 +1,16 @@
-//! `fertibond simulate` and `fertibond bench`.
+//! `fertibond simulate`: arguments to a configuration, one compression
+//! run, its files (`fertibond::study::simulate`) and its figures printed.
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
 use fertibond::dem::{
-    bench, lammps_io, BondKinematics, BreakCriterion, CompressionConfig, CompressionTest,
-    LeverArms, Packing, PeerStructure, Progress,
+    lammps_io, BondKinematics, BreakCriterion, CompressionConfig, CompressionTest, LeverArms,
+    Packing, PeerStructure, Progress,
 };
+use fertibond::study::{lammps::peer_data_file, simulate};
 
 /// Which preset the run starts from (flags and `--config` then override it).
-/// Above this fraction of the pellet's bar-wave speed the plate speed is
-/// warned about (a rule of thumb: quasi-static loading keeps the plate far
-/// slower than the waves that equilibrate the pellet).
-const QUASI_STATIC_WAVE_FRACTION: f64 = 0.01;
-
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 pub enum Preset {
     /// The paper's set-up on the default random pellet.
@@ -161,112 +158,9 @@ pub enum Arms {
     Lammps,
 }
 
-/// Arguments of `fertibond bench`.
-#[derive(Debug, clap::Args)]
-pub struct BenchArgs {
-    /// Steps to time per case.
-    #[arg(long, default_value_t = 20_000)]
-    steps: u64,
-    /// Directory of the LAMMPS peer's data files (the deck `in.pellet` is
-    /// read from its parent): the vendored `data/peers/lammps/data` unless
-    /// given.
-    #[arg(long, default_value = "data/peers/lammps/data")]
-    peer_data: PathBuf,
-    /// Thread counts to measure.
-    #[arg(long, value_delimiter = ',', default_value = "1,2")]
-    threads: Vec<usize>,
-    /// LAMMPS binary (`lmp`) to time on the peer structures in the same
-    /// run, one rank, same time step and steps (default: the environment
-    /// variable `FERTIBOND_LMP`; neither given: LAMMPS is not measured).
-    #[arg(long)]
-    lammps: Option<PathBuf>,
-    /// Rounds: every case, and LAMMPS, is timed once per round, the codes
-    /// interleaved, and the summary reports the median and range over the
-    /// rounds (ratios are formed within each round), and each ratio of the
-    /// best rounds (`*_best_over_best`: the least disturbed run of each).
-    #[arg(long, default_value_t = 3)]
-    rounds: u32,
-    /// Cases to time (all by default): `r05`, `r03` (the peer structures
-    /// with our bond law), `r05-lammps-kinematics`,
-    /// `r03-lammps-kinematics` (the peer preset), `default` (the default
-    /// pellet). LAMMPS is timed on the peer structures of the chosen cases.
-    #[arg(long, value_delimiter = ',', value_enum)]
-    cases: Vec<BenchCase>,
-}
-
-/// A case of `fertibond bench`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum BenchCase {
-    /// The R = 0.5 mm peer structure, our (incremental) bond law.
-    R05,
-    /// The R = 0.3 mm peer structure, our (incremental) bond law.
-    R03,
-    /// The R = 0.5 mm peer preset (LAMMPS kinematics).
-    R05LammpsKinematics,
-    /// The R = 0.3 mm peer preset (LAMMPS kinematics).
-    R03LammpsKinematics,
-    /// The default pellet.
-    Default,
-}
-
-/// Times the peer deck `in.pellet` (next to the data directory) in LAMMPS
-/// for `steps` steps on one rank; returns (seconds, particle-steps/s) from
-/// its "Loop time of T on P procs for N steps with M atoms" lines.
-fn lammps_measure(
-    lmp: &std::path::Path,
-    peer_data: &std::path::Path,
-    which: PeerStructure,
-    steps: u64,
-) -> anyhow::Result<(f64, f64)> {
-    let deck = peer_data
-        .join("../in.pellet")
-        .canonicalize()
-        .with_context(|| format!("peer deck in.pellet next to {}", peer_data.display()))?;
-    let (r, dt) = match which {
-        PeerStructure::R05 => ("0.5e-3", "2e-7"),
-        PeerStructure::R03 => ("0.3e-3", "1e-7"),
-    };
-    let dir = std::env::temp_dir().join(format!("fertibond-bench-lammps-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let out = std::process::Command::new(lmp)
-        .current_dir(&dir)
-        .args(["-in"])
-        .arg(&deck)
-        .args(["-var", "tag", "bench", "-var", "R", r, "-var", "dt", dt])
-        .args(["-var", "nrun", &steps.to_string(), "-log", "none"])
-        .output()
-        .with_context(|| format!("running LAMMPS `{}`", lmp.display()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let out = out?;
-    let text = String::from_utf8_lossy(&out.stdout);
-    if !out.status.success() {
-        let tail: String = text.lines().rev().take(5).collect::<Vec<_>>().join(" | ");
-        anyhow::bail!("LAMMPS `{}` failed ({}): {tail}", lmp.display(), out.status);
-    }
-    let (mut seconds, mut particle_steps) = (0.0, 0.0);
-    for line in text.lines() {
-        let w: Vec<&str> = line.split_whitespace().collect();
-        // Loop time of T on P procs for N steps with M atoms
-        if w.len() >= 13 && line.starts_with("Loop time of ") {
-            let t: f64 = w[3].parse().context("LAMMPS loop time")?;
-            let n: f64 = w[8].parse().context("LAMMPS loop steps")?;
-            let m: f64 = w[11].parse().context("LAMMPS loop atoms")?;
-            seconds += t;
-            particle_steps += n * m;
-        }
-    }
-    if seconds <= 0.0 {
-        anyhow::bail!("LAMMPS `{}` printed no loop time", lmp.display());
-    }
-    Ok((seconds, particle_steps / seconds))
-}
-
+/// The peer's structure file `which` in `dir` (or in the checkout's copy).
 fn peer_file(dir: &std::path::Path, which: PeerStructure) -> PathBuf {
-    let dir = super::shipped_fallback(dir);
-    match which {
-        PeerStructure::R05 => dir.join("init_r05.data"),
-        PeerStructure::R03 => dir.join("init_r03.data.gz"),
-    }
+    peer_data_file(&super::shipped_fallback(dir), which)
 }
 
 /// The configuration of `--config` or, without one, of the preset.
@@ -367,30 +261,6 @@ fn config_from(args: &SimulateArgs) -> anyhow::Result<CompressionConfig> {
     Ok(cfg)
 }
 
-/// Adds a seeded uniform displacement in `[-amp, amp]` to each coordinate
-/// of each sphere centre (`--perturb-positions-m`).
-fn perturb_positions(
-    pellet: &mut fertibond::dem::Pellet,
-    amp: f64,
-    seed: u64,
-) -> anyhow::Result<()> {
-    use rand::{Rng, SeedableRng};
-    let rmin = pellet.particles.min_radius();
-    let limit = 1e-3 * rmin;
-    if !(amp.is_finite() && amp >= 0.0 && amp <= limit) {
-        anyhow::bail!(
-            "--perturb-positions-m = {amp}: must lie in [0, {limit:e}] m (1e-3 of the smallest sphere radius)"
-        );
-    }
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    for x in pellet.particles.pos.iter_mut() {
-        for c in x.iter_mut() {
-            *c += rng.gen_range(-amp..=amp);
-        }
-    }
-    Ok(())
-}
-
 struct Bar(indicatif::ProgressBar);
 
 impl Progress for Bar {
@@ -408,7 +278,7 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let mut pellet = cfg.pellet.build().context("building the pellet")?;
     if let Some(amp) = a.over.perturb_positions_m {
-        perturb_positions(&mut pellet, amp, a.over.perturb_seed)?;
+        simulate::perturb_positions(&mut pellet, amp, a.over.perturb_seed)?;
     }
     if let Some(p) = &a.over.export_lammps {
         let mut inputs: Vec<(&str, &std::path::Path)> = Vec::new();
@@ -442,20 +312,8 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
         test = test.with_vtk(&a.out);
     }
     eprintln!("time step {:.3e} s", test.dt());
-    // a loading speed that is a sizeable fraction of the pellet's bar-wave
-    // speed sqrt(E / rho) makes an impact, not a quasi-static test
-    let wave_m_per_s = (cfg.contact.pellet.youngs_modulus_pa / s.particle_density_kg_per_m3).sqrt();
-    let plate_m_per_s = 1e-3 * cfg.loading.plate_speed_mm_per_s;
-    if plate_m_per_s > QUASI_STATIC_WAVE_FRACTION * wave_m_per_s {
-        let default_speed = CompressionConfig::default().loading.plate_speed_mm_per_s;
-        eprintln!(
-            "warning: loading.plate_speed_mm_per_s = {} is {:.1} % of the pellet's bar-wave speed ({:.0} m/s): above {} % the test is an impact, not quasi-static (the default {default_speed} mm/s is {:.3} %)",
-            cfg.loading.plate_speed_mm_per_s,
-            100.0 * plate_m_per_s / wave_m_per_s,
-            wave_m_per_s,
-            100.0 * QUASI_STATIC_WAVE_FRACTION,
-            100.0 * 1e-3 * default_speed / wave_m_per_s
-        );
+    if let Some(w) = simulate::impact_warning(&cfg, s.particle_density_kg_per_m3) {
+        eprintln!("warning: {w}");
     }
     let partial = a.out.join("curve.partial.csv");
     // a stale partial curve of an earlier run must not pass for this one's
@@ -485,28 +343,14 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
         b.0.finish_and_clear();
         r.map_err(kept)?
     };
-    result.write_curve_csv(&a.out.join("curve.csv"))?;
-    for (name, svg) in [
-        (
-            "curve.svg",
-            fertibond::dem::curve_figures::load_svg(&result),
-        ),
-        (
-            "bonds.svg",
-            fertibond::dem::curve_figures::bonds_svg(&result),
-        ),
-        (
-            "energy.svg",
-            fertibond::dem::curve_figures::energy_svg(&result),
-        ),
-    ] {
-        let p = a.out.join(name);
-        fertibond::plot::save(&p, &svg).with_context(|| format!("writing {}", p.display()))?;
-    }
-    let summary = result.summary_json(&cfg);
-    let sp = a.out.join("summary.json");
-    std::fs::write(&sp, serde_json::to_string_pretty(&summary)?)
-        .with_context(|| format!("writing {}", sp.display()))?;
+    simulate::write_outputs(&a.out, &result, &cfg)?;
+    print_result(&result);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Prints the run's figures (stdout) and its swelling stage and steps
+/// (stderr).
+fn print_result(result: &fertibond::dem::CompressionResult) {
     // (`+ 0.0` prints a negative zero as 0)
     println!(
         "Y1 (displacement at peak) = {:.4} mm",
@@ -535,233 +379,4 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<ExitCode> {
         "{} steps in {:.1} s; stop: {:?}",
         result.steps, result.wall_time_s, result.stop_reason
     );
-    Ok(ExitCode::SUCCESS)
-}
-
-/// The case name of a peer structure (its LAMMPS rows use it too).
-fn peer_name(which: PeerStructure) -> &'static str {
-    match which {
-        PeerStructure::R05 => "peer R=0.5 mm",
-        PeerStructure::R03 => "peer R=0.3 mm",
-    }
-}
-
-/// The SIMD features this binary was compiled for, as `bench` reports them.
-fn built_vector_features() -> String {
-    let features = [
-        ("sse2", cfg!(target_feature = "sse2")),
-        ("avx", cfg!(target_feature = "avx")),
-        ("avx2", cfg!(target_feature = "avx2")),
-        ("fma", cfg!(target_feature = "fma")),
-        ("avx512f", cfg!(target_feature = "avx512f")),
-        ("neon", cfg!(target_feature = "neon")),
-    ];
-    let on: Vec<&str> = features.iter().filter(|f| f.1).map(|f| f.0).collect();
-    if on.is_empty() {
-        "none".to_string()
-    } else {
-        on.join(" ")
-    }
-}
-
-/// Runs `fertibond bench`.
-///
-/// The machine this runs on may be shared: its wall clock can scatter by
-/// 1.5-2x between consecutive runs. So every case (and LAMMPS) is timed
-/// once per round, the rounds interleave the codes, and the summary gives
-/// the median and the range over rounds of each figure and of each ratio
-/// formed *within* a round (ours against LAMMPS, two threads against one),
-/// and the same ratios of the best (fastest) round of each code or thread
-/// count (`*_best_over_best`, one value in all three columns): a busy
-/// machine only ever slows a run down, so the fastest round is the least
-/// disturbed one, as in hyperfine's `min`.
-pub fn bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
-    if a.rounds == 0 {
-        anyhow::bail!("--rounds must be at least 1 (got 0)");
-    }
-    if a.steps == 0 {
-        anyhow::bail!("--steps must be at least 1 (got 0): a rate needs timed steps");
-    }
-    if a.threads.is_empty() || a.threads.contains(&0) {
-        anyhow::bail!(
-            "--threads must list thread counts of at least 1 (got {:?})",
-            a.threads
-        );
-    }
-    // The peer cases time our own (incremental) bond law on the peer's
-    // structure and step, as the speed figures always have; the LAMMPS
-    // kinematics of the peer preset are timed as a case of their own.
-    let incremental = |which| {
-        let mut c = CompressionConfig::lammps_peer(which, peer_file(&a.peer_data, which));
-        c.bond.kinematics = BondKinematics::Incremental;
-        c.contact.lever_arms = LeverArms::ContactPoint;
-        c
-    };
-    let preset = |which| CompressionConfig::lammps_peer(which, peer_file(&a.peer_data, which));
-    // (case, its name, config, the peer structure it shares with LAMMPS)
-    let all = [
-        (BenchCase::R05, "peer R=0.5 mm", Some(PeerStructure::R05)),
-        (BenchCase::R03, "peer R=0.3 mm", Some(PeerStructure::R03)),
-        (
-            BenchCase::R05LammpsKinematics,
-            "peer R=0.5 mm, LAMMPS kinematics (preset)",
-            Some(PeerStructure::R05),
-        ),
-        (
-            BenchCase::R03LammpsKinematics,
-            "peer R=0.3 mm, LAMMPS kinematics (preset)",
-            Some(PeerStructure::R03),
-        ),
-        (BenchCase::Default, "default pellet", None),
-    ];
-    let cases: Vec<_> = all
-        .into_iter()
-        .filter(|(k, _, _)| a.cases.is_empty() || a.cases.contains(k))
-        .map(|(k, name, peer)| {
-            let cfg = match (k, peer) {
-                (BenchCase::R05 | BenchCase::R03, Some(w)) => incremental(w),
-                (_, Some(w)) => preset(w),
-                (_, None) => CompressionConfig::default(),
-            };
-            (name, cfg, peer)
-        })
-        .collect();
-    let structures: Vec<PeerStructure> = [PeerStructure::R05, PeerStructure::R03]
-        .into_iter()
-        .filter(|w| cases.iter().any(|c| c.2 == Some(*w)))
-        .collect();
-    let lmp = a
-        .lammps
-        .clone()
-        .or_else(|| std::env::var_os("FERTIBOND_LMP").map(PathBuf::from));
-    eprintln!(
-        "built for vector features: {} (from the build's target-cpu: native by .cargo/config.toml unless RUSTFLAGS overrides it; figures of builds for other features are not comparable)",
-        built_vector_features()
-    );
-    eprintln!(
-        "{} round(s) of {} steps per case{}",
-        a.rounds,
-        a.steps,
-        if lmp.is_some() {
-            ", LAMMPS timed in every round"
-        } else {
-            ""
-        }
-    );
-    // (round, case, threads) -> particle-steps/s, and (round, structure)
-    // -> LAMMPS's
-    let mut rate = std::collections::BTreeMap::<(u32, &str, usize), f64>::new();
-    let mut lammps = std::collections::BTreeMap::<(u32, &str), f64>::new();
-    println!("round,code,case,threads,spheres,bonds,dt_s,steps,seconds,particle_steps_per_s,bond_steps_per_s");
-    for round in 1..=a.rounds {
-        for (name, cfg, _) in &cases {
-            for &t in &a.threads {
-                let f = bench::measure(name, cfg.clone(), t, a.steps)?;
-                rate.insert((round, name, t), f.particle_steps_per_s);
-                println!(
-                    "{round},fertibond,{},{},{},{},{:.3e},{},{:.3},{:.4e},{:.4e}",
-                    f.case,
-                    f.threads,
-                    f.spheres,
-                    f.bonds,
-                    f.dt_s,
-                    f.steps,
-                    f.seconds,
-                    f.particle_steps_per_s,
-                    f.bond_steps_per_s
-                );
-            }
-        }
-        if let Some(lmp) = &lmp {
-            for &which in &structures {
-                let name = peer_name(which);
-                let (sec, ps) =
-                    lammps_measure(lmp, &super::shipped_fallback(&a.peer_data), which, a.steps)?;
-                lammps.insert((round, name), ps);
-                println!("{round},lammps,{name},1,,,,{},{sec:.3},{ps:.4e},", a.steps);
-            }
-        }
-    }
-    println!();
-    println!("summary,case,threads,figure,median,min,max,rounds");
-    let spread = |v: &mut Vec<f64>| -> (f64, f64, f64) {
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        let med = if n % 2 == 1 {
-            v[n / 2]
-        } else {
-            0.5 * (v[n / 2 - 1] + v[n / 2])
-        };
-        (med, v[0], v[n - 1])
-    };
-    let line = |case: &str, t: String, what: &str, mut v: Vec<f64>| {
-        if v.is_empty() {
-            return;
-        }
-        let n = v.len();
-        let (med, lo, hi) = spread(&mut v);
-        println!("summary,{case},{t},{what},{med:.4e},{lo:.4e},{hi:.4e},{n}");
-    };
-    let rounds = || 1..=a.rounds;
-    let best_line = |case: &str, t: String, what: &str, v: f64| {
-        println!(
-            "summary,{case},{t},{what},{v:.4e},{v:.4e},{v:.4e},{}",
-            a.rounds
-        );
-    };
-    fn best<'a>(v: impl Iterator<Item = &'a f64>) -> Option<f64> {
-        v.copied().reduce(f64::max)
-    }
-    let rates = |name: &str, t: usize| -> Vec<f64> {
-        rounds()
-            .filter_map(|r| rate.get(&(r, name, t)).copied())
-            .collect()
-    };
-    for (name, _, peer) in &cases {
-        for &t in &a.threads {
-            let v = rounds()
-                .filter_map(|r| rate.get(&(r, *name, t)).copied())
-                .collect();
-            line(name, t.to_string(), "particle_steps_per_s", v);
-            if t == 1 {
-                if let Some(peer_name) = peer.map(peer_name) {
-                    let v = rounds()
-                        .filter_map(|r| {
-                            Some(rate.get(&(r, *name, 1))? / lammps.get(&(r, peer_name))?)
-                        })
-                        .collect();
-                    line(name, "1".into(), "ours_over_lammps_1_core", v);
-                    let best_lmp = best(rounds().filter_map(|r| lammps.get(&(r, peer_name))));
-                    if let (Some(o), Some(l)) = (best(rates(name, 1).iter()), best_lmp) {
-                        best_line(name, "1".into(), "ours_over_lammps_best_over_best", o / l);
-                    }
-                }
-            } else if a.threads.contains(&1) {
-                let v = rounds()
-                    .filter_map(|r| Some(rate.get(&(r, *name, t))? / rate.get(&(r, *name, 1))?))
-                    .collect();
-                line(name, t.to_string(), "speed_up_over_1_thread", v);
-                if let (Some(b2), Some(b1)) =
-                    (best(rates(name, t).iter()), best(rates(name, 1).iter()))
-                {
-                    best_line(name, t.to_string(), "speed_up_best_over_best", b2 / b1);
-                }
-            }
-        }
-    }
-    for name in structures.iter().map(|&w| peer_name(w)) {
-        let v = rounds()
-            .filter_map(|r| lammps.get(&(r, name)).copied())
-            .collect();
-        line(
-            &format!("LAMMPS {name}"),
-            "1".into(),
-            "particle_steps_per_s",
-            v,
-        );
-    }
-    if lmp.is_none() {
-        println!("(LAMMPS is not measured: give --lammps PATH or set FERTIBOND_LMP; the peer README's figures: 1.17-1.23 M particle-steps/s at R=0.5 and 1.04-1.05 M at R=0.3 on one core)");
-    }
-    Ok(ExitCode::SUCCESS)
 }

@@ -17,9 +17,11 @@
 //! - [`lammps_io`]: read/write LAMMPS data files to share structures with
 //!   the peer;
 //! - [`compression`]: the compression test, its config, curve and summary;
-//!   [`curve_figures`]: its load, breakage and energy charts (SVG);
-//! - [`convergence`]: the paired, ensemble time-step and speed study;
-//! - [`vtk`]: ParaView output; [`mod@bench`]: throughput figures.
+//! - [`vtk`]: ParaView output.
+//!
+//! The engine holds physics only. Studies that run it many times (the
+//! convergence study, the throughput bench), the LAMMPS peer's driver and
+//! the figures of a run live above it, in [`crate::study`].
 //!
 //! The library entry point:
 //!
@@ -31,15 +33,12 @@
 //! # Ok::<(), fertibond::dem::DemError>(())
 //! ```
 
-pub mod bench;
 pub mod bond;
 pub mod bond_bpm;
 pub mod cohesion;
 pub mod compression;
 mod contact_sphere_sphere;
 mod contact_sphere_wall;
-pub mod convergence;
-pub mod curve_figures;
 mod error;
 mod integrator;
 pub mod lammps_io;

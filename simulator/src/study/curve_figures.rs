@@ -15,7 +15,7 @@
 //!
 //! Non-finite values are skipped by the charts, so a figure never fails.
 
-use super::compression::CompressionResult;
+use crate::dem::{CompressionResult, CurveRow};
 use crate::plot::{Chart, RefLine, Series};
 
 /// Load-displacement chart of `r` (SVG).
@@ -95,7 +95,7 @@ pub fn bonds_svg(r: &CompressionResult) -> String {
 
 /// The energy account against travel (SVG).
 pub fn energy_svg(r: &CompressionResult) -> String {
-    type Field = fn(&super::compression::CurveRow) -> f64;
+    type Field = fn(&CurveRow) -> f64;
     let fields: [(&str, Field); 5] = [
         ("plate work", |c| c.wall_work_j),
         ("bond elastic", |c| c.bond_elastic_j),
