@@ -1,7 +1,8 @@
 //! `fertibond convergence` through the binary: `--from-runs` reads
 //! `runs.csv` by its header names and refuses bad loads with the file and
 //! line; bad `--seeds`, `--levels` and base settings are reported with what
-//! was given. Nothing here runs a simulation.
+//! was given; `--plan-only` plans the study's campaign for a cluster.
+//! Nothing here runs a simulation.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -163,4 +164,42 @@ fn bad_settings_say_what_was_given() {
         "{e}"
     );
     assert!(!e.contains("panicked"), "{e}");
+}
+
+/// `--plan-only` writes the study's runs as a campaign in `OUT/campaign`
+/// (one spec per seed and level, a SLURM array can run them) and runs
+/// nothing; planning again with more seeds keeps the planned runs' ids.
+#[test]
+fn plan_only_plans_the_campaign_and_runs_nothing() {
+    let dir = out_dir("plan-only");
+    let o = convergence(&dir, &["--seeds", "1-2", "--study", "dt", "--plan-only"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let camp = dir.join("out").join("campaign");
+    let index: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(camp.join("campaign.json")).unwrap())
+            .unwrap();
+    let ids: Vec<&str> = index["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        ids,
+        ["seed-1-base", "seed-1-dt-1", "seed-2-base", "seed-2-dt-1"]
+    );
+    assert!(stderr(&o).contains("4 to run"), "{}", stderr(&o));
+    assert!(!camp.join("runs/seed-1-base/result.json").exists());
+    assert!(!dir.join("out").join("runs.csv").exists());
+    let spec: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(camp.join("runs/seed-2-dt-1/spec.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(spec["config"]["pellet"]["seed"], 2);
+    assert_eq!(spec["config"]["time"]["timestep_fraction"], 0.025);
+    let o = convergence(&dir, &["--seeds", "1-3", "--study", "dt", "--plan-only"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let design = std::fs::read_to_string(camp.join("design.csv")).unwrap();
+    assert_eq!(design.lines().count(), 7, "{design}");
+    assert!(design.contains("\nseed-3-dt-1,"), "{design}");
 }
