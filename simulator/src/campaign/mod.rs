@@ -1,5 +1,7 @@
 //! Campaigns of compression simulations that lose nothing and scale past
-//! one machine.
+//! one machine: the crate's one batch runner, used by the regeneration
+//! ([`crate::regen`]) and the convergence study
+//! ([`crate::study::convergence`]).
 //!
 //! # Layout
 //!
