@@ -71,7 +71,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::bond_bpm::{self, BpmState, Orientations};
+#[cfg(test)]
+use super::bond_lanes::BondOut;
+use super::bond_lanes::{at, put, BondSink, Ends, Lane, BLOCK};
 use super::error::{non_negative, positive, DemError};
 use super::vec3::{self, V3};
 
@@ -370,106 +372,11 @@ impl Bond {
     }
 }
 
-/// One bond's output of a step, written by [`update_bonds`]: the force on
-/// sphere j (on i it is the negative) and the torques on i and j. A bond
-/// that is broken, or broke in this step, is not `live` and adds nothing.
-/// (Only the bitwise test stores outputs; the runs add them straight onto
-/// the spheres.)
-#[cfg(test)]
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct BondOut {
-    pub f_j: V3,
-    pub t_i: V3,
-    pub t_j: V3,
-    pub live: bool,
-}
-
-/// Bonds are updated in blocks of this many (8, 16 and 32 measured the same
-/// within the scatter of the busy test machine).
-const BLOCK: usize = 8;
-
-/// One value per bond of a block.
-type Lane = [f64; BLOCK];
-
-/// The sphere data a bond update reads (split from
-/// [`super::particles::Particles`] so that the forces can be written at the
-/// same time).
-#[derive(Clone, Copy)]
-pub(crate) struct Ends<'a> {
-    pub pos: &'a [V3],
-    pub vel: &'a [V3],
-    pub omega: &'a [V3],
-    pub mass: &'a [f64],
-    pub inertia: &'a [f64],
-}
-
-#[cfg(test)]
-impl<'a> Ends<'a> {
-    /// All of `p`.
-    pub fn of(p: &'a super::particles::Particles) -> Self {
-        Ends {
-            pos: &p.pos,
-            vel: &p.vel,
-            omega: &p.omega,
-            mass: &p.mass,
-            inertia: &p.inertia,
-        }
-    }
-}
-
-/// Where [`update_bonds`] puts each bond's output.
-pub(crate) trait BondSink {
-    /// Bond `k` (between spheres `i` and `j`) holds: force `f_j` on j (on i
-    /// it is `-f_j`), torques `t_i`, `t_j`. Called in bond order.
-    fn live(&mut self, k: usize, i: usize, j: usize, f_j: V3, t_i: V3, t_j: V3);
-    /// Bond `k` is broken or broke in this step: it adds nothing.
-    fn dead(&mut self, k: usize);
-}
-
-/// Adds each bond's output straight onto the spheres' force and torque, in
-/// bond order: for every sphere the contributions arrive in the same order
-/// as a separate reduction pass over the bonds would add them.
-pub(crate) struct Accumulate<'a> {
-    pub force: &'a mut [V3],
-    pub torque: &'a mut [V3],
-}
-
-impl BondSink for Accumulate<'_> {
-    #[inline(always)]
-    fn live(&mut self, _k: usize, i: usize, j: usize, f_j: V3, t_i: V3, t_j: V3) {
-        self.force[j] = vec3::add(self.force[j], f_j);
-        self.force[i] = vec3::sub(self.force[i], f_j);
-        self.torque[i] = vec3::add(self.torque[i], t_i);
-        self.torque[j] = vec3::add(self.torque[j], t_j);
-    }
-    #[inline(always)]
-    fn dead(&mut self, _k: usize) {}
-}
-
-/// Stores each bond's output (index `k` relative to the slice's first
-/// bond).
-#[cfg(test)]
-impl BondSink for [BondOut] {
-    #[inline(always)]
-    fn live(&mut self, k: usize, _i: usize, _j: usize, f_j: V3, t_i: V3, t_j: V3) {
-        self[k] = BondOut {
-            f_j,
-            t_i,
-            t_j,
-            live: true,
-        };
-    }
-    #[inline(always)]
-    fn dead(&mut self, k: usize) {
-        self[k].live = false;
-    }
-}
-
 /// Advances `bonds` by one step (the equations are in the module docs) and
 /// hands each bond's output to `sink`, in bond order; returns the number of
-/// bonds that broke in this step (their `broke_now` is set). `bpm` is the
-/// side table of [`BondKinematics::LammpsTotal`], one entry per bond of
-/// `bonds`; the default kinematics ignores it (pass an empty slice).
+/// bonds that broke in this step (their `broke_now` is set). This is the
+/// default kinematics; [`BondKinematics::LammpsTotal`] has its own pass
+/// (`bond_bpm::update_bonds_total`).
 ///
 /// **Layout.** Bonds go in blocks of [`BLOCK`]. A block first copies its
 /// bonds' state and its end spheres' positions, velocities and spins into
@@ -485,15 +392,11 @@ impl BondSink for [BondOut] {
 /// block) is done and thrown away.
 pub(crate) fn update_bonds<S: BondSink + ?Sized>(
     bonds: &mut [Bond],
-    bpm: &mut [BpmState],
     sink: &mut S,
     law: &BondLaw,
     p: Ends<'_>,
     dt: f64,
 ) -> usize {
-    if law.kinematics == BondKinematics::LammpsTotal {
-        return update_bonds_total(bonds, bpm, None, sink, law, p, dt);
-    }
     let mut scratch = Scratch::new();
     let mut broke = 0;
     for (b, blk) in bonds.chunks_mut(BLOCK).enumerate() {
@@ -504,32 +407,6 @@ pub(crate) fn update_bonds<S: BondSink + ?Sized>(
         };
     }
     broke
-}
-
-/// [`update_bonds`] for [`BondKinematics::LammpsTotal`] (the peer preset),
-/// same sink contract ([`super::bond_bpm::update_bonds`]). With `orient`
-/// (the serial path) every sphere's orientation is integrated once
-/// ([`super::bond_bpm::advance`]) and the bonds read it; without (the
-/// two-thread split, through [`update_bonds`]) each bond integrates its own
-/// copies of its two spheres' orientations. Both give the same bits.
-pub(crate) fn update_bonds_total<S: BondSink + ?Sized>(
-    bonds: &mut [Bond],
-    bpm: &mut [BpmState],
-    orient: Option<&mut Orientations>,
-    sink: &mut S,
-    law: &BondLaw,
-    p: Ends<'_>,
-    dt: f64,
-) -> usize {
-    assert_eq!(bpm.len(), bonds.len(), "one bpm state per bond");
-    match orient {
-        Some(o) => {
-            let fresh = bond_bpm::advance(o, bonds, bpm, p.omega, dt);
-            let src = bond_bpm::Source::Spheres(o, fresh.as_deref());
-            bond_bpm::update_bonds(bonds, bpm, src, sink, law, p, dt)
-        }
-        None => bond_bpm::update_bonds(bonds, bpm, bond_bpm::Source::Copies, sink, law, p, dt),
-    }
 }
 
 /// The per-lane arrays of one block, reused across blocks (lanes past the
@@ -609,20 +486,6 @@ impl Scratch {
             s_twist_l: O,
         }
     }
-}
-
-/// Reads component `c` of a per-component array at lane `k` as a vector.
-#[inline(always)]
-fn at(a: &[Lane; 3], k: usize) -> V3 {
-    [a[0][k], a[1][k], a[2][k]]
-}
-
-/// Writes vector `v` into lane `k` of a per-component array.
-#[inline(always)]
-fn put(a: &mut [Lane; 3], k: usize, v: V3) {
-    a[0][k] = v[0];
-    a[1][k] = v[1];
-    a[2][k] = v[2];
 }
 
 /// One block of [`update_bonds`] (at most [`BLOCK`] bonds); `DAMP` selects
@@ -844,10 +707,9 @@ mod tests {
     use super::*;
     use crate::dem::particles::Particles;
 
-    /// The bond-by-bond update as it stood before the block layout (each
-    /// bond computes its own geometry): the reference the blocks must match
-    /// bit for bit. Returns the output, `None` when the bond is or becomes
-    /// broken.
+    /// The bond-by-bond form of the update (each bond computes its own
+    /// geometry): the reference the blocks must match bit for bit. Returns
+    /// the output, `None` when the bond is or becomes broken.
     fn reference_update(b: &mut Bond, law: &BondLaw, p: &Particles, dt: f64) -> Option<BondOut> {
         b.broke_now = false;
         if !b.intact {
@@ -912,7 +774,7 @@ mod tests {
 
     /// The hot loop streams the bonds: the LAMMPS kinematics' state lives
     /// in its side table (`bond_bpm::BpmState`), not in every bond (216
-    /// bytes with it, 8 % slower at R = 0.5 in the last session).
+    /// bytes with it, measured 8 % slower at R = 0.5).
     #[test]
     fn a_bond_stays_within_two_cache_lines() {
         assert!(
@@ -991,7 +853,7 @@ mod tests {
                 let dt = 1e-5;
                 let mut a = bonds.clone();
                 let mut out = vec![BondOut::default(); a.len()];
-                let broke = update_bonds(&mut a, &mut [], &mut out[..], &law, Ends::of(&p), dt);
+                let broke = update_bonds(&mut a, &mut out[..], &law, Ends::of(&p), dt);
                 let mut r = bonds.clone();
                 let mut broke_ref = 0;
                 for (k, b) in r.iter_mut().enumerate() {

@@ -39,8 +39,8 @@
 //! copies. Both paths give the same bits.
 //!
 //! **Layout.** The bonds go in blocks of 8 with per-lane arrays, as the
-//! incremental law's (`bond::update_bonds`); only the three `acos` stay
-//! library calls, lane by lane.
+//! incremental law's (`bond::update_bonds`; both take them from
+//! `bond_lanes`); only the three `acos` stay library calls, lane by lane.
 //!
 //! These are path-independent values: the shear force is `k_s |r| gamma`
 //! with the *current* length, where the incremental law of
@@ -52,7 +52,8 @@
 //! lab frame) for output and for the failure rule; `Bond::energy` is the
 //! quadratic form of them.
 
-use super::bond::{Bond, BondLaw, BondSink, Ends};
+use super::bond::{Bond, BondLaw};
+use super::bond_lanes::{at_n as at, put_n as put, BondSink, Ends, Lane, BLOCK};
 use super::vec3::{self, V3};
 
 /// A quaternion `[w, x, y, z]`.
@@ -271,6 +272,33 @@ pub(crate) fn advance(
     was_identity
 }
 
+/// The bond pass of [`super::bond::BondKinematics::LammpsTotal`] (the peer
+/// preset), with the sink contract of the incremental law's
+/// (`bond::update_bonds`; here [`update_bonds`]). With `orient` (the serial
+/// path) every sphere's orientation is integrated once ([`advance`]) and
+/// the bonds read it; without (the two-thread split) each bond integrates
+/// its own copies of its two spheres' orientations. Both give the same
+/// bits.
+pub(crate) fn update_bonds_total<S: BondSink + ?Sized>(
+    bonds: &mut [Bond],
+    bpm: &mut [BpmState],
+    orient: Option<&mut Orientations>,
+    sink: &mut S,
+    law: &BondLaw,
+    p: Ends<'_>,
+    dt: f64,
+) -> usize {
+    assert_eq!(bpm.len(), bonds.len(), "one bpm state per bond");
+    match orient {
+        Some(o) => {
+            let fresh = advance(o, bonds, bpm, p.omega, dt);
+            let src = Source::Spheres(o, fresh.as_deref());
+            update_bonds(bonds, bpm, src, sink, law, p, dt)
+        }
+        None => update_bonds(bonds, bpm, Source::Copies, sink, law, p, dt),
+    }
+}
+
 /// Where the bonds' orientations come from in [`update_bonds`].
 #[derive(Clone, Copy)]
 pub(crate) enum Source<'a> {
@@ -281,12 +309,6 @@ pub(crate) enum Source<'a> {
     /// integrate their own copies.
     Spheres(&'a Orientations, Option<&'a [bool]>),
 }
-
-/// Bonds per block of [`update_bonds`] (as for the incremental law).
-const BLOCK: usize = 8;
-
-/// One value per bond of a block.
-type Lane = [f64; BLOCK];
 
 /// A bond's step before its forces: sets its reference vector on its first
 /// evaluation (and whether it is `shared`), brings its two orientations to
@@ -429,18 +451,6 @@ impl Lanes {
             t_i: [Z; 3],
             t_j: [Z; 3],
         }
-    }
-}
-
-#[inline(always)]
-fn at<const N: usize>(a: &[Lane; N], k: usize) -> [f64; N] {
-    std::array::from_fn(|c| a[c][k])
-}
-
-#[inline(always)]
-fn put<const N: usize>(a: &mut [Lane; N], k: usize, v: [f64; N]) {
-    for c in 0..N {
-        a[c][k] = v[c];
     }
 }
 
@@ -622,19 +632,17 @@ fn update_block<S: BondSink + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dem::bond::{
-        update_bonds_total, BondKinematics, BondOut, BondParams, BreakCriterion, Ends,
-    };
+    use crate::dem::bond::{BondKinematics, BondParams, BreakCriterion};
+    use crate::dem::bond_lanes::BondOut;
     use crate::dem::particles::Particles;
 
     fn bits(v: V3) -> [u64; 3] {
         v.map(f64::to_bits)
     }
 
-    /// The bond-by-bond form of the forces (as the code stood before the
-    /// blocks) for a bond with the current vector `r`, reference `r0`
-    /// (length `r0_mag`) and orientations `q1`, `q2` of its spheres: the
-    /// reference the blocks must match bit for bit.
+    /// The bond-by-bond form of the forces for a bond with the current
+    /// vector `r`, reference `r0` (length `r0_mag`) and orientations `q1`,
+    /// `q2` of its spheres: the reference the blocks must match bit for bit.
     fn reference(
         b: &mut Bond,
         law: &BondLaw,

@@ -43,10 +43,9 @@
 
 use std::collections::HashMap;
 
-use super::bond::{
-    update_bonds, update_bonds_total, Accumulate, Bond, BondKinematics, BondLaw, Ends,
-};
-use super::bond_bpm::{BpmState, Orientations};
+use super::bond::{update_bonds, Bond, BondKinematics, BondLaw};
+use super::bond_bpm::{update_bonds_total, BpmState, Orientations};
+use super::bond_lanes::{Accumulate, Ends};
 use super::contact_sphere_sphere::{HertzMindlin, PairContact};
 use super::contact_sphere_wall::{Wall, WallSlot};
 use super::error::DemError;
@@ -547,7 +546,7 @@ impl System {
             BondKinematics::LammpsTotal => {
                 update_bonds_total(bonds, bpm, Some(orient), &mut sink, &law, ends, dt)
             }
-            BondKinematics::Incremental => update_bonds(bonds, bpm, &mut sink, &law, ends, dt),
+            BondKinematics::Incremental => update_bonds(bonds, &mut sink, &law, ends, dt),
         };
         // 2. wall slots
         let p = &self.particles;

@@ -8,7 +8,10 @@
 //!   Coulomb limit, EDEM rolling friction;
 //! - `contact_sphere_wall`: the same law against moving planes;
 //! - [`bond`]: the Potyondy-Cundall parallel bond (paper Eq. 6-8,
-//!   corrected), with EDEM's or LAMMPS's break rule;
+//!   corrected), with EDEM's or LAMMPS's break rule; [`bond_bpm`]: LAMMPS
+//!   `bpm/rotational`'s total-deformation law for the peer preset;
+//!   `bond_lanes`: the blocks of eight bonds, sphere data and output sinks
+//!   that both laws' passes share;
 //! - `integrator`: velocity Verlet, deterministic reduction, divergence
 //!   checks, energy account;
 //! - [`timestep`]: Rayleigh and bond critical times;
@@ -35,6 +38,7 @@
 
 pub mod bond;
 pub mod bond_bpm;
+mod bond_lanes;
 pub mod cohesion;
 pub mod compression;
 mod contact_sphere_sphere;

@@ -5,10 +5,9 @@
 use std::collections::HashMap;
 use std::time::Instant;
 
-use super::super::super::bond::{
-    update_bonds, update_bonds_total, Bond, BondKinematics, BondLaw, BondSink, Ends,
-};
-use super::super::super::bond_bpm::{BpmState, Orientations};
+use super::super::super::bond::{update_bonds, Bond, BondKinematics, BondLaw};
+use super::super::super::bond_bpm::{update_bonds_total, BpmState, Orientations};
+use super::super::super::bond_lanes::{BondSink, Ends};
 use super::super::super::contact_sphere_sphere::PairContact;
 use super::super::super::contact_sphere_wall::WallSlot;
 use super::super::super::particles::Particles;
@@ -237,7 +236,7 @@ impl Part {
                 let orient = Some(&mut self.orient);
                 update_bonds_total(bonds, bpm, orient, &mut sink, law, ends, dt)
             }
-            BondKinematics::Incremental => update_bonds(bonds, bpm, &mut sink, law, ends, dt),
+            BondKinematics::Incremental => update_bonds(bonds, &mut sink, law, ends, dt),
         };
         self.broken.clear();
         if broke > 0 {
