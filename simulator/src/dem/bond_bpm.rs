@@ -1,3 +1,7 @@
+// Over 800 lines because a third of it is the test module: the bond-by-bond
+// reference of this law, which the block kernel must match bit for bit and
+// which needs the kernel's private functions. The law itself is one concept
+// (the pass, its per-bond state and the spheres' orientations it reads).
 //! The total-deformation bond kinematics of LAMMPS `bond_style
 //! bpm/rotational` (Wang 2009; Mora & Wang 2009; LAMMPS
 //! `BondBPMRotational::elastic_forces`), as an option of the bond law for
@@ -488,6 +492,54 @@ fn update_block<S: BondSink + ?Sized>(
         l.live[k] = false;
     }
     // 2. geometry up to the acos arguments
+    geometry(l, law);
+    // 3. the acos, lane by lane (library calls), live bonds only
+    for k in 0..BLOCK {
+        if l.live[k] {
+            l.gamma[k] = acos_limit(l.c_gamma[k]);
+            l.acos_psi[k] = acos_limit(l.c_psi[k]);
+            l.theta[k] = acos_limit(l.c_theta[k]);
+        }
+    }
+    // 4. shear, bending and twist in sphere 2's frame
+    shear_bend_twist(l, law);
+    // 5. stored values and outputs in the lab frame
+    lab_frame(l);
+    // 6. the failure rule, and emit
+    let mut broke = 0;
+    for (k, b) in blk.iter_mut().enumerate() {
+        if !l.live[k] {
+            sink.dead(first + k);
+            continue;
+        }
+        b.f_n = -l.fr[k];
+        b.f_t = at(&l.f_t, k);
+        b.m_t = at(&l.m_t, k);
+        b.m_n = l.m_n[k];
+        if law.fails(b) {
+            b.intact = false;
+            b.broke_now = true;
+            broke += 1;
+            sink.dead(first + k);
+            continue;
+        }
+        sink.live(
+            first + k,
+            b.i as usize,
+            b.j as usize,
+            at(&l.f_j, k),
+            at(&l.t_i, k),
+            at(&l.t_j, k),
+        );
+    }
+    broke
+}
+
+/// Step 2 of [`update_block`]: per lane, the geometry up to the three
+/// `acos` arguments (normal force, shear direction, the frame `m` and the
+/// relative rotation `q21`).
+#[inline(always)]
+fn geometry(l: &mut Lanes, law: &BondLaw) {
     for k in 0..BLOCK {
         let (r, r0, q1, q2) = (at(&l.r, k), at(&l.r0, k), at(&l.q1, k), at(&l.q2, k));
         let r0_mag = l.r0_mag[k];
@@ -528,15 +580,12 @@ fn update_block<S: BondSink + ?Sized>(
         l.rinv[k] = rinv;
         l.fr[k] = fr;
     }
-    // 3. the acos, lane by lane (library calls), live bonds only
-    for k in 0..BLOCK {
-        if l.live[k] {
-            l.gamma[k] = acos_limit(l.c_gamma[k]);
-            l.acos_psi[k] = acos_limit(l.c_psi[k]);
-            l.theta[k] = acos_limit(l.c_theta[k]);
-        }
-    }
-    // 4. shear, bending and twist in sphere 2's frame
+}
+
+/// Step 4 of [`update_block`]: per lane, shear, bending and twist in
+/// sphere 2's frame.
+#[inline(always)]
+fn shear_bend_twist(l: &mut Lanes, law: &BondLaw) {
     for k in 0..BLOCK {
         let s = l.s[k];
         let (ks, kt, kb) = (law.k_t * s, law.k_twist * s, law.k_bend * s);
@@ -587,7 +636,12 @@ fn update_block<S: BondSink + ?Sized>(
         put(&mut l.tb, k, tb);
         put(&mut l.tt, k, tt);
     }
-    // 5. stored values and outputs in the lab frame
+}
+
+/// Step 5 of [`update_block`]: per lane, the stored values and the outputs
+/// in the lab frame.
+#[inline(always)]
+fn lab_frame(l: &mut Lanes) {
     for k in 0..BLOCK {
         let q2 = at(&l.q2, k);
         let (fs, ts, tb, tt) = (at(&l.fs, k), at(&l.ts, k), at(&l.tb, k), at(&l.tt, k));
@@ -599,34 +653,6 @@ fn update_block<S: BondSink + ?Sized>(
         put(&mut l.t_i, k, qrot(q2, vec3::sub(ts, tbt)));
         put(&mut l.t_j, k, qrot(q2, vec3::add(ts, tbt)));
     }
-    // 6. the failure rule, and emit
-    let mut broke = 0;
-    for (k, b) in blk.iter_mut().enumerate() {
-        if !l.live[k] {
-            sink.dead(first + k);
-            continue;
-        }
-        b.f_n = -l.fr[k];
-        b.f_t = at(&l.f_t, k);
-        b.m_t = at(&l.m_t, k);
-        b.m_n = l.m_n[k];
-        if law.fails(b) {
-            b.intact = false;
-            b.broke_now = true;
-            broke += 1;
-            sink.dead(first + k);
-            continue;
-        }
-        sink.live(
-            first + k,
-            b.i as usize,
-            b.j as usize,
-            at(&l.f_j, k),
-            at(&l.t_i, k),
-            at(&l.t_j, k),
-        );
-    }
-    broke
 }
 
 #[cfg(test)]

@@ -65,9 +65,9 @@ pub(crate) struct Ends<'a> {
     pub inertia: &'a [f64],
 }
 
-#[cfg(test)]
 impl<'a> Ends<'a> {
     /// All of `p`.
+    #[cfg(test)]
     pub fn of(p: &'a super::particles::Particles) -> Self {
         Ends {
             pos: &p.pos,
@@ -76,6 +76,19 @@ impl<'a> Ends<'a> {
             mass: &p.mass,
             inertia: &p.inertia,
         }
+    }
+
+    /// What a bond pass reads of `p`, and its force and torque arrays to
+    /// write at the same time.
+    pub fn split(p: &'a mut super::particles::Particles) -> (Self, &'a mut [V3], &'a mut [V3]) {
+        let ends = Ends {
+            pos: &p.pos,
+            vel: &p.vel,
+            omega: &p.omega,
+            mass: &p.mass,
+            inertia: &p.inertia,
+        };
+        (ends, &mut p.force, &mut p.torque)
     }
 }
 

@@ -530,17 +530,8 @@ impl System {
         let p = &mut self.particles;
         p.force.fill(vec3::ZERO);
         p.torque.fill(vec3::ZERO);
-        let ends = Ends {
-            pos: &p.pos,
-            vel: &p.vel,
-            omega: &p.omega,
-            mass: &p.mass,
-            inertia: &p.inertia,
-        };
-        let mut sink = Accumulate {
-            force: &mut p.force,
-            torque: &mut p.torque,
-        };
+        let (ends, force, torque) = Ends::split(p);
+        let mut sink = Accumulate { force, torque };
         let (bonds, bpm, orient) = (&mut self.bonds, &mut self.bpm, &mut self.bpm_orient);
         let broke = match law.kinematics {
             BondKinematics::LammpsTotal => {

@@ -217,16 +217,10 @@ impl Part {
         let p = &mut self.p;
         p.force[lo..hi].fill(vec3::ZERO);
         p.torque[lo..hi].fill(vec3::ZERO);
-        let ends = Ends {
-            pos: &p.pos,
-            vel: &p.vel,
-            omega: &p.omega,
-            mass: &p.mass,
-            inertia: &p.inertia,
-        };
+        let (ends, force, torque) = Ends::split(p);
         let mut sink = OwnRange {
-            force: &mut p.force,
-            torque: &mut p.torque,
+            force,
+            torque,
             lo,
             hi,
         };
