@@ -52,6 +52,8 @@
 
 use std::path::{Path, PathBuf};
 
+use config::study_name;
+
 pub mod analysis;
 pub mod config;
 mod error;
@@ -68,6 +70,51 @@ pub use run::{collect_runs, plan_campaign, reuse_runs, run_study, to_run};
 pub use runs_csv::{parse_runs_csv, ConvergenceRun, RUNS_CSV_HEADER};
 
 impl StudyResult {
+    /// `runs.csv`: one row per run.
+    pub fn runs_csv(&self) -> String {
+        let mut s = String::from(RUNS_CSV_HEADER);
+        for r in &self.runs {
+            s.push_str(&r.csv_row());
+        }
+        s
+    }
+
+    /// Reads the runs back from a `runs.csv` written by
+    /// [`StudyResult::runs_csv`] (to redo the analysis without rerunning),
+    /// and checks that it holds exactly one row for each run of `study`'s
+    /// plan (extra rows are refused too).
+    pub fn read_runs_csv(
+        study: &StudyConfig,
+        text: &str,
+    ) -> Result<Vec<ConvergenceRun>, ConvergenceError> {
+        let out = parse_runs_csv(text)?;
+        let bad = |line: usize, msg: String| ConvergenceError::RunsFile { line, msg };
+        let plan = study.plan()?;
+        for p in &plan {
+            let name = study_name(p.factor);
+            let n = out
+                .iter()
+                .filter(|r| r.seed == p.seed && r.study == name && r.level == p.level)
+                .count();
+            if n != 1 {
+                return Err(bad(
+                    0,
+                    format!(
+                        "{n} rows for seed {} {name} level {}, the study plans one",
+                        p.seed, p.level
+                    ),
+                ));
+            }
+        }
+        if out.len() != plan.len() {
+            return Err(bad(
+                0,
+                format!("{} rows, the study plans {} runs", out.len(), plan.len()),
+            ));
+        }
+        Ok(out)
+    }
+
     /// Writes runs.csv, summary.json, report.md and convergence.svg in `dir`.
     pub fn write(&self, study: &StudyConfig, dir: &Path) -> Result<(), ConvergenceError> {
         let io = |path: PathBuf| move |source| ConvergenceError::Io { path, source };

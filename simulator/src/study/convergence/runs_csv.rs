@@ -7,8 +7,6 @@
 
 use serde::Serialize;
 
-use super::analysis::StudyResult;
-use super::config::{study_name, StudyConfig};
 use super::error::ConvergenceError;
 
 /// One run of the study as `runs.csv` holds it (failed runs included):
@@ -205,7 +203,7 @@ impl Row<'_> {
     }
 }
 
-/// Parses a `runs.csv` written by [`StudyResult::runs_csv`], whatever
+/// Parses a `runs.csv` written by [`super::StudyResult::runs_csv`], whatever
 /// study it came from (no check against a plan). Columns are found by their
 /// header names (any order; extra columns are ignored; each of
 /// [`RUNS_CSV_HEADER`]'s columns must appear once). Numbers must be finite;
@@ -233,52 +231,6 @@ pub fn parse_runs_csv(text: &str) -> Result<Vec<ConvergenceRun>, ConvergenceErro
         );
     }
     Ok(out)
-}
-
-impl StudyResult {
-    /// `runs.csv`: one row per run.
-    pub fn runs_csv(&self) -> String {
-        let mut s = String::from(RUNS_CSV_HEADER);
-        for r in &self.runs {
-            s.push_str(&r.csv_row());
-        }
-        s
-    }
-
-    /// Reads the runs back from a `runs.csv` written by
-    /// [`StudyResult::runs_csv`] (to redo the analysis without rerunning),
-    /// and checks that it holds exactly one row for each run of `study`'s
-    /// plan (extra rows are refused too).
-    pub fn read_runs_csv(
-        study: &StudyConfig,
-        text: &str,
-    ) -> Result<Vec<ConvergenceRun>, ConvergenceError> {
-        let out = parse_runs_csv(text)?;
-        let plan = study.plan()?;
-        for p in &plan {
-            let name = study_name(p.factor);
-            let n = out
-                .iter()
-                .filter(|r| r.seed == p.seed && r.study == name && r.level == p.level)
-                .count();
-            if n != 1 {
-                return Err(bad(
-                    0,
-                    format!(
-                        "{n} rows for seed {} {name} level {}, the study plans one",
-                        p.seed, p.level
-                    ),
-                ));
-            }
-        }
-        if out.len() != plan.len() {
-            return Err(bad(
-                0,
-                format!("{} rows, the study plans {} runs", out.len(), plan.len()),
-            ));
-        }
-        Ok(out)
-    }
 }
 
 #[cfg(test)]

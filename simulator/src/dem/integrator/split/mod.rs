@@ -60,7 +60,8 @@
 //!
 //! One concept per file: [`barrier`] (the two threads' barrier), [`choice`]
 //! (when to split, and where to cut), [`part`] (one thread's share and the
-//! phases of its step); this file runs the sessions and drives the steps.
+//! phases of its step), [`post`] (what the threads hand each other); this
+//! file runs the sessions and drives the steps.
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -70,14 +71,16 @@ use std::time::Instant;
 use super::super::bond::{Bond, BondLaw};
 use super::super::contact_sphere_sphere::PairContact;
 use super::super::error::DemError;
-use super::super::vec3::{self, V3};
+use super::super::vec3;
 use super::{account_breakage, check_health, move_walls, EngineParams, System, HEALTH_INTERVAL};
 use barrier::{lock, BreakOnPanic, SpinBarrier};
 use part::Part;
+use post::{merge_broken, Post, Spheres};
 
 mod barrier;
 mod choice;
 mod part;
+mod post;
 #[cfg(test)]
 mod tests;
 
@@ -233,17 +236,6 @@ fn finish_step(sys: &mut System, main: &mut Part, post: &Post, dt: f64) {
     }
 }
 
-/// Which spheres a thread publishes.
-#[derive(Clone, Copy, PartialEq)]
-enum Spheres {
-    /// The own spheres that the other thread reads (see [`Part::links`]).
-    Ghosts,
-    /// The whole own range.
-    Whole,
-    /// None (the last step of a session).
-    None,
-}
-
 /// The steps of one thread (module docs): `me` is [`MAIN`] (with `lead`)
 /// or [`HELPER`]. Returns the divergence found at a check (main only).
 fn drive(
@@ -378,21 +370,6 @@ fn cut(bonds: &[Bond], pairs: &[PairContact], n: usize, extra: f64) -> (usize, f
 /// wall reduction and the breakage book-keeping of each step).
 const MAIN_EXTRA: f64 = 0.02;
 
-/// What one thread hands the other after a step (one of two buffers, by
-/// step parity) or for a rebuild: positions, velocities and spins of some
-/// own spheres (see [`Spheres`]), whether an own sphere has used up half
-/// the skin, the own bonds broken in the step and the forces of the own
-/// contributing wall slots, wall by wall, in sphere order.
-#[derive(Default)]
-struct Post {
-    pos: Vec<V3>,
-    vel: Vec<V3>,
-    omega: Vec<V3>,
-    moved: bool,
-    broken: Vec<Broken>,
-    wall_f: Vec<Vec<V3>>,
-}
-
 /// What both threads reach (all references and constants).
 #[derive(Clone, Copy)]
 struct Shared<'a> {
@@ -410,16 +387,4 @@ struct Shared<'a> {
     first: u64,
     /// Steps in the session.
     total: u64,
-}
-
-/// A bond broken in this step: `(index, i, j, released energy)`.
-type Broken = (usize, usize, usize, f64);
-
-/// Both threads' broken bonds in bond order, each once (a bond across the
-/// cut is in both lists, with the same values).
-fn merge_broken(a: &[Broken], b: &[Broken]) -> Vec<Broken> {
-    let mut all: Vec<Broken> = a.iter().chain(b).copied().collect();
-    all.sort_by_key(|x| x.0);
-    all.dedup_by_key(|x| x.0);
-    all
 }

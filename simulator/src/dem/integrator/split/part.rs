@@ -17,7 +17,7 @@ use super::super::{
     WallConsts,
 };
 use super::barrier::SpinBarrier;
-use super::{Broken, Post, Spheres};
+use super::post::{Broken, Post, Spheres};
 
 /// One thread's share of a session.
 pub(super) struct Part {
