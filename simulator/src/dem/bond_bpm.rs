@@ -1,3 +1,7 @@
+// Over 800 lines because a third of it is the test module: the bond-by-bond
+// reference of this law, which the block kernel must match bit for bit and
+// which needs the kernel's private functions. The law itself is one concept
+// (the pass, its per-bond state and the spheres' orientations it reads).
 //! The total-deformation bond kinematics of LAMMPS `bond_style
 //! bpm/rotational` (Wang 2009; Mora & Wang 2009; LAMMPS
 //! `BondBPMRotational::elastic_forces`), as an option of the bond law for
@@ -39,8 +43,8 @@
 //! copies. Both paths give the same bits.
 //!
 //! **Layout.** The bonds go in blocks of 8 with per-lane arrays, as the
-//! incremental law's (`bond::update_bonds`); only the three `acos` stay
-//! library calls, lane by lane.
+//! incremental law's (`bond::update_bonds`; both take them from
+//! `bond_lanes`); only the three `acos` stay library calls, lane by lane.
 //!
 //! These are path-independent values: the shear force is `k_s |r| gamma`
 //! with the *current* length, where the incremental law of
@@ -52,7 +56,8 @@
 //! lab frame) for output and for the failure rule; `Bond::energy` is the
 //! quadratic form of them.
 
-use super::bond::{Bond, BondLaw, BondSink, Ends};
+use super::bond::{Bond, BondLaw};
+use super::bond_lanes::{at_n as at, put_n as put, BondSink, Ends, Lane, BLOCK};
 use super::vec3::{self, V3};
 
 /// A quaternion `[w, x, y, z]`.
@@ -271,6 +276,33 @@ pub(crate) fn advance(
     was_identity
 }
 
+/// The bond pass of [`super::bond::BondKinematics::LammpsTotal`] (the peer
+/// preset), with the sink contract of the incremental law's
+/// (`bond::update_bonds`; here [`update_bonds`]). With `orient` (the serial
+/// path) every sphere's orientation is integrated once ([`advance`]) and
+/// the bonds read it; without (the two-thread split) each bond integrates
+/// its own copies of its two spheres' orientations. Both give the same
+/// bits.
+pub(crate) fn update_bonds_total<S: BondSink + ?Sized>(
+    bonds: &mut [Bond],
+    bpm: &mut [BpmState],
+    orient: Option<&mut Orientations>,
+    sink: &mut S,
+    law: &BondLaw,
+    p: Ends<'_>,
+    dt: f64,
+) -> usize {
+    assert_eq!(bpm.len(), bonds.len(), "one bpm state per bond");
+    match orient {
+        Some(o) => {
+            let fresh = advance(o, bonds, bpm, p.omega, dt);
+            let src = Source::Spheres(o, fresh.as_deref());
+            update_bonds(bonds, bpm, src, sink, law, p, dt)
+        }
+        None => update_bonds(bonds, bpm, Source::Copies, sink, law, p, dt),
+    }
+}
+
 /// Where the bonds' orientations come from in [`update_bonds`].
 #[derive(Clone, Copy)]
 pub(crate) enum Source<'a> {
@@ -281,12 +313,6 @@ pub(crate) enum Source<'a> {
     /// integrate their own copies.
     Spheres(&'a Orientations, Option<&'a [bool]>),
 }
-
-/// Bonds per block of [`update_bonds`] (as for the incremental law).
-const BLOCK: usize = 8;
-
-/// One value per bond of a block.
-type Lane = [f64; BLOCK];
 
 /// A bond's step before its forces: sets its reference vector on its first
 /// evaluation (and whether it is `shared`), brings its two orientations to
@@ -432,18 +458,6 @@ impl Lanes {
     }
 }
 
-#[inline(always)]
-fn at<const N: usize>(a: &[Lane; N], k: usize) -> [f64; N] {
-    std::array::from_fn(|c| a[c][k])
-}
-
-#[inline(always)]
-fn put<const N: usize>(a: &mut [Lane; N], k: usize, v: [f64; N]) {
-    for c in 0..N {
-        a[c][k] = v[c];
-    }
-}
-
 /// One block of [`update_bonds`] (at most [`BLOCK`] bonds, the first of
 /// index `first`).
 #[inline(never)]
@@ -478,6 +492,54 @@ fn update_block<S: BondSink + ?Sized>(
         l.live[k] = false;
     }
     // 2. geometry up to the acos arguments
+    geometry(l, law);
+    // 3. the acos, lane by lane (library calls), live bonds only
+    for k in 0..BLOCK {
+        if l.live[k] {
+            l.gamma[k] = acos_limit(l.c_gamma[k]);
+            l.acos_psi[k] = acos_limit(l.c_psi[k]);
+            l.theta[k] = acos_limit(l.c_theta[k]);
+        }
+    }
+    // 4. shear, bending and twist in sphere 2's frame
+    shear_bend_twist(l, law);
+    // 5. stored values and outputs in the lab frame
+    lab_frame(l);
+    // 6. the failure rule, and emit
+    let mut broke = 0;
+    for (k, b) in blk.iter_mut().enumerate() {
+        if !l.live[k] {
+            sink.dead(first + k);
+            continue;
+        }
+        b.f_n = -l.fr[k];
+        b.f_t = at(&l.f_t, k);
+        b.m_t = at(&l.m_t, k);
+        b.m_n = l.m_n[k];
+        if law.fails(b) {
+            b.intact = false;
+            b.broke_now = true;
+            broke += 1;
+            sink.dead(first + k);
+            continue;
+        }
+        sink.live(
+            first + k,
+            b.i as usize,
+            b.j as usize,
+            at(&l.f_j, k),
+            at(&l.t_i, k),
+            at(&l.t_j, k),
+        );
+    }
+    broke
+}
+
+/// Step 2 of [`update_block`]: per lane, the geometry up to the three
+/// `acos` arguments (normal force, shear direction, the frame `m` and the
+/// relative rotation `q21`).
+#[inline(always)]
+fn geometry(l: &mut Lanes, law: &BondLaw) {
     for k in 0..BLOCK {
         let (r, r0, q1, q2) = (at(&l.r, k), at(&l.r0, k), at(&l.q1, k), at(&l.q2, k));
         let r0_mag = l.r0_mag[k];
@@ -518,15 +580,12 @@ fn update_block<S: BondSink + ?Sized>(
         l.rinv[k] = rinv;
         l.fr[k] = fr;
     }
-    // 3. the acos, lane by lane (library calls), live bonds only
-    for k in 0..BLOCK {
-        if l.live[k] {
-            l.gamma[k] = acos_limit(l.c_gamma[k]);
-            l.acos_psi[k] = acos_limit(l.c_psi[k]);
-            l.theta[k] = acos_limit(l.c_theta[k]);
-        }
-    }
-    // 4. shear, bending and twist in sphere 2's frame
+}
+
+/// Step 4 of [`update_block`]: per lane, shear, bending and twist in
+/// sphere 2's frame.
+#[inline(always)]
+fn shear_bend_twist(l: &mut Lanes, law: &BondLaw) {
     for k in 0..BLOCK {
         let s = l.s[k];
         let (ks, kt, kb) = (law.k_t * s, law.k_twist * s, law.k_bend * s);
@@ -577,7 +636,12 @@ fn update_block<S: BondSink + ?Sized>(
         put(&mut l.tb, k, tb);
         put(&mut l.tt, k, tt);
     }
-    // 5. stored values and outputs in the lab frame
+}
+
+/// Step 5 of [`update_block`]: per lane, the stored values and the outputs
+/// in the lab frame.
+#[inline(always)]
+fn lab_frame(l: &mut Lanes) {
     for k in 0..BLOCK {
         let q2 = at(&l.q2, k);
         let (fs, ts, tb, tt) = (at(&l.fs, k), at(&l.ts, k), at(&l.tb, k), at(&l.tt, k));
@@ -589,52 +653,22 @@ fn update_block<S: BondSink + ?Sized>(
         put(&mut l.t_i, k, qrot(q2, vec3::sub(ts, tbt)));
         put(&mut l.t_j, k, qrot(q2, vec3::add(ts, tbt)));
     }
-    // 6. the failure rule, and emit
-    let mut broke = 0;
-    for (k, b) in blk.iter_mut().enumerate() {
-        if !l.live[k] {
-            sink.dead(first + k);
-            continue;
-        }
-        b.f_n = -l.fr[k];
-        b.f_t = at(&l.f_t, k);
-        b.m_t = at(&l.m_t, k);
-        b.m_n = l.m_n[k];
-        if law.fails(b) {
-            b.intact = false;
-            b.broke_now = true;
-            broke += 1;
-            sink.dead(first + k);
-            continue;
-        }
-        sink.live(
-            first + k,
-            b.i as usize,
-            b.j as usize,
-            at(&l.f_j, k),
-            at(&l.t_i, k),
-            at(&l.t_j, k),
-        );
-    }
-    broke
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dem::bond::{
-        update_bonds_total, BondKinematics, BondOut, BondParams, BreakCriterion, Ends,
-    };
+    use crate::dem::bond::{BondKinematics, BondParams, BreakCriterion};
+    use crate::dem::bond_lanes::BondOut;
     use crate::dem::particles::Particles;
 
     fn bits(v: V3) -> [u64; 3] {
         v.map(f64::to_bits)
     }
 
-    /// The bond-by-bond form of the forces (as the code stood before the
-    /// blocks) for a bond with the current vector `r`, reference `r0`
-    /// (length `r0_mag`) and orientations `q1`, `q2` of its spheres: the
-    /// reference the blocks must match bit for bit.
+    /// The bond-by-bond form of the forces for a bond with the current
+    /// vector `r`, reference `r0` (length `r0_mag`) and orientations `q1`,
+    /// `q2` of its spheres: the reference the blocks must match bit for bit.
     fn reference(
         b: &mut Bond,
         law: &BondLaw,

@@ -43,10 +43,9 @@
 
 use std::collections::HashMap;
 
-use super::bond::{
-    update_bonds, update_bonds_total, Accumulate, Bond, BondKinematics, BondLaw, Ends,
-};
-use super::bond_bpm::{BpmState, Orientations};
+use super::bond::{update_bonds, Bond, BondKinematics, BondLaw};
+use super::bond_bpm::{update_bonds_total, BpmState, Orientations};
+use super::bond_lanes::{Accumulate, Ends};
 use super::contact_sphere_sphere::{HertzMindlin, PairContact};
 use super::contact_sphere_wall::{Wall, WallSlot};
 use super::error::DemError;
@@ -531,23 +530,14 @@ impl System {
         let p = &mut self.particles;
         p.force.fill(vec3::ZERO);
         p.torque.fill(vec3::ZERO);
-        let ends = Ends {
-            pos: &p.pos,
-            vel: &p.vel,
-            omega: &p.omega,
-            mass: &p.mass,
-            inertia: &p.inertia,
-        };
-        let mut sink = Accumulate {
-            force: &mut p.force,
-            torque: &mut p.torque,
-        };
+        let (ends, force, torque) = Ends::split(p);
+        let mut sink = Accumulate { force, torque };
         let (bonds, bpm, orient) = (&mut self.bonds, &mut self.bpm, &mut self.bpm_orient);
         let broke = match law.kinematics {
             BondKinematics::LammpsTotal => {
                 update_bonds_total(bonds, bpm, Some(orient), &mut sink, &law, ends, dt)
             }
-            BondKinematics::Incremental => update_bonds(bonds, bpm, &mut sink, &law, ends, dt),
+            BondKinematics::Incremental => update_bonds(bonds, &mut sink, &law, ends, dt),
         };
         // 2. wall slots
         let p = &self.particles;

@@ -8,7 +8,10 @@
 //!   Coulomb limit, EDEM rolling friction;
 //! - `contact_sphere_wall`: the same law against moving planes;
 //! - [`bond`]: the Potyondy-Cundall parallel bond (paper Eq. 6-8,
-//!   corrected), with EDEM's or LAMMPS's break rule;
+//!   corrected), with EDEM's or LAMMPS's break rule; [`bond_bpm`]: LAMMPS
+//!   `bpm/rotational`'s total-deformation law for the peer preset;
+//!   `bond_lanes`: the blocks of eight bonds, sphere data and output sinks
+//!   that both laws' passes share;
 //! - `integrator`: velocity Verlet, deterministic reduction, divergence
 //!   checks, energy account;
 //! - [`timestep`]: Rayleigh and bond critical times;
@@ -17,9 +20,11 @@
 //! - [`lammps_io`]: read/write LAMMPS data files to share structures with
 //!   the peer;
 //! - [`compression`]: the compression test, its config, curve and summary;
-//!   [`curve_figures`]: its load, breakage and energy charts (SVG);
-//! - [`convergence`]: the paired, ensemble time-step and speed study;
-//! - [`vtk`]: ParaView output; [`mod@bench`]: throughput figures.
+//! - [`vtk`]: ParaView output.
+//!
+//! The engine holds physics only. Studies that run it many times (the
+//! convergence study, the throughput bench), the LAMMPS peer's driver and
+//! the figures of a run live above it, in [`crate::study`].
 //!
 //! The library entry point:
 //!
@@ -31,15 +36,13 @@
 //! # Ok::<(), fertibond::dem::DemError>(())
 //! ```
 
-pub mod bench;
 pub mod bond;
 pub mod bond_bpm;
+mod bond_lanes;
 pub mod cohesion;
 pub mod compression;
 mod contact_sphere_sphere;
 mod contact_sphere_wall;
-pub mod convergence;
-pub mod curve_figures;
 mod error;
 mod integrator;
 pub mod lammps_io;
