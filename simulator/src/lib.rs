@@ -17,6 +17,8 @@
 //! - [`discrepancy`]: the discrepancy workflow (`fertibond diagnose`,
 //!   `fertibond synth`).
 //! - [`campaign`]: resumable, parallel campaigns of simulations on disk.
+//! - [`csv_lines`]: the line a CSV record starts on, for every reader's
+//!   errors (LF, CRLF and CR files alike).
 //! - [`regen`]: `fertibond regenerate`, the calibration chain end to end.
 //! - [`error_chain`]: an error and its causes as one line of text.
 //! - [`stats`]: sample moments and Student's t, shared by every study.
@@ -24,6 +26,7 @@
 #![warn(missing_docs)]
 
 pub mod campaign;
+pub mod csv_lines;
 pub mod dem;
 pub mod discrepancy;
 pub mod doe;

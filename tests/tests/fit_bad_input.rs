@@ -111,6 +111,39 @@ fn non_numeric_and_non_finite_cells_name_file_line_and_column() {
     }
 }
 
+/// Excel writes CRLF line ends: a bad cell on line 5 is reported on line 5
+/// for them as for LF files (the paper's Table 7, one cell edited).
+#[test]
+fn crlf_and_lf_tables_name_the_same_line() {
+    let d = tempfile::tempdir().unwrap();
+    let t7 = std::fs::read_to_string(fertibond_validation::data_file(
+        "paper-simulation/table7_bbd_runs.csv",
+    ))
+    .unwrap();
+    let mut lines: Vec<String> = t7.lines().map(str::to_string).collect();
+    let last = lines[4].rsplit(',').next().unwrap().to_string();
+    lines[4] = lines[4].replacen(&last, "abc", 1);
+    for (name, end) in [("lf.csv", "\n"), ("crlf.csv", "\r\n")] {
+        let p = write(&d, name, &(lines.join(end) + end));
+        let e = err(&p, "Y2", &["A", "B", "D", "E"], ModelKind::Quadratic);
+        assert!(
+            matches!(e, FitError::NonNumeric { line: 5, .. }),
+            "{name}: {e}"
+        );
+        assert!(
+            e.to_string().contains(":5: column `Y2_load_N`"),
+            "{name}: {e}"
+        );
+    }
+    // a ragged row too
+    let t = good_table()
+        .replacen("\n5,", "\n5,1,", 1)
+        .replace('\n', "\r\n");
+    let p = write(&d, "ragged-crlf.csv", &t);
+    let e = err(&p, "Y", &["P"], ModelKind::Linear);
+    assert!(matches!(e, FitError::Csv { line: 6, .. }), "{e}");
+}
+
 #[test]
 fn a_ragged_row_is_a_csv_error_with_its_line() {
     let d = tempfile::tempdir().unwrap();

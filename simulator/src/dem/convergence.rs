@@ -507,13 +507,14 @@ pub fn parse_runs_csv(text: &str) -> Result<Vec<RunRecord>, ConvergenceError> {
     let [c_seed, c_study, c_level, c_dt, c_frac, c_speed, c_y2, c_y1, c_peak, c_steps, c_stop, c_wall, c_error] =
         col;
     let mut out = Vec::new();
+    let lines = crate::csv_lines::LineIndex::new(text.as_bytes(), None);
     for (k, row) in rd.records().enumerate() {
-        let line = row
-            .as_ref()
-            .ok()
-            .and_then(|r| r.position())
-            .map_or(k + 2, |p| p.line() as usize);
-        let row = row.map_err(|e| bad(line, e.to_string()))?;
+        let pos = match &row {
+            Ok(r) => r.position(),
+            Err(e) => e.position(),
+        };
+        let line = pos.map_or(k + 2, |p| lines.line(p) as usize);
+        let row = row.map_err(|e| bad(line, crate::csv_lines::error_message(&e)))?;
         let field = |i: usize| row.get(i).unwrap_or("").trim();
         fn num<T: std::str::FromStr>(
             s: &str,

@@ -105,12 +105,13 @@ fn read_rows<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>, Expo
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_reader(text.as_slice());
+    let lines = crate::csv_lines::LineIndex::new(&text, None);
     let mut rows = Vec::new();
     for r in rdr.deserialize() {
         let row: T = r.map_err(|e| ExportError::Csv {
             path: path.to_path_buf(),
-            line: e.position().map_or(0, |p| p.line()),
-            message: e.to_string(),
+            line: lines.error_line(&e),
+            message: crate::csv_lines::error_message(&e),
         })?;
         rows.push(row);
     }

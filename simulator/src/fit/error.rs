@@ -17,11 +17,11 @@ pub enum FitError {
         source: std::io::Error,
     },
     /// The CSV itself is malformed (unequal row lengths, bad UTF-8, ...).
-    #[error("{path}: malformed CSV near line {line}: {message}")]
+    #[error("{path}:{line}: malformed CSV: {message}")]
     Csv {
         /// The file.
         path: PathBuf,
-        /// The 1-based line the CSV reader stopped at (0 if unknown).
+        /// The 1-based line of the malformed row (0 if unknown).
         line: u64,
         /// What the CSV reader said.
         message: String,

@@ -6,11 +6,13 @@
 //! parsed as `f64`; empty, non-numeric and non-finite cells are errors that
 //! name the file, the 1-based line and the column. Other columns are ignored.
 //! Lines that start with `#` are comments (a design's seed line) and are
-//! skipped; line numbers still count them.
+//! skipped; line numbers count every line, comments and blank lines
+//! included, for LF and CRLF files alike ([`crate::csv_lines`]).
 
 use std::path::{Path, PathBuf};
 
 use super::FitError;
+use crate::csv_lines::LineIndex;
 
 /// The runs of an experiment: factor settings in actual units and one
 /// response, with where each value came from.
@@ -163,34 +165,19 @@ impl RunData {
         response: &str,
         factors: &[&str],
     ) -> Result<Self, FitError> {
-        // Comment lines (starting with `#`) are dropped here, keeping the
-        // original number of every kept line, so that errors name file lines.
-        let mut kept = Vec::with_capacity(bytes.len());
-        let mut line_map: Vec<u64> = Vec::new();
-        for (i, l) in bytes.split_inclusive(|b| *b == b'\n').enumerate() {
-            if l.first() != Some(&b'#') {
-                kept.extend_from_slice(l);
-                line_map.push(i as u64 + 1);
-            }
-        }
-        let line_of = |pos: Option<&csv::Position>| -> u64 {
-            pos.map_or(0, |p| {
-                let l = usize::try_from(p.line()).unwrap_or(usize::MAX);
-                match l.checked_sub(1).and_then(|k| line_map.get(k)) {
-                    Some(orig) => *orig,
-                    None => p.line(),
-                }
-            })
-        };
+        // Line numbers from the records' byte offsets: `csv`'s own line
+        // count is one short on CRLF files and skips blank lines.
+        let index = LineIndex::new(bytes, Some(b'#'));
         let csv_err = |e: csv::Error| FitError::Csv {
             path: path.to_path_buf(),
-            line: line_of(e.position()),
-            message: e.to_string(),
+            line: index.error_line(&e),
+            message: crate::csv_lines::error_message(&e),
         };
         let mut rdr = csv::ReaderBuilder::new()
             .has_headers(true)
             .trim(csv::Trim::All)
-            .from_reader(kept.as_slice());
+            .comment(Some(b'#'))
+            .from_reader(bytes);
         let header: Vec<String> = rdr
             .headers()
             .map_err(csv_err)?
@@ -217,7 +204,7 @@ impl RunData {
         let mut lines = Vec::new();
         for rec in rdr.records() {
             let rec = rec.map_err(csv_err)?;
-            let line = line_of(rec.position());
+            let line = rec.position().map_or(0, |p| index.line(p));
             if rec.iter().all(|c| c.is_empty()) {
                 continue;
             }
@@ -345,6 +332,26 @@ mod tests {
         let csv = b"A_mm,Y\n1,2\ninf,3\n";
         let e = RunData::parse_csv(Path::new("t.csv"), csv, "Y", &["A"]).unwrap_err();
         assert!(matches!(e, FitError::NonFinite { line: 3, .. }), "{e}");
+    }
+
+    #[test]
+    fn crlf_and_lf_files_name_the_same_line() {
+        let lf = b"# design\nA_mm,Y\n1,2\n\n3,4\n2,abc\n".to_vec();
+        let crlf: Vec<u8> = String::from_utf8(lf.clone())
+            .unwrap()
+            .replace('\n', "\r\n")
+            .into_bytes();
+        for csv in [&lf, &crlf] {
+            let e = RunData::parse_csv(Path::new("t.csv"), csv, "Y", &["A"]).unwrap_err();
+            assert!(matches!(e, FitError::NonNumeric { line: 6, .. }), "{e}");
+        }
+        let crlf_ok = String::from_utf8(crlf).unwrap().replace("abc", "5");
+        let d = RunData::parse_csv(Path::new("t.csv"), crlf_ok.as_bytes(), "Y", &["A"]).unwrap();
+        assert_eq!(d.lines, vec![3, 5, 6]);
+        // a row of the wrong length (csv's own error) too
+        let e = RunData::parse_csv(Path::new("t.csv"), b"A_mm,Y\r\n1,2\r\n3\r\n", "Y", &["A"])
+            .unwrap_err();
+        assert!(matches!(e, FitError::Csv { line: 3, .. }), "{e}");
     }
 
     #[test]

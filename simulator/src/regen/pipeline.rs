@@ -670,6 +670,7 @@ fn read_levels(data_dir: &Path) -> Result<(Factor5, Factor5), RegenError> {
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_reader(text.as_bytes());
+    let lines = crate::csv_lines::LineIndex::new(text.as_bytes(), None);
     let header: Vec<String> = rdr
         .headers()
         .map_err(|e| bad(&path, 1, "header", &e.to_string()))?
@@ -677,8 +678,11 @@ fn read_levels(data_dir: &Path) -> Result<(Factor5, Factor5), RegenError> {
         .map(str::to_string)
         .collect();
     for rec in rdr.records() {
-        let rec = rec.map_err(|e| bad(&path, 0, "row", &e.to_string()))?;
-        let line = rec.position().map_or(0, |p| p.line());
+        let rec = rec.map_err(|e| {
+            let msg = crate::csv_lines::error_message(&e);
+            bad(&path, lines.error_line(&e), "row", &msg)
+        })?;
+        let line = rec.position().map_or(0, |p| lines.line(p));
         let get = |name: &str| -> Result<f64, RegenError> {
             let i = header
                 .iter()
