@@ -47,12 +47,15 @@
 //! [`FitSettings`] holds the checked settings, the QR solve is the fit's
 //! running state, and [`FittedModel`] is the result. [`fit_csv`] is the
 //! one-call entry point that returns the predictor's [`CodedQuadratic`].
-//! [`reduce`] does backward elimination, [`solve_target`] the target solver,
-//! [`FitReport`] the JSON schema (documented in `SCHEMA.md` beside this
-//! file) and [`plots`] the diagnostic figures.
+//! [`reduce`] does backward elimination, [`solve_target`] the target solver.
+//! The reports, one home per format: [`FitReport`] the JSON schema
+//! (`report.rs`, documented in `SCHEMA.md` beside this file),
+//! [`anova_text`] the Design-Expert-style text (`text.rs`) and [`plots`] the
+//! diagnostic figures. [`RunData`] reads a run table (`table.rs`).
 //!
 //! [`CodedQuadratic`]: fertibond_predictor::CodedQuadratic
 
+mod anova;
 mod error;
 mod model;
 mod ols;
@@ -62,12 +65,11 @@ mod report;
 mod solve;
 mod table;
 mod terms;
+mod text;
 
+pub use anova::{f_test_p, AnovaRow, Coefficient, FitStatistics};
 pub use error::FitError;
-pub use model::{
-    f_test_p, AnovaRow, Coding, Coefficient, Factor, FitSettings, FitStatistics, FittedModel,
-    NamedCoding,
-};
+pub use model::{Coding, Factor, FitSettings, FittedModel, NamedCoding};
 pub use reduce::{reduce, Removed};
 pub use report::{read_coding_file, CoefficientRow, FactorEntry, FitReport, SCHEMA_ID};
 pub use solve::{
@@ -75,6 +77,7 @@ pub use solve::{
 };
 pub use table::RunData;
 pub use terms::{is_parent, parse_term, sort_canonical, term_name, ModelKind};
+pub use text::{anova_text, removed_text, target_text};
 
 /// Fits `model` to the CSV run table at `path` (factor columns matched by
 /// exact name or by `NAME_` prefix, e.g. factor "A" matches column

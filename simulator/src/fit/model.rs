@@ -7,8 +7,11 @@ use std::path::PathBuf;
 use fertibond_predictor::{CodedFactor, CodedQuadratic, FactorCoding, Term, TermCoefficient};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
-use statrs::distribution::{ContinuousCDF, FisherSnedecor};
 
+use super::anova::{
+    model_row, pure_error_rows, statistics, term_rows, AnovaRow, Coefficient, FitStatistics,
+    Residual,
+};
 use super::ols::LeastSquares;
 use super::terms::{sort_canonical, term_name};
 use super::{FitError, ModelKind, RunData};
@@ -259,73 +262,6 @@ pub struct Factor {
     pub coding: FactorCoding,
 }
 
-/// One coefficient (coded units) with its inference.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Coefficient {
-    /// The term.
-    #[serde(skip)]
-    pub term: Term,
-    /// Its name (`A*B`).
-    pub name: String,
-    /// The estimate, coded units (the response's unit).
-    pub estimate: f64,
-    /// Its standard error `sqrt(MSE c_jj)`.
-    pub std_error: f64,
-    /// `estimate / std_error` (None for a perfect fit).
-    pub t: Option<f64>,
-    /// Two-sided p value of `t` on the residual degrees of freedom.
-    pub p: Option<f64>,
-    /// Variance inflation factor `c_jj Σ(x_j − x̄_j)²` (None for the intercept).
-    pub vif: Option<f64>,
-}
-
-/// One ANOVA row.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct AnovaRow {
-    /// The term's name, or `model`, `residual`, `lack_of_fit`, `pure_error`, `total`.
-    pub term: String,
-    /// Sum of squares (Type III, partial, for a term).
-    pub ss: f64,
-    /// Degrees of freedom.
-    pub df: usize,
-    /// Mean square `ss / df` (None for `total`).
-    pub ms: Option<f64>,
-    /// F value (None where none is defined).
-    pub f: Option<f64>,
-    /// p value of `f` (None where none is defined).
-    pub p: Option<f64>,
-}
-
-/// The fit statistics Design-Expert prints under the ANOVA.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct FitStatistics {
-    /// Runs `n`.
-    pub runs: usize,
-    /// Terms `p`, intercept included.
-    pub terms: usize,
-    /// Mean of the response.
-    pub mean: f64,
-    /// Residual standard deviation `sqrt(MSE)`.
-    pub std_dev: f64,
-    /// Residual mean square.
-    pub mse: f64,
-    /// Residual degrees of freedom `n − p`.
-    pub df_residual: usize,
-    /// Coefficient of variation `100 sqrt(MSE) / mean`, % (None if the mean is 0).
-    pub cv_percent: Option<f64>,
-    /// `R² = 1 − SSE / SST`.
-    pub r2: f64,
-    /// `1 − (SSE / (n − p)) / (SST / (n − 1))`.
-    pub adj_r2: f64,
-    /// `1 − PRESS / SST` (None if some run has leverage 1).
-    pub pred_r2: Option<f64>,
-    /// `Σ (e_i / (1 − h_ii))²` (None if some run has leverage 1).
-    pub press: Option<f64>,
-    /// Stat-Ease's adequate precision `(max ŷ − min ŷ) / sqrt(p MSE / n)`
-    /// over the design points (None for a perfect fit).
-    pub adeq_precision: Option<f64>,
-}
-
 /// A fitted response surface with its ANOVA, statistics and diagnostics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FittedModel {
@@ -352,21 +288,9 @@ pub struct FittedModel {
     pub leverage: Vec<f64>,
 }
 
-/// The upper-tail p value `P(F(d1, d2) > f)` (None for a non-finite `f`
-/// or a zero degree of freedom).
-pub fn f_test_p(f: f64, d1: usize, d2: usize) -> Option<f64> {
-    f_p(f, d1, d2)
-}
-
-fn f_p(f: f64, d1: usize, d2: usize) -> Option<f64> {
-    if !f.is_finite() || d1 == 0 || d2 == 0 {
-        return None;
-    }
-    FisherSnedecor::new(d1 as f64, d2 as f64)
-        .ok()
-        .map(|d| d.sf(f.max(0.0)).clamp(0.0, 1.0))
-}
-
+/// The fit of `terms` (the intercept added, canonical order) to `data`
+/// with the codings of `factors`: the least-squares solve, the coefficient
+/// table, the ANOVA and the fit statistics (formulas in the module docs).
 fn fit_terms(
     data: &RunData,
     factors: Vec<Factor>,
@@ -389,24 +313,7 @@ fn fit_terms(
             needed: p + 1,
         });
     }
-    let mean = data.y.iter().sum::<f64>() / n as f64;
-    let sst: f64 = data.y.iter().map(|v| (v - mean) * (v - mean)).sum();
-    let scale: f64 = data.y.iter().map(|v| v * v).sum::<f64>();
-    if !sst.is_finite() || !scale.is_finite() {
-        return Err(FitError::InvalidModel(format!(
-            "{}: response `{}` is too large in magnitude: its sum of squares overflows",
-            data.source.display(),
-            data.response_column
-        )));
-    }
-    if sst <= 1e-24 * scale.max(f64::MIN_POSITIVE) {
-        return Err(FitError::ConstantResponse {
-            path: data.source.clone(),
-            column: data.response_column.clone(),
-            value: data.y.first().copied().unwrap_or(0.0),
-            runs: n,
-        });
-    }
+    let (mean, sst) = response_moments(data)?;
     let coded: Vec<Vec<f64>> = data
         .x
         .iter()
@@ -425,136 +332,18 @@ fn fit_terms(
         pivot: a.pivot,
         tolerance: rank_tol,
     })?;
-
-    let df_res = n - p;
-    let sse = ls.sse;
-    let mse = sse / df_res as f64;
-    let perfect = mse <= 1e-28 * sst;
-
-    let mut coefficients = Vec::with_capacity(p);
-    let mut anova = Vec::with_capacity(p + 5);
-    for (j, &term) in terms.iter().enumerate() {
-        let est = ls.b[j];
-        let se = (mse * ls.c_diag[j]).sqrt();
-        let t = if perfect { None } else { Some(est / se) };
-        let pv = t.and_then(|t| crate::stats::t_two_sided_p(t, df_res as f64));
-        let vif = if term == Term::Intercept {
-            None
-        } else {
-            let col = x.column(j);
-            let m = col.mean();
-            Some(ls.c_diag[j] * col.iter().map(|v| (v - m) * (v - m)).sum::<f64>())
-        };
-        let name = term_name(term, &names);
-        coefficients.push(Coefficient {
-            term,
-            name: name.clone(),
-            estimate: est,
-            std_error: se,
-            t,
-            p: pv,
-            vif,
-        });
-        if term != Term::Intercept {
-            // Type III (partial) SS of a one-df term: the rise in SSE when
-            // its column alone is dropped, b_j² / c_jj.
-            let ss = est * est / ls.c_diag[j];
-            let f = if perfect { None } else { Some(ss / mse) };
-            anova.push(AnovaRow {
-                term: name,
-                ss,
-                df: 1,
-                ms: Some(ss),
-                f,
-                p: f.and_then(|f| f_p(f, 1, df_res)),
-            });
-        }
-    }
-    let ssm = (sst - sse).max(0.0);
-    let dfm = p - 1;
-    let msm = ssm / dfm.max(1) as f64;
-    let fm = if perfect || dfm == 0 {
-        None
-    } else {
-        Some(msm / mse)
-    };
-    anova.insert(
-        0,
-        AnovaRow {
-            term: "model".into(),
-            ss: ssm,
-            df: dfm,
-            ms: Some(msm),
-            f: fm,
-            p: fm.and_then(|f| f_p(f, dfm, df_res)),
-        },
-    );
+    let fit = Residual::of(&ls, sst, n - p);
+    let (coefficients, mut anova) = term_rows(&terms, &names, &x, &ls, &fit);
+    anova.insert(0, model_row(sst, p, &fit));
     anova.push(AnovaRow {
         term: "residual".into(),
-        ss: sse,
-        df: df_res,
-        ms: Some(mse),
+        ss: fit.sse,
+        df: fit.df,
+        ms: Some(fit.mse),
         f: None,
         p: None,
     });
-    // Pure error from replicated settings.
-    let mut group = vec![usize::MAX; n];
-    let mut ngroups = 0;
-    for i in 0..n {
-        if group[i] != usize::MAX {
-            continue;
-        }
-        group[i] = ngroups;
-        for j in i + 1..n {
-            if group[j] == usize::MAX
-                && coded[i]
-                    .iter()
-                    .zip(&coded[j])
-                    .all(|(a, b)| (a - b).abs() <= rep_tol)
-            {
-                group[j] = ngroups;
-            }
-        }
-        ngroups += 1;
-    }
-    let df_pe = n - ngroups;
-    if df_pe > 0 {
-        let mut sums = vec![(0.0f64, 0usize); ngroups];
-        for i in 0..n {
-            sums[group[i]].0 += data.y[i];
-            sums[group[i]].1 += 1;
-        }
-        let sspe: f64 = (0..n)
-            .map(|i| {
-                let (s, c) = sums[group[i]];
-                let d = data.y[i] - s / c as f64;
-                d * d
-            })
-            .sum();
-        let mspe = sspe / df_pe as f64;
-        if df_res > df_pe {
-            let df_lof = df_res - df_pe;
-            let sslof = (sse - sspe).max(0.0);
-            let mslof = sslof / df_lof as f64;
-            let f = if mspe > 0.0 { Some(mslof / mspe) } else { None };
-            anova.push(AnovaRow {
-                term: "lack_of_fit".into(),
-                ss: sslof,
-                df: df_lof,
-                ms: Some(mslof),
-                f,
-                p: f.and_then(|f| f_p(f, df_lof, df_pe)),
-            });
-        }
-        anova.push(AnovaRow {
-            term: "pure_error".into(),
-            ss: sspe,
-            df: df_pe,
-            ms: Some(mspe),
-            f: None,
-            p: None,
-        });
-    }
+    anova.extend(pure_error_rows(&coded, &data.y, rep_tol, &fit));
     anova.push(AnovaRow {
         term: "total".into(),
         ss: sst,
@@ -563,46 +352,7 @@ fn fit_terms(
         f: None,
         p: None,
     });
-
-    let press = if ls.leverage.iter().all(|h| *h < 1.0 - 1e-10) {
-        Some(
-            ls.residuals
-                .iter()
-                .zip(&ls.leverage)
-                .map(|(e, h)| (e / (1.0 - h)).powi(2))
-                .sum::<f64>(),
-        )
-    } else {
-        None
-    };
-    let (ymin, ymax) = ls
-        .fitted
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(*v), b.max(*v))
-        });
-    let stats = FitStatistics {
-        runs: n,
-        terms: p,
-        mean,
-        std_dev: mse.sqrt(),
-        mse,
-        df_residual: df_res,
-        cv_percent: if mean != 0.0 {
-            Some(100.0 * mse.sqrt() / mean.abs())
-        } else {
-            None
-        },
-        r2: 1.0 - sse / sst,
-        adj_r2: 1.0 - (sse / df_res as f64) / (sst / (n - 1) as f64),
-        pred_r2: press.map(|pr| 1.0 - pr / sst),
-        press,
-        adeq_precision: if perfect {
-            None
-        } else {
-            Some((ymax - ymin) / (p as f64 * mse / n as f64).sqrt())
-        },
-    };
+    let stats = statistics(&ls, &fit, n, p, mean, sst);
     Ok(FittedModel {
         source: data.source.clone(),
         response: data.response_column.clone(),
@@ -615,6 +365,31 @@ fn fit_terms(
         fitted: ls.fitted.iter().copied().collect(),
         leverage: ls.leverage,
     })
+}
+
+/// The response's mean and total sum of squares about it; an error for a
+/// response whose squares overflow or that is constant.
+fn response_moments(data: &RunData) -> Result<(f64, f64), FitError> {
+    let n = data.runs();
+    let mean = data.y.iter().sum::<f64>() / n as f64;
+    let sst: f64 = data.y.iter().map(|v| (v - mean) * (v - mean)).sum();
+    let scale: f64 = data.y.iter().map(|v| v * v).sum::<f64>();
+    if !sst.is_finite() || !scale.is_finite() {
+        return Err(FitError::InvalidModel(format!(
+            "{}: response `{}` is too large in magnitude: its sum of squares overflows",
+            data.source.display(),
+            data.response_column
+        )));
+    }
+    if sst <= 1e-24 * scale.max(f64::MIN_POSITIVE) {
+        return Err(FitError::ConstantResponse {
+            path: data.source.clone(),
+            column: data.response_column.clone(),
+            value: data.y.first().copied().unwrap_or(0.0),
+            runs: n,
+        });
+    }
+    Ok((mean, sst))
 }
 
 impl FittedModel {

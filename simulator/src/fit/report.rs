@@ -5,27 +5,14 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use super::{term_name, AnovaRow, FitError, FittedModel, NamedCoding, Removed};
+use super::{term_name, AnovaRow, Coefficient, FitError, FittedModel, NamedCoding, Removed};
 
 /// The schema identifier written under `schema`.
 pub const SCHEMA_ID: &str = "fertibond.fit/1";
 
-/// One row of the coefficient table.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct CoefficientRow {
-    /// Term name (`intercept`, `A`, `A*B`, `A^2`).
-    pub term: String,
-    /// Coded-unit estimate.
-    pub estimate: f64,
-    /// Its standard error.
-    pub std_error: f64,
-    /// t value (null for a perfect fit).
-    pub t: Option<f64>,
-    /// Two-sided p value of t.
-    pub p: Option<f64>,
-    /// Variance inflation factor (null for the intercept).
-    pub vif: Option<f64>,
-}
+/// One row of the coefficient table: the fitted model's [`Coefficient`]
+/// (term name, estimate, standard error, t, p, VIF).
+pub type CoefficientRow = Coefficient;
 
 /// A factor as written in the report (also readable back as a coding file).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -115,18 +102,7 @@ impl FitReport {
                 .into_iter()
                 .map(|(t, v)| (term_name(t, &names), v))
                 .collect(),
-            coefficient_table: model
-                .coefficients
-                .iter()
-                .map(|c| CoefficientRow {
-                    term: c.name.clone(),
-                    estimate: c.estimate,
-                    std_error: c.std_error,
-                    t: c.t,
-                    p: c.p,
-                    vif: c.vif,
-                })
-                .collect(),
+            coefficient_table: model.coefficients.clone(),
             anova: model.anova.clone(),
             r2: model.stats.r2,
             adj_r2: model.stats.adj_r2,
