@@ -17,6 +17,8 @@
 //! - [`discrepancy`]: the discrepancy workflow (`fertibond diagnose`,
 //!   `fertibond synth`).
 //! - [`campaign`]: resumable, parallel campaigns of simulations on disk.
+//! - [`measured`]: the measured-data reader (compression tests, curves,
+//!   material), used by `regenerate`, `diagnose` and `synth`.
 //! - [`csv_lines`]: the line a CSV record starts on, for every reader's
 //!   errors (LF, CRLF and CR files alike).
 //! - [`regen`]: `fertibond regenerate`, the calibration chain end to end.
@@ -34,6 +36,7 @@ pub mod effects;
 pub mod error_chain;
 pub mod export;
 pub mod fit;
+pub mod measured;
 pub mod plot;
 pub mod regen;
 pub mod stats;

@@ -3,7 +3,7 @@
 //! difference means the engine changed and the cache must be rebuilt with
 //! `fertibond synth --build-cache data/discrepancy/model`).
 
-use fertibond::discrepancy::campaign::{run_one, Response, SensitivityCache};
+use fertibond::discrepancy::sensitivity::{run_one, Response, SensitivityCache};
 use fertibond::effects::EffectKind;
 use fertibond_validation::data_dir;
 

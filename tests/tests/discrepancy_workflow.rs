@@ -2,11 +2,11 @@
 //! alarms on pure noise, the paper's Table 9, and the augmented model.
 
 use fertibond::discrepancy::diagnose::{diagnose, Options};
-use fertibond::discrepancy::measured::Measured;
 use fertibond::discrepancy::model::Model;
 use fertibond::discrepancy::report;
 use fertibond::discrepancy::synth::{generate, to_csv, CurveColumns, SynthSpec};
 use fertibond::effects::EffectKind;
+use fertibond::measured::MeasuredSet;
 use fertibond_validation::data_dir;
 
 fn model() -> Model {
@@ -21,7 +21,7 @@ fn synth_file(
     seed: u64,
     replicates: usize,
     cols: &CurveColumns,
-) -> Measured {
+) -> MeasuredSet {
     let spec = SynthSpec {
         effect: Some(effect),
         strength,
@@ -29,7 +29,7 @@ fn synth_file(
         replicates,
     };
     let (rows, _) = generate(m, &spec).unwrap();
-    Measured::parse(&to_csv(&rows, cols), "synth", None).unwrap()
+    MeasuredSet::parse(&to_csv(&rows, cols), std::path::Path::new("synth")).unwrap()
 }
 
 /// The diagnosis of one confusion-matrix case: the matrix's file (20
@@ -107,7 +107,11 @@ fn structure_test_false_alarm_rate_on_pure_noise_is_near_its_level() {
             },
         )
         .unwrap();
-        let d = Measured::parse(&to_csv(&rows, &CurveColumns::Features), "synth", None).unwrap();
+        let d = MeasuredSet::parse(
+            &to_csv(&rows, &CurveColumns::Features),
+            std::path::Path::new("synth"),
+        )
+        .unwrap();
         let dg = diagnose(
             &d,
             &m,
@@ -161,7 +165,7 @@ fn a_max_load_gap_under_its_noise_floor_is_called_so() {
 #[test]
 fn paper_table9_without_replicates_claims_nothing() {
     let paper = Model::load(&data_dir().join("discrepancy/paper-model")).expect("paper model");
-    let d = Measured::read(&data_dir().join("measured/table9_max_load.csv")).unwrap();
+    let d = MeasuredSet::read(&data_dir().join("measured/table9_max_load.csv")).unwrap();
     let dg = diagnose(&d, &paper, &Options::default());
     println!(
         "{}",
@@ -220,11 +224,19 @@ fn curve_files_give_the_same_features_as_the_in_memory_rows() {
     assert!(write_curves(&rows, &dir.path().join("c")).unwrap() > 0);
     let csv = to_csv(&rows, &CurveColumns::Files("c".into()));
     std::fs::write(dir.path().join("m.csv"), &csv).unwrap();
-    let from_files = Measured::read(&dir.path().join("m.csv")).unwrap();
-    let in_memory = Measured::parse(&to_csv(&rows, &CurveColumns::Features), "mem", None).unwrap();
+    let from_files = MeasuredSet::read(&dir.path().join("m.csv")).unwrap();
+    let in_memory = MeasuredSet::parse(
+        &to_csv(&rows, &CurveColumns::Features),
+        std::path::Path::new("mem"),
+    )
+    .unwrap();
     for (a, b) in from_files.samples.iter().zip(&in_memory.samples) {
-        for k in 3..5 {
-            match (a.y[k], b.y[k]) {
+        let pairs = [
+            (a.pre_peak_work_ratio, b.pre_peak_work_ratio),
+            (a.post_peak_load_ratio, b.post_peak_load_ratio),
+        ];
+        for (k, pair) in pairs.into_iter().enumerate() {
+            match pair {
                 (Some(x), Some(y)) => assert!((x / y - 1.0).abs() < 1e-4, "{k}: {x} vs {y}"),
                 (x, y) => assert_eq!(x.is_some(), y.is_some(), "{k}"),
             }
@@ -237,8 +249,8 @@ fn curve_files_give_the_same_features_as_the_in_memory_rows() {
 
 #[test]
 fn a_regeneration_directory_is_a_model() {
-    use fertibond::discrepancy::campaign::Response;
     use fertibond::discrepancy::model::RegenBaseline;
+    use fertibond::discrepancy::sensitivity::Response;
     let dir = data_dir().join("coefficients/regenerated");
     let cache = data_dir().join("discrepancy/model/sensitivity.json");
     // without its own cache and no fallback: an error that says what to give
@@ -272,7 +284,7 @@ fn a_regeneration_directory_is_a_model() {
     let yv = v.baseline(Response::MaxLoad, mean_w, None).unwrap();
     assert!((yv - mean_sim).abs() < 1e-9, "{yv} vs {mean_sim}");
     // and the diagnosis runs on Table 9 against it
-    let d = Measured::read(&data_dir().join("measured/table9_max_load.csv")).unwrap();
+    let d = MeasuredSet::read(&data_dir().join("measured/table9_max_load.csv")).unwrap();
     let dg = diagnose(
         &d,
         &m,

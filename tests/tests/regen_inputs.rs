@@ -1,12 +1,13 @@
 //! The regeneration's inputs checked against the physical data: Eq. 12's
 //! moisture law refitted from `data/`, the contact coefficients inside
 //! Table 2's measured ranges, the material file equal to the tables, and
-//! bad `--measured` / `--material` files named by line and field.
+//! bad `--measured` / `--material` files named by line and column, LF and
+//! CRLF alike.
 
 use std::path::Path;
 
 use fertibond::fit::{FitSettings, ModelKind, RunData};
-use fertibond::regen::inputs::{MaterialFile, Measured};
+use fertibond::measured::{MaterialFile, MeasuredSet};
 use fertibond_predictor::Term;
 use fertibond_validation::{data_dir, data_file};
 
@@ -24,7 +25,7 @@ const EQ12_RESIDUAL_TOL_N: f64 = 1.2;
 
 #[test]
 fn eq12_moisture_law_refitted_from_data() {
-    let m = Measured::read(&data_file("measured/table9_max_load.csv")).unwrap();
+    let m = MeasuredSet::read(&data_file("measured/table9_max_load.csv")).unwrap();
     let data = RunData::from_rows(
         &["moisture"],
         "max_load",
@@ -188,17 +189,26 @@ fn bad_measured_files_name_line_and_field() {
         (
             "sample_id,moisture_content_pct,max_load_N\na,7.4,90\nb,7.4,91\n",
             "",
-            "two distinct moistures",
+            "1 moisture level(s) (7.4 %): fitting load against moisture needs at least 2",
         ),
     ];
     for (i, (text, line, key)) in cases.iter().enumerate() {
-        let p = dir.path().join(format!("d{i}.csv"));
-        std::fs::write(&p, text).unwrap();
-        let e = Measured::read(&p).unwrap_err().to_string();
-        assert!(e.contains(line) && e.contains(key), "case {i}: {e}");
+        // the same line for an Excel (CRLF) file
+        for (ending, text) in [
+            ("lf", text.to_string()),
+            ("crlf", text.replace('\n', "\r\n")),
+        ] {
+            let p = dir.path().join(format!("d{i}-{ending}.csv"));
+            std::fs::write(&p, &text).unwrap();
+            let e = MeasuredSet::read(&p).unwrap_err().to_string();
+            assert!(
+                e.contains(line) && e.contains(key),
+                "case {i} {ending}: {e}"
+            );
+        }
     }
-    assert!(Measured::read(&dir.path().join("missing.csv")).is_err());
+    assert!(MeasuredSet::read(&dir.path().join("missing.csv")).is_err());
     // The shipped Table 9 file is in the format.
-    let m = Measured::read(&data_file("measured/table9_max_load.csv")).unwrap();
+    let m = MeasuredSet::read(&data_file("measured/table9_max_load.csv")).unwrap();
     assert_eq!(m.levels().len(), 5);
 }

@@ -1,16 +1,18 @@
 //! `fertibond diagnose`: the discrepancy workflow.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Args;
 
-use fertibond::discrepancy::diagnose::{check_inputs, diagnose, Options};
-use fertibond::discrepancy::measured::Measured;
+use fertibond::discrepancy::diagnose::{
+    check_inputs, diagnose, Options, LEVELS_PURPOSE, MIN_MOISTURE_LEVELS,
+};
 use fertibond::discrepancy::model::Model;
 use fertibond::discrepancy::{confusion, report};
 use fertibond::effects::EffectKind;
+use fertibond::measured::MeasuredSet;
 
 /// Arguments of `fertibond diagnose`.
 #[derive(Debug, Args)]
@@ -74,15 +76,8 @@ pub struct DiagnoseArgs {
 /// factor of e of scatter.
 const MAX_NOISE_CV: f64 = 1.0;
 
-/// Runs `fertibond diagnose`.
-pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
-    let model =
-        if !a.model.join("model.json").exists() && a.model.join("regeneration.json").exists() {
-            Model::from_regeneration(&a.model, Some(&a.sensitivity), a.regen_baseline)
-        } else {
-            Model::load_with(&a.model, Some(&a.sensitivity))
-        }
-        .with_context(|| format!("loading the model directory {}", a.model.display()))?;
+/// Refuses argument values no diagnosis can use.
+fn check(a: &DiagnoseArgs) -> anyhow::Result<()> {
     if let Some(cv) = a.noise_cv {
         anyhow::ensure!(
             cv.is_finite() && cv > 0.0 && cv <= MAX_NOISE_CV,
@@ -110,6 +105,19 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
             "--strengths: give at least one strength"
         );
     }
+    Ok(())
+}
+
+/// Runs `fertibond diagnose`.
+pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
+    let model =
+        if !a.model.join("model.json").exists() && a.model.join("regeneration.json").exists() {
+            Model::from_regeneration(&a.model, Some(&a.sensitivity), a.regen_baseline)
+        } else {
+            Model::load_with(&a.model, Some(&a.sensitivity))
+        }
+        .with_context(|| format!("loading the model directory {}", a.model.display()))?;
+    check(&a)?;
     let opt = Options {
         bootstrap: a.bootstrap,
         seed: a.seed,
@@ -132,9 +140,7 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
             !a.no_curves,
             &opt,
         )?;
-        print!("{}", c.table());
-        println!("detection power (fraction of cases naming the hidden effect):");
-        print!("{}", c.power_table());
+        print!("{}", c.text());
         if let Some(p) = &a.json {
             std::fs::write(p, serde_json::to_string_pretty(&c)?)
                 .with_context(|| format!("writing {}", p.display()))?;
@@ -142,113 +148,26 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     let path = a.measured.as_ref().context("--measured FILE is required")?;
-    let data = Measured::read(path)?;
+    let data = MeasuredSet::read_with_levels(path, MIN_MOISTURE_LEVELS, LEVELS_PURPOSE)?;
     check_inputs(&data, &model)?;
     if let Some(j) = &a.json {
-        // every file the diagnosis reads
-        let model_files = [
-            a.model.join("model.json"),
-            a.model.join("regeneration.json"),
-            model.dir.join(&model.file.sensitivity),
-        ];
-        let mut inputs: Vec<(&str, &std::path::Path)> = vec![("--measured", path.as_path())];
-        inputs.extend(model_files.iter().map(|f| ("--model", f.as_path())));
-        inputs.extend(
-            data.samples
-                .iter()
-                .filter_map(|s| s.curve.as_deref())
-                .map(|c| ("a curve_csv of --measured", c)),
-        );
+        let inputs = report::input_files(&data, &model, &a.model);
+        let inputs: Vec<(&str, &Path)> = inputs.iter().map(|(f, p)| (*f, p.as_path())).collect();
         super::refuse_overwrite("--json", j, &inputs)?;
     }
     if let Some(out) = &a.out {
-        // the report and the augmented model (DIR/model) must not land in
-        // the model directory being read
-        let m = a.model.canonicalize().ok();
-        let canon = |x: &std::path::Path| x.canonicalize().ok().zip(m.clone());
-        // DIR itself in the model directory, or DIR/model on or above it
-        let report_in_model = canon(out).is_some_and(|(x, m)| x.starts_with(&m));
-        let model_over_model =
-            canon(&out.join("model")).is_some_and(|(x, m)| x == m || m.starts_with(&x));
-        anyhow::ensure!(
-            !report_in_model && !model_over_model,
-            "--out {} overlaps the --model directory {}: the report and the augmented model would be written over the model being read; choose another --out",
-            out.display(),
-            a.model.display()
-        );
-        // an augmented model of an earlier diagnosis into this folder must
-        // not outlive this one's answer (only the files a diagnosis writes)
-        let stale = out.join("model");
-        for f in ["model.json", "sensitivity.json", "coefficients.json"] {
-            let p = stale.join(f);
-            if p.exists() {
-                std::fs::remove_file(&p)
-                    .with_context(|| format!("removing the earlier model file {}", p.display()))?;
-            }
-        }
-        let _ = std::fs::remove_dir(&stale); // only if now empty
+        report::prepare_out(out, &a.model)?;
     }
     let d = diagnose(&data, &model, &opt);
-    let js = report::json(&d);
-    println!("effect: {}  ({})", d.effect, d.reason);
-    if !d.tied.is_empty() {
-        println!(
-            "tied: {}; would separate them: {}",
-            d.tied.join(", "),
-            d.separating_measurement.as_deref().unwrap_or("-")
-        );
-    }
-    println!(
-        "disagreement: structured = {}, covariate {}, region {}, change point {}, size at the wettest moisture {:+.1} %",
-        d.disagreement.structured,
-        d.disagreement.covariate,
-        d.disagreement.region,
-        d.disagreement
-            .change_point_pct
-            .map(|w| format!("{w:.2} %"))
-            .unwrap_or_else(|| "-".into()),
-        100.0 * d.disagreement.size
-    );
-    if let Some(n) = &d.disagreement.note {
-        println!("note: {n}");
-    }
-    for c in &d.candidates {
-        println!(
-            "  {:>15}: evidence {:8.1}  threshold {:6.2} %  wettest magnitude {:.3}",
-            c.effect, c.evidence, c.law.threshold_pct, c.wettest_magnitude
-        );
-    }
-    let floor = d
-        .gap_before
-        .noise_floor
-        .map(|f| format!(" (noise floor of the moisture means {:.2} %)", 100.0 * f))
-        .unwrap_or_default();
-    println!(
-        "gap (mean relative error of max load): before {:.2} %, after {:.2} %{floor}",
-        100.0 * d.gap_before.mean_relative_error,
-        100.0 * d.gap_after.mean_relative_error
-    );
-    if let Some(n) = &d.gap_note {
-        println!("note: {n}");
-    }
+    print!("{}", report::summary(&d));
     if let Some(out) = &a.out {
-        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-        std::fs::write(
-            out.join("report.md"),
-            report::markdown(&d, &data.origin, &model),
-        )?;
-        fertibond::plot::save(&out.join("residuals.svg"), &report::residual_svg(&d))?;
-        std::fs::write(
-            out.join("diagnosis.json"),
-            serde_json::to_string_pretty(&js)?,
-        )?;
-        if let Some(dev) = report::write_augmented(&d, &model, out)? {
+        if let Some(dev) = report::write_out(out, &d, &data, &model)? {
             println!("regenerated predictor coefficients: moisture_load refitted (largest deviation {dev:.3} N)");
         }
         println!("report in {}", out.display());
     }
     if let Some(p) = &a.json {
-        std::fs::write(p, serde_json::to_string_pretty(&js)?)
+        std::fs::write(p, report::json_text(&d))
             .with_context(|| format!("writing {}", p.display()))?;
     }
     Ok(ExitCode::SUCCESS)

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::Args;
 
-use fertibond::discrepancy::campaign::{run_campaign, CampaignSpec, SensitivityCache};
+use fertibond::discrepancy::sensitivity::{run_campaign, SensitivityCache, SensitivitySpec};
 use fertibond::discrepancy::model::{baseline_from_cache, Model};
 use fertibond::discrepancy::synth::{generate, to_csv, write_curves, CurveColumns, SynthSpec};
 use fertibond::effects::EffectKind;
@@ -70,9 +70,9 @@ pub struct SynthArgs {
 /// Runs `fertibond synth`.
 pub fn run(a: SynthArgs) -> anyhow::Result<ExitCode> {
     if let Some(dir) = &a.build_cache {
-        let mut spec = CampaignSpec {
+        let mut spec = SensitivitySpec {
             seeds: a.campaign_seeds.clone(),
-            ..CampaignSpec::default()
+            ..SensitivitySpec::default()
         };
         if !a.campaign_effects.is_empty() {
             spec.effects = a.campaign_effects.clone();
@@ -85,7 +85,7 @@ pub fn run(a: SynthArgs) -> anyhow::Result<ExitCode> {
             let (spec, runs, wall) = SensitivityCache::read_runs(&path)?;
             SensitivityCache::from_runs(spec, runs, wall)
         } else {
-            let n = fertibond::discrepancy::campaign::plan(&spec).len();
+            let n = fertibond::discrepancy::sensitivity::plan(&spec).len();
             eprintln!("sensitivity campaign: {n} DEM runs");
             run_campaign(&spec).context("running the sensitivity campaign")?
         };

@@ -5,11 +5,11 @@
 use serde::Serialize;
 
 use super::diagnose::{diagnose, Options, GAP_FLOORS};
-use super::measured::Measured;
 use super::model::Model;
 use super::synth::{generate, to_csv, CurveColumns, SynthSpec};
 use super::DiscrepancyError;
 use crate::effects::EffectKind;
+use crate::measured::MeasuredSet;
 
 /// One case.
 #[derive(Debug, Clone, Serialize)]
@@ -116,7 +116,7 @@ pub fn run(
         } else {
             CurveColumns::None
         };
-        let data = Measured::parse(&to_csv(&rows, &cols), "synth", None)?;
+        let data = MeasuredSet::parse(&to_csv(&rows, &cols), std::path::Path::new("synth"))?;
         let d = diagnose(&data, model, &Options { seed: seed ^ 0xd1a9, ..opt.clone() });
         let region_sys = |g: &super::diagnose::Gap| {
             g.systematic_per_region
@@ -227,6 +227,16 @@ pub fn run(
 }
 
 impl Confusion {
+    /// The console report: the matrix ([`Confusion::table`]) and the
+    /// detection power ([`Confusion::power_table`]).
+    pub fn text(&self) -> String {
+        format!(
+            "{}detection power (fraction of cases naming the hidden effect):\n{}",
+            self.table(),
+            self.power_table()
+        )
+    }
+
     /// The matrix as text: rows truth, columns answer.
     pub fn table(&self) -> String {
         let mut answers: Vec<String> = vec!["none".into()];

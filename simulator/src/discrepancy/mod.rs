@@ -4,22 +4,27 @@
 //! See `docs/DISCREPANCY.md` for the workflow, the statistics and the
 //! thresholds' rationale.
 //!
-//! - [`campaign`]: the per-effect sensitivity campaign and its cache.
-//! - [`measured`]: the measured-data reader (format in `data/README.md`).
+//! - [`sensitivity`]: the per-effect sensitivity campaign (run through
+//!   [`crate::campaign`]) and its cache of response surfaces.
 //! - [`model`]: the model directory (`--model DIR`): baseline responses,
 //!   the optional effect with its fitted law, the sensitivity cache.
 //! - [`synth`]: "measured" data with a hidden effect.
-//! - [`diagnose`]: residuals, structure tests, candidate fitting, scoring,
-//!   bootstrap, identifiability, the before/after gap and report.
+//! - [`diagnose`]: residuals, noise, structure tests, candidate fitting and
+//!   scoring, decision, bootstrap, the before/after gap.
+//! - [`report`]: the report directory (`--out DIR`: markdown, residual
+//!   plot, JSON, the augmented model) and the console summary.
+//! - [`confusion`]: the confusion matrix over synthetic data.
+//!
+//! The measured data are read by [`crate::measured`], the reader that
+//! `fertibond regenerate` uses too.
 
 use std::path::Path;
 
-pub mod campaign;
 pub mod confusion;
 pub mod diagnose;
-pub mod measured;
 pub mod model;
 pub mod report;
+pub mod sensitivity;
 pub mod synth;
 
 /// Errors of the discrepancy workflow.
@@ -49,13 +54,13 @@ pub enum DiscrepancyError {
         /// What is wrong.
         why: String,
     },
-    /// A bad row of a measured-data file.
+    /// A sample of a measured-data file that the model cannot diagnose.
     #[error("{path}, line {line}: {why}")]
     Row {
         /// The file.
         path: String,
         /// 1-based line number.
-        line: usize,
+        line: u64,
         /// What is wrong.
         why: String,
     },
@@ -69,9 +74,26 @@ pub enum DiscrepancyError {
         /// What is wrong.
         why: String,
     },
+    /// A report directory that would be written over the model being read.
+    #[error(
+        "--out {out} overlaps the --model directory {model}: the report and the augmented model \
+         would be written over the model being read; choose another --out"
+    )]
+    OutOverlapsModel {
+        /// The report directory.
+        out: String,
+        /// The model directory.
+        model: String,
+    },
     /// The effect library.
     #[error(transparent)]
     Effect(#[from] crate::effects::EffectError),
+    /// Measured data.
+    #[error(transparent)]
+    Measured(#[from] crate::measured::MeasuredError),
+    /// The sensitivity campaign's directory.
+    #[error(transparent)]
+    Campaign(#[from] crate::campaign::CampaignError),
     /// Predictor / export.
     #[error("regenerating the predictor coefficients: {0}")]
     Export(String),
@@ -87,14 +109,13 @@ impl DiscrepancyError {
     }
 }
 
-/// Writes a file atomically: a temporary file beside it, then a rename.
+/// Writes a file atomically ([`crate::campaign::store::atomic_write`]:
+/// temporary file, fsync, rename), creating its directory.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), DiscrepancyError> {
     if let Some(dir) = path.parent() {
         if !dir.as_os_str().is_empty() {
             std::fs::create_dir_all(dir).map_err(|e| DiscrepancyError::io(dir, e))?;
         }
     }
-    let tmp = path.with_extension("tmp~");
-    std::fs::write(&tmp, bytes).map_err(|e| DiscrepancyError::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| DiscrepancyError::io(path, e))
+    Ok(crate::campaign::store::atomic_write(path, bytes)?)
 }

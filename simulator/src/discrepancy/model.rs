@@ -12,7 +12,7 @@
 //!   load path across a side-lying cylinder scales with its length; 0 for
 //!   the displacement), and, in an augmented model, an effect `e` with its
 //!   moisture law `m(w)` and its cached response surface `l_e,k`
-//!   ([`super::campaign`]);
+//!   ([`super::sensitivity`]);
 //! - the sensitivity cache `sensitivity.json` (path in `model.json`,
 //!   relative to the directory);
 //! - optionally a predictor coefficient set (path in `model.json`) whose
@@ -29,7 +29,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::campaign::{Response, SensitivityCache, NR};
+use super::sensitivity::{Response, SensitivityCache, NR};
 use super::DiscrepancyError;
 use crate::effects::Effect;
 

@@ -1,14 +1,17 @@
-//! The before/after report, the residual plot, the augmented model and the
-//! regenerated predictor coefficients.
+//! The diagnosis's outputs: the console summary, the report directory
+//! (`--out DIR`: `report.md`, `residuals.svg`, `diagnosis.json` and the
+//! augmented model `DIR/model/` with its regenerated predictor
+//! coefficients) and the JSON summary.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use fertibond_predictor::{CodedQuadratic, Term, TermCoefficient};
 
-use super::campaign::Response;
 use super::diagnose::{Diagnosis, Gap};
 use super::model::Model;
+use super::sensitivity::Response;
 use super::DiscrepancyError;
+use crate::measured::MeasuredSet;
 use crate::plot::{Chart, RefLine, Series};
 
 /// The after-residuals are drawn this far (moisture %) right of the
@@ -68,7 +71,7 @@ pub fn residual_svg(d: &Diagnosis) -> String {
 fn group_means(pts: &[(f64, f64, f64)], pick: fn(&(f64, f64, f64)) -> f64) -> Vec<(f64, f64)> {
     let mut g: Vec<(i64, f64, usize)> = Vec::new();
     for p in pts {
-        let key = super::measured::moisture_key(p.0);
+        let key = crate::measured::moisture_key(p.0);
         match g.iter_mut().find(|(k, _, _)| *k == key) {
             Some(e) => {
                 e.1 += pick(p);
@@ -321,6 +324,145 @@ pub fn write_augmented(
     }
     Model::write_file(&file, &dir)?;
     Ok(dev)
+}
+
+/// The files a diagnosis of `data` against `model` (given as the model
+/// directory `model_arg`) reads, each with the option it came from: an
+/// output must not replace one of them.
+pub fn input_files(
+    data: &MeasuredSet,
+    model: &Model,
+    model_arg: &Path,
+) -> Vec<(&'static str, PathBuf)> {
+    let mut v = vec![("--measured", data.path.clone())];
+    for f in [
+        model_arg.join("model.json"),
+        model_arg.join("regeneration.json"),
+        model.dir.join(&model.file.sensitivity),
+    ] {
+        v.push(("--model", f));
+    }
+    v.extend(
+        data.samples
+            .iter()
+            .filter_map(|s| s.curve_csv.clone())
+            .map(|c| ("a curve_csv of --measured", c)),
+    );
+    v
+}
+
+/// Readies the report directory `out` for a diagnosis against the model
+/// directory `model_dir`: refuses an `out` that lies in the model directory
+/// or whose `out/model` (the augmented model) would be written on or above
+/// it, and removes the files an earlier diagnosis wrote into `out/model`,
+/// so that its augmented model cannot outlive this diagnosis's answer.
+pub fn prepare_out(out: &Path, model_dir: &Path) -> Result<(), DiscrepancyError> {
+    let m = model_dir.canonicalize().ok();
+    let canon = |x: &Path| x.canonicalize().ok().zip(m.clone());
+    let report_in_model = canon(out).is_some_and(|(x, m)| x.starts_with(&m));
+    let model_over_model =
+        canon(&out.join("model")).is_some_and(|(x, m)| x == m || m.starts_with(&x));
+    if report_in_model || model_over_model {
+        return Err(DiscrepancyError::OutOverlapsModel {
+            out: out.display().to_string(),
+            model: model_dir.display().to_string(),
+        });
+    }
+    let stale = out.join("model");
+    for f in AUGMENTED_FILES {
+        let p = stale.join(f);
+        if p.exists() {
+            std::fs::remove_file(&p).map_err(|e| DiscrepancyError::io(&p, e))?;
+        }
+    }
+    let _ = std::fs::remove_dir(&stale); // only if now empty
+    Ok(())
+}
+
+/// The files of the augmented model that [`write_augmented`] writes.
+const AUGMENTED_FILES: [&str; 3] = ["model.json", "sensitivity.json", "coefficients.json"];
+
+/// Writes the report directory `out` (after [`prepare_out`]): the
+/// markdown report, the residual plot, the JSON summary and the augmented
+/// model. Returns the largest deviation of the regenerated moisture model
+/// (N), if a coefficient set was regenerated.
+pub fn write_out(
+    out: &Path,
+    d: &Diagnosis,
+    data: &MeasuredSet,
+    model: &Model,
+) -> Result<Option<f64>, DiscrepancyError> {
+    std::fs::create_dir_all(out).map_err(|e| DiscrepancyError::io(out, e))?;
+    let write = |name: &str, text: &str| {
+        let p = out.join(name);
+        std::fs::write(&p, text).map_err(|e| DiscrepancyError::io(&p, e))
+    };
+    write(
+        "report.md",
+        &markdown(d, &data.path.display().to_string(), model),
+    )?;
+    let svg = out.join("residuals.svg");
+    crate::plot::save(&svg, &residual_svg(d)).map_err(|e| DiscrepancyError::io(&svg, e))?;
+    write("diagnosis.json", &json_text(d))?;
+    write_augmented(d, model, out)
+}
+
+/// The JSON summary as text ([`json`], pretty-printed).
+pub fn json_text(d: &Diagnosis) -> String {
+    serde_json::to_string_pretty(&json(d)).unwrap_or_else(|_| "null".into())
+}
+
+/// The console summary: the answer, the disagreement, every candidate and
+/// the gap before and after.
+pub fn summary(d: &Diagnosis) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(s, "effect: {}  ({})", d.effect, d.reason);
+    if !d.tied.is_empty() {
+        let _ = writeln!(
+            s,
+            "tied: {}; would separate them: {}",
+            d.tied.join(", "),
+            d.separating_measurement.as_deref().unwrap_or("-")
+        );
+    }
+    let g = &d.disagreement;
+    let _ = writeln!(
+        s,
+        "disagreement: structured = {}, covariate {}, region {}, change point {}, size at the wettest moisture {:+.1} %",
+        g.structured,
+        g.covariate,
+        g.region,
+        g.change_point_pct
+            .map(|w| format!("{w:.2} %"))
+            .unwrap_or_else(|| "-".into()),
+        100.0 * g.size
+    );
+    if let Some(n) = &g.note {
+        let _ = writeln!(s, "note: {n}");
+    }
+    for c in &d.candidates {
+        let _ = writeln!(
+            s,
+            "  {:>15}: evidence {:8.1}  threshold {:6.2} %  wettest magnitude {:.3}",
+            c.effect, c.evidence, c.law.threshold_pct, c.wettest_magnitude
+        );
+    }
+    let floor = d
+        .gap_before
+        .noise_floor
+        .map(|f| format!(" (noise floor of the moisture means {:.2} %)", 100.0 * f))
+        .unwrap_or_default();
+    let _ = writeln!(
+        s,
+        "gap (mean relative error of max load): before {:.2} %, after {:.2} %{floor}",
+        100.0 * d.gap_before.mean_relative_error,
+        100.0 * d.gap_after.mean_relative_error
+    );
+    if let Some(n) = &d.gap_note {
+        let _ = writeln!(s, "note: {n}");
+    }
+    s
 }
 
 #[cfg(test)]

@@ -28,7 +28,7 @@
 //!   `n ~ N(0, 5 %)` (choices, like the scalar noise), capped at the peak
 //!   load so that the curve's largest load is the sample's max load. The pre-peak work
 //!   ratio and post-peak ratio of the sample are computed from this curve
-//!   ([`super::campaign::curve_features`]), exactly as `diagnose` computes
+//!   ([`crate::measured::curve::curve_features`]), exactly as `diagnose` computes
 //!   them from a curve file.
 //!
 //! The effect's law is threshold-linear with `threshold` drawn uniformly in
@@ -39,10 +39,11 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use super::campaign::{curve_features, Response, SensitivityCache, NR};
 use super::model::Model;
+use super::sensitivity::{Response, SensitivityCache, SensitivityRun, NR};
 use super::DiscrepancyError;
 use crate::effects::{Effect, EffectKind, MoistureLaw};
+use crate::measured::curve::{curve_features, peak_row};
 
 /// Moistures of a synthetic data set (% w.b.).
 pub const MOISTURES: [f64; 7] = [7.4, 10.7, 12.4, 13.9, 15.3, 17.0, 18.9];
@@ -155,7 +156,7 @@ fn interp(curve: &[[f64; 2]], x: f64) -> Option<f64> {
     Some(last[1])
 }
 
-fn shape_of(run: &super::campaign::CampaignRun) -> Option<Shape> {
+fn shape_of(run: &SensitivityRun) -> Option<Shape> {
     let ipk = run.peak_row()?;
     let c = &run.curve;
     let [xp, fp] = c[ipk];
@@ -355,11 +356,7 @@ pub fn generate(
                 curve = sample_curve(&shape, xp, fp, noise);
                 // the peak as a reader of the curve file finds it: the
                 // largest load, the row at xp (the post-peak part is capped)
-                let ipk = curve
-                    .iter()
-                    .enumerate()
-                    .fold(0, |k, (i, r)| if r[1] > curve[k][1] { i } else { k });
-                let (wr, pp) = curve_features(&curve, ipk);
+                let (wr, pp) = curve_features(&curve, peak_row(&curve));
                 y[Response::PrePeakWorkRatio.index()] = wr;
                 y[Response::PostPeakRatio.index()] = pp;
             }

@@ -75,7 +75,6 @@
 //! See [`Resolution`]: `quick` (CI; coarse but real), `full` and `smoke`
 //! (the campaign machinery's tests only: not physical).
 
-pub mod inputs;
 mod pipeline;
 pub mod report;
 

@@ -7,13 +7,13 @@ use std::time::Instant;
 use fertibond_predictor::{CoefficientSet, ParameterKnot, ReferencePredictor, Term};
 use serde::Serialize;
 
-use super::inputs::{ContactChoice, InputError, MaterialFile, Measured};
 use super::Resolution;
 use crate::campaign::{self, CampaignError, FactorValue, RunRecord, RunSpec, RunStatus};
 use crate::dem::CompressionConfig;
 use crate::doe::{self, DesignError};
 use crate::export::{self, ExportError};
 use crate::fit::{self, FitError, FitReport, FitSettings, FittedModel, ModelKind, RunData};
+use crate::measured::{ContactChoice, MaterialFile, MeasuredError as InputError, MeasuredSet};
 
 /// The five bonding factors, in the paper's order.
 pub const FACTORS: [&str; 5] = ["A", "B", "C", "D", "E"];
@@ -728,7 +728,7 @@ const TARGET_MOISTURE_TOL_PCT: f64 = 0.5;
 /// Checks that `--target-moisture` names a level of `measured` (to
 /// [`TARGET_MOISTURE_TOL_PCT`]), before any simulation runs.
 fn check_target_moisture(
-    measured: &Measured,
+    measured: &MeasuredSet,
     target_pct: f64,
     measured_path: &Path,
 ) -> Result<(), RegenError> {
@@ -778,7 +778,7 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         .measured
         .clone()
         .unwrap_or_else(|| opts.data_dir.join("measured/table9_max_load.csv"));
-    let measured = Measured::read(&measured_path)?;
+    let measured = MeasuredSet::read(&measured_path)?;
     check_target_moisture(&measured, opts.target_moisture_pct, &measured_path)?;
     let (material, material_file) = load_material(&opts.data_dir, opts.material.as_deref())?;
     let choice = material.choice(Path::new(&material_file))?;
@@ -1579,7 +1579,7 @@ fn find_anchor(set: &CoefficientSet) -> Option<([f64; 4], CoefficientSet, Refere
 fn write_tables(
     dir: &Path,
     bbd: &[(RunSpec, RunRecord)],
-    measured: &Measured,
+    measured: &MeasuredSet,
 ) -> Result<(), RegenError> {
     let mut t7 = String::from("run,A_N_per_m3,B_N_per_m3,D_Pa,E_mm,Y1_displacement_mm,Y2_load_N\n");
     let mut k = 0;

@@ -1,11 +1,11 @@
 //! The per-effect sensitivity campaign and its cached response surfaces.
 //!
-//! One campaign runs the coarse pellet ([`CampaignSpec`]) with no effect and
-//! with each effect of [`crate::effects`] at magnitudes `m` (default 1/3,
-//! 2/3, 1), for a few packing seeds. For every effect `e` and response `k`
-//! (maximum load, displacement at peak, initial stiffness) the log ratio to
-//! the same seed's no-effect run, `l_k(m) = ln(Y_k(m) / Y_k(0))`, is fitted
-//! by least squares through the origin with the quadratic
+//! One campaign runs the coarse pellet ([`SensitivitySpec`]) with no effect
+//! and with each effect of [`crate::effects`] at magnitudes `m` (default
+//! 1/3, 2/3, 1), for a few packing seeds. For every effect `e` and response
+//! `k` ([`Response`]) the log ratio to the same seed's no-effect run,
+//! `l_k(m) = ln(Y_k(m) / Y_k(0))`, is fitted by least squares through the
+//! origin with the quadratic
 //!
 //! `l_k(m) = b1 m + b2 m^2`
 //!
@@ -20,16 +20,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::dem::CompressionConfig;
 use crate::effects::{run_with_effect, EffectKind};
+use crate::measured::curve::curve_features;
+use crate::measured::MeasuredSample;
 
 use super::DiscrepancyError;
 
 /// Number of responses ([`Response::ALL`]).
 pub const NR: usize = 5;
-
-/// Travel past the peak at which the post-peak load is read (mm). The DEM
-/// run stops `stop_past_peak_mm` = 0.2 mm after fracture, so 0.1 mm lies
-/// inside every fractured run's curve.
-pub const POST_PEAK_OFFSET_MM: f64 = 0.1;
 
 /// The scalar responses of a compression test: three from the test's
 /// summary and two from its force-displacement curve.
@@ -88,41 +85,23 @@ impl Response {
     pub fn from_curve(self) -> bool {
         matches!(self, Response::PrePeakWorkRatio | Response::PostPeakRatio)
     }
-}
 
-/// The curve features of a force-displacement curve `[travel mm, load N]`
-/// (travel increasing) whose peak is row `ipk`: the pre-peak work ratio
-/// `W / (F_pk x_pk)` with the work to the peak `W` by the trapezoid rule
-/// from the first row, and the post-peak ratio `F(x_pk + 0.1 mm) / F_pk`
-/// (linear interpolation; `None` when the curve ends before, or the load
-/// there is not positive).
-pub fn curve_features(curve: &[[f64; 2]], ipk: usize) -> (Option<f64>, Option<f64>) {
-    if ipk >= curve.len() {
-        return (None, None);
-    }
-    let work: f64 = curve[..=ipk]
-        .windows(2)
-        .map(|w| 0.5 * (w[0][1] + w[1][1]) * (w[1][0] - w[0][0]))
-        .sum();
-    let [xp, fp] = curve[ipk];
-    let target = xp + POST_PEAK_OFFSET_MM;
-    let mut ratio = None;
-    for w in curve[ipk..].windows(2) {
-        if w[1][0] >= target - 1e-12 {
-            let t = ((target - w[0][0]) / (w[1][0] - w[0][0]).max(1e-15)).clamp(0.0, 1.0);
-            let f = w[0][1] + t * (w[1][1] - w[0][1]);
-            ratio = (f > 0.0 && fp > 0.0).then_some(f / fp);
-            break;
+    /// Its value in a measured sample, if measured.
+    pub fn of(self, s: &MeasuredSample) -> Option<f64> {
+        match self {
+            Response::MaxLoad => Some(s.max_load_n),
+            Response::DisplacementAtMax => s.displacement_at_max_mm,
+            Response::InitialStiffness => s.initial_stiffness_n_per_mm,
+            Response::PrePeakWorkRatio => s.pre_peak_work_ratio,
+            Response::PostPeakRatio => s.post_peak_load_ratio,
         }
     }
-    let wr = work / (fp * (xp - curve[0][0]));
-    ((wr.is_finite() && wr > 0.0 && ipk > 0).then_some(wr), ratio)
 }
 
-/// The coarse campaign's settings.
+/// The sensitivity campaign's settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct CampaignSpec {
+pub struct SensitivitySpec {
     /// Sphere radius (mm) (default: 0.5, the DEM default pellet).
     pub sphere_radius_mm: f64,
     /// Pellet length (mm) (default: 10, the reference length).
@@ -137,9 +116,9 @@ pub struct CampaignSpec {
     pub effects: Vec<EffectKind>,
 }
 
-impl Default for CampaignSpec {
+impl Default for SensitivitySpec {
     fn default() -> Self {
-        CampaignSpec {
+        SensitivitySpec {
             sphere_radius_mm: 0.5,
             length_mm: 10.0,
             max_travel_mm: 3.0,
@@ -150,7 +129,7 @@ impl Default for CampaignSpec {
     }
 }
 
-impl CampaignSpec {
+impl SensitivitySpec {
     /// The no-effect run configuration for a seed (the paper's Box-Behnken
     /// centre point A-E on the coarse pellet).
     pub fn base_config(&self, seed: u64) -> CompressionConfig {
@@ -166,7 +145,7 @@ impl CampaignSpec {
 /// One campaign run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct CampaignRun {
+pub struct SensitivityRun {
     /// Effect (`None`: baseline).
     pub effect: Option<EffectKind>,
     /// Magnitude (-).
@@ -183,7 +162,7 @@ pub struct CampaignRun {
     pub wall_time_s: f64,
     /// The force-displacement curve, `[travel mm, top-plate load N]`, every
     /// [`CURVE_STRIDE`]-th recorded row plus the peak row and the last row
-    /// (empty in caches built before curves were stored).
+    /// (empty in a cache of format version 1, which stored none).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub curve: Vec<[f64; 2]>,
     /// Pre-peak work ratio from the stored curve (-) ([`curve_features`]).
@@ -198,18 +177,20 @@ pub struct CampaignRun {
 /// records every 0.0025 mm of travel by default, so 4 gives 0.01 mm).
 pub const CURVE_STRIDE: usize = 4;
 
-/// Downsamples a run's curve for the cache: every [`CURVE_STRIDE`]-th row,
-/// the row of the peak load `peak_at_mm` and the last row, in travel order.
-pub fn store_curve(rows: &[crate::dem::CurveRow], peak_at_mm: f64) -> Vec<[f64; 2]> {
-    let n = rows.len();
-    rows.iter()
+/// Downsamples a run's curve `(travel mm, top-plate load N)` for the
+/// cache: every [`CURVE_STRIDE`]-th row, the row of the peak load
+/// `peak_at_mm` and the last row, in travel order.
+pub fn store_curve(curve: &[(f64, f64)], peak_at_mm: f64) -> Vec<[f64; 2]> {
+    let n = curve.len();
+    curve
+        .iter()
         .enumerate()
-        .filter(|(i, r)| i % CURVE_STRIDE == 0 || *i + 1 == n || r.displacement_mm == peak_at_mm)
-        .map(|(_, r)| [r.displacement_mm, r.load_top_n])
+        .filter(|(i, r)| i % CURVE_STRIDE == 0 || *i + 1 == n || r.0 == peak_at_mm)
+        .map(|(_, r)| [r.0, r.1])
         .collect()
 }
 
-impl CampaignRun {
+impl SensitivityRun {
     /// The response value, if present.
     pub fn get(&self, r: Response) -> Option<f64> {
         match r {
@@ -279,9 +260,9 @@ pub struct SensitivityCache {
     /// Format version (2: five responses, curves stored).
     pub format_version: u32,
     /// How the runs were made.
-    pub spec: CampaignSpec,
+    pub spec: SensitivitySpec,
     /// Every run.
-    pub runs: Vec<CampaignRun>,
+    pub runs: Vec<SensitivityRun>,
     /// The surfaces.
     pub effects: Vec<EffectSurfaces>,
     /// Mean no-effect responses over the seeds, per [`Response::ALL`].
@@ -333,7 +314,11 @@ fn fit_surface(pts: &[(f64, f64)]) -> Option<Surface> {
 
 impl SensitivityCache {
     /// Fits the surfaces and summaries from runs.
-    pub fn from_runs(spec: CampaignSpec, mut runs: Vec<CampaignRun>, wall_time_s: f64) -> Self {
+    pub fn from_runs(
+        spec: SensitivitySpec,
+        mut runs: Vec<SensitivityRun>,
+        wall_time_s: f64,
+    ) -> Self {
         for r in &mut runs {
             r.fill_curve_features();
         }
@@ -410,7 +395,7 @@ impl SensitivityCache {
             return Err(DiscrepancyError::Format {
                 path: path.display().to_string(),
                 why: format!(
-                    "format_version {} (expected 2; refit an older cache with `fertibond synth --build-cache DIR --refit-only`)",
+                    "format_version {} (expected 2; refit a cache of another version with `fertibond synth --build-cache DIR --refit-only`)",
                     c.format_version
                 ),
             });
@@ -422,11 +407,11 @@ impl SensitivityCache {
     /// format version (for `--refit-only`).
     pub fn read_runs(
         path: &Path,
-    ) -> Result<(CampaignSpec, Vec<CampaignRun>, f64), DiscrepancyError> {
+    ) -> Result<(SensitivitySpec, Vec<SensitivityRun>, f64), DiscrepancyError> {
         #[derive(Deserialize)]
         struct Runs {
-            spec: CampaignSpec,
-            runs: Vec<CampaignRun>,
+            spec: SensitivitySpec,
+            runs: Vec<SensitivityRun>,
             wall_time_s: f64,
         }
         let text = std::fs::read_to_string(path).map_err(|e| DiscrepancyError::io(path, e))?;
@@ -448,7 +433,7 @@ impl SensitivityCache {
 }
 
 /// All `(effect, magnitude, seed)` runs of a spec (baselines first).
-pub fn plan(spec: &CampaignSpec) -> Vec<(Option<EffectKind>, f64, u64)> {
+pub fn plan(spec: &SensitivitySpec) -> Vec<(Option<EffectKind>, f64, u64)> {
     let mut out: Vec<(Option<EffectKind>, f64, u64)> =
         spec.seeds.iter().map(|&s| (None, 0.0, s)).collect();
     for &e in &spec.effects {
@@ -463,12 +448,12 @@ pub fn plan(spec: &CampaignSpec) -> Vec<(Option<EffectKind>, f64, u64)> {
 
 /// Runs one planned run.
 pub fn run_one(
-    spec: &CampaignSpec,
+    spec: &SensitivitySpec,
     (effect, magnitude, seed): (Option<EffectKind>, f64, u64),
-) -> Result<CampaignRun, DiscrepancyError> {
+) -> Result<SensitivityRun, DiscrepancyError> {
     let cfg = spec.base_config(seed);
     let r = run_with_effect(&cfg, effect, magnitude, &mut ())?;
-    Ok(CampaignRun {
+    Ok(SensitivityRun {
         effect,
         magnitude,
         seed,
@@ -476,7 +461,13 @@ pub fn run_one(
         displacement_at_max_mm: r.displacement_at_peak_mm,
         initial_stiffness_n_per_mm: r.initial_stiffness_n_per_mm,
         wall_time_s: r.wall_time_s,
-        curve: store_curve(&r.curve, r.displacement_at_peak_mm),
+        curve: store_curve(
+            &r.curve
+                .iter()
+                .map(|c| (c.displacement_mm, c.load_top_n))
+                .collect::<Vec<_>>(),
+            r.displacement_at_peak_mm,
+        ),
         pre_peak_work_ratio: None,
         post_peak_ratio: None,
     })
@@ -488,11 +479,11 @@ pub fn run_one(
 
 /// Runs the whole campaign (in parallel over runs with the `parallel`
 /// feature) and fits the surfaces.
-pub fn run_campaign(spec: &CampaignSpec) -> Result<SensitivityCache, DiscrepancyError> {
+pub fn run_campaign(spec: &SensitivitySpec) -> Result<SensitivityCache, DiscrepancyError> {
     let start = std::time::Instant::now();
     let runs = plan(spec);
     #[cfg(feature = "parallel")]
-    let results: Vec<Result<CampaignRun, DiscrepancyError>> = {
+    let results: Vec<Result<SensitivityRun, DiscrepancyError>> = {
         use rayon::prelude::*;
         runs.par_iter()
             .map(|&r| {
@@ -512,7 +503,7 @@ pub fn run_campaign(spec: &CampaignSpec) -> Result<SensitivityCache, Discrepancy
             .collect()
     };
     #[cfg(not(feature = "parallel"))]
-    let results: Vec<Result<CampaignRun, DiscrepancyError>> =
+    let results: Vec<Result<SensitivityRun, DiscrepancyError>> =
         runs.iter().map(|&r| run_one(spec, r)).collect();
     let runs = results.into_iter().collect::<Result<Vec<_>, _>>()?;
     Ok(SensitivityCache::from_runs(
@@ -525,22 +516,6 @@ pub fn run_campaign(spec: &CampaignSpec) -> Result<SensitivityCache, Discrepancy
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn curve_features_of_known_shapes() {
-        // straight rise to 100 N at 1 mm, then a linear drop to 40 N at 1.2 mm
-        let mut c: Vec<[f64; 2]> = (0..=100).map(|i| [i as f64 * 0.01, i as f64]).collect();
-        for j in 1..=20 {
-            c.push([1.0 + j as f64 * 0.01, 100.0 - 3.0 * j as f64]);
-        }
-        let (w, p) = curve_features(&c, 100);
-        assert!((w.unwrap() - 0.5).abs() < 1e-12, "{w:?}");
-        assert!((p.unwrap() - 0.7).abs() < 1e-12, "{p:?}");
-        // a curve that stops at the peak has no post-peak ratio
-        let (w, p) = curve_features(&c[..=100], 100);
-        assert!(w.is_some() && p.is_none());
-        assert_eq!(curve_features(&c, 500), (None, None));
-    }
 
     #[test]
     fn surface_fit_recovers_a_quadratic_through_the_origin() {
