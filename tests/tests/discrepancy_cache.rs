@@ -1,9 +1,10 @@
 //! The committed sensitivity cache matches a fresh DEM regeneration of a
-//! slice of it (two effect runs; the DEM engine is deterministic, so any
-//! difference means the engine changed and the cache must be rebuilt with
-//! `fertibond synth --build-cache data/discrepancy/model`).
+//! slice of it, run as the cache is built: planned, run and collected
+//! through `fertibond::campaign` (two effect runs; the DEM engine is
+//! deterministic, so any difference means the engine changed and the cache
+//! must be rebuilt with `fertibond synth --build-cache data/discrepancy/model`).
 
-use fertibond::discrepancy::sensitivity::{run_one, Response, SensitivityCache};
+use fertibond::discrepancy::sensitivity::{collect_runs, plan_runs, Response, SensitivityCache};
 use fertibond::effects::EffectKind;
 use fertibond_validation::data_dir;
 
@@ -20,7 +21,20 @@ fn fresh_run_matches(effect: EffectKind, magnitude: f64) {
         .iter()
         .find(|r| r.effect == Some(effect) && (r.magnitude - magnitude).abs() < 1e-12)
         .unwrap_or_else(|| panic!("a {effect} run at magnitude {magnitude} in the cache"));
-    let fresh = run_one(&cache.spec, (stored.effect, stored.magnitude, stored.seed)).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let run = (stored.effect, stored.magnitude, stored.seed);
+    let c = plan_runs(dir.path(), &cache.spec, &[run], false).unwrap();
+    assert_eq!(c.run_pending(1, true).unwrap(), 1);
+    let fresh = collect_runs(&c).unwrap().remove(0);
+    // bit for bit, the curve that synth samples included
+    assert_eq!(
+        fresh.curve, stored.curve,
+        "{effect}: the stored curve differs"
+    );
+    assert_eq!(fresh.seed, stored.seed);
+    assert_eq!(fresh.magnitude.to_bits(), stored.magnitude.to_bits());
+    // a second run of the same campaign is resumed: nothing to do
+    assert_eq!(c.run_pending(1, true).unwrap(), 0);
     for r in Response::ALL {
         match (stored.get(r), fresh.get(r)) {
             (Some(a), Some(b)) => assert!(

@@ -49,7 +49,8 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::dem::{CompressionConfig, CompressionTest};
+use crate::dem::{CompressionConfig, CompressionResult, CompressionTest};
+use crate::effects::{run_with_effect, EffectKind};
 
 pub use error::CampaignError;
 
@@ -74,7 +75,9 @@ pub struct FactorValue {
 pub struct RunSpec {
     /// Run id: a short file-name-safe label (`pb-01`), unique in its campaign.
     pub id: String,
-    /// The factors this run sets (for tables; `config` is authoritative).
+    /// The factors this run sets (for tables; `config` is authoritative,
+    /// except that a factor named after an effect of [`crate::effects`]
+    /// makes the run that effect's at the factor's value: [`RunSpec::effect`]).
     pub factors: Vec<FactorValue>,
     /// The full DEM configuration.
     pub config: CompressionConfig,
@@ -84,6 +87,16 @@ impl RunSpec {
     /// The spec's hash (16 hex digits).
     pub fn hash(&self) -> String {
         store::hash_json(self).unwrap_or_else(|_| "unhashable".into())
+    }
+
+    /// The effect of [`crate::effects`] that a factor names (the
+    /// discrepancy workflow's sensitivity campaign: factor `swelling` =
+    /// magnitude 0.5), with its magnitude; the run then goes through
+    /// [`crate::effects::run_with_effect`].
+    pub fn effect(&self) -> Option<(EffectKind, f64)> {
+        self.factors
+            .iter()
+            .find_map(|f| EffectKind::parse(&f.name).ok().map(|k| (k, f.actual)))
     }
 
     fn check_id(&self) -> Result<(), CampaignError> {
@@ -520,9 +533,7 @@ fn execute(rd: &Path, spec: &RunSpec) -> Result<RunRecord, CampaignError> {
     let mut cfg = spec.config.clone();
     cfg.threads = 0;
     cfg.vtk_every_mm = None;
-    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        CompressionTest::new(cfg).and_then(|t| t.run(&mut ()))
-    }));
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| simulate(spec, cfg)));
     let wall = start.elapsed().as_secs_f64();
     let mut rec = RunRecord {
         id: spec.id.clone(),
@@ -560,7 +571,7 @@ fn execute(rd: &Path, spec: &RunSpec) -> Result<RunRecord, CampaignError> {
             rec.state_hash = Some(format!("{:016x}", r.state_hash));
         }
         Ok(Err(e)) => {
-            rec.error = Some(crate::error_chain::error_chain(&e));
+            rec.error = Some(crate::error_chain::error_chain(e.as_ref()));
         }
         Err(panic) => {
             let what = panic
@@ -573,6 +584,18 @@ fn execute(rd: &Path, spec: &RunSpec) -> Result<RunRecord, CampaignError> {
     }
     store::write_json(&rd.join("result.json"), &rec)?;
     Ok(rec)
+}
+
+/// The simulation of `spec` with the configuration `cfg`: with the effect
+/// a factor names ([`RunSpec::effect`]), or of the configuration alone.
+fn simulate(
+    spec: &RunSpec,
+    cfg: CompressionConfig,
+) -> Result<CompressionResult, Box<dyn std::error::Error + Send + Sync>> {
+    Ok(match spec.effect() {
+        Some((kind, m)) => run_with_effect(&cfg, Some(kind), m, &mut ())?,
+        None => CompressionTest::new(cfg).and_then(|t| t.run(&mut ()))?,
+    })
 }
 
 /// The force-displacement curve as CSV (displacement, loads, bonds), in

@@ -7,8 +7,10 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::Args;
 
-use fertibond::discrepancy::sensitivity::{run_campaign, SensitivityCache, SensitivitySpec};
 use fertibond::discrepancy::model::{baseline_from_cache, Model};
+use fertibond::discrepancy::sensitivity::{
+    plan, plan_runs, run_campaign, SensitivityCache, SensitivitySpec,
+};
 use fertibond::discrepancy::synth::{generate, to_csv, write_curves, CurveColumns, SynthSpec};
 use fertibond::effects::EffectKind;
 
@@ -48,6 +50,21 @@ pub struct SynthArgs {
     /// (`sensitivity.json`) and a baseline `model.json`.
     #[arg(long)]
     pub build_cache: Option<PathBuf>,
+    /// With `--build-cache`: the campaign directory of the runs (resumable:
+    /// finished runs are kept; default `BUILD_CACHE/campaign`).
+    #[arg(long)]
+    pub campaign_dir: Option<PathBuf>,
+    /// With `--build-cache`: worker threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// With `--build-cache`: replan a campaign directory planned with other
+    /// settings (finished runs with unchanged specs are kept).
+    #[arg(long)]
+    pub force: bool,
+    /// With `--build-cache`: plan the campaign and stop (run it with
+    /// `fertibond campaign run` or `slurm`, then rerun this command).
+    #[arg(long)]
+    pub plan_only: bool,
     /// With `--build-cache`: do not run DEM; refit the surfaces from the
     /// runs already in `DIR/sensitivity.json`.
     #[arg(long)]
@@ -67,48 +84,71 @@ pub struct SynthArgs {
     pub campaign_magnitudes: Vec<f64>,
 }
 
+/// `--build-cache DIR`: runs (or plans) the sensitivity campaign, writes
+/// `DIR/sensitivity.json` and the baseline `DIR/model.json`.
+fn build_cache(a: &SynthArgs, dir: &std::path::Path) -> anyhow::Result<ExitCode> {
+    let mut spec = SensitivitySpec {
+        seeds: a.campaign_seeds.clone(),
+        ..SensitivitySpec::default()
+    };
+    if !a.campaign_effects.is_empty() {
+        spec.effects = a.campaign_effects.clone();
+    }
+    if !a.campaign_magnitudes.is_empty() {
+        spec.magnitudes = a.campaign_magnitudes.clone();
+    }
+    let path = dir.join("sensitivity.json");
+    let runs_dir = a
+        .campaign_dir
+        .clone()
+        .unwrap_or_else(|| dir.join("campaign"));
+    let cache = if a.refit_only {
+        let (spec, runs, wall) = SensitivityCache::read_runs(&path)?;
+        SensitivityCache::from_runs(spec, runs, wall)
+    } else if a.plan_only {
+        let c = plan_runs(&runs_dir, &spec, &plan(&spec), a.force)?;
+        println!(
+            "planned {} runs in {d}: run them with `fertibond campaign run --dir {d}` \
+             (or `fertibond campaign slurm --dir {d}`), then rerun this command",
+            c.index.runs.len(),
+            d = runs_dir.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    } else {
+        eprintln!(
+            "sensitivity campaign: {} DEM runs in {}",
+            plan(&spec).len(),
+            runs_dir.display()
+        );
+        run_campaign(&spec, &runs_dir, a.threads, a.force)
+            .context("running the sensitivity campaign")?
+    };
+    cache.write(&path)?;
+    let mp = dir.join("model.json");
+    if mp.exists() && !a.rewrite_model {
+        println!(
+            "kept the existing {} (--rewrite-model replaces it with the cache's baseline)",
+            mp.display()
+        );
+    } else {
+        Model::write_file(&baseline_from_cache(&cache, "sensitivity.json"), dir)?;
+        println!("wrote {}", mp.display());
+    }
+    let cpu: f64 = cache.runs.iter().map(|r| r.wall_time_s).sum();
+    println!(
+        "wrote {} ({} runs, {:.1} s wall, {:.1} s summed run time)",
+        path.display(),
+        cache.runs.len(),
+        cache.wall_time_s,
+        cpu
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
 /// Runs `fertibond synth`.
 pub fn run(a: SynthArgs) -> anyhow::Result<ExitCode> {
     if let Some(dir) = &a.build_cache {
-        let mut spec = SensitivitySpec {
-            seeds: a.campaign_seeds.clone(),
-            ..SensitivitySpec::default()
-        };
-        if !a.campaign_effects.is_empty() {
-            spec.effects = a.campaign_effects.clone();
-        }
-        if !a.campaign_magnitudes.is_empty() {
-            spec.magnitudes = a.campaign_magnitudes.clone();
-        }
-        let path = dir.join("sensitivity.json");
-        let cache = if a.refit_only {
-            let (spec, runs, wall) = SensitivityCache::read_runs(&path)?;
-            SensitivityCache::from_runs(spec, runs, wall)
-        } else {
-            let n = fertibond::discrepancy::sensitivity::plan(&spec).len();
-            eprintln!("sensitivity campaign: {n} DEM runs");
-            run_campaign(&spec).context("running the sensitivity campaign")?
-        };
-        cache.write(&path)?;
-        let mp = dir.join("model.json");
-        if mp.exists() && !a.rewrite_model {
-            println!(
-                "kept the existing {} (--rewrite-model replaces it with the cache's baseline)",
-                mp.display()
-            );
-        } else {
-            Model::write_file(&baseline_from_cache(&cache, "sensitivity.json"), dir)?;
-            println!("wrote {}", mp.display());
-        }
-        let cpu: f64 = cache.runs.iter().map(|r| r.wall_time_s).sum();
-        println!(
-            "wrote {} ({} runs, {:.1} s wall, {:.1} s summed run time)",
-            path.display(),
-            cache.runs.len(),
-            cache.wall_time_s,
-            cpu
-        );
-        return Ok(ExitCode::SUCCESS);
+        return build_cache(&a, dir);
     }
     let out = a
         .out

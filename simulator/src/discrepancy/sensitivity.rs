@@ -13,13 +13,24 @@
 //! standard deviation is kept as the surface's own uncertainty. The cache
 //! (`sensitivity.json`) holds the spec, every run and the surfaces;
 //! `fertibond diagnose` reads only the surfaces and never reruns DEM.
+//!
+//! **The runs** go through [`crate::campaign`] ([`run_campaign`]): one
+//! [`RunSpec`] per run, whose factor named after the effect carries the
+//! magnitude ([`RunSpec::effect`]), so that the campaign's guarantees hold
+//! for the cache too: atomic files, a resumable build (finished runs are
+//! kept), failed runs recorded, and `fertibond campaign slurm` over the
+//! planned directory for a cluster. Each run's result is read back from
+//! its `result.json` and `curve.csv` ([`SensitivityRun::from_record`]);
+//! the curve features come from the stored curve
+//! ([`crate::measured::curve`]).
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::campaign::{self, Campaign, FactorValue, RunRecord, RunSpec, RunStatus};
 use crate::dem::CompressionConfig;
-use crate::effects::{run_with_effect, EffectKind};
+use crate::effects::EffectKind;
 use crate::measured::curve::curve_features;
 use crate::measured::MeasuredSample;
 
@@ -191,6 +202,31 @@ pub fn store_curve(curve: &[(f64, f64)], peak_at_mm: f64) -> Vec<[f64; 2]> {
 }
 
 impl SensitivityRun {
+    /// The run of the campaign record `rec` of `spec` (a successful one),
+    /// with `curve` (travel mm, top-plate load N) its stored
+    /// force-displacement curve (downsampled by [`store_curve`]).
+    pub fn from_record(spec: &RunSpec, rec: &RunRecord, curve: &[(f64, f64)]) -> Self {
+        let (effect, magnitude) = match spec.effect() {
+            Some((k, m)) => (Some(k), m),
+            None => (None, 0.0),
+        };
+        let peak = rec.displacement_at_peak_mm.unwrap_or(f64::NAN);
+        let mut run = SensitivityRun {
+            effect,
+            magnitude,
+            seed: spec.config.pellet.seed,
+            max_load_n: rec.peak_load_n.unwrap_or(f64::NAN),
+            displacement_at_max_mm: peak,
+            initial_stiffness_n_per_mm: rec.initial_stiffness_n_per_mm,
+            wall_time_s: rec.wall_time_s,
+            curve: store_curve(curve, peak),
+            pre_peak_work_ratio: None,
+            post_peak_ratio: None,
+        };
+        run.fill_curve_features();
+        run
+    }
+
     /// The response value, if present.
     pub fn get(&self, r: Response) -> Option<f64> {
         match r {
@@ -432,10 +468,13 @@ impl SensitivityCache {
     }
 }
 
-/// All `(effect, magnitude, seed)` runs of a spec (baselines first).
-pub fn plan(spec: &SensitivitySpec) -> Vec<(Option<EffectKind>, f64, u64)> {
-    let mut out: Vec<(Option<EffectKind>, f64, u64)> =
-        spec.seeds.iter().map(|&s| (None, 0.0, s)).collect();
+/// One run of the campaign: the effect (`None`: the baseline), its
+/// magnitude and the packing seed.
+pub type PlannedRun = (Option<EffectKind>, f64, u64);
+
+/// All runs of a spec (baselines first).
+pub fn plan(spec: &SensitivitySpec) -> Vec<PlannedRun> {
+    let mut out: Vec<PlannedRun> = spec.seeds.iter().map(|&s| (None, 0.0, s)).collect();
     for &e in &spec.effects {
         for &m in &spec.magnitudes {
             for &s in &spec.seeds {
@@ -446,66 +485,98 @@ pub fn plan(spec: &SensitivitySpec) -> Vec<(Option<EffectKind>, f64, u64)> {
     out
 }
 
-/// Runs one planned run.
-pub fn run_one(
-    spec: &SensitivitySpec,
-    (effect, magnitude, seed): (Option<EffectKind>, f64, u64),
-) -> Result<SensitivityRun, DiscrepancyError> {
-    let cfg = spec.base_config(seed);
-    let r = run_with_effect(&cfg, effect, magnitude, &mut ())?;
-    Ok(SensitivityRun {
-        effect,
-        magnitude,
-        seed,
-        max_load_n: r.peak_load_n,
-        displacement_at_max_mm: r.displacement_at_peak_mm,
-        initial_stiffness_n_per_mm: r.initial_stiffness_n_per_mm,
-        wall_time_s: r.wall_time_s,
-        curve: store_curve(
-            &r.curve
-                .iter()
-                .map(|c| (c.displacement_mm, c.load_top_n))
-                .collect::<Vec<_>>(),
-            r.displacement_at_peak_mm,
+/// The campaign spec of one run: id `EFFECT-mMMMM-sSEED` (magnitude in
+/// thousandths; `none-sSEED` for a baseline), the effect as a factor
+/// named after it whose actual value is the magnitude, and the spec's
+/// configuration for the seed.
+pub fn run_spec(spec: &SensitivitySpec, (effect, magnitude, seed): PlannedRun) -> RunSpec {
+    let (id, factors) = match effect {
+        None => (format!("none-s{seed}"), Vec::new()),
+        Some(e) => (
+            format!("{}-m{:04}-s{seed}", e.name(), (magnitude * 1000.0).round()),
+            vec![FactorValue {
+                name: e.name().to_string(),
+                coded: None,
+                actual: magnitude,
+            }],
         ),
-        pre_peak_work_ratio: None,
-        post_peak_ratio: None,
-    })
-    .map(|mut x| {
-        x.fill_curve_features();
-        x
-    })
+    };
+    RunSpec {
+        id,
+        factors,
+        config: spec.base_config(seed),
+    }
 }
 
-/// Runs the whole campaign (in parallel over runs with the `parallel`
-/// feature) and fits the surfaces.
-pub fn run_campaign(spec: &SensitivitySpec) -> Result<SensitivityCache, DiscrepancyError> {
+/// Plans `runs` of `spec` as a campaign in `dir` (`force`: replan a
+/// directory planned with other settings, keeping the finished runs whose
+/// spec is unchanged).
+pub fn plan_runs(
+    dir: &Path,
+    spec: &SensitivitySpec,
+    runs: &[PlannedRun],
+    force: bool,
+) -> Result<Campaign, DiscrepancyError> {
+    let specs: Vec<RunSpec> = runs.iter().map(|&r| run_spec(spec, r)).collect();
+    Ok(campaign::plan_with(
+        dir,
+        "sensitivity",
+        spec,
+        &specs,
+        force,
+    )?)
+}
+
+/// The finished runs of a planned campaign in design order; an error names
+/// every run that failed or has not run.
+pub fn collect_runs(c: &Campaign) -> Result<Vec<SensitivityRun>, DiscrepancyError> {
+    let recs = campaign::collect(c)?;
+    let bad: Vec<String> = recs
+        .iter()
+        .filter_map(|(s, r)| match r {
+            None => Some(format!("{}: not run", s.id)),
+            Some(r) if r.status == RunStatus::Failed => Some(format!(
+                "{}: {}",
+                s.id,
+                r.error.as_deref().unwrap_or("failed")
+            )),
+            Some(_) => None,
+        })
+        .collect();
+    if !bad.is_empty() {
+        return Err(DiscrepancyError::Format {
+            path: c.dir.display().to_string(),
+            why: format!(
+                "{} of {} runs have no result: {}",
+                bad.len(),
+                recs.len(),
+                bad.join("; ")
+            ),
+        });
+    }
+    recs.into_iter()
+        .filter_map(|(s, r)| r.map(|r| (s, r)))
+        .map(|(s, r)| {
+            let curve = campaign::read_curve(&c.dir, &s.id)?;
+            Ok(SensitivityRun::from_record(&s, &r, &curve))
+        })
+        .collect()
+}
+
+/// Runs the whole campaign in the campaign directory `dir` (planned there
+/// first; finished runs are kept, so an interrupted build resumes) on
+/// `threads` threads (0: all cores) and fits the surfaces. `force`
+/// replans a directory planned with other settings.
+pub fn run_campaign(
+    spec: &SensitivitySpec,
+    dir: &Path,
+    threads: usize,
+    force: bool,
+) -> Result<SensitivityCache, DiscrepancyError> {
     let start = std::time::Instant::now();
-    let runs = plan(spec);
-    #[cfg(feature = "parallel")]
-    let results: Vec<Result<SensitivityRun, DiscrepancyError>> = {
-        use rayon::prelude::*;
-        runs.par_iter()
-            .map(|&r| {
-                let out = run_one(spec, r);
-                if let Ok(x) = &out {
-                    eprintln!(
-                        "  run {:?} m = {:.3} seed {}: {:.2} N ({:.0} s)",
-                        x.effect.map(|e| e.name()).unwrap_or("none"),
-                        x.magnitude,
-                        x.seed,
-                        x.max_load_n,
-                        x.wall_time_s
-                    );
-                }
-                out
-            })
-            .collect()
-    };
-    #[cfg(not(feature = "parallel"))]
-    let results: Vec<Result<SensitivityRun, DiscrepancyError>> =
-        runs.iter().map(|&r| run_one(spec, r)).collect();
-    let runs = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let c = plan_runs(dir, spec, &plan(spec), force)?;
+    c.run_pending(threads, false)?;
+    let runs = collect_runs(&c)?;
     Ok(SensitivityCache::from_runs(
         spec.clone(),
         runs,
