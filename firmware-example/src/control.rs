@@ -19,11 +19,15 @@
 //! over the whole moisture validity range of the active set:
 //!
 //! ```text
-//! n_fallback = min(n_max(M_min), n_max(M_max))
+//! n_fallback = min(n_max(M_min), n_max(M*), n_max(M_max))
 //! ```
 //!
-//! which is the exact minimum because `F(M)` is linear in `M` and `n_max`
-//! grows monotonically with `F` (`∝ F^{5/6}`). Whatever the true moisture
+//! with `M*` the predictor's moisture of the smallest load over the range
+//! (`Predictor::smallest_load_moisture_pct`: an end, or the vertex of a
+//! moisture model with a square term `c2 x²`, `c2 > 0`). That is the exact
+//! minimum because `n_max` grows monotonically with `F` (`∝ F^{5/6}`), and
+//! the smallest `F(M)` over the range lies at `M*`; the ends are evaluated
+//! too, so the fallback never exceeds either end's limit. Whatever the true moisture
 //! inside the validity range, that speed does not crush pellets that the
 //! model would protect. Pellets wetter than the range (a sensor reading high
 //! because it is right) are weaker still and outside what the model covers:
@@ -223,11 +227,12 @@ pub struct Controller {
     monitor: SensorMonitor,
 }
 
-/// The smallest disc limit over the moisture range (see the module docs).
+/// The smallest disc limit over the moisture range (see the module docs):
+/// at the moisture of the smallest load, and at both ends.
 fn safe_fallback(p: &Predictor, g: &SpreaderGeometry) -> Result<f32, ControllerError> {
     let (lo, hi) = p.moisture_range_pct();
     let mut min = f32::INFINITY;
-    for m in [lo, hi] {
+    for m in [lo, p.smallest_load_moisture_pct(), hi] {
         let (pred, sat) = p.predict_saturating(m, g);
         if sat.geometry_clamped {
             // `predict` names the bad geometry value; the saturating call
@@ -240,7 +245,7 @@ fn safe_fallback(p: &Predictor, g: &SpreaderGeometry) -> Result<f32, ControllerE
         let rpm = pred.disc_speed_limit_rpm;
         if !(rpm.is_finite() && rpm > 0.0) {
             return Err(ControllerError::Coefficients(Error::InvalidModel(
-                "disc-speed limit at the end of the moisture range is not positive",
+                "disc-speed limit in the moisture range is not positive",
             )));
         }
         min = min.min(rpm);
@@ -573,8 +578,64 @@ mod tests {
             );
             min = min.min(p.disc_speed_limit_rpm);
         }
-        // The grid contains both ends, where the minimum lies.
+        // The grid contains both ends, where the minimum of a linear set lies.
         assert_eq!(min, c.fallback_rpm());
+    }
+
+    /// A moisture model with a square term whose vertex lies inside the
+    /// range (convex, as `diagnose` can write): the smallest load, and so the
+    /// smallest safe disc speed, is at the vertex, below both ends'.
+    #[test]
+    fn the_fallback_of_a_convex_moisture_model_is_the_limit_at_its_vertex() {
+        use fertibond_predictor::{CodedQuadratic, Term, TermCoefficient};
+        let mut set = builtin::paper();
+        let factors = [set.moisture_load.factors()[0].clone()];
+        // loads 80 N and 76 N at the coded ends, 69.875 N at the vertex x = 0.125
+        let (c0, c1, c2) = (70.0, -2.0, 8.0);
+        let terms = [
+            TermCoefficient {
+                term: Term::Intercept,
+                value: c0,
+            },
+            TermCoefficient {
+                term: Term::Linear(0),
+                value: c1,
+            },
+            TermCoefficient {
+                term: Term::Square(0),
+                value: c2,
+            },
+        ];
+        set.moisture_load = CodedQuadratic::new(&factors, &terms).expect("a quadratic in M");
+        let c = Controller::new(&set, ControllerConfig::default()).expect("a valid set");
+        let g = ControllerConfig::default().geometry;
+        let coding = factors[0].coding;
+        let vertex = (coding.center - c1 / (2.0 * c2) * coding.half_range) as f32;
+        let limit = |m: f32| {
+            c.predictor()
+                .predict_saturating(m, &g)
+                .0
+                .disc_speed_limit_rpm
+        };
+        let (lo, hi) = c.predictor().moisture_range_pct();
+        assert!(lo < vertex && vertex < hi);
+        assert!(limit(vertex) < limit(lo).min(limit(hi)) * (1.0 - 0.01));
+        // the fallback is the limit at the vertex, and no moisture of the
+        // range has a lower one
+        assert!(
+            close(c.fallback_rpm(), limit(vertex), F32_RTOL),
+            "fallback {} rpm, limit at the vertex {vertex} %: {} rpm",
+            c.fallback_rpm(),
+            limit(vertex)
+        );
+        for m in moisture_grid(&c, 1000) {
+            assert!(
+                limit(m) >= c.fallback_rpm() * (1.0 - F32_RTOL),
+                "moisture {m}: {} rpm below the fallback {} rpm",
+                limit(m),
+                c.fallback_rpm()
+            );
+        }
     }
 
     #[test]

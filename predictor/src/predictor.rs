@@ -319,6 +319,15 @@ impl<T: Real> PredictorOf<T> {
         self.m_range
     }
 
+    /// The moisture of the smallest load over the validity range, %: an end,
+    /// or the vertex of a convex moisture model (a square term) inside the
+    /// range. A non-finite moisture saturates to it
+    /// ([`Saturation::moisture_non_finite`]); the disc-speed limit grows
+    /// with the load, so the smallest limit over the range lies there too.
+    pub fn smallest_load_moisture_pct(&self) -> T {
+        self.conservative_moisture
+    }
+
     /// The loads the minimum-distance inverse reaches inside the box, N.
     pub fn reachable_load_n(&self) -> (T, T) {
         self.inverse.reachable()
