@@ -20,8 +20,8 @@ pub struct RegenerateArgs {
     /// Output directory (campaigns, report.md, figures, coefficients).
     #[arg(long)]
     out: PathBuf,
-    /// Measured data (CSV: sample_id, moisture_content_pct, max_load_N
-    /// [, displacement_at_max_mm, length_mm, curve]). Default: Table 9.
+    /// Measured data (the measured-data format, data/README.md: sample_id,
+    /// moisture_content_pct, max_load_N and optional columns). Default: Table 9.
     #[arg(long)]
     measured: Option<PathBuf>,
     /// Material file (TOML, Tables 1 and 2; see data/material/README.md).
