@@ -306,7 +306,9 @@ pub struct SensitivityCache {
     /// Relative packing scatter: the standard deviation over seeds of the
     /// no-effect log responses (-).
     pub packing_sd: [Option<f64>; NR],
-    /// Total wall-clock time of the campaign (s).
+    /// Wall-clock time of the build that wrote the cache (s; a resumed
+    /// build counts only its own part, and `--refit-only` keeps the value
+    /// read).
     pub wall_time_s: f64,
 }
 

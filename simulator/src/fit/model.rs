@@ -12,9 +12,11 @@ use super::anova::{
     model_row, pure_error_rows, statistics, term_rows, AnovaRow, Coefficient, FitStatistics,
     Residual,
 };
+use super::error::FitError;
 use super::ols::LeastSquares;
+use super::table::RunData;
+use super::terms::ModelKind;
 use super::terms::{sort_canonical, term_name};
-use super::{FitError, ModelKind, RunData};
 
 /// How actual factor values map to coded units.
 #[derive(Debug, Clone, PartialEq)]

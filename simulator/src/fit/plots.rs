@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use statrs::distribution::{ContinuousCDF, Normal};
 
-use super::FittedModel;
+use super::model::FittedModel;
 use crate::plot::{save, BarChart, Chart, RefLine, Series};
 
 /// Pareto chart of `|t|` with the critical line at significance `alpha`.

@@ -9,8 +9,10 @@
 
 use serde::Serialize;
 
+use super::error::FitError;
+use super::model::{FitSettings, FittedModel};
+use super::table::RunData;
 use super::terms::is_parent;
-use super::{FitError, FitSettings, FittedModel, RunData};
 
 /// A term dropped by [`reduce`], with its p value when it was dropped.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -5,7 +5,11 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use super::{term_name, AnovaRow, Coefficient, FitError, FittedModel, NamedCoding, Removed};
+use super::anova::{AnovaRow, Coefficient};
+use super::error::FitError;
+use super::model::{FittedModel, NamedCoding};
+use super::reduce::Removed;
+use super::terms::term_name;
 
 /// The schema identifier written under `schema`.
 pub const SCHEMA_ID: &str = "fertibond.fit/1";

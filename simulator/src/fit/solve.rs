@@ -37,7 +37,8 @@ use fertibond_predictor::Term;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
-use super::{FitError, FittedModel};
+use super::error::FitError;
+use super::model::FittedModel;
 
 /// Up to this many factors [`box_extremes`] enumerates the box's `3^k` faces
 /// (59 049 for 10); above it, a local ascent from several starts is used.

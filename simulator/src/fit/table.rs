@@ -11,7 +11,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::FitError;
+use super::error::FitError;
 use crate::csv_lines::LineIndex;
 
 /// The runs of an experiment: factor settings in actual units and one

@@ -7,7 +7,7 @@
 
 use fertibond_predictor::Term;
 
-use super::FitError;
+use super::error::FitError;
 
 /// Which terms a model holds.
 #[derive(Debug, Clone, PartialEq, Eq)]

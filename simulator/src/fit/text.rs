@@ -2,7 +2,10 @@
 //! equations laid out like Design-Expert's, the terms removed by
 //! reduction and the target solution. The JSON report is [`super::FitReport`].
 
-use super::{term_name, FittedModel, Removed, TargetSolution};
+use super::model::FittedModel;
+use super::reduce::Removed;
+use super::solve::TargetSolution;
+use super::terms::term_name;
 
 /// A p value as Design-Expert prints it.
 fn fmt_p(p: Option<f64>) -> String {

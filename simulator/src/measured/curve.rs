@@ -24,8 +24,8 @@
 
 use std::path::Path;
 
+use super::error::{field_error, read_text, MeasuredError};
 use super::table::Table;
-use super::{field_error, read_text, MeasuredError};
 
 /// Travel past the peak at which the post-peak load is read (mm). The DEM
 /// run stops `stop_past_peak_mm` = 0.2 mm after fracture, so 0.1 mm lies

@@ -37,8 +37,8 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use super::error::{field_error as field, read_text, MeasuredError};
 use super::table::{Row, Table};
-use super::{field_error as field, read_text, MeasuredError};
 use crate::dem::{InteractionCoefficients, Material};
 
 /// Table 1: the pellet's intrinsic properties.

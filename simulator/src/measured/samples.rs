@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::curve::{curve_features, peak_row, read_curve, CURVE_PEAK_TOL};
+use super::error::{field_error, read_text, MeasuredError};
 use super::table::{Row, Table};
-use super::{field_error, read_text, MeasuredError};
 use crate::error_chain::error_chain;
 
 /// One measured sample: one row of the file.

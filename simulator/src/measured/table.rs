@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use super::{field_error, MeasuredError};
+use super::error::{field_error, MeasuredError};
 use crate::csv_lines::{self, LineIndex};
 
 /// A CSV file's header and rows.
