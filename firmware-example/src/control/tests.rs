@@ -130,19 +130,11 @@ fn the_fallback_of_a_convex_moisture_model_is_the_limit_at_its_vertex() {
     // loads 80 N and 76 N at the coded ends, 69.875 N at the vertex x = 0.125
     let (c0, c1, c2) = (70.0, -2.0, 8.0);
     let terms = [
-        TermCoefficient {
-            term: Term::Intercept,
-            value: c0,
-        },
-        TermCoefficient {
-            term: Term::Linear(0),
-            value: c1,
-        },
-        TermCoefficient {
-            term: Term::Square(0),
-            value: c2,
-        },
-    ];
+        (Term::Intercept, c0),
+        (Term::Linear(0), c1),
+        (Term::Square(0), c2),
+    ]
+    .map(|(term, value)| TermCoefficient { term, value });
     set.moisture_load = CodedQuadratic::new(&factors, &terms).expect("a quadratic in M");
     let c = Controller::new(&set, ControllerConfig::default()).expect("a valid set");
     let g = ControllerConfig::default().geometry;
