@@ -1,4 +1,4 @@
-//! The measured-data error, and the helpers every reader builds it with.
+//! The measured-data error, and the functions every reader builds it with.
 
 use std::path::{Path, PathBuf};
 
