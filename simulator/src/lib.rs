@@ -20,6 +20,10 @@
 //! - [`discrepancy`]: the discrepancy workflow (`fertibond diagnose`,
 //!   `fertibond synth`).
 //! - [`campaign`]: resumable, parallel campaigns of simulations on disk.
+//! - [`measured`]: the measured-data reader (compression tests, curves,
+//!   material), used by `regenerate`, `diagnose` and `synth`.
+//! - [`csv_lines`]: the line a CSV record starts on, for every reader's
+//!   errors (LF, CRLF and CR files alike).
 //! - [`regen`]: `fertibond regenerate`, the calibration chain end to end.
 //! - [`error_chain`]: an error and its causes as one line of text.
 //! - [`stats`]: sample moments and Student's t, shared by every study.
@@ -27,6 +31,7 @@
 #![warn(missing_docs)]
 
 pub mod campaign;
+pub mod csv_lines;
 pub mod dem;
 pub mod discrepancy;
 pub mod doe;
@@ -34,6 +39,7 @@ pub mod effects;
 pub mod error_chain;
 pub mod export;
 pub mod fit;
+pub mod measured;
 pub mod plot;
 pub mod regen;
 pub mod stats;

@@ -88,7 +88,7 @@ use super::vec3;
 /// `plate` is laid over steel, a partial `pellet_plate` over the
 /// pellet-steel medians; see [`ContactPatch`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "ContactPatch")]
+#[serde(from = "ContactPatch")]
 pub struct ContactConfig {
     /// Pellet material for the contact law (default: Table 1). Its density
     /// is not used (see `pellet.density_kg_per_m3`).
@@ -139,11 +139,10 @@ pub struct ContactPatch {
     pub lever_arms: Option<LeverArms>,
 }
 
-impl TryFrom<ContactPatch> for ContactConfig {
-    type Error = std::convert::Infallible;
-    fn try_from(p: ContactPatch) -> Result<Self, Self::Error> {
+impl From<ContactPatch> for ContactConfig {
+    fn from(p: ContactPatch) -> Self {
         let d = ContactConfig::default();
-        Ok(ContactConfig {
+        ContactConfig {
             pellet: p.pellet.unwrap_or_default().over(d.pellet),
             plate: p.plate.unwrap_or_default().over(d.plate),
             plate_rigid: p.plate_rigid.unwrap_or(d.plate_rigid),
@@ -153,7 +152,7 @@ impl TryFrom<ContactPatch> for ContactConfig {
             hertz_between_bonded: p.hertz_between_bonded.unwrap_or(d.hertz_between_bonded),
             rolling_model: p.rolling_model.unwrap_or(d.rolling_model),
             lever_arms: p.lever_arms.unwrap_or(d.lever_arms),
-        })
+        }
     }
 }
 

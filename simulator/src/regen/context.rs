@@ -11,13 +11,13 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::error::{fit_err, io_err, RegenError};
-use super::inputs::{ContactChoice, MaterialFile};
 use super::options::{RegenOptions, Resolution};
 use super::result::{Factor5, RunRow, StageTime, FACTORS};
 use super::sources::Sources;
 use crate::campaign::{self, FactorValue, RunRecord, RunSpec, RunStatus};
 use crate::dem::CompressionConfig;
 use crate::fit::{FitSettings, FittedModel, ModelKind, RunData};
+use crate::measured::{ContactChoice, MaterialFile};
 
 /// A stage's runs with their records, in design order.
 pub(crate) type Records = Vec<(RunSpec, RunRecord)>;

@@ -3,11 +3,11 @@
 
 use std::path::{Path, PathBuf};
 
-use super::inputs::InputError;
 use crate::campaign::CampaignError;
 use crate::doe::DesignError;
 use crate::export::ExportError;
 use crate::fit::FitError;
+use crate::measured::MeasuredError as InputError;
 
 /// Everything that can stop a regeneration.
 #[derive(Debug, thiserror::Error)]

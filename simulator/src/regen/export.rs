@@ -10,9 +10,9 @@ use fertibond_predictor::CoefficientSet;
 
 use super::context::{factors_of, Ctx};
 use super::error::{io_err, RegenError};
-use super::inputs::Measured;
 use crate::campaign::{self, RunRecord, RunSpec};
 use crate::export;
+use crate::measured::MeasuredSet;
 
 /// Writes the coefficient files of `set` (stage `export`; without blob and
 /// module when the predictor `refused` it) and returns their paths.
@@ -31,7 +31,7 @@ pub(crate) fn run(
 pub(crate) fn write_model_tables(
     dir: &Path,
     bbd: &[(RunSpec, RunRecord)],
-    measured: &Measured,
+    measured: &MeasuredSet,
 ) -> Result<(), RegenError> {
     let mut t7 = String::from("run,A_N_per_m3,B_N_per_m3,D_Pa,E_mm,Y1_displacement_mm,Y2_load_N\n");
     let mut k = 0;

@@ -21,11 +21,11 @@ use super::box_behnken::BoxBehnken;
 use super::context::Ctx;
 use super::error::{fit_err, RegenError};
 use super::export::write_model_tables;
-use super::inputs::MoistureLevel;
 use super::moisture::MoistureModel;
 use super::sources::Sources;
 use crate::export;
 use crate::fit::{self, FitError, FittedModel};
+use crate::measured::MoistureLevel;
 
 /// The parameters solved at one measured moisture.
 pub(crate) struct Knot {

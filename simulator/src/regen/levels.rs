@@ -8,8 +8,8 @@
 use std::path::Path;
 
 use super::error::{bad_field, RegenError};
-use super::inputs::InputError;
 use super::result::Factor5;
+use crate::measured::MeasuredError as InputError;
 
 /// Table 3's levels of the screening factors A..E.
 #[derive(Debug, Clone, Copy)]
@@ -41,6 +41,7 @@ pub(crate) fn read_levels(data_dir: &Path) -> Result<FactorLevels, RegenError> {
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_reader(text.as_bytes());
+    let lines = crate::csv_lines::LineIndex::new(text.as_bytes(), None);
     let header: Vec<String> = rdr
         .headers()
         .map_err(|e| bad_field(&path, 1, "header", &e.to_string()))?
@@ -48,8 +49,11 @@ pub(crate) fn read_levels(data_dir: &Path) -> Result<FactorLevels, RegenError> {
         .map(str::to_string)
         .collect();
     for rec in rdr.records() {
-        let rec = rec.map_err(|e| bad_field(&path, 0, "row", &e.to_string()))?;
-        let line = rec.position().map_or(0, |p| p.line());
+        let rec = rec.map_err(|e| {
+            let msg = crate::csv_lines::error_message(&e);
+            bad_field(&path, lines.error_line(&e), "row", &msg)
+        })?;
+        let line = rec.position().map_or(0, |p| lines.line(p));
         let get = |name: &str| -> Result<f64, RegenError> {
             let i = header
                 .iter()

@@ -90,14 +90,12 @@
 //! | `screening.rs`, `ascent.rs`, `box_behnken.rs`, `moisture.rs`, `inverse.rs`, `validation.rs`, `export.rs` | stages 1-7 |
 //! | `paper.rs` | the paper's tables for the comparison (Tables 4 and 7 refitted, 5, 6 and 9 as printed) |
 //! | `report/` | `markdown.rs` (`report.md`), `svg.rs` (figures), `json.rs` (`regeneration.json`) |
-//! | `inputs.rs` | the measured-data and material file formats |
 //!
 //! # Resolutions
 //!
 //! See [`Resolution`]: `quick` (CI; coarse but real), `full` and `smoke`
 //! (the campaign machinery's tests only: not physical).
 
-pub mod inputs;
 pub mod paper;
 pub mod report;
 

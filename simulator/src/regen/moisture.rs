@@ -6,8 +6,8 @@ use fertibond_predictor::Term;
 
 use super::context::Ctx;
 use super::error::{fit_err, RegenError};
-use super::inputs::Measured;
 use crate::fit::{FitSettings, FittedModel, ModelKind, RunData};
+use crate::measured::MeasuredSet;
 
 /// The fitted moisture line.
 pub(crate) struct MoistureModel {
@@ -25,7 +25,7 @@ impl MoistureModel {
 }
 
 /// Fits the moisture line to `measured` (stage `moisture-model`).
-pub(crate) fn run(ctx: &mut Ctx, measured: &Measured) -> Result<MoistureModel, RegenError> {
+pub(crate) fn run(ctx: &mut Ctx, measured: &MeasuredSet) -> Result<MoistureModel, RegenError> {
     ctx.timed("moisture-model", |_| {
         let data = RunData::from_rows(
             &["moisture"],

@@ -4,9 +4,9 @@
 
 use serde::Serialize;
 
-use super::inputs::{ContactChoice, MaterialFile};
 use super::options::Resolution;
 use crate::fit::{FitReport, FittedModel};
+use crate::measured::{ContactChoice, MaterialFile};
 
 /// The five bonding factors, in the paper's order.
 pub const FACTORS: [&str; 5] = ["A", "B", "C", "D", "E"];

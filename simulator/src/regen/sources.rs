@@ -6,16 +6,16 @@
 use std::path::{Path, PathBuf};
 
 use super::error::RegenError;
-use super::inputs::{ContactChoice, MaterialFile, Measured, MoistureLevel};
 use super::levels::{read_levels, FactorLevels};
 use super::options::{RegenOptions, TARGET_MOISTURE_TOL_PCT};
+use crate::measured::{ContactChoice, MaterialFile, MeasuredSet, MoistureLevel};
 
 /// The inputs of a regeneration, read and checked before any simulation.
 pub(crate) struct Sources {
     /// The measured-data file.
     pub measured_path: PathBuf,
     /// The measured samples.
-    pub measured: Measured,
+    pub measured: MeasuredSet,
     /// Their moisture levels (mean load per moisture), in the reader's order.
     pub moisture_levels: Vec<MoistureLevel>,
     /// The level whose mean load is the steepest-ascent target.
@@ -35,7 +35,7 @@ impl Sources {
     /// target moisture and the sphere radius against them.
     pub fn load(opts: &RegenOptions) -> Result<Self, RegenError> {
         let measured_path = opts.measured_path();
-        let measured = Measured::read(&measured_path)?;
+        let measured = MeasuredSet::read(&measured_path)?;
         let moisture_levels = measured.levels();
         let target = target_level(&moisture_levels, opts.target_moisture_pct, &measured_path)?;
         let (material, material_file) = load_material(&opts.data_dir, opts.material.as_deref())?;

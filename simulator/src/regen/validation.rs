@@ -13,11 +13,11 @@
 use super::box_behnken::BoxBehnken;
 use super::context::Ctx;
 use super::error::RegenError;
-use super::inputs::MoistureLevel;
 use super::inverse::{Inverse, Knot};
 use super::moisture::MoistureModel;
 use super::result::ValidationRow;
 use crate::campaign::{RunRecord, RunSpec};
+use crate::measured::MoistureLevel;
 use crate::stats;
 
 /// The validation stage's outcome.

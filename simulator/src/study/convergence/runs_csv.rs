@@ -214,13 +214,14 @@ pub fn parse_runs_csv(text: &str) -> Result<Vec<ConvergenceRun>, ConvergenceErro
     let header = rd.headers().map_err(|e| bad(1, e.to_string()))?.clone();
     let col = column_positions(&header)?;
     let mut out = Vec::new();
+    let lines = crate::csv_lines::LineIndex::new(text.as_bytes(), None);
     for (k, row) in rd.records().enumerate() {
-        let line = row
-            .as_ref()
-            .ok()
-            .and_then(|r| r.position())
-            .map_or(k + 2, |p| p.line() as usize);
-        let rec = row.map_err(|e| bad(line, e.to_string()))?;
+        let pos = match &row {
+            Ok(r) => r.position(),
+            Err(e) => e.position(),
+        };
+        let line = pos.map_or(k + 2, |p| lines.line(p) as usize);
+        let rec = row.map_err(|e| bad(line, crate::csv_lines::error_message(&e)))?;
         out.push(
             Row {
                 rec: &rec,

@@ -1,11 +1,11 @@
 //! The per-effect sensitivity campaign and its cached response surfaces.
 //!
-//! One campaign runs the coarse pellet ([`CampaignSpec`]) with no effect and
-//! with each effect of [`crate::effects`] at magnitudes `m` (default 1/3,
-//! 2/3, 1), for a few packing seeds. For every effect `e` and response `k`
-//! (maximum load, displacement at peak, initial stiffness) the log ratio to
-//! the same seed's no-effect run, `l_k(m) = ln(Y_k(m) / Y_k(0))`, is fitted
-//! by least squares through the origin with the quadratic
+//! One campaign runs the coarse pellet ([`SensitivitySpec`]) with no effect
+//! and with each effect of [`crate::effects`] at magnitudes `m` (default
+//! 1/3, 2/3, 1), for a few packing seeds. For every effect `e` and response
+//! `k` ([`Response`]) the log ratio to the same seed's no-effect run,
+//! `l_k(m) = ln(Y_k(m) / Y_k(0))`, is fitted by least squares through the
+//! origin with the quadratic
 //!
 //! `l_k(m) = b1 m + b2 m^2`
 //!
@@ -13,23 +13,31 @@
 //! standard deviation is kept as the surface's own uncertainty. The cache
 //! (`sensitivity.json`) holds the spec, every run and the surfaces;
 //! `fertibond diagnose` reads only the surfaces and never reruns DEM.
+//!
+//! **The runs** go through [`crate::campaign`] ([`run_campaign`]): one
+//! [`RunSpec`] per run, whose factor named after the effect carries the
+//! magnitude ([`RunSpec::effect`]), so that the campaign's guarantees hold
+//! for the cache too: atomic files, a resumable build (finished runs are
+//! kept), failed runs recorded, and `fertibond campaign slurm` over the
+//! planned directory for a cluster. Each run's result is read back from
+//! its `result.json` and `curve.csv` ([`SensitivityRun::from_record`]);
+//! the curve features come from the stored curve
+//! ([`crate::measured::curve`]).
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::campaign::{self, Campaign, FactorValue, RunRecord, RunSpec, RunStatus};
 use crate::dem::CompressionConfig;
-use crate::effects::{run_with_effect, EffectKind};
+use crate::effects::EffectKind;
+use crate::measured::curve::curve_features;
+use crate::measured::MeasuredSample;
 
 use super::DiscrepancyError;
 
 /// Number of responses ([`Response::ALL`]).
 pub const NR: usize = 5;
-
-/// Travel past the peak at which the post-peak load is read (mm). The DEM
-/// run stops `stop_past_peak_mm` = 0.2 mm after fracture, so 0.1 mm lies
-/// inside every fractured run's curve.
-pub const POST_PEAK_OFFSET_MM: f64 = 0.1;
 
 /// The scalar responses of a compression test: three from the test's
 /// summary and two from its force-displacement curve.
@@ -88,41 +96,23 @@ impl Response {
     pub fn from_curve(self) -> bool {
         matches!(self, Response::PrePeakWorkRatio | Response::PostPeakRatio)
     }
-}
 
-/// The curve features of a force-displacement curve `[travel mm, load N]`
-/// (travel increasing) whose peak is row `ipk`: the pre-peak work ratio
-/// `W / (F_pk x_pk)` with the work to the peak `W` by the trapezoid rule
-/// from the first row, and the post-peak ratio `F(x_pk + 0.1 mm) / F_pk`
-/// (linear interpolation; `None` when the curve ends before, or the load
-/// there is not positive).
-pub fn curve_features(curve: &[[f64; 2]], ipk: usize) -> (Option<f64>, Option<f64>) {
-    if ipk >= curve.len() {
-        return (None, None);
-    }
-    let work: f64 = curve[..=ipk]
-        .windows(2)
-        .map(|w| 0.5 * (w[0][1] + w[1][1]) * (w[1][0] - w[0][0]))
-        .sum();
-    let [xp, fp] = curve[ipk];
-    let target = xp + POST_PEAK_OFFSET_MM;
-    let mut ratio = None;
-    for w in curve[ipk..].windows(2) {
-        if w[1][0] >= target - 1e-12 {
-            let t = ((target - w[0][0]) / (w[1][0] - w[0][0]).max(1e-15)).clamp(0.0, 1.0);
-            let f = w[0][1] + t * (w[1][1] - w[0][1]);
-            ratio = (f > 0.0 && fp > 0.0).then_some(f / fp);
-            break;
+    /// Its value in a measured sample, if measured.
+    pub fn of(self, s: &MeasuredSample) -> Option<f64> {
+        match self {
+            Response::MaxLoad => Some(s.max_load_n),
+            Response::DisplacementAtMax => s.displacement_at_max_mm,
+            Response::InitialStiffness => s.initial_stiffness_n_per_mm,
+            Response::PrePeakWorkRatio => s.pre_peak_work_ratio,
+            Response::PostPeakRatio => s.post_peak_load_ratio,
         }
     }
-    let wr = work / (fp * (xp - curve[0][0]));
-    ((wr.is_finite() && wr > 0.0 && ipk > 0).then_some(wr), ratio)
 }
 
-/// The coarse campaign's settings.
+/// The sensitivity campaign's settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct CampaignSpec {
+pub struct SensitivitySpec {
     /// Sphere radius (mm) (default: 0.5, the DEM default pellet).
     pub sphere_radius_mm: f64,
     /// Pellet length (mm) (default: 10, the reference length).
@@ -137,9 +127,9 @@ pub struct CampaignSpec {
     pub effects: Vec<EffectKind>,
 }
 
-impl Default for CampaignSpec {
+impl Default for SensitivitySpec {
     fn default() -> Self {
-        CampaignSpec {
+        SensitivitySpec {
             sphere_radius_mm: 0.5,
             length_mm: 10.0,
             max_travel_mm: 3.0,
@@ -150,7 +140,7 @@ impl Default for CampaignSpec {
     }
 }
 
-impl CampaignSpec {
+impl SensitivitySpec {
     /// The no-effect run configuration for a seed (the paper's Box-Behnken
     /// centre point A-E on the coarse pellet).
     pub fn base_config(&self, seed: u64) -> CompressionConfig {
@@ -166,7 +156,7 @@ impl CampaignSpec {
 /// One campaign run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct CampaignRun {
+pub struct SensitivityRun {
     /// Effect (`None`: baseline).
     pub effect: Option<EffectKind>,
     /// Magnitude (-).
@@ -183,7 +173,7 @@ pub struct CampaignRun {
     pub wall_time_s: f64,
     /// The force-displacement curve, `[travel mm, top-plate load N]`, every
     /// [`CURVE_STRIDE`]-th recorded row plus the peak row and the last row
-    /// (empty in caches built before curves were stored).
+    /// (empty in a cache of format version 1, which stored none).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub curve: Vec<[f64; 2]>,
     /// Pre-peak work ratio from the stored curve (-) ([`curve_features`]).
@@ -198,18 +188,45 @@ pub struct CampaignRun {
 /// records every 0.0025 mm of travel by default, so 4 gives 0.01 mm).
 pub const CURVE_STRIDE: usize = 4;
 
-/// Downsamples a run's curve for the cache: every [`CURVE_STRIDE`]-th row,
-/// the row of the peak load `peak_at_mm` and the last row, in travel order.
-pub fn store_curve(rows: &[crate::dem::CurveRow], peak_at_mm: f64) -> Vec<[f64; 2]> {
-    let n = rows.len();
-    rows.iter()
+/// Downsamples a run's curve `(travel mm, top-plate load N)` for the
+/// cache: every [`CURVE_STRIDE`]-th row, the row of the peak load
+/// `peak_at_mm` and the last row, in travel order.
+pub fn store_curve(curve: &[(f64, f64)], peak_at_mm: f64) -> Vec<[f64; 2]> {
+    let n = curve.len();
+    curve
+        .iter()
         .enumerate()
-        .filter(|(i, r)| i % CURVE_STRIDE == 0 || *i + 1 == n || r.displacement_mm == peak_at_mm)
-        .map(|(_, r)| [r.displacement_mm, r.load_top_n])
+        .filter(|(i, r)| i % CURVE_STRIDE == 0 || *i + 1 == n || r.0 == peak_at_mm)
+        .map(|(_, r)| [r.0, r.1])
         .collect()
 }
 
-impl CampaignRun {
+impl SensitivityRun {
+    /// The run of the campaign record `rec` of `spec` (a successful one),
+    /// with `curve` (travel mm, top-plate load N) its stored
+    /// force-displacement curve (downsampled by [`store_curve`]).
+    pub fn from_record(spec: &RunSpec, rec: &RunRecord, curve: &[(f64, f64)]) -> Self {
+        let (effect, magnitude) = match spec.effect() {
+            Some((k, m)) => (Some(k), m),
+            None => (None, 0.0),
+        };
+        let peak = rec.displacement_at_peak_mm.unwrap_or(f64::NAN);
+        let mut run = SensitivityRun {
+            effect,
+            magnitude,
+            seed: spec.config.pellet.seed,
+            max_load_n: rec.peak_load_n.unwrap_or(f64::NAN),
+            displacement_at_max_mm: peak,
+            initial_stiffness_n_per_mm: rec.initial_stiffness_n_per_mm,
+            wall_time_s: rec.wall_time_s,
+            curve: store_curve(curve, peak),
+            pre_peak_work_ratio: None,
+            post_peak_ratio: None,
+        };
+        run.fill_curve_features();
+        run
+    }
+
     /// The response value, if present.
     pub fn get(&self, r: Response) -> Option<f64> {
         match r {
@@ -279,9 +296,9 @@ pub struct SensitivityCache {
     /// Format version (2: five responses, curves stored).
     pub format_version: u32,
     /// How the runs were made.
-    pub spec: CampaignSpec,
+    pub spec: SensitivitySpec,
     /// Every run.
-    pub runs: Vec<CampaignRun>,
+    pub runs: Vec<SensitivityRun>,
     /// The surfaces.
     pub effects: Vec<EffectSurfaces>,
     /// Mean no-effect responses over the seeds, per [`Response::ALL`].
@@ -289,7 +306,9 @@ pub struct SensitivityCache {
     /// Relative packing scatter: the standard deviation over seeds of the
     /// no-effect log responses (-).
     pub packing_sd: [Option<f64>; NR],
-    /// Total wall-clock time of the campaign (s).
+    /// Wall-clock time of the build that wrote the cache (s; a resumed
+    /// build counts only its own part, and `--refit-only` keeps the value
+    /// read).
     pub wall_time_s: f64,
 }
 
@@ -333,7 +352,11 @@ fn fit_surface(pts: &[(f64, f64)]) -> Option<Surface> {
 
 impl SensitivityCache {
     /// Fits the surfaces and summaries from runs.
-    pub fn from_runs(spec: CampaignSpec, mut runs: Vec<CampaignRun>, wall_time_s: f64) -> Self {
+    pub fn from_runs(
+        spec: SensitivitySpec,
+        mut runs: Vec<SensitivityRun>,
+        wall_time_s: f64,
+    ) -> Self {
         for r in &mut runs {
             r.fill_curve_features();
         }
@@ -410,7 +433,7 @@ impl SensitivityCache {
             return Err(DiscrepancyError::Format {
                 path: path.display().to_string(),
                 why: format!(
-                    "format_version {} (expected 2; refit an older cache with `fertibond synth --build-cache DIR --refit-only`)",
+                    "format_version {} (expected 2; refit a cache of another version with `fertibond synth --build-cache DIR --refit-only`)",
                     c.format_version
                 ),
             });
@@ -422,11 +445,11 @@ impl SensitivityCache {
     /// format version (for `--refit-only`).
     pub fn read_runs(
         path: &Path,
-    ) -> Result<(CampaignSpec, Vec<CampaignRun>, f64), DiscrepancyError> {
+    ) -> Result<(SensitivitySpec, Vec<SensitivityRun>, f64), DiscrepancyError> {
         #[derive(Deserialize)]
         struct Runs {
-            spec: CampaignSpec,
-            runs: Vec<CampaignRun>,
+            spec: SensitivitySpec,
+            runs: Vec<SensitivityRun>,
             wall_time_s: f64,
         }
         let text = std::fs::read_to_string(path).map_err(|e| DiscrepancyError::io(path, e))?;
@@ -447,10 +470,13 @@ impl SensitivityCache {
     }
 }
 
-/// All `(effect, magnitude, seed)` runs of a spec (baselines first).
-pub fn plan(spec: &CampaignSpec) -> Vec<(Option<EffectKind>, f64, u64)> {
-    let mut out: Vec<(Option<EffectKind>, f64, u64)> =
-        spec.seeds.iter().map(|&s| (None, 0.0, s)).collect();
+/// One run of the campaign: the effect (`None`: the baseline), its
+/// magnitude and the packing seed.
+pub type PlannedRun = (Option<EffectKind>, f64, u64);
+
+/// All runs of a spec (baselines first).
+pub fn plan(spec: &SensitivitySpec) -> Vec<PlannedRun> {
+    let mut out: Vec<PlannedRun> = spec.seeds.iter().map(|&s| (None, 0.0, s)).collect();
     for &e in &spec.effects {
         for &m in &spec.magnitudes {
             for &s in &spec.seeds {
@@ -461,60 +487,98 @@ pub fn plan(spec: &CampaignSpec) -> Vec<(Option<EffectKind>, f64, u64)> {
     out
 }
 
-/// Runs one planned run.
-pub fn run_one(
-    spec: &CampaignSpec,
-    (effect, magnitude, seed): (Option<EffectKind>, f64, u64),
-) -> Result<CampaignRun, DiscrepancyError> {
-    let cfg = spec.base_config(seed);
-    let r = run_with_effect(&cfg, effect, magnitude, &mut ())?;
-    Ok(CampaignRun {
-        effect,
-        magnitude,
-        seed,
-        max_load_n: r.peak_load_n,
-        displacement_at_max_mm: r.displacement_at_peak_mm,
-        initial_stiffness_n_per_mm: r.initial_stiffness_n_per_mm,
-        wall_time_s: r.wall_time_s,
-        curve: store_curve(&r.curve, r.displacement_at_peak_mm),
-        pre_peak_work_ratio: None,
-        post_peak_ratio: None,
-    })
-    .map(|mut x| {
-        x.fill_curve_features();
-        x
-    })
+/// The campaign spec of one run: id `EFFECT-mMMMM-sSEED` (magnitude in
+/// thousandths; `none-sSEED` for a baseline), the effect as a factor
+/// named after it whose actual value is the magnitude, and the spec's
+/// configuration for the seed.
+pub fn run_spec(spec: &SensitivitySpec, (effect, magnitude, seed): PlannedRun) -> RunSpec {
+    let (id, factors) = match effect {
+        None => (format!("none-s{seed}"), Vec::new()),
+        Some(e) => (
+            format!("{}-m{:04}-s{seed}", e.name(), (magnitude * 1000.0).round()),
+            vec![FactorValue {
+                name: e.name().to_string(),
+                coded: None,
+                actual: magnitude,
+            }],
+        ),
+    };
+    RunSpec {
+        id,
+        factors,
+        config: spec.base_config(seed),
+    }
 }
 
-/// Runs the whole campaign (in parallel over runs with the `parallel`
-/// feature) and fits the surfaces.
-pub fn run_campaign(spec: &CampaignSpec) -> Result<SensitivityCache, DiscrepancyError> {
+/// Plans `runs` of `spec` as a campaign in `dir` (`force`: replan a
+/// directory planned with other settings, keeping the finished runs whose
+/// spec is unchanged).
+pub fn plan_runs(
+    dir: &Path,
+    spec: &SensitivitySpec,
+    runs: &[PlannedRun],
+    force: bool,
+) -> Result<Campaign, DiscrepancyError> {
+    let specs: Vec<RunSpec> = runs.iter().map(|&r| run_spec(spec, r)).collect();
+    Ok(campaign::plan_with(
+        dir,
+        "sensitivity",
+        spec,
+        &specs,
+        force,
+    )?)
+}
+
+/// The finished runs of a planned campaign in design order; an error names
+/// every run that failed or has not run.
+pub fn collect_runs(c: &Campaign) -> Result<Vec<SensitivityRun>, DiscrepancyError> {
+    let recs = campaign::collect(c)?;
+    let bad: Vec<String> = recs
+        .iter()
+        .filter_map(|(s, r)| match r {
+            None => Some(format!("{}: not run", s.id)),
+            Some(r) if r.status == RunStatus::Failed => Some(format!(
+                "{}: {}",
+                s.id,
+                r.error.as_deref().unwrap_or("failed")
+            )),
+            Some(_) => None,
+        })
+        .collect();
+    if !bad.is_empty() {
+        return Err(DiscrepancyError::Format {
+            path: c.dir.display().to_string(),
+            why: format!(
+                "{} of {} runs have no result: {}",
+                bad.len(),
+                recs.len(),
+                bad.join("; ")
+            ),
+        });
+    }
+    recs.into_iter()
+        .filter_map(|(s, r)| r.map(|r| (s, r)))
+        .map(|(s, r)| {
+            let curve = campaign::read_curve(&c.dir, &s.id)?;
+            Ok(SensitivityRun::from_record(&s, &r, &curve))
+        })
+        .collect()
+}
+
+/// Runs the whole campaign in the campaign directory `dir` (planned there
+/// first; finished runs are kept, so an interrupted build resumes) on
+/// `threads` threads (0: all cores) and fits the surfaces. `force`
+/// replans a directory planned with other settings.
+pub fn run_campaign(
+    spec: &SensitivitySpec,
+    dir: &Path,
+    threads: usize,
+    force: bool,
+) -> Result<SensitivityCache, DiscrepancyError> {
     let start = std::time::Instant::now();
-    let runs = plan(spec);
-    #[cfg(feature = "parallel")]
-    let results: Vec<Result<CampaignRun, DiscrepancyError>> = {
-        use rayon::prelude::*;
-        runs.par_iter()
-            .map(|&r| {
-                let out = run_one(spec, r);
-                if let Ok(x) = &out {
-                    eprintln!(
-                        "  run {:?} m = {:.3} seed {}: {:.2} N ({:.0} s)",
-                        x.effect.map(|e| e.name()).unwrap_or("none"),
-                        x.magnitude,
-                        x.seed,
-                        x.max_load_n,
-                        x.wall_time_s
-                    );
-                }
-                out
-            })
-            .collect()
-    };
-    #[cfg(not(feature = "parallel"))]
-    let results: Vec<Result<CampaignRun, DiscrepancyError>> =
-        runs.iter().map(|&r| run_one(spec, r)).collect();
-    let runs = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let c = plan_runs(dir, spec, &plan(spec), force)?;
+    c.run_pending(threads, false)?;
+    let runs = collect_runs(&c)?;
     Ok(SensitivityCache::from_runs(
         spec.clone(),
         runs,
@@ -525,22 +589,6 @@ pub fn run_campaign(spec: &CampaignSpec) -> Result<SensitivityCache, Discrepancy
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn curve_features_of_known_shapes() {
-        // straight rise to 100 N at 1 mm, then a linear drop to 40 N at 1.2 mm
-        let mut c: Vec<[f64; 2]> = (0..=100).map(|i| [i as f64 * 0.01, i as f64]).collect();
-        for j in 1..=20 {
-            c.push([1.0 + j as f64 * 0.01, 100.0 - 3.0 * j as f64]);
-        }
-        let (w, p) = curve_features(&c, 100);
-        assert!((w.unwrap() - 0.5).abs() < 1e-12, "{w:?}");
-        assert!((p.unwrap() - 0.7).abs() < 1e-12, "{p:?}");
-        // a curve that stops at the peak has no post-peak ratio
-        let (w, p) = curve_features(&c[..=100], 100);
-        assert!(w.is_some() && p.is_none());
-        assert_eq!(curve_features(&c, 500), (None, None));
-    }
 
     #[test]
     fn surface_fit_recovers_a_quadratic_through_the_origin() {
