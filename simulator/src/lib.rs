@@ -13,6 +13,7 @@
 //!   (physics only).
 //! - [`study`]: work above the engine: the convergence study, the
 //!   throughput bench, the LAMMPS peer's driver, a run's files and figures.
+//! - [`paper`]: the paper's own EDEM runs (Tables 4, 6, 7) as data.
 //! - [`plot`]: SVG/PNG figures (Pareto, residual diagnostics, curves).
 //! - [`export`]: the predictor's coefficient set, blob and generated module.
 //! - [`effects`]: the effect library (cohesion, bond softening/weakening,
@@ -40,6 +41,7 @@ pub mod error_chain;
 pub mod export;
 pub mod fit;
 pub mod measured;
+pub mod paper;
 pub mod plot;
 pub mod regen;
 pub mod stats;

@@ -9,6 +9,7 @@ mod campaign;
 mod convergence;
 mod design;
 mod diagnose;
+mod edem_parity;
 mod fit;
 mod predict;
 mod regenerate;
@@ -47,6 +48,8 @@ enum Command {
     Campaign(campaign::CampaignArgs),
     /// Paired, multi-packing time-step and plate-speed convergence study.
     Convergence(convergence::ConvergenceArgs),
+    /// Run our engine at every EDEM run of the paper (Tables 4, 6, 7) and compare.
+    EdemParity(edem_parity::EdemParityArgs),
 }
 
 /// Runs the parsed command line.
@@ -63,6 +66,7 @@ pub fn run(opts: Opts) -> anyhow::Result<ExitCode> {
         Command::Regenerate(a) => regenerate::run(a),
         Command::Campaign(a) => campaign::run(a),
         Command::Convergence(a) => convergence::run(a),
+        Command::EdemParity(a) => edem_parity::run(a),
     }
 }
 

@@ -331,6 +331,48 @@ impl BondLaw {
         (sigma, tau)
     }
 
+    /// What broke bond `b` (its state as it was when it broke: a broken bond
+    /// keeps that state): the largest of the failure rule's four terms
+    /// against its limit when the stress rule is met, else the separation
+    /// rule.
+    pub fn failure_mode(&self, b: &Bond) -> FailureMode {
+        if !self.fails(b) {
+            return FailureMode::Separation;
+        }
+        let s = b.strength_scale;
+        let terms = [
+            (
+                FailureMode::Tension,
+                -b.f_n * self.inv[0] / (self.sigma_c * s),
+            ),
+            (
+                FailureMode::Bending,
+                vec3::norm(b.m_t) * self.inv[1] / (self.sigma_c * s),
+            ),
+            (
+                FailureMode::Shear,
+                vec3::norm(b.f_t) * self.inv[0] / (self.tau_c * s),
+            ),
+            (
+                FailureMode::Twist,
+                b.m_n.abs() * self.inv[2] / (self.tau_c * s),
+            ),
+        ];
+        terms
+            .iter()
+            .fold(
+                (FailureMode::Separation, f64::NEG_INFINITY),
+                |best, &(m, r)| {
+                    if r > best.1 {
+                        (m, r)
+                    } else {
+                        best
+                    }
+                },
+            )
+            .0
+    }
+
     /// Whether a bond state meets the failure rule (strengths scaled by the
     /// bond's `strength_scale`).
     #[inline(always)]
@@ -355,6 +397,67 @@ impl BondLaw {
                     + b.m_n.abs() * self.inv[5];
                 ratio >= s
             }
+        }
+    }
+}
+
+/// What broke a bond: the largest of the four terms of the failure rule,
+/// each against its limit, or EDEM's separation rule when no stress term
+/// reached it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FailureMode {
+    /// Axial tension `F_n^T / A` against C.
+    Tension,
+    /// Bending `|M_t| R_B / I` against C.
+    Bending,
+    /// Shear `|F_t| / A` against D.
+    Shear,
+    /// Twisting `|M_n| R_B / J` against D.
+    Twist,
+    /// The centre distance passed the contact radii
+    /// ([`BondParams::break_beyond_contact_radius`]).
+    Separation,
+}
+
+/// Broken bonds counted by [`FailureMode`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct FailureCounts {
+    /// Broken by axial tension.
+    pub tension: usize,
+    /// Broken by bending.
+    pub bending: usize,
+    /// Broken by shear.
+    pub shear: usize,
+    /// Broken by twisting.
+    pub twist: usize,
+    /// Broken by the separation rule.
+    pub separation: usize,
+}
+
+impl FailureCounts {
+    /// The broken bonds of `bonds` by mode.
+    pub fn of(bonds: &[Bond], law: &BondLaw) -> Self {
+        let mut c = FailureCounts::default();
+        for b in bonds.iter().filter(|b| !b.intact) {
+            match law.failure_mode(b) {
+                FailureMode::Tension => c.tension += 1,
+                FailureMode::Bending => c.bending += 1,
+                FailureMode::Shear => c.shear += 1,
+                FailureMode::Twist => c.twist += 1,
+                FailureMode::Separation => c.separation += 1,
+            }
+        }
+        c
+    }
+
+    /// `self - earlier`, mode by mode (the bonds broken since `earlier`).
+    pub fn since(self, earlier: FailureCounts) -> Self {
+        FailureCounts {
+            tension: self.tension.saturating_sub(earlier.tension),
+            bending: self.bending.saturating_sub(earlier.bending),
+            shear: self.shear.saturating_sub(earlier.shear),
+            twist: self.twist.saturating_sub(earlier.twist),
+            separation: self.separation.saturating_sub(earlier.separation),
         }
     }
 }

@@ -67,7 +67,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::bond::{Bond, BondKinematics, BondLaw, BondParams, BreakCriterion};
+use super::bond::{Bond, BondKinematics, BondLaw, BondParams, BreakCriterion, FailureCounts};
 use super::contact_sphere_sphere::{HertzMindlin, LeverArms, RollingModel, TangentialDamping};
 use super::contact_sphere_wall::Wall;
 use super::error::{positive, DemError};
@@ -447,6 +447,10 @@ pub struct CompressionResult {
     pub wall_time_s: f64,
     /// What the swelling stage before loading did, if there was one.
     pub swelling: Option<SwellingReport>,
+    /// The bonds broken during loading up to the peak, by what broke them.
+    pub failures_at_peak: FailureCounts,
+    /// The bonds broken during loading, to the end of the run, by mode.
+    pub failures: FailureCounts,
     /// The curve.
     #[serde(skip)]
     pub curve: Vec<CurveRow>,
@@ -626,6 +630,8 @@ impl CompressionTest {
             None => None,
         };
         let broken_before = self.system.broken_bonds;
+        let modes_before = FailureCounts::of(&self.system.bonds, &self.system.bond_law);
+        let mut modes = vec![FailureCounts::default()];
         let l = self.config.loading.clone();
         let v = l.plate_speed_mm_per_s * 1e-3;
         let dt = self.system.params.dt;
@@ -681,6 +687,11 @@ impl CompressionTest {
             chunk_sum += row.load_top_n;
             chunk_n += 1;
             curve.push(row);
+            modes.push(if row.broken_bonds > broken_before {
+                FailureCounts::of(&self.system.bonds, &self.system.bond_law).since(modes_before)
+            } else {
+                FailureCounts::default()
+            });
             if let Some(k) = fracture {
                 if row.displacement_mm > curve[k].displacement_mm + l.stop_past_peak_mm {
                     stop = StopReason::Fractured;
@@ -738,6 +749,8 @@ impl CompressionTest {
             state_hash: self.system.state_hash(),
             wall_time_s: start.elapsed().as_secs_f64(),
             swelling,
+            failures_at_peak: modes[ipk],
+            failures: modes[modes.len() - 1],
             curve,
         })
     }
@@ -892,6 +905,8 @@ impl CompressionResult {
             "state_hash": format!("{:016x}", self.state_hash),
             "wall_time_s": self.wall_time_s,
             "swelling": self.swelling,
+            "bond_failures_at_peak": self.failures_at_peak,
+            "bond_failures": self.failures,
             "config": config,
         })
     }

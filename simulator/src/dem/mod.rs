@@ -56,7 +56,9 @@ pub mod timestep;
 mod vec3;
 pub mod vtk;
 
-pub use bond::{Bond, BondKinematics, BondLaw, BondParams, BreakCriterion};
+pub use bond::{
+    Bond, BondKinematics, BondLaw, BondParams, BreakCriterion, FailureCounts, FailureMode,
+};
 pub use compression::{
     CompressionConfig, CompressionResult, CompressionTest, CurveRow, PeerStructure, Progress,
     StopReason,

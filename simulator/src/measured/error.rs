@@ -49,7 +49,7 @@ fn place(line: u64, field: &str) -> String {
 }
 
 /// A [`MeasuredError::Field`].
-pub(super) fn field_error(
+pub(crate) fn field_error(
     path: &Path,
     line: u64,
     field: &str,
@@ -64,7 +64,7 @@ pub(super) fn field_error(
 }
 
 /// Reads a file as UTF-8 text, naming it in the error.
-pub(super) fn read_text(path: &Path) -> Result<String, MeasuredError> {
+pub(crate) fn read_text(path: &Path) -> Result<String, MeasuredError> {
     std::fs::read_to_string(path).map_err(|source| MeasuredError::Io {
         path: path.to_path_buf(),
         source,

@@ -57,10 +57,10 @@
 //!   three ([`MeasuredSet::read_with_levels`]).
 
 pub mod curve;
-mod error;
+pub(crate) mod error;
 pub mod material;
 mod samples;
-mod table;
+pub(crate) mod table;
 
 pub use error::MeasuredError;
 pub use material::{ContactChoice, ContactRanges, MaterialFile, PelletMaterial};

@@ -14,7 +14,7 @@ use crate::csv_lines::{self, LineIndex};
 
 /// A CSV file's header and rows.
 #[derive(Debug, Clone, PartialEq)]
-pub(super) struct Table {
+pub(crate) struct Table {
     /// The column names, trimmed.
     pub header: Vec<String>,
     /// The line of the header.
@@ -25,7 +25,7 @@ pub(super) struct Table {
 
 /// One data row.
 #[derive(Debug, Clone, PartialEq)]
-pub(super) struct Row {
+pub(crate) struct Row {
     /// 1-based line of the row.
     pub line: u64,
     /// Its fields, trimmed, one per column.

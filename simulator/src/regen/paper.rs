@@ -18,37 +18,7 @@ pub const PAPER_SIGNIFICANT_Y2: [&str; 4] = ["A", "B", "D", "E"];
 /// The paper's mean validation error (Fig. 11), %.
 pub const PAPER_MEAN_ERROR_PCT: f64 = 1.98;
 
-/// A CSV table as printed: its header and its rows of trimmed cells.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PrintedTable {
-    /// Column names.
-    pub header: Vec<String>,
-    /// Rows (those that parse as CSV records).
-    pub rows: Vec<Vec<String>>,
-}
-
-impl PrintedTable {
-    /// Reads `path`; `None` if it cannot be read or has no header.
-    pub fn read(path: &Path) -> Option<Self> {
-        let text = std::fs::read_to_string(path).ok()?;
-        let mut rdr = csv::ReaderBuilder::new()
-            .trim(csv::Trim::All)
-            .from_reader(text.as_bytes());
-        let header = rdr.headers().ok()?.iter().map(str::to_string).collect();
-        let rows = rdr
-            .records()
-            .flatten()
-            .map(|r| r.iter().map(str::to_string).collect())
-            .collect();
-        Some(PrintedTable { header, rows })
-    }
-
-    /// The cell of `row` in column `name`.
-    pub fn cell<'a>(&self, row: &'a [String], name: &str) -> Option<&'a str> {
-        let i = self.header.iter().position(|c| c == name)?;
-        row.get(i).map(String::as_str)
-    }
-}
+pub use crate::paper::PrintedTable;
 
 /// The paper's numbers the report sets beside ours.
 #[derive(Debug, Clone)]

@@ -5,6 +5,8 @@
 //!
 //! - [`convergence`]: the paired, ensemble time-step and plate-speed study
 //!   (`fertibond convergence`);
+//! - [`edem_parity`]: our engine at every EDEM run of the paper (Tables
+//!   4, 6, 7), side by side with EDEM's loads (`fertibond edem-parity`);
 //! - [`mod@bench`]: engine throughput, in rounds, and its ratio to LAMMPS
 //!   (`fertibond bench`);
 //! - [`lammps`]: the LAMMPS peer's structure files, and timing its deck;
@@ -15,5 +17,6 @@
 pub mod bench;
 pub mod convergence;
 pub mod curve_figures;
+pub mod edem_parity;
 pub mod lammps;
 pub mod simulate;
