@@ -191,6 +191,17 @@ pub struct LoadingConfig {
     pub stop_past_peak_mm: f64,
     /// Fracture: the load falls below this fraction of the largest load so far (-) (default: 0.7).
     pub fracture_load_fraction: f64,
+    /// Gap between the top plate and the pellet at the start (mm): the
+    /// plate starts this far above the highest sphere, and travel (Y1, the
+    /// curve's displacement) counts from the plate's start, as in an EDEM
+    /// set-up whose geometry starts clear of the particles (default: 0, the
+    /// plate touching the pellet). Not written when 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub initial_gap_mm: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl Default for LoadingConfig {
@@ -203,6 +214,7 @@ impl Default for LoadingConfig {
             stop_load_fraction: 0.3,
             stop_past_peak_mm: 0.2,
             fracture_load_fraction: 0.7,
+            initial_gap_mm: 0.0,
         }
     }
 }
@@ -338,6 +350,17 @@ impl CompressionConfig {
         positive("loading.output_every_mm", l.output_every_mm)?;
         positive("loading.chunk_mm", l.chunk_mm)?;
         positive("loading.stop_past_peak_mm", l.stop_past_peak_mm)?;
+        super::error::non_negative("loading.initial_gap_mm", l.initial_gap_mm)?;
+        if l.initial_gap_mm >= l.max_travel_mm {
+            return Err(DemError::invalid(
+                "loading.initial_gap_mm",
+                l.initial_gap_mm,
+                &format!(
+                    "must be below loading.max_travel_mm ({} mm): the plate would never reach the pellet",
+                    l.max_travel_mm
+                ),
+            ));
+        }
         if !(l.fracture_load_fraction > 0.0 && l.fracture_load_fraction < 1.0) {
             return Err(DemError::invalid(
                 "loading.fracture_load_fraction",
@@ -524,7 +547,12 @@ impl CompressionTest {
         let v = config.loading.plate_speed_mm_per_s * 1e-3;
         let walls = vec![
             Wall::new([0.0, 0.0, zlo], [0.0, 0.0, 1.0], vec3::ZERO, wall),
-            Wall::new([0.0, 0.0, zhi], [0.0, 0.0, -1.0], [0.0, 0.0, -v], wall),
+            Wall::new(
+                [0.0, 0.0, zhi + 1e-3 * config.loading.initial_gap_mm],
+                [0.0, 0.0, -1.0],
+                [0.0, 0.0, -v],
+                wall,
+            ),
         ];
         let contact_factor = config.pellet.bond_distance_factor;
         let bonds: Vec<Bond> = pellet
@@ -626,7 +654,12 @@ impl CompressionTest {
     fn run_inner(mut self, progress: &mut dyn Progress) -> Result<CompressionResult, DemError> {
         let start = std::time::Instant::now();
         let swelling = match self.swelling.take() {
-            Some(stage) => Some(swelling::run(&mut self.system, &stage)?),
+            Some(stage) => {
+                let report = swelling::run(&mut self.system, &stage)?;
+                // the stage puts the plates back touching the pellet
+                self.system.walls[1].point[2] += 1e-3 * self.config.loading.initial_gap_mm;
+                Some(report)
+            }
             None => None,
         };
         let broken_before = self.system.broken_bonds;
