@@ -128,56 +128,26 @@ fn the_figures_show_the_runs_peak_and_stiffness_secant() {
     }
 }
 
-/// How far the load of a run with the plate started clear of the pellet
-/// may differ, before the first bond breaks, from the touching run's at
-/// the same travel past contact (the gap ends between two steps, and the
-/// pellet relaxes its formation overlaps during the gap, so the runs are
-/// close, not bitwise alike; after the first break the cascade differs as
-/// under any perturbation).
-const GAP_SHIFT_TOL: f64 = 0.02;
-
-/// The load of `curve` at travel `x` (mm), linearly interpolated.
-fn load_at(curve: &[fertibond::dem::CurveRow], x: f64) -> f64 {
-    let k = curve.partition_point(|r| r.displacement_mm < x).clamp(1, curve.len() - 1);
-    let (a, b) = (&curve[k - 1], &curve[k]);
-    let t = (x - a.displacement_mm) / (b.displacement_mm - a.displacement_mm);
-    a.load_top_n + t * (b.load_top_n - a.load_top_n)
-}
-
 #[test]
-fn a_plate_started_clear_shifts_the_curve_by_the_gap() {
+fn a_plate_started_clear_offsets_the_travel_by_the_gap() {
     let touching = CompressionTest::new(small()).unwrap().run(&mut ()).unwrap();
     let gap_mm = 0.3;
     let mut c = small();
     c.loading.initial_gap_mm = gap_mm;
     c.loading.max_travel_mm += gap_mm;
     let clear = CompressionTest::new(c).unwrap().run(&mut ()).unwrap();
-    let before_contact: f64 = clear
-        .curve
-        .iter()
-        .filter(|r| r.displacement_mm < gap_mm - 0.01)
-        .map(|r| r.load_top_n.abs())
-        .fold(0.0, f64::max);
-    assert_eq!(before_contact, 0.0, "a load before the plate reached the pellet");
-    let first_break = touching.first_break_mm.expect("the small pellet breaks");
-    let mut worst = 0.0_f64;
-    for r in touching
-        .curve
-        .iter()
-        .filter(|r| r.displacement_mm > 0.1 && r.displacement_mm < first_break)
-    {
-        let other = load_at(&clear.curve, r.displacement_mm + gap_mm);
-        worst = worst.max((other / r.load_top_n - 1.0).abs());
+    assert_eq!(clear.curve[0].displacement_mm, 0.0);
+    assert_eq!(clear.curve[0].load_top_n, 0.0);
+    assert_eq!(clear.curve.len(), touching.curve.len() + 1);
+    for (a, b) in touching.curve.iter().zip(&clear.curve[1..]) {
+        assert_eq!(a.load_top_n.to_bits(), b.load_top_n.to_bits());
+        assert!((b.displacement_mm - gap_mm - a.displacement_mm).abs() < 1e-12);
     }
-    eprintln!(
-        "before the first break ({first_break:.3} mm): largest relative load difference {:.2e}; peaks {:.3} N at {:.3} mm (touching), {:.3} N at {:.3} mm (gap {gap_mm} mm)",
-        worst,
-        touching.peak_load_n,
-        touching.displacement_at_peak_mm,
-        clear.peak_load_n,
-        clear.displacement_at_peak_mm
+    assert_eq!(clear.state_hash, touching.state_hash);
+    assert_eq!(clear.peak_load_n, touching.peak_load_n);
+    assert!(
+        (clear.displacement_at_peak_mm - gap_mm - touching.displacement_at_peak_mm).abs() < 1e-12
     );
-    assert!(worst < GAP_SHIFT_TOL, "the loads differ by {:.3} %", 100.0 * worst);
     let mut bad = small();
     bad.loading.initial_gap_mm = 2.0;
     let e = CompressionTest::new(bad).unwrap_err().to_string();

@@ -9,6 +9,7 @@ mod campaign;
 mod convergence;
 mod design;
 mod diagnose;
+mod edem_calibrate;
 mod edem_parity;
 mod fit;
 mod predict;
@@ -50,6 +51,8 @@ enum Command {
     Convergence(convergence::ConvergenceArgs),
     /// Run our engine at every EDEM run of the paper (Tables 4, 6, 7) and compare.
     EdemParity(edem_parity::EdemParityArgs),
+    /// Calibrate the pellet construction to the paper's EDEM runs (fit tables, hold-out tables).
+    EdemCalibrate(edem_calibrate::EdemCalibrateArgs),
 }
 
 /// Runs the parsed command line.
@@ -67,6 +70,7 @@ pub fn run(opts: Opts) -> anyhow::Result<ExitCode> {
         Command::Campaign(a) => campaign::run(a),
         Command::Convergence(a) => convergence::run(a),
         Command::EdemParity(a) => edem_parity::run(a),
+        Command::EdemCalibrate(a) => edem_calibrate::run(a),
     }
 }
 

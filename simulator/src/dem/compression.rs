@@ -191,11 +191,15 @@ pub struct LoadingConfig {
     pub stop_past_peak_mm: f64,
     /// Fracture: the load falls below this fraction of the largest load so far (-) (default: 0.7).
     pub fracture_load_fraction: f64,
-    /// Gap between the top plate and the pellet at the start (mm): the
-    /// plate starts this far above the highest sphere, and travel (Y1, the
-    /// curve's displacement) counts from the plate's start, as in an EDEM
-    /// set-up whose geometry starts clear of the particles (default: 0, the
-    /// plate touching the pellet). Not written when 0.
+    /// Gap between the top plate and the pellet at the start (mm), as in
+    /// an EDEM set-up whose geometry starts clear of the particles: travel
+    /// (Y1, the curve's displacement, every travel of the summary) counts
+    /// from the plate's start, this far above the highest sphere. The
+    /// approach is not simulated: nothing touches the pellet before the
+    /// plate does, and a built pellet lies at rest (its spheres overlap by
+    /// less than 1e-4 R), so the run is the touching run with its travel
+    /// offset by the gap (default: 0, the plate touching the pellet). Not
+    /// written when 0.
     #[serde(skip_serializing_if = "is_zero")]
     pub initial_gap_mm: f64,
 }
@@ -547,12 +551,7 @@ impl CompressionTest {
         let v = config.loading.plate_speed_mm_per_s * 1e-3;
         let walls = vec![
             Wall::new([0.0, 0.0, zlo], [0.0, 0.0, 1.0], vec3::ZERO, wall),
-            Wall::new(
-                [0.0, 0.0, zhi + 1e-3 * config.loading.initial_gap_mm],
-                [0.0, 0.0, -1.0],
-                [0.0, 0.0, -v],
-                wall,
-            ),
+            Wall::new([0.0, 0.0, zhi], [0.0, 0.0, -1.0], [0.0, 0.0, -v], wall),
         ];
         let contact_factor = config.pellet.bond_distance_factor;
         let bonds: Vec<Bond> = pellet
@@ -654,12 +653,7 @@ impl CompressionTest {
     fn run_inner(mut self, progress: &mut dyn Progress) -> Result<CompressionResult, DemError> {
         let start = std::time::Instant::now();
         let swelling = match self.swelling.take() {
-            Some(stage) => {
-                let report = swelling::run(&mut self.system, &stage)?;
-                // the stage puts the plates back touching the pellet
-                self.system.walls[1].point[2] += 1e-3 * self.config.loading.initial_gap_mm;
-                Some(report)
-            }
+            Some(stage) => Some(swelling::run(&mut self.system, &stage)?),
             None => None,
         };
         let broken_before = self.system.broken_bonds;
@@ -669,21 +663,30 @@ impl CompressionTest {
         let v = l.plate_speed_mm_per_s * 1e-3;
         let dt = self.system.params.dt;
         let per_row = ((l.output_every_mm * 1e-3 / (v * dt)).round() as u64).max(1);
-        let max_steps = (l.max_travel_mm * 1e-3 / (v * dt)).round() as u64;
+        let gap = l.initial_gap_mm;
+        let max_steps = ((l.max_travel_mm - gap) * 1e-3 / (v * dt)).round() as u64;
         let mut curve = Vec::new();
         let vtk_every = self.config.vtk_every_mm.unwrap_or(0.1);
         let mut next_vtk = 0.0;
         let mut frame = 0;
-        let (mut chunk_sum, mut chunk_n, mut chunk_end) = (0.0, 0usize, l.chunk_mm);
+        let (mut chunk_sum, mut chunk_n, mut chunk_end) = (0.0, 0usize, gap + l.chunk_mm);
         let (mut peak_chunk, mut peak_chunk_at) = (f64::NEG_INFINITY, 0.0);
         let mut stop = StopReason::MaxTravel;
         let mut first_break = None;
         let (mut run_max, mut run_max_at, mut fracture) =
             (f64::NEG_INFINITY, 0usize, None::<usize>);
+        if gap > 0.0 {
+            // the plate's start, the gap above the pellet (module docs)
+            curve.push(CurveRow {
+                displacement_mm: 0.0,
+                ..self.row()
+            });
+            modes.push(FailureCounts::default());
+        }
         curve.push(self.row());
         loop {
             if let Some(dir) = &self.vtk_dir {
-                let travel = self.system.time * v * 1e3;
+                let travel = gap + self.system.time * v * 1e3;
                 if travel >= next_vtk {
                     super::vtk::write_frame(dir, frame, &self.system)?;
                     frame += 1;
@@ -794,7 +797,7 @@ impl CompressionTest {
         let v = self.config.loading.plate_speed_mm_per_s;
         CurveRow {
             time_s: s.time,
-            displacement_mm: s.time * v,
+            displacement_mm: self.config.loading.initial_gap_mm + s.time * v,
             load_top_n: s.walls[1].load(),
             load_bottom_n: s.walls[0].load(),
             intact_bonds: s.intact_bonds(),

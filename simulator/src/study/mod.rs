@@ -7,6 +7,8 @@
 //!   (`fertibond convergence`);
 //! - [`edem_parity`]: our engine at every EDEM run of the paper (Tables
 //!   4, 6, 7), side by side with EDEM's loads (`fertibond edem-parity`);
+//! - [`edem_calibration`]: the pellet construction fitted to those runs
+//!   (`fertibond edem-calibrate`);
 //! - [`mod@bench`]: engine throughput, in rounds, and its ratio to LAMMPS
 //!   (`fertibond bench`);
 //! - [`lammps`]: the LAMMPS peer's structure files, and timing its deck;
@@ -17,6 +19,7 @@
 pub mod bench;
 pub mod convergence;
 pub mod curve_figures;
+pub mod edem_calibration;
 pub mod edem_parity;
 pub mod lammps;
 pub mod simulate;
