@@ -4,13 +4,19 @@
 //! ```text
 //! offset  size  field
 //! 0       4     magic b"FBCS"
-//! 4       2     format version, u16 little-endian (= FORMAT_VERSION)
+//! 4       2     format version, u16 little-endian (1 or 2 = FORMAT_VERSION)
 //! 6       2     reserved, 0
 //! 8       4     payload length n, u32 little-endian
 //! 12      n     payload: postcard encoding of the CoefficientSet
 //! 12+n    4     CRC-32 (IEEE 802.3, reflected, poly 0xEDB88320,
 //!               init and final xor 0xFFFFFFFF) of bytes [0, 12+n), LE
 //! ```
+//!
+//! A format-1 payload is the format-2 encoding without its trailing
+//! [`crate::CoefficientSet::uncertainty`] (format 2 appended that field
+//! last): it is decoded as if followed by the encoding of "no intervals", so
+//! one decoder reads both. [`CoefficientSet::to_blob`] writes the set's own
+//! `format_version` (a format-1 set gives a format-1 blob).
 //!
 //! [`CoefficientSet::from_blob`] checks each field in that order, decodes
 //! the payload (rejecting trailing bytes), validates the set and compiles it
@@ -21,7 +27,8 @@
 //! caller-owned storage.
 
 use crate::real::Real;
-use crate::set::{CoefficientSet, FORMAT_VERSION};
+use crate::set::{CoefficientSet, FORMAT_VERSION, OLDEST_FORMAT_VERSION};
+use crate::uncertainty::NONE_ENCODING;
 use crate::{BlobError, Error, Predictor, PredictorOf};
 
 /// The blob's magic number.
@@ -66,9 +73,57 @@ fn blob(e: BlobError) -> Error {
     Error::Blob(e)
 }
 
+/// The bytes postcard decodes: the payload, then (format 1) the encoding of
+/// "no intervals" that format 2 appends.
+struct Payload<'de> {
+    body: &'de [u8],
+    tail: &'static [u8],
+}
+
+impl<'de> postcard::de_flavors::Flavor<'de> for Payload<'de> {
+    type Remainder = usize;
+    type Source = &'de [u8];
+
+    fn pop(&mut self) -> postcard::Result<u8> {
+        if let Some((b, rest)) = self.body.split_first() {
+            self.body = rest;
+            return Ok(*b);
+        }
+        let (b, rest) = self
+            .tail
+            .split_first()
+            .ok_or(postcard::Error::DeserializeUnexpectedEnd)?;
+        self.tail = rest;
+        Ok(*b)
+    }
+
+    fn try_take_n(&mut self, ct: usize) -> postcard::Result<&'de [u8]> {
+        // A value lies wholly in the body or wholly in the tail (the tail
+        // starts a new field).
+        if self.body.is_empty() {
+            let (a, rest) = self
+                .tail
+                .split_at_checked(ct)
+                .ok_or(postcard::Error::DeserializeUnexpectedEnd)?;
+            self.tail = rest;
+            return Ok(a);
+        }
+        let (a, rest) = self
+            .body
+            .split_at_checked(ct)
+            .ok_or(postcard::Error::DeserializeUnexpectedEnd)?;
+        self.body = rest;
+        Ok(a)
+    }
+
+    fn finalize(self) -> postcard::Result<usize> {
+        Ok(self.body.len() + self.tail.len())
+    }
+}
+
 /// Checks magic, version, reserved bytes, length and CRC; returns the
-/// payload.
-fn payload(bytes: &[u8]) -> Result<&[u8], Error> {
+/// payload as postcard should read it.
+fn payload(bytes: &[u8]) -> Result<Payload<'_>, Error> {
     let min = BLOB_HEADER_LEN + BLOB_TRAILER_LEN;
     if bytes.len() < min {
         return Err(blob(BlobError::Truncated {
@@ -84,7 +139,7 @@ fn payload(bytes: &[u8]) -> Result<&[u8], Error> {
         return Err(blob(BlobError::BadMagic(magic)));
     }
     let version = le_u16(bytes, 4).unwrap_or(0);
-    if version != FORMAT_VERSION {
+    if !(OLDEST_FORMAT_VERSION..=FORMAT_VERSION).contains(&version) {
         return Err(blob(BlobError::UnsupportedVersion {
             found: version,
             supported: FORMAT_VERSION,
@@ -108,17 +163,20 @@ fn payload(bytes: &[u8]) -> Result<&[u8], Error> {
     if stored != computed {
         return Err(blob(BlobError::Crc { stored, computed }));
     }
-    body.get(BLOB_HEADER_LEN..).ok_or(blob(BlobError::Decode))
+    let body = body.get(BLOB_HEADER_LEN..).ok_or(blob(BlobError::Decode))?;
+    let tail: &'static [u8] = if version < 2 { &NONE_ENCODING } else { &[] };
+    Ok(Payload { body, tail })
 }
 
 /// Header checks, then the payload decoded in place into `out` (no
-/// validation).
+/// validation). The set's `format_version` must equal the header's.
 fn decode_into(bytes: &[u8], out: &mut CoefficientSet) -> Result<(), Error> {
     let payload = payload(bytes)?;
-    let mut de = postcard::Deserializer::from_bytes(payload);
+    let version = le_u16(bytes, 4);
+    let mut de = postcard::Deserializer::from_flavor(payload);
     serde::Deserialize::deserialize_in_place(&mut de, out).map_err(|_| blob(BlobError::Decode))?;
     let rest = de.finalize().map_err(|_| blob(BlobError::Decode))?;
-    if !rest.is_empty() {
+    if rest != 0 || version != Some(out.format_version) {
         return Err(blob(BlobError::Decode));
     }
     Ok(())
@@ -158,9 +216,11 @@ impl CoefficientSet {
     /// docs). Never panics, whatever the bytes.
     pub fn from_blob(bytes: &[u8]) -> Result<Self, Error> {
         let payload = payload(bytes)?;
-        let (set, rest): (CoefficientSet, &[u8]) =
-            postcard::take_from_bytes(payload).map_err(|_| blob(BlobError::Decode))?;
-        if !rest.is_empty() {
+        let mut de = postcard::Deserializer::from_flavor(payload);
+        let set: CoefficientSet =
+            serde::Deserialize::deserialize(&mut de).map_err(|_| blob(BlobError::Decode))?;
+        let rest = de.finalize().map_err(|_| blob(BlobError::Decode))?;
+        if rest != 0 || le_u16(bytes, 4) != Some(set.format_version) {
             return Err(blob(BlobError::Decode));
         }
         Predictor::new(&set)?;
@@ -173,29 +233,37 @@ impl CoefficientSet {
     /// On `Err`, `out` holds unspecified (but valid, memory-safe) contents:
     /// decode into a scratch set and keep the old one until this succeeds.
     pub fn from_blob_into(bytes: &[u8], out: &mut CoefficientSet) -> Result<(), Error> {
-        let payload = payload(bytes)?;
-        let mut de = postcard::Deserializer::from_bytes(payload);
-        serde::Deserialize::deserialize_in_place(&mut de, out)
-            .map_err(|_| blob(BlobError::Decode))?;
-        let rest = de.finalize().map_err(|_| blob(BlobError::Decode))?;
-        if !rest.is_empty() {
-            return Err(blob(BlobError::Decode));
-        }
+        decode_into(bytes, out)?;
         Predictor::new(out)?;
         Ok(())
     }
 
-    /// Writes the blob into `out`; returns its length in bytes.
+    /// Writes the blob into `out` in the set's own `format_version`: the
+    /// format-1 layout for version 1 (the set must carry no intervals, as
+    /// [`CoefficientSet::validate`] also requires), the format-2 layout
+    /// otherwise (a version this build does not read is written as given,
+    /// and refused by the reader); returns its length in bytes.
     /// [`MAX_BLOB_LEN`] bytes always suffice.
     pub fn to_blob(&self, out: &mut [u8]) -> Result<usize, Error> {
         let capacity = out.len();
         let too_small = blob(BlobError::BufferTooSmall { capacity });
         let (head, tail) = out.split_at_mut_checked(BLOB_HEADER_LEN).ok_or(too_small)?;
-        let n = postcard::to_slice(self, tail).map_err(|_| too_small)?.len();
+        let encoded = postcard::to_slice(self, tail).map_err(|_| too_small)?;
+        let mut n = encoded.len();
+        if self.format_version < 2 {
+            // format 1 ends before the intervals, which must be absent
+            // (exactly the bytes a format-1 reader supplies)
+            n = n.saturating_sub(NONE_ENCODING.len());
+            if encoded.get(n..) != Some(&NONE_ENCODING[..]) {
+                return Err(Error::InvalidModel(
+                    "a format-1 set carries no prediction intervals",
+                ));
+            }
+        }
         let total = BLOB_HEADER_LEN + n + BLOB_TRAILER_LEN;
         let len = u32::try_from(n).map_err(|_| too_small)?;
         let [m0, m1, m2, m3] = BLOB_MAGIC;
-        let [v0, v1] = FORMAT_VERSION.to_le_bytes();
+        let [v0, v1] = self.format_version.to_le_bytes();
         let [l0, l1, l2, l3] = len.to_le_bytes();
         let h = [m0, m1, m2, m3, v0, v1, 0, 0, l0, l1, l2, l3];
         head.copy_from_slice(&h);

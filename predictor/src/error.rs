@@ -49,6 +49,10 @@ pub enum Error {
     },
     /// A coefficient blob is malformed (see [`BlobError`]).
     Blob(BlobError),
+    /// Bounds were asked of a coefficient set that carries no prediction
+    /// intervals (a format-1 set, or a format-2 set without them). The
+    /// string names the missing interval.
+    NoUncertainty(&'static str),
 }
 
 /// Why a coefficient blob was rejected.
@@ -169,6 +173,12 @@ impl fmt::Display for Error {
                 Num(reachable_max)
             ),
             Error::Blob(e) => write!(f, "{e}"),
+            Error::NoUncertainty(what) => {
+                write!(
+                    f,
+                    "the coefficient set carries no {what} prediction interval"
+                )
+            }
         }
     }
 }

@@ -17,7 +17,14 @@
 //!    interpolation of Table 9
 //!    ([`InverseMode::Table9`]);
 //! 4. **spreader guidance**: the Hertz impact speed at which a pellet reaches
-//!    its crushing load on a steel vane, and the disc-speed limit.
+//!    its crushing load on a steel vane, and the disc-speed limit;
+//! 5. **prediction bounds** ([`PredictorOf::predict_bounds`]): two-sided
+//!    prediction intervals of a new pellet's crushing load at a moisture
+//!    (hence a conservative disc limit, [`PredictorOf::conservative_disc_limit_rpm`])
+//!    and of the Y2 a DEM run at the returned parameters gives, at one of
+//!    eight [`Confidence`] levels, from the `(XᵀX)⁻¹`, residual mean square
+//!    and degrees of freedom the set stores (format 2; math in
+//!    [`uncertainty`], the on-device t quantile in [`student`]).
 //!
 //! All models live in one versioned [`CoefficientSet`], stored in flash as a
 //! CRC-checked blob ([`CoefficientSet::from_blob`], [`CoefficientSet::to_blob`]).
@@ -44,8 +51,9 @@
 //! ## Dependencies and numerics
 //!
 //! `libm` (square root), `heapless` (fixed-capacity lists), `serde` without
-//! default features and `postcard` (the blob). The inverse needs no linear
-//! solve, so `nalgebra` is not used. The set is compiled in the predictor's
+//! default features and `postcard` (the blob), and `nalgebra` without std
+//! for the intervals' fixed-size `bᵀ C b` (the inverse itself needs no
+//! linear solve). The set is compiled in the predictor's
 //! own float type: on the Cortex-M4F everything is hardware `f32`; the cube
 //! root is a pure-`f32` Newton iteration because libm's `cbrtf` works in
 //! soft `f64` there.
@@ -87,19 +95,23 @@ mod predictor;
 mod quadratic;
 mod real;
 mod set;
+pub mod student;
 mod surface;
+pub mod uncertainty;
 
 pub use blob::{crc32, BLOB_HEADER_LEN, BLOB_MAGIC, BLOB_TRAILER_LEN, MAX_BLOB_LEN};
 pub use coding::{CodedFactor, FactorCoding, FactorName, MAX_FACTORS};
 pub use error::{BlobError, Error};
 pub use inverse::MAX_SEGMENTS;
 pub use predictor::{
-    Prediction, PredictionOf, Predictor, PredictorOf, ReferencePredictor, Saturation,
-    SpreaderGeometry,
+    Bounds, BoundsOf, Prediction, PredictionOf, Predictor, PredictorOf, ReferencePredictor,
+    Saturation, SpreaderGeometry,
 };
 pub use quadratic::{CodedQuadratic, Term, TermCoefficient, MAX_TERMS};
 pub use real::Real;
 pub use set::{
     CoefficientSet, GeometryLimits, InverseMode, InverseSettings, ParameterKnot, PelletProperties,
-    Range, VaneMaterial, FORMAT_VERSION, MAX_KNOTS, N_PARAMS,
+    Range, VaneMaterial, FORMAT_VERSION, MAX_KNOTS, N_PARAMS, OLDEST_FORMAT_VERSION,
 };
+pub use student::{Confidence, N_CONFIDENCE};
+pub use uncertainty::{ModelUncertainty, PredictionUncertainty, MAX_COVARIANCE};

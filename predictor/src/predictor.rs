@@ -6,7 +6,9 @@ use crate::inverse::Inverse;
 use crate::pchip::Pchip;
 use crate::real::{clamp, Real};
 use crate::set::{CoefficientSet, InverseMode, N_PARAMS};
+use crate::student::Confidence;
 use crate::surface::Surface;
+use crate::uncertainty::{basis1, basis4, Interval};
 use crate::{Error, Term};
 
 /// The spreader the guidance is computed for.
@@ -48,6 +50,33 @@ pub struct PredictionOf<T> {
 
 /// The `f32` prediction the firmware uses.
 pub type Prediction = PredictionOf<f32>;
+
+/// Two-sided prediction bounds at one confidence level (see
+/// [`PredictorOf::predict_bounds`]; `T = f32` on the firmware).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundsOf<T> {
+    /// The confidence level of every bound.
+    pub confidence: Confidence,
+    /// Lower bound of a new pellet's crushing load at this moisture, N
+    /// (the moisture line's prediction interval).
+    pub max_load_lower_n: T,
+    /// Upper bound of the same, N.
+    pub max_load_upper_n: T,
+    /// The disc-speed limit at [`BoundsOf::max_load_lower_n`], rpm: the
+    /// conservative limit (0 when that bound is not positive).
+    pub disc_speed_limit_lower_rpm: T,
+    /// The disc-speed limit at [`BoundsOf::max_load_upper_n`], rpm.
+    pub disc_speed_limit_upper_rpm: T,
+    /// Lower bound of the Y2 a new DEM run gives at the returned bonding
+    /// parameters, N (the Y2 surface's prediction interval); NaN when the
+    /// set carries no surface interval.
+    pub surface_load_lower_n: T,
+    /// Upper bound of the same, N (NaN likewise).
+    pub surface_load_upper_n: T,
+}
+
+/// The `f32` bounds the firmware uses.
+pub type Bounds = BoundsOf<f32>;
 
 /// What [`PredictorOf::predict_saturating`] had to clamp.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -100,6 +129,8 @@ pub struct PredictorOf<T> {
     speed_k: T,
     radius: (T, T),
     safety: (T, T),
+    m_interval: Interval<T, 3>,
+    y2_interval: Interval<T, 15>,
 }
 
 /// The `f32` chain that runs on the firmware.
@@ -172,6 +203,8 @@ impl<T: Real> PredictorOf<T> {
             speed_k: T::ZERO,
             radius: (T::ONE, T::ONE),
             safety: (T::ONE, T::ONE),
+            m_interval: Interval::none(),
+            y2_interval: Interval::none(),
         }
     }
 
@@ -251,6 +284,11 @@ impl<T: Real> PredictorOf<T> {
             .compile_into(&self.y2, &set.inverse.anchor_coded)?;
         self.table
             .compile_into(&set.table, set.max_load.factors())?;
+        let u = &set.uncertainty;
+        self.m_interval
+            .compile_into(&u.moisture_load, &set.moisture_load, 1)?;
+        self.y2_interval
+            .compile_into(&u.max_load, &set.max_load, N_PARAMS)?;
         if set.inverse.default_mode == InverseMode::Table9 && self.table.n < 2 {
             return Err(Error::InvalidModel(
                 "Table-9 mode selected but the set has no table",
@@ -282,6 +320,8 @@ impl<T: Real> PredictorOf<T> {
         self.speed_k = other.speed_k;
         self.radius = other.radius;
         self.safety = other.safety;
+        self.m_interval = other.m_interval;
+        self.y2_interval = other.y2_interval;
     }
 
     /// Sets the inverse mode in place ([`PredictorOf::with_mode`] without
@@ -366,19 +406,17 @@ impl<T: Real> PredictorOf<T> {
         moisture_pct: T,
         spreader: &SpreaderGeometry,
     ) -> Result<PredictionOf<T>, Error> {
+        self.predict_coded(moisture_pct, spreader).map(|(p, _)| p)
+    }
+
+    /// [`PredictorOf::predict`] and the coded parameters behind it.
+    fn predict_coded(
+        &self,
+        moisture_pct: T,
+        spreader: &SpreaderGeometry,
+    ) -> Result<(PredictionOf<T>, [T; N_PARAMS]), Error> {
         let m = in_range(moisture_pct, self.m_range.0, self.m_range.1, "moisture")?;
-        let r = in_range(
-            T::of32(spreader.vane_entry_radius_m),
-            self.radius.0,
-            self.radius.1,
-            "vane entry radius",
-        )?;
-        let s = in_range(
-            T::of32(spreader.safety_factor),
-            self.safety.0,
-            self.safety.1,
-            "safety factor",
-        )?;
+        let (r, s) = self.geometry(spreader)?;
         let load = self.load_unchecked(m);
         let x = match self.mode {
             InverseMode::MinimumDistance => self.inverse.solve(load)?,
@@ -387,7 +425,7 @@ impl<T: Real> PredictorOf<T> {
                 .eval(m)
                 .ok_or(Error::InvalidModel("Table-9 mode needs a knot table"))?,
         };
-        Ok(self.finish(load, &x, r, s))
+        Ok((self.finish(load, &x, r, s), x))
     }
 
     /// Evaluates the chain without failing: a bad moisture, an unreachable
@@ -432,6 +470,136 @@ impl<T: Real> PredictorOf<T> {
         (self.finish(load, &x, r, s), sat)
     }
 
+    /// Whether the set carries the moisture line's interval (what
+    /// [`PredictorOf::load_bounds_n`] and the conservative disc limit need)
+    /// and the Y2 surface's.
+    pub fn has_bounds(&self) -> (bool, bool) {
+        (self.m_interval.present, self.y2_interval.present)
+    }
+
+    /// The prediction interval of a new pellet's crushing load at
+    /// `moisture_pct` (checked like [`PredictorOf::predict`]), N:
+    /// `ŷ ± t sqrt(MSE (1 + x0ᵀ C x0))` of the moisture line
+    /// ([`crate::uncertainty`]). [`Error::NoUncertainty`] when the set
+    /// carries no moisture-line interval.
+    pub fn load_bounds_n(&self, moisture_pct: T, confidence: Confidence) -> Result<(T, T), Error> {
+        let m = in_range(moisture_pct, self.m_range.0, self.m_range.1, "moisture")?;
+        self.load_bounds_unchecked(m, confidence)
+    }
+
+    fn load_bounds_unchecked(&self, m: T, confidence: Confidence) -> Result<(T, T), Error> {
+        let load = self.load_unchecked(m);
+        let x = (m - self.m_center) * self.m_inv_half;
+        let h = self
+            .m_interval
+            .half_width(&basis1(x), confidence)
+            .ok_or(Error::NoUncertainty("moisture-line"))?;
+        Ok((load - h, load + h))
+    }
+
+    /// The disc-speed limit at the lower bound of the crushing load
+    /// ([`PredictorOf::load_bounds_n`]), rpm: the conservative limit a
+    /// controller runs on. Checks moisture and geometry like
+    /// [`PredictorOf::predict`]; 0 rpm when the lower bound is not
+    /// positive.
+    pub fn conservative_disc_limit_rpm(
+        &self,
+        moisture_pct: T,
+        spreader: &SpreaderGeometry,
+        confidence: Confidence,
+    ) -> Result<T, Error> {
+        let (r, s) = self.geometry(spreader)?;
+        let (lo, _) = self.load_bounds_n(moisture_pct, confidence)?;
+        Ok(self.disc_limit(lo, r, s))
+    }
+
+    /// The smallest lower load bound over the moisture range, N, and the
+    /// moisture where it lies: what a controller's fallback must not exceed
+    /// when it runs on the lower bound. For a line the bound
+    /// `ŷ(x) − k sqrt(1 + h(x))` is concave in the moisture (`ŷ` linear,
+    /// `sqrt(1 + h)` convex for a positive-definite `C`), so the minimum is
+    /// at an end of the range: exact. With a square term the ends, the
+    /// point line's conservative moisture and 31 interior points are
+    /// compared.
+    pub fn lowest_load_bound_n(&self, confidence: Confidence) -> Result<(T, T), Error> {
+        let (lo, hi) = self.m_range;
+        let mut best = (T::INFINITY, lo);
+        let mut consider = |m: T| -> Result<(), Error> {
+            let (b, _) = self.load_bounds_unchecked(m, confidence)?;
+            if b < best.0 {
+                best = (b, m);
+            }
+            Ok(())
+        };
+        consider(lo)?;
+        consider(hi)?;
+        if self.m_c2 != T::ZERO {
+            consider(self.conservative_moisture)?;
+            let step = (hi - lo) / T::of(32.0);
+            let mut m = lo;
+            for _ in 0..31 {
+                m = m + step;
+                consider(m)?;
+            }
+        }
+        Ok(best)
+    }
+
+    /// [`PredictorOf::predict`] with its two-sided prediction bounds at
+    /// `confidence`: of a new pellet's crushing load (and the disc limits
+    /// at those loads) and of the Y2 a DEM run at the returned parameters
+    /// gives. [`Error::NoUncertainty`] when the set carries no moisture-line
+    /// interval; without a surface interval the surface bounds are NaN.
+    pub fn predict_bounds(
+        &self,
+        moisture_pct: T,
+        spreader: &SpreaderGeometry,
+        confidence: Confidence,
+    ) -> Result<(PredictionOf<T>, BoundsOf<T>), Error> {
+        let (p, x) = self.predict_coded(moisture_pct, spreader)?;
+        let (r, s) = self.geometry(spreader)?;
+        let (lo, hi) = self.load_bounds_unchecked(moisture_pct, confidence)?;
+        let nan = T::ZERO / T::ZERO;
+        let (s_lo, s_hi) = match self.y2_interval.half_width(&basis4(&x), confidence) {
+            Some(h) => (p.surface_load_n - h, p.surface_load_n + h),
+            None => (nan, nan),
+        };
+        Ok((
+            p,
+            BoundsOf {
+                confidence,
+                max_load_lower_n: lo,
+                max_load_upper_n: hi,
+                disc_speed_limit_lower_rpm: self.disc_limit(lo, r, s),
+                disc_speed_limit_upper_rpm: self.disc_limit(hi, r, s),
+                surface_load_lower_n: s_lo,
+                surface_load_upper_n: s_hi,
+            },
+        ))
+    }
+
+    fn geometry(&self, spreader: &SpreaderGeometry) -> Result<(T, T), Error> {
+        let r = in_range(
+            T::of32(spreader.vane_entry_radius_m),
+            self.radius.0,
+            self.radius.1,
+            "vane entry radius",
+        )?;
+        let s = in_range(
+            T::of32(spreader.safety_factor),
+            self.safety.0,
+            self.safety.1,
+            "safety factor",
+        )?;
+        Ok((r, s))
+    }
+
+    fn disc_limit(&self, load: T, r: T, s: T) -> T {
+        let v = hertz::impact_speed(self.speed_k, load);
+        let rpm_per_rad_s = T::of(60.0 / (2.0 * core::f64::consts::PI));
+        v / (s * r) * rpm_per_rad_s
+    }
+
     fn finish(&self, load: T, x: &[T; N_PARAMS], r: T, s: T) -> PredictionOf<T> {
         let mut p = [T::ZERO; N_PARAMS];
         for (((p, x), c), h) in p
@@ -445,6 +613,7 @@ impl<T: Real> PredictorOf<T> {
         let [a, b, d, e] = p;
         let v = hertz::impact_speed(self.speed_k, load);
         let rpm_per_rad_s = T::of(60.0 / (2.0 * core::f64::consts::PI));
+        // the same operations as `disc_limit` (which bounds reuse)
         PredictionOf {
             max_load_n: load,
             a_n_per_m3: a,

@@ -5,9 +5,15 @@
 use core::ops::{Add, Div, Mul, Neg, Sub};
 
 /// A floating-point scalar (`f32` or `f64`) with the few `libm` functions
-/// the chain needs.
+/// the chain needs, and the arithmetic traits `nalgebra`'s fixed-size
+/// matrices need (the prediction intervals).
 pub trait Real:
     Copy
+    + nalgebra::Scalar
+    + nalgebra::ClosedAddAssign
+    + nalgebra::ClosedMulAssign
+    + num_traits::Zero
+    + num_traits::One
     + PartialOrd
     + Default
     + core::fmt::Debug

@@ -9,13 +9,22 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::uncertainty::PredictionUncertainty;
 use crate::{CodedQuadratic, Error, FactorName, Term};
 
-/// The format version of [`CoefficientSet`] and of its blob. Bump it whenever
-/// a field is added, removed or reordered (postcard is not self-describing).
-pub const FORMAT_VERSION: u16 = 1;
-// the version-mismatch message of `CoefficientSet::validate` quotes it
-const _: () = assert!(FORMAT_VERSION == 1);
+/// The format version of [`CoefficientSet`] and of the blobs this build
+/// writes. Bump it whenever a field is added, removed or reordered (postcard
+/// is not self-describing).
+///
+/// - 1: everything up to [`CoefficientSet::geometry_limits`];
+/// - 2: adds [`CoefficientSet::uncertainty`] (the prediction intervals),
+///   the last field, so a format-1 payload is a format-2 payload without
+///   its trailing bytes.
+pub const FORMAT_VERSION: u16 = 2;
+/// The oldest format version this build still reads (blobs, JSON, sets).
+pub const OLDEST_FORMAT_VERSION: u16 = 1;
+// the version-mismatch message of `CoefficientSet::validate` quotes both
+const _: () = assert!(FORMAT_VERSION == 2 && OLDEST_FORMAT_VERSION == 1);
 
 /// The most knots the Table-9 interpolation table holds.
 pub const MAX_KNOTS: usize = 12;
@@ -171,6 +180,11 @@ pub struct CoefficientSet {
     pub vane: VaneMaterial,
     /// Accepted spreader geometry.
     pub geometry_limits: GeometryLimits,
+    /// What the prediction intervals need (format 2; absent in a format-1
+    /// set, and may be absent in a format-2 one). Must stay the last field:
+    /// see [`FORMAT_VERSION`].
+    #[serde(default)]
+    pub uncertainty: PredictionUncertainty,
 }
 
 fn positive(v: f64, what: &'static str) -> Result<(), Error> {
@@ -240,20 +254,26 @@ impl CoefficientSet {
                 entry_radius_m: zero,
                 safety_factor: zero,
             },
+            uncertainty: PredictionUncertainty::none(),
         }
     }
 
     /// Checks the structure: format version, finite values, ordered ranges,
     /// positive material data, a linear one-factor moisture model, two
-    /// four-factor surfaces with identical codings, and a well-formed knot
-    /// table. Only comparisons: no `f64` arithmetic, which is soft-float on
+    /// four-factor surfaces with identical codings, a well-formed knot
+    /// table, and intervals that fit their models (none in format 1). Only comparisons: no `f64` arithmetic, which is soft-float on
     /// the Cortex-M4F. (Knots inside the design box and a usable inverse
     /// path are checked by [`crate::Predictor::new`], which
     /// [`CoefficientSet::from_blob`] also runs.)
     pub fn validate(&self) -> Result<(), Error> {
-        if self.format_version != FORMAT_VERSION {
+        if !(OLDEST_FORMAT_VERSION..=FORMAT_VERSION).contains(&self.format_version) {
             return Err(Error::InvalidModel(
-                "format_version is not the one this build reads (FORMAT_VERSION = 1)",
+                "format_version is not one this build reads (1 or 2)",
+            ));
+        }
+        if self.format_version < 2 && self.uncertainty.is_present() {
+            return Err(Error::InvalidModel(
+                "a format-1 set carries no prediction intervals",
             ));
         }
         self.moisture_range_pct.validate("moisture range")?;
@@ -320,6 +340,12 @@ impl CoefficientSet {
         let g = &self.geometry_limits;
         g.entry_radius_m.validate("entry radius range")?;
         g.safety_factor.validate("safety factor range")?;
+        self.uncertainty
+            .moisture_load
+            .validate(&self.moisture_load, "moisture-line interval")?;
+        self.uncertainty
+            .max_load
+            .validate(&self.max_load, "Y2 surface interval")?;
         positive(g.entry_radius_m.min, "smallest entry radius")?;
         if g.safety_factor.min < 1.0 {
             return Err(Error::OutOfRange {

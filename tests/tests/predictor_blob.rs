@@ -136,10 +136,14 @@ fn non_finite_coefficients_and_impossible_ranges_are_rejected() {
     );
     let mut v = set;
     v.format_version = FORMAT_VERSION + 7;
-    assert!(matches!(
+    assert!(matches!(v.validate(), Err(Error::InvalidModel(_))));
+    assert_eq!(
         CoefficientSet::from_blob(&blob(&v)),
-        Err(Error::InvalidModel(_))
-    ));
+        Err(Error::Blob(BlobError::UnsupportedVersion {
+            found: FORMAT_VERSION + 7,
+            supported: FORMAT_VERSION
+        }))
+    );
 }
 
 proptest! {

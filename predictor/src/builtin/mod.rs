@@ -16,6 +16,7 @@ use crate::set::{
     CoefficientSet, GeometryLimits, InverseSettings, ParameterKnot, PelletProperties, Range,
     VaneMaterial, FORMAT_VERSION,
 };
+use crate::uncertainty::{ModelUncertainty, PredictionUncertainty};
 use crate::{CodedFactor, CodedQuadratic, FactorName, TermCoefficient};
 
 #[rustfmt::skip]
@@ -41,6 +42,23 @@ pub struct Generated {
     pub(crate) pellet: PelletProperties,
     pub(crate) vane: VaneMaterial,
     pub(crate) geometry_limits: GeometryLimits,
+    /// The moisture line's interval: (ν, MSE, `(XᵀX)⁻¹` upper triangle).
+    pub(crate) moisture_interval: GeneratedInterval,
+    /// The Y2 surface's interval, likewise.
+    pub(crate) max_load_interval: GeneratedInterval,
+}
+
+/// A [`ModelUncertainty`] in const-friendly shape: (ν, MSE, triangle);
+/// `(0, 0.0, &[])` for none.
+pub(crate) type GeneratedInterval = (u32, f64, &'static [f32]);
+
+fn interval_into(g: &GeneratedInterval, out: &mut ModelUncertainty) {
+    out.df_residual = g.0;
+    out.mse = g.1;
+    out.xtx_inv.clear();
+    for v in g.2 {
+        let _ = out.xtx_inv.push(*v);
+    }
 }
 
 impl Generated {
@@ -74,6 +92,8 @@ impl Generated {
         out.pellet = self.pellet;
         out.vane = self.vane;
         out.geometry_limits = self.geometry_limits;
+        interval_into(&self.moisture_interval, &mut out.uncertainty.moisture_load);
+        interval_into(&self.max_load_interval, &mut out.uncertainty.max_load);
     }
 
     fn assemble(&self) -> CoefficientSet {
@@ -107,6 +127,12 @@ impl Generated {
             pellet: self.pellet,
             vane: self.vane,
             geometry_limits: self.geometry_limits,
+            uncertainty: {
+                let mut u = PredictionUncertainty::none();
+                interval_into(&self.moisture_interval, &mut u.moisture_load);
+                interval_into(&self.max_load_interval, &mut u.max_load);
+                u
+            },
         }
     }
 }

@@ -69,4 +69,6 @@ pub(crate) const REGENERATED: Generated = Generated {
     pellet: PelletProperties { diameter_m: 0.006, length_m: 0.01, density_kg_per_m3: 1000.32, youngs_modulus_pa: 260000000.0, poisson_ratio: 0.3 },
     vane: VaneMaterial { shear_modulus_pa: 79000000000.0, poisson_ratio: 0.3 },
     geometry_limits: GeometryLimits { entry_radius_m: Range { min: 0.01, max: 1.0 }, safety_factor: Range { min: 1.0, max: 10.0 } },
+    moisture_interval: (0, 0.0, &[]),
+    max_load_interval: (0, 0.0, &[]),
 };

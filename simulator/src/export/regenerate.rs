@@ -7,6 +7,7 @@
 //! | maximum load (N) vs moisture (%) | `measured/table9_max_load.csv` | straight line (Eq. 12 form) |
 //! | Table-9 knots | `paper-simulation/table9_solver_parameters.csv` | none: copied |
 //! | pellet E, ν, ρ | `measured/table1_intrinsic.csv` | none: copied |
+//! | prediction intervals | the Y2 and moisture-line fits above | `(XᵀX)⁻¹`, MSE and ν of each fit |
 //!
 //! The surfaces are the *full* second-order models (15 terms), not the
 //! paper's reduced Eq. 11: the predictor needs Y2 where the data put it, and
@@ -22,11 +23,11 @@ use std::path::{Path, PathBuf};
 
 use fertibond_predictor::{
     CoefficientSet, FactorName, GeometryLimits, InverseMode, InverseSettings, ParameterKnot,
-    PelletProperties, Predictor, Range, VaneMaterial, FORMAT_VERSION,
+    PelletProperties, PredictionUncertainty, Predictor, Range, VaneMaterial, FORMAT_VERSION,
 };
 
 use super::ExportError;
-use crate::fit::{fit_csv, ModelKind};
+use crate::fit::{fit_csv_full, FitSettings, FittedModel, ModelKind};
 
 /// Pellet diameter, m (paper p. 50 and Conclusion 1: 6 mm).
 pub const PELLET_DIAMETER_M: f64 = 6e-3;
@@ -130,12 +131,37 @@ fn fit(
     response: &str,
     factors: &[&str],
     kind: ModelKind,
-) -> Result<fertibond_predictor::CodedQuadratic, ExportError> {
-    fit_csv(path, response, factors, kind).map_err(|source| ExportError::Fit {
+) -> Result<FittedModel, ExportError> {
+    fit_csv_full(path, response, factors, &FitSettings::new(kind)).map_err(|source| {
+        ExportError::Fit {
+            what,
+            path: path.to_path_buf(),
+            source: Box::new(source),
+        }
+    })
+}
+
+/// The fit as the predictor's coded quadratic and its interval data.
+fn exchange(
+    what: &'static str,
+    path: &Path,
+    m: &FittedModel,
+) -> Result<
+    (
+        fertibond_predictor::CodedQuadratic,
+        fertibond_predictor::ModelUncertainty,
+    ),
+    ExportError,
+> {
+    let err = |source| ExportError::Fit {
         what,
         path: path.to_path_buf(),
         source: Box::new(source),
-    })
+    };
+    Ok((
+        m.to_coded_quadratic().map_err(err)?,
+        m.to_model_uncertainty().map_err(err)?,
+    ))
 }
 
 /// Regenerates the `paper` set from the tables under `data_dir`.
@@ -146,26 +172,29 @@ pub fn paper_set(data_dir: &Path) -> Result<CoefficientSet, ExportError> {
 /// Regenerates a set named `name` from `src`.
 pub fn from_sources(src: &PaperSources, name: &str) -> Result<CoefficientSet, ExportError> {
     let abde = ["A", "B", "D", "E"];
-    let max_load = fit(
-        "Y2 (maximum load)",
+    let y2 = "Y2 (maximum load)";
+    let (max_load, max_load_u) = exchange(
+        y2,
         &src.bbd_runs,
-        "Y2",
-        &abde,
-        ModelKind::Quadratic,
+        &fit(y2, &src.bbd_runs, "Y2", &abde, ModelKind::Quadratic)?,
     )?;
-    let displacement = fit(
-        "Y1 (displacement at peak)",
+    let y1 = "Y1 (displacement at peak)";
+    let (displacement, _) = exchange(
+        y1,
         &src.bbd_runs,
-        "Y1",
-        &abde,
-        ModelKind::Quadratic,
+        &fit(y1, &src.bbd_runs, "Y1", &abde, ModelKind::Quadratic)?,
     )?;
-    let moisture_load = fit(
-        "maximum load vs moisture",
+    let ml = "maximum load vs moisture";
+    let (moisture_load, moisture_u) = exchange(
+        ml,
         &src.max_load,
-        "max_load",
-        &["moisture"],
-        ModelKind::Linear,
+        &fit(
+            ml,
+            &src.max_load,
+            "max_load",
+            &["moisture"],
+            ModelKind::Linear,
+        )?,
     )?;
     // The validity range is the span of the measured moistures, read as
     // printed (not recomputed from the coding, which can round by an ulp).
@@ -243,6 +272,10 @@ pub fn from_sources(src: &PaperSources, name: &str) -> Result<CoefficientSet, Ex
                 min: SAFETY_FACTOR_RANGE.0,
                 max: SAFETY_FACTOR_RANGE.1,
             },
+        },
+        uncertainty: PredictionUncertainty {
+            moisture_load: moisture_u,
+            max_load: max_load_u,
         },
     };
     Predictor::new(&set).map_err(|source| ExportError::Predictor {

@@ -7,10 +7,22 @@
 
 use std::fmt::Write as _;
 
-use fertibond_predictor::{CoefficientSet, InverseMode, Range, Term, TermCoefficient};
+use fertibond_predictor::{
+    CoefficientSet, InverseMode, ModelUncertainty, Range, Term, TermCoefficient,
+};
 
 /// A float as a Rust literal that round-trips exactly.
 fn lit(v: f64) -> String {
+    let s = format!("{v:?}");
+    if s.contains('.') || s.contains('e') || s.contains("inf") || s.contains("NaN") {
+        s
+    } else {
+        format!("{s}.0")
+    }
+}
+
+/// An `f32` as a Rust literal that round-trips exactly.
+fn lit32(v: f32) -> String {
     let s = format!("{v:?}");
     if s.contains('.') || s.contains('e') || s.contains("inf") || s.contains("NaN") {
         s
@@ -39,6 +51,12 @@ fn terms(out: &mut String, terms: &[TermCoefficient]) {
         );
     }
     out.push_str("    ]");
+}
+
+/// `(ν, MSE, &[triangle])`, the generated modules' interval shape.
+fn interval(u: &ModelUncertainty) -> String {
+    let tri: Vec<String> = u.xtx_inv.iter().map(|v| lit32(*v)).collect();
+    format!("({}, {}, &[{}])", u.df_residual, lit(u.mse), tri.join(", "))
 }
 
 fn range(r: &Range) -> String {
@@ -141,6 +159,16 @@ pub fn module(set: &CoefficientSet, const_name: &str, provenance: &[String]) -> 
         "    geometry_limits: GeometryLimits {{ entry_radius_m: {}, safety_factor: {} }},",
         range(&g.entry_radius_m),
         range(&g.safety_factor)
+    );
+    let _ = writeln!(
+        o,
+        "    moisture_interval: {},",
+        interval(&set.uncertainty.moisture_load)
+    );
+    let _ = writeln!(
+        o,
+        "    max_load_interval: {},",
+        interval(&set.uncertainty.max_load)
     );
     o.push_str("};\n");
     o

@@ -4,7 +4,9 @@
 
 use std::path::PathBuf;
 
-use fertibond_predictor::{CodedFactor, CodedQuadratic, FactorCoding, Term, TermCoefficient};
+use fertibond_predictor::{
+    CodedFactor, CodedQuadratic, FactorCoding, ModelUncertainty, Term, TermCoefficient,
+};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
@@ -350,6 +352,10 @@ pub struct FittedModel {
     pub fitted: Vec<f64>,
     /// The leverage `h_ii` per run.
     pub leverage: Vec<f64>,
+    /// `(XᵀX)⁻¹` of the coded model matrix, row-major, rows and columns in
+    /// the order of [`FittedModel::coefficients`] (for prediction
+    /// intervals: [`FittedModel::to_model_uncertainty`]).
+    pub xtx_inv: Vec<f64>,
 }
 
 /// The upper-tail p value `P(F(d1, d2) > f)` (None for a non-finite `f`
@@ -614,6 +620,10 @@ fn fit_terms(
         observed: data.y.clone(),
         fitted: ls.fitted.iter().copied().collect(),
         leverage: ls.leverage,
+        xtx_inv: (0..p)
+            .flat_map(|r| (0..p).map(move |c| (r, c)))
+            .map(|(r, c)| ls.xtx_inv[(r, c)])
+            .collect(),
     })
 }
 
@@ -765,6 +775,34 @@ impl FittedModel {
     /// degrees of freedom (the Pareto chart's limit line).
     pub fn t_critical(&self, alpha: f64) -> Option<f64> {
         crate::stats::t_critical(alpha, self.stats.df_residual as f64)
+    }
+
+    /// What the predictor's prediction interval of this fit needs: the
+    /// residual degrees of freedom, the residual mean square and the upper
+    /// triangle of `(XᵀX)⁻¹` in the order of the terms of
+    /// [`FittedModel::to_coded_quadratic`] (at most
+    /// [`fertibond_predictor::MAX_COVARIANCE`] entries: 15 terms).
+    pub fn to_model_uncertainty(&self) -> Result<ModelUncertainty, FitError> {
+        let p = self.coefficients.len();
+        let mut tri = heapless::Vec::new();
+        for r in 0..p {
+            for c in r..p {
+                // f32: the stored precision (see `ModelUncertainty::xtx_inv`)
+                tri.push(self.xtx_inv[r * p + c] as f32).map_err(|_| {
+                    FitError::InvalidModel(format!(
+                        "{} terms: a prediction interval holds at most 15 (the full quadratic in 4 factors)",
+                        p
+                    ))
+                })?;
+            }
+        }
+        Ok(ModelUncertainty {
+            df_residual: u32::try_from(self.stats.df_residual).map_err(|_| {
+                FitError::InvalidModel("too many residual degrees of freedom".into())
+            })?,
+            mse: self.stats.mse,
+            xtx_inv: tri,
+        })
     }
 
     /// The fit in the predictor's exchange type (at most 7 factors, names of

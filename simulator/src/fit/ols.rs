@@ -25,6 +25,8 @@ pub(crate) struct LeastSquares {
     pub residuals: DVector<f64>,
     /// Diagonal of `(XᵀX)⁻¹`.
     pub c_diag: Vec<f64>,
+    /// The whole `(XᵀX)⁻¹ = R⁻¹ R⁻ᵀ` (p×p), for prediction intervals.
+    pub xtx_inv: DMatrix<f64>,
     /// Leverages `h_ii`.
     pub leverage: Vec<f64>,
     /// Residual sum of squares.
@@ -73,6 +75,7 @@ impl LeastSquares {
                 pivot: 0.0,
             })?;
         let c_diag = (0..p).map(|j| rinv.row(j).norm_squared()).collect();
+        let xtx_inv = &rinv * rinv.transpose();
         let leverage = (0..n).map(|i| q.row(i).norm_squared()).collect();
         let fitted = x * &b;
         let residuals = y - &fitted;
@@ -82,6 +85,7 @@ impl LeastSquares {
             fitted,
             residuals,
             c_diag,
+            xtx_inv,
             leverage,
             sse,
         })

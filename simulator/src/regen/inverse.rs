@@ -15,7 +15,9 @@
 
 use std::path::Path;
 
-use fertibond_predictor::{CodedQuadratic, CoefficientSet, ParameterKnot, ReferencePredictor};
+use fertibond_predictor::{
+    CodedQuadratic, CoefficientSet, ModelUncertainty, ParameterKnot, ReferencePredictor,
+};
 
 use super::box_behnken::BoxBehnken;
 use super::context::Ctx;
@@ -64,6 +66,11 @@ struct Compiled {
 /// `m` as the predictor's coded quadratic.
 fn to_q(m: &FittedModel, what: &str) -> Result<CodedQuadratic, RegenError> {
     m.to_coded_quadratic().map_err(fit_err(what))
+}
+
+/// What the predictor's prediction interval of `m` needs.
+fn to_u(m: &FittedModel, what: &str) -> Result<ModelUncertainty, RegenError> {
+    m.to_model_uncertainty().map_err(fit_err(what))
 }
 
 /// Writes `DIR/model/`'s tables, builds and compiles the regenerated set
@@ -130,6 +137,8 @@ fn coefficient_set(
     let _ = set.name.push_str("regenerated");
     set.moisture_load = to_q(&moisture.model, "the moisture model")?;
     set.max_load = to_q(&bbd.y2_full, "the Box-Behnken quadratic of Y2")?;
+    set.uncertainty.moisture_load = to_u(&moisture.model, "the moisture model")?;
+    set.uncertainty.max_load = to_u(&bbd.y2_full, "the Box-Behnken quadratic of Y2")?;
     set.displacement = to_q(&bbd.y1_full, "the Box-Behnken quadratic of Y1")?;
     let (m_lo, m_hi) = sources
         .moisture_levels
@@ -168,6 +177,7 @@ fn compile(set: CoefficientSet, bbd: &BoxBehnken) -> Result<Compiled, RegenError
     };
     let mut s2 = set.clone();
     s2.max_load = to_q(&bbd.y2_reduced, "the reduced Box-Behnken model of Y2")?;
+    s2.uncertainty.max_load = to_u(&bbd.y2_reduced, "the reduced Box-Behnken model of Y2")?;
     let anchored = find_anchor(&set);
     Ok(match (anchored, ReferencePredictor::new(&s2)) {
         (Some((anchor, s3, p)), _) => Compiled {
