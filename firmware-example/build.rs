@@ -6,7 +6,9 @@
 //! - `field.blob`: the same set as a field calibration would ship it, with a
 //!   10 % denser pellet (a valid update that changes the disc limit);
 //! - `invalid.blob`: a well-formed blob (right magic, length and CRC) whose
-//!   moisture range is impossible (min > max): only validation can catch it.
+//!   moisture range is impossible (min > max): only validation can catch it;
+//! - `paper-format1.blob`: the paper set in blob format 1 (no prediction
+//!   intervals), which the predictor still reads.
 use std::{
     env, fs,
     path::{Path, PathBuf},
@@ -35,6 +37,10 @@ fn main() {
     let mut field = paper.clone();
     field.pellet.density_kg_per_m3 *= 1.1;
     write_blob(&out, "field.blob", &field);
+    let mut format1 = paper.clone();
+    format1.format_version = 1;
+    format1.uncertainty = fertibond_predictor::PredictionUncertainty::none();
+    write_blob(&out, "paper-format1.blob", &format1);
     let mut invalid = paper;
     invalid.moisture_range_pct.min = invalid.moisture_range_pct.max + 1.0;
     write_blob(&out, "invalid.blob", &invalid);

@@ -1,4 +1,4 @@
-# Compares the `PRED`, `CTRL` and `BLOB` `key=value ...` lines of two files: the firmware's output
+# Compares the `PRED`, `BOUNDS`, `CTRL` and `BLOB` `key=value ...` lines of two files: the firmware's output
 # under QEMU (first file) and the host reference (second file).
 #
 #   awk -v rtol=1e-5 -f compare.awk firmware.txt host.txt
@@ -14,7 +14,7 @@ function isnum(s) {
 }
 function abs(x) { return x < 0 ? -x : x }
 
-$1 != "PRED" && $1 != "CTRL" && $1 != "BLOB" { next }
+$1 != "PRED" && $1 != "CTRL" && $1 != "BLOB" && $1 != "BOUNDS" { next }
 FILENAME == ARGV[1] { fw[++nfw] = $0; next }
 FILENAME == ARGV[2] { host[++nhost] = $0; next }
 
@@ -22,11 +22,11 @@ END {
     bad = 0
     if (rtol == "") rtol = 1e-5
     if (nfw != nhost) {
-        printf "compare: MISMATCH: firmware printed %d PRED/CTRL/BLOB lines, host %d\n", nfw, nhost
+        printf "compare: MISMATCH: firmware printed %d PRED/BOUNDS/CTRL/BLOB lines, host %d\n", nfw, nhost
         bad = 1
     }
     if (nfw == 0) {
-        print "compare: FAIL: no PRED/CTRL/BLOB lines to compare"
+        print "compare: FAIL: no PRED/BOUNDS/CTRL/BLOB lines to compare"
         exit 1
     }
     worst = 0; worst_where = "(none)"; nvalues = 0

@@ -30,6 +30,18 @@
 //! where that can happen, configure a lower fallback. An operator may set a
 //! lower fallback, never a higher one ([`ControllerError::UnsafeFallback`]).
 //!
+//! # Conservative limit
+//!
+//! With [`ControllerConfig::limit_basis`] set to
+//! [`LimitBasis::LowerBound`], the controller commands the disc limit at
+//! the lower prediction bound of the crushing load at that confidence
+//! (`Predictor::conservative_disc_limit_rpm`), instead of at the predicted
+//! load: the speed at which only a fraction `(1 − c)/2` of pellets would be
+//! weaker than the model allows. The fallback is then also at most the
+//! smallest such limit over the moisture range
+//! (`Predictor::lowest_load_bound_n`), and a coefficient set without
+//! prediction intervals is refused (it cannot give that limit).
+//!
 //! # Targets the bonding-parameter inverse cannot reach
 //!
 //! Near the wet end of the range (paper set: above about 18.1 % moisture,
@@ -54,7 +66,7 @@
 use core::fmt;
 
 use fertibond_predictor::{
-    builtin, CoefficientSet, Error, Prediction, Predictor, SpreaderGeometry,
+    builtin, CoefficientSet, Confidence, Error, Prediction, Predictor, SpreaderGeometry,
 };
 
 use crate::sensor::{
@@ -79,6 +91,19 @@ pub struct ControllerConfig {
     /// disc limit over the moisture range; see the module docs). A value
     /// above that minimum is rejected.
     pub fallback_disc_speed_rpm: Option<f32>,
+    /// Which load the commanded limit is computed at (default:
+    /// [`LimitBasis::Predicted`]; see the module docs).
+    pub limit_basis: LimitBasis,
+}
+
+/// The load the commanded disc limit is computed at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LimitBasis {
+    /// The predicted crushing load (the moisture line).
+    Predicted,
+    /// The lower bound of a new pellet's crushing load at this confidence
+    /// (the moisture line's prediction interval): a conservative limit.
+    LowerBound(Confidence),
 }
 
 impl ControllerConfig {
@@ -90,6 +115,7 @@ impl ControllerConfig {
         },
         monitor: MonitorConfig::DEFAULT,
         fallback_disc_speed_rpm: None,
+        limit_basis: LimitBasis::Predicted,
     };
 }
 
@@ -221,6 +247,7 @@ pub struct Controller {
     fallback_rpm: f32,
     configured_fallback: Option<f32>,
     monitor: SensorMonitor,
+    limit_basis: LimitBasis,
 }
 
 /// The smallest disc limit over the moisture range (see the module docs).
@@ -246,6 +273,29 @@ fn safe_fallback(p: &Predictor, g: &SpreaderGeometry) -> Result<f32, ControllerE
         min = min.min(rpm);
     }
     Ok(min)
+}
+
+/// [`safe_fallback`] for the configured limit basis: on the lower bound,
+/// also at most the smallest conservative limit over the moisture range.
+fn basis_fallback(
+    p: &Predictor,
+    g: &SpreaderGeometry,
+    basis: LimitBasis,
+) -> Result<f32, ControllerError> {
+    let safe = safe_fallback(p, g)?;
+    let LimitBasis::LowerBound(c) = basis else {
+        return Ok(safe);
+    };
+    let lower = p
+        .lowest_load_bound_n(c)
+        .and_then(|(_, m)| p.conservative_disc_limit_rpm(m, g, c))
+        .map_err(ControllerError::Coefficients)?;
+    if !(lower.is_finite() && lower > 0.0) {
+        return Err(ControllerError::Coefficients(Error::InvalidModel(
+            "the lower load bound is not positive somewhere in the moisture range",
+        )));
+    }
+    Ok(safe.min(lower))
 }
 
 fn choose_fallback(configured: Option<f32>, safe_max_rpm: f32) -> Result<f32, ControllerError> {
@@ -274,6 +324,7 @@ impl Controller {
             fallback_rpm: 0.0,
             configured_fallback: None,
             monitor: SensorMonitor::DEFAULT,
+            limit_basis: LimitBasis::Predicted,
         }
     }
 
@@ -340,10 +391,11 @@ impl Controller {
             .map_err(ControllerError::Coefficients)?;
         let fallback_rpm = choose_fallback(
             config.fallback_disc_speed_rpm,
-            safe_fallback(&self.candidate, &config.geometry)?,
+            basis_fallback(&self.candidate, &config.geometry, config.limit_basis)?,
         )?;
         core::mem::swap(&mut self.predictor, &mut self.candidate);
         self.source = source;
+        self.limit_basis = config.limit_basis;
         self.geometry = config.geometry;
         self.fallback_rpm = fallback_rpm;
         self.configured_fallback = config.fallback_disc_speed_rpm;
@@ -364,6 +416,11 @@ impl Controller {
     /// The disc speed commanded while faulted, rpm.
     pub fn fallback_rpm(&self) -> f32 {
         self.fallback_rpm
+    }
+
+    /// The load the commanded limit is computed at.
+    pub fn limit_basis(&self) -> LimitBasis {
+        self.limit_basis
     }
 
     /// Installs the coefficient set in `blob` if it passes every check;
@@ -389,7 +446,7 @@ impl Controller {
             .map_err(ControllerError::Coefficients)?;
         let fallback_rpm = choose_fallback(
             self.configured_fallback,
-            safe_fallback(&self.candidate, &self.geometry)?,
+            basis_fallback(&self.candidate, &self.geometry, self.limit_basis)?,
         )?;
         core::mem::swap(&mut self.predictor, &mut self.candidate);
         self.fallback_rpm = fallback_rpm;
@@ -443,7 +500,18 @@ impl Controller {
             }
             Err(e) => return fallback(Fault::Model(e)),
         };
-        let rpm = prediction.disc_speed_limit_rpm;
+        let rpm = match self.limit_basis {
+            LimitBasis::Predicted => prediction.disc_speed_limit_rpm,
+            LimitBasis::LowerBound(c) => {
+                match self
+                    .predictor
+                    .conservative_disc_limit_rpm(moisture, &self.geometry, c)
+                {
+                    Ok(rpm) => rpm,
+                    Err(e) => return fallback(Fault::Model(e)),
+                }
+            }
+        };
         if !(rpm.is_finite() && rpm > 0.0) {
             return fallback(Fault::Model(Error::NonFinite("disc-speed limit")));
         }
@@ -503,6 +571,49 @@ mod tests {
         d.init(&builtin::paper(), ControllerConfig::default())
             .expect("valid");
         assert_eq!(d.predictor(), by_value.predictor());
+        assert_eq!(d.source(), SetSource::Blob);
+    }
+
+    #[test]
+    fn the_lower_bound_basis_commands_the_conservative_limit_and_a_fallback_below_it() {
+        let config = ControllerConfig {
+            limit_basis: LimitBasis::LowerBound(Confidence::P95),
+            ..ControllerConfig::default()
+        };
+        let mut c = Controller::with_builtin(config).expect("the paper set has intervals");
+        let point = controller();
+        assert!(c.fallback_rpm() < point.fallback_rpm());
+        let g = config.geometry;
+        for _ in 0..3 {
+            c.evaluate(12.0);
+        }
+        let (lo, hi) = c.predictor().moisture_range_pct();
+        for k in 0..=200 {
+            let m = lo + (hi - lo) * k as f32 / 200.0;
+            let st = c.evaluate(m);
+            assert!(!st.fault_flag(), "{m}: {st:?}");
+            let want = c
+                .predictor()
+                .conservative_disc_limit_rpm(m, &g, Confidence::P95)
+                .expect("in range");
+            assert_eq!(st.disc_speed_limit_rpm, want);
+            let p = st.prediction.expect("a prediction");
+            assert!(want < p.disc_speed_limit_rpm);
+            assert!(c.fallback_rpm() <= want, "{m}: fallback above the limit");
+        }
+        assert_eq!(c.limit_basis(), LimitBasis::LowerBound(Confidence::P95));
+        // a set without intervals cannot give the limit: refused, kept
+        let before = c.predictor().clone();
+        let mut scratch = CoefficientSet::empty();
+        assert!(matches!(
+            c.load_coefficients(BLOBS.paper_format1, &mut scratch),
+            Err(ControllerError::Coefficients(Error::NoUncertainty(_)))
+        ));
+        assert_eq!(c.predictor(), &before);
+        // ... but a controller on the predicted load takes it
+        let mut d = controller();
+        d.load_coefficients(BLOBS.paper_format1, &mut scratch)
+            .expect("format 1 still reads");
         assert_eq!(d.source(), SetSource::Blob);
     }
 

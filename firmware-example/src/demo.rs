@@ -11,19 +11,23 @@
 //!   B_N_per_m3=... C_Pa=... D_Pa=... E_mm=... displacement_at_peak_mm=...
 //!   surface_load_N=... impact_speed_limit_m_per_s=... disc_speed_limit_rpm=...`
 //!   or, when the chain fails, `PRED ... moisture_pct=... error=<kind> ...`;
+//! - `BOUNDS set=... mode=... confidence=... moisture_pct=... max_load_lower_N=...
+//!   max_load_upper_N=... disc_speed_limit_lower_rpm=... disc_speed_limit_upper_rpm=...
+//!   surface_load_lower_N=... surface_load_upper_N=...` (the prediction
+//!   bounds) or `BOUNDS ... error=<kind> ...`;
 //! - `CTRL step=... reading_pct=... limit_rpm=... fault=<kind> clamped=0|1
-//!   source=builtin|blob`;
+//!   source=builtin|blob basis=predicted|lower-<confidence>`;
 //! - `BLOB case=... result=accepted|rejected:<kind> source=...`.
 
 use core::fmt::{self, Write};
 
 use fertibond_predictor::{
-    builtin, BlobError, CoefficientSet, Error, InverseMode, Prediction, PredictionOf, Predictor,
-    ReferencePredictor, SpreaderGeometry,
+    builtin, BlobError, CoefficientSet, Confidence, Error, InverseMode, Prediction, PredictionOf,
+    Predictor, ReferencePredictor, SpreaderGeometry,
 };
 
 use crate::control::{
-    Controller, ControllerConfig, ControllerError, DiscDrive, Fault, SetSource, Status,
+    Controller, ControllerConfig, ControllerError, DiscDrive, Fault, LimitBasis, SetSource, Status,
 };
 use crate::decimal::{Sci32, Sci64};
 use crate::sensor::{ScriptedSensor, SensorFault};
@@ -43,6 +47,8 @@ pub struct Blobs<'a> {
     pub field: &'a [u8],
     /// A well-formed blob with an impossible moisture range.
     pub invalid: &'a [u8],
+    /// The paper set in blob format 1 (no prediction intervals).
+    pub paper_format1: &'a [u8],
 }
 
 /// The blobs compiled into this binary from `$OUT_DIR`.
@@ -50,6 +56,7 @@ pub const BLOBS: Blobs<'static> = Blobs {
     paper: include_bytes!(concat!(env!("OUT_DIR"), "/paper.blob")),
     field: include_bytes!(concat!(env!("OUT_DIR"), "/field.blob")),
     invalid: include_bytes!(concat!(env!("OUT_DIR"), "/invalid.blob")),
+    paper_format1: include_bytes!(concat!(env!("OUT_DIR"), "/paper-format1.blob")),
 };
 
 /// The largest blob the demo copies to corrupt it, bytes.
@@ -147,6 +154,7 @@ impl fmt::Display for ErrorFields {
             ),
             Error::Blob(b) => write!(f, "error=blob-{}", blob_kind(b)),
             Error::InvalidModel(why) => write!(f, "error=invalid-model why={}", Token(why)),
+            Error::NoUncertainty(what) => write!(f, "error=no-uncertainty what={}", Token(what)),
             Error::Capacity { .. } => write!(f, "error=capacity"),
             Error::Arity { .. } => write!(f, "error=arity"),
             _ => write!(f, "error=other"),
@@ -223,6 +231,41 @@ pub fn print_prediction(
     }
 }
 
+/// The confidence of the demo's `BOUNDS` lines and conservative control.
+pub const DEMO_CONFIDENCE: Confidence = Confidence::P95;
+
+/// Prints one `BOUNDS` line for `moisture_pct` at `confidence`.
+pub fn print_bounds(
+    out: &mut impl Write,
+    set: &str,
+    predictor: &Predictor,
+    geometry: &SpreaderGeometry,
+    moisture_pct: f32,
+    confidence: Confidence,
+) -> fmt::Result {
+    write!(
+        out,
+        "BOUNDS set={set} mode={} confidence={} moisture_pct={} ",
+        mode_name(predictor.mode()),
+        Sci64(confidence.level()),
+        Sci32(moisture_pct)
+    )?;
+    match predictor.predict_bounds(moisture_pct, geometry, confidence) {
+        Ok((_, b)) => writeln!(
+            out,
+            "max_load_lower_N={} max_load_upper_N={} disc_speed_limit_lower_rpm={} \
+             disc_speed_limit_upper_rpm={} surface_load_lower_N={} surface_load_upper_N={}",
+            Sci32(b.max_load_lower_n),
+            Sci32(b.max_load_upper_n),
+            Sci32(b.disc_speed_limit_lower_rpm),
+            Sci32(b.disc_speed_limit_upper_rpm),
+            Sci32(b.surface_load_lower_n),
+            Sci32(b.surface_load_upper_n)
+        ),
+        Err(e) => writeln!(out, "{}", ErrorFields(e)),
+    }
+}
+
 /// Prints the sweep over [`SWEEP_PCT`] in every inverse mode the predictor
 /// supports. `work` is storage for the Table-9 copy of `predictor` (its
 /// contents afterwards are unspecified).
@@ -235,6 +278,9 @@ pub fn sweep(
 ) -> fmt::Result {
     for m in SWEEP_PCT {
         print_prediction(out, set, predictor, geometry, m)?;
+    }
+    for m in SWEEP_PCT {
+        print_bounds(out, set, predictor, geometry, m, DEMO_CONFIDENCE)?;
     }
     // A copy in place: `clone_from` may build a 1.9 KB temporary.
     work.copy_from(predictor);
@@ -298,16 +344,20 @@ pub fn scenario() -> [f32; SCENARIO_LEN] {
     s
 }
 
-fn print_status(out: &mut impl Write, k: usize, st: &Status, source: SetSource) -> fmt::Result {
-    writeln!(
+fn print_status(out: &mut impl Write, k: usize, st: &Status, c: &Controller) -> fmt::Result {
+    write!(
         out,
-        "CTRL step={k} reading_pct={} limit_rpm={} fault={} clamped={} source={}",
+        "CTRL step={k} reading_pct={} limit_rpm={} fault={} clamped={} source={} basis=",
         Sci32(st.reading_pct),
         Sci32(st.disc_speed_limit_rpm),
         fault_kind(&st.fault),
         u8::from(st.parameters_clamped),
-        source_name(source)
-    )
+        source_name(c.source())
+    )?;
+    match c.limit_basis() {
+        LimitBasis::Predicted => writeln!(out, "predicted"),
+        LimitBasis::LowerBound(conf) => writeln!(out, "lower-{}", Sci64(conf.level())),
+    }
 }
 
 /// Runs the control loop over [`scenario`] and checks the fault handling.
@@ -328,7 +378,7 @@ fn control_loop(out: &mut impl Write, c: &mut Controller) -> Result<(), DemoErro
     let mut saw = [false; 5]; // non-finite, out-of-range, stuck, recovering, clamped
     for k in 0..script.len() {
         let st = c.step(&mut sensor, &mut drive);
-        print_status(out, k, &st, c.source())?;
+        print_status(out, k, &st, c)?;
         check(
             drive.rpm == Some(st.disc_speed_limit_rpm),
             "the drive got the status's command",
@@ -385,6 +435,63 @@ fn control_loop(out: &mut impl Write, c: &mut Controller) -> Result<(), DemoErro
         saw == [true, true, true, true, expect_clamped],
         "the scenario exercised every fault (and the clamped wet end where the set has one)",
     )
+}
+
+/// Runs the controller on the lower load bound ([`LimitBasis::LowerBound`]
+/// at [`DEMO_CONFIDENCE`]) over the sweep and checks that it commands the
+/// conservative limit, below the predicted one and above its fallback; then
+/// restores the default configuration.
+// Its own frame: inlined, its locals would add to every other step's.
+#[inline(never)]
+fn conservative_loop(
+    out: &mut impl Write,
+    c: &mut Controller,
+    scratch: &mut CoefficientSet,
+) -> Result<(), DemoError> {
+    let config = ControllerConfig {
+        limit_basis: LimitBasis::LowerBound(DEMO_CONFIDENCE),
+        ..ControllerConfig::default()
+    };
+    c.init_builtin(config, scratch)
+        .map_err(DemoError::Controller)?;
+    writeln!(
+        out,
+        "INFO conservative confidence={} fallback_rpm={}",
+        Sci64(DEMO_CONFIDENCE.level()),
+        Sci32(c.fallback_rpm())
+    )?;
+    let g = config.geometry;
+    let warm_up = [12.0f32; 3];
+    for (k, m) in warm_up.iter().chain(SWEEP_PCT.iter()).enumerate() {
+        let st = c.evaluate(*m);
+        print_status(out, k, &st, c)?;
+        if k < warm_up.len() {
+            continue;
+        }
+        check(
+            !st.fault_flag(),
+            "a trusted reading in range is not a fault",
+        )?;
+        let want = c
+            .predictor()
+            .conservative_disc_limit_rpm(*m, &g, DEMO_CONFIDENCE)
+            .map_err(|e| DemoError::Controller(ControllerError::Coefficients(e)))?;
+        check(
+            st.disc_speed_limit_rpm == want,
+            "the controller commands the conservative limit",
+        )?;
+        let point = st.prediction.map_or(0.0, |p| p.disc_speed_limit_rpm);
+        check(
+            want < point,
+            "the conservative limit lies below the predicted one",
+        )?;
+        check(
+            c.fallback_rpm() <= want,
+            "the conservative fallback is the smallest conservative limit",
+        )?;
+    }
+    c.init_builtin(ControllerConfig::default(), scratch)
+        .map_err(DemoError::Controller)
 }
 
 /// Copies `blob` into `buf` and corrupts the copy with `corrupt`.
@@ -496,6 +603,25 @@ fn blob_updates(
     sweep(out, "blob-paper", c.predictor(), work, &geometry)?;
     try_blob(out, c, scratch, "field", blobs.field, true)?;
     sweep(out, "blob-field", c.predictor(), work, &geometry)?;
+    // Blob format 1 still reads: the same predictions, no bounds.
+    try_blob(out, c, scratch, "paper-format1", blobs.paper_format1, true)?;
+    print_prediction(out, "blob-paper-format1", c.predictor(), &geometry, 12.0)?;
+    print_bounds(
+        out,
+        "blob-paper-format1",
+        c.predictor(),
+        &geometry,
+        12.0,
+        DEMO_CONFIDENCE,
+    )?;
+    check(
+        matches!(
+            c.predictor()
+                .predict_bounds(12.0, &geometry, DEMO_CONFIDENCE),
+            Err(Error::NoUncertainty(_))
+        ),
+        "a format-1 set carries no bounds",
+    )?;
     Ok(())
 }
 
@@ -655,6 +781,7 @@ pub fn run(
     )?;
     f32_against_f64(out, c.predictor(), scratch, &config.geometry)?;
     control_loop(out, c)?;
+    conservative_loop(out, c, &mut scratch.set)?;
     let Scratch {
         set,
         work,
@@ -682,8 +809,11 @@ mod tests {
         let lines = |p: &str| out.lines().filter(|l| l.starts_with(p)).count();
         // 16 moistures × (min-distance + table9 if present) × 3 sets.
         assert!(lines("PRED ") >= 3 * SWEEP_PCT.len(), "{out}");
-        assert_eq!(lines("CTRL "), scenario().len());
-        assert_eq!(lines("BLOB "), 8);
+        assert_eq!(lines("CTRL "), scenario().len() + 3 + SWEEP_PCT.len());
+        assert_eq!(lines("BLOB "), 9);
+        // bounds for every sweep moisture of the three format-2 sets, one
+        // (an error) for the format-1 blob
+        assert_eq!(lines("BOUNDS "), 3 * SWEEP_PCT.len() + 1);
     }
 
     #[test]

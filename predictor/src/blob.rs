@@ -77,42 +77,46 @@ fn blob(e: BlobError) -> Error {
 /// "no intervals" that format 2 appends.
 struct Payload<'de> {
     body: &'de [u8],
-    tail: &'static [u8],
+    tail: &'de [u8],
+}
+
+impl<'de> Payload<'de> {
+    /// Where the next value is read from: a value lies wholly in the body
+    /// or wholly in the tail (the tail starts a new field).
+    #[inline]
+    fn source(&mut self) -> &mut &'de [u8] {
+        if self.body.is_empty() {
+            &mut self.tail
+        } else {
+            &mut self.body
+        }
+    }
 }
 
 impl<'de> postcard::de_flavors::Flavor<'de> for Payload<'de> {
     type Remainder = usize;
     type Source = &'de [u8];
 
+    #[inline]
     fn pop(&mut self) -> postcard::Result<u8> {
-        if let Some((b, rest)) = self.body.split_first() {
-            self.body = rest;
-            return Ok(*b);
-        }
-        let (b, rest) = self
-            .tail
+        let src = self.source();
+        let (b, rest) = src
             .split_first()
             .ok_or(postcard::Error::DeserializeUnexpectedEnd)?;
-        self.tail = rest;
+        *src = rest;
         Ok(*b)
     }
 
+    // Inlined, like postcard's own slice flavor: the caller then sees that
+    // the slice has `ct` bytes, and its copy into a fixed array keeps no
+    // length check (no panic path).
+    #[inline]
     fn try_take_n(&mut self, ct: usize) -> postcard::Result<&'de [u8]> {
-        // A value lies wholly in the body or wholly in the tail (the tail
-        // starts a new field).
-        if self.body.is_empty() {
-            let (a, rest) = self
-                .tail
-                .split_at_checked(ct)
-                .ok_or(postcard::Error::DeserializeUnexpectedEnd)?;
-            self.tail = rest;
-            return Ok(a);
-        }
-        let (a, rest) = self
-            .body
+        let src = self.source();
+        let (a, rest) = src
             .split_at_checked(ct)
             .ok_or(postcard::Error::DeserializeUnexpectedEnd)?;
-        self.body = rest;
+        *src = rest;
         Ok(a)
     }
 
@@ -164,7 +168,7 @@ fn payload(bytes: &[u8]) -> Result<Payload<'_>, Error> {
         return Err(blob(BlobError::Crc { stored, computed }));
     }
     let body = body.get(BLOB_HEADER_LEN..).ok_or(blob(BlobError::Decode))?;
-    let tail: &'static [u8] = if version < 2 { &NONE_ENCODING } else { &[] };
+    let tail: &[u8] = if version < 2 { &NONE_ENCODING } else { &[] };
     Ok(Payload { body, tail })
 }
 

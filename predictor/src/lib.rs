@@ -114,4 +114,4 @@ pub use set::{
     Range, VaneMaterial, FORMAT_VERSION, MAX_KNOTS, N_PARAMS, OLDEST_FORMAT_VERSION,
 };
 pub use student::{Confidence, N_CONFIDENCE};
-pub use uncertainty::{ModelUncertainty, PredictionUncertainty, MAX_COVARIANCE};
+pub use uncertainty::{ModelUncertainty, PredictionUncertainty, Triangle, MAX_COVARIANCE};

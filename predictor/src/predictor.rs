@@ -286,9 +286,9 @@ impl<T: Real> PredictorOf<T> {
             .compile_into(&set.table, set.max_load.factors())?;
         let u = &set.uncertainty;
         self.m_interval
-            .compile_into(&u.moisture_load, &set.moisture_load, 1)?;
+            .compile_into(&u.moisture_load, "moisture-line interval")?;
         self.y2_interval
-            .compile_into(&u.max_load, &set.max_load, N_PARAMS)?;
+            .compile_into(&u.max_load, "Y2 surface interval")?;
         if set.inverse.default_mode == InverseMode::Table9 && self.table.n < 2 {
             return Err(Error::InvalidModel(
                 "Table-9 mode selected but the set has no table",
@@ -406,15 +406,18 @@ impl<T: Real> PredictorOf<T> {
         moisture_pct: T,
         spreader: &SpreaderGeometry,
     ) -> Result<PredictionOf<T>, Error> {
-        self.predict_coded(moisture_pct, spreader).map(|(p, _)| p)
+        self.predict_coded(moisture_pct, spreader)
+            .map(|(p, _, _)| p)
     }
 
-    /// [`PredictorOf::predict`] and the coded parameters behind it.
+    /// [`PredictorOf::predict`], the coded parameters behind it and the
+    /// checked geometry (radius, safety factor).
+    #[allow(clippy::type_complexity)]
     fn predict_coded(
         &self,
         moisture_pct: T,
         spreader: &SpreaderGeometry,
-    ) -> Result<(PredictionOf<T>, [T; N_PARAMS]), Error> {
+    ) -> Result<(PredictionOf<T>, [T; N_PARAMS], (T, T)), Error> {
         let m = in_range(moisture_pct, self.m_range.0, self.m_range.1, "moisture")?;
         let (r, s) = self.geometry(spreader)?;
         let load = self.load_unchecked(m);
@@ -425,7 +428,7 @@ impl<T: Real> PredictorOf<T> {
                 .eval(m)
                 .ok_or(Error::InvalidModel("Table-9 mode needs a knot table"))?,
         };
-        Ok((self.finish(load, &x, r, s), x))
+        Ok((self.finish(load, &x, r, s), x, (r, s)))
     }
 
     /// Evaluates the chain without failing: a bad moisture, an unreachable
@@ -556,8 +559,7 @@ impl<T: Real> PredictorOf<T> {
         spreader: &SpreaderGeometry,
         confidence: Confidence,
     ) -> Result<(PredictionOf<T>, BoundsOf<T>), Error> {
-        let (p, x) = self.predict_coded(moisture_pct, spreader)?;
-        let (r, s) = self.geometry(spreader)?;
+        let (p, x, (r, s)) = self.predict_coded(moisture_pct, spreader)?;
         let (lo, hi) = self.load_bounds_unchecked(moisture_pct, confidence)?;
         let nan = T::ZERO / T::ZERO;
         let (s_lo, s_hi) = match self.y2_interval.half_width(&basis4(&x), confidence) {

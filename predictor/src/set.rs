@@ -182,8 +182,10 @@ pub struct CoefficientSet {
     pub geometry_limits: GeometryLimits,
     /// What the prediction intervals need (format 2; absent in a format-1
     /// set, and may be absent in a format-2 one). Must stay the last field:
-    /// see [`FORMAT_VERSION`].
-    #[serde(default)]
+    /// see [`FORMAT_VERSION`]. (No `#[serde(default)]`: in-place decoding
+    /// would reserve a 1 KB default on the firmware's stack; a format-1
+    /// JSON file, which lacks the key, is read by `fertibond`'s
+    /// `export::json`, which supplies it.)
     pub uncertainty: PredictionUncertainty,
 }
 
@@ -261,7 +263,8 @@ impl CoefficientSet {
     /// Checks the structure: format version, finite values, ordered ranges,
     /// positive material data, a linear one-factor moisture model, two
     /// four-factor surfaces with identical codings, a well-formed knot
-    /// table, and intervals that fit their models (none in format 1). Only comparisons: no `f64` arithmetic, which is soft-float on
+    /// table, and no intervals in a format-1 set (the intervals themselves
+    /// are checked where they are compiled, by [`crate::Predictor::new`]). Only comparisons: no `f64` arithmetic, which is soft-float on
     /// the Cortex-M4F. (Knots inside the design box and a usable inverse
     /// path are checked by [`crate::Predictor::new`], which
     /// [`CoefficientSet::from_blob`] also runs.)
@@ -340,12 +343,7 @@ impl CoefficientSet {
         let g = &self.geometry_limits;
         g.entry_radius_m.validate("entry radius range")?;
         g.safety_factor.validate("safety factor range")?;
-        self.uncertainty
-            .moisture_load
-            .validate(&self.moisture_load, "moisture-line interval")?;
-        self.uncertainty
-            .max_load
-            .validate(&self.max_load, "Y2 surface interval")?;
+
         positive(g.entry_radius_m.min, "smallest entry radius")?;
         if g.safety_factor.min < 1.0 {
             return Err(Error::OutOfRange {

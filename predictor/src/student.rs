@@ -98,9 +98,35 @@ impl Confidence {
     }
 }
 
-/// The normal quantiles `z = Φ⁻¹((1 + c)/2)` of the levels, `f32`.
-const Z: [f32; N_CONFIDENCE] = [
-    1.2815516, 1.6448536, 1.959964, 2.3263478, 2.5758293, 2.8070338, 3.0902324, 3.2905266,
+/// Per level: the normal quantile `z = Φ⁻¹((1 + c)/2)` and the expansion's
+/// coefficients `g1(z) ..= g5(z)` (computed in `f64`, rounded to `f32`),
+/// so the device evaluates only a polynomial in `1/ν`.
+const EXPANSION: [[f32; 6]; N_CONFIDENCE] = [
+    [
+        1.2815516,
+        0.8465848,
+        0.5708906,
+        0.25851712,
+        0.054395836,
+        0.0653605,
+    ],
+    [
+        1.6448536, 1.5237691, 1.420203, 0.98300153, 0.43387645, 0.19337049,
+    ],
+    [
+        1.959964, 2.3722713, 2.8224986, 2.5558498, 1.589534, 0.73289824,
+    ],
+    [2.3263478, 3.7290742, 5.719746, 6.718578, 5.625014, 3.314223],
+    [
+        2.5758293, 4.916548, 8.834762, 12.144296, 12.054824, 8.456042,
+    ],
+    [
+        2.8070338, 6.231221, 12.850916, 20.220686, 23.15043, 18.90705,
+    ],
+    [3.0902324, 8.150129, 19.69253, 36.15404, 48.57458, 47.123913],
+    [
+        3.2905266, 9.729731, 26.13302, 53.168606, 79.365845, 86.214615,
+    ],
 ];
 
 /// The largest ν of the exact table.
@@ -161,19 +187,7 @@ pub fn t_quantile<T: Real>(c: Confidence, df: u32) -> Option<T> {
         let t = TABLE.get(row)?.get(n - 1)?;
         return Some(T::of32(*t));
     }
-    let z = T::of32(*Z.get(row)?);
-    let k = |v: f64| T::of(v);
-    let z2 = z * z;
-    let g1 = (z2 + T::ONE) * z / k(4.0);
-    let g2 = ((k(5.0) * z2 + k(16.0)) * z2 + k(3.0)) * z / k(96.0);
-    let g3 = (((k(3.0) * z2 + k(19.0)) * z2 + k(17.0)) * z2 - k(15.0)) * z / k(384.0);
-    let g4 = ((((k(79.0) * z2 + k(776.0)) * z2 + k(1482.0)) * z2 - k(1920.0)) * z2 - k(945.0)) * z
-        / k(92160.0);
-    let g5 = (((((k(27.0) * z2 + k(339.0)) * z2 + k(930.0)) * z2 - k(1782.0)) * z2 - k(765.0))
-        * z2
-        + k(17955.0))
-        * z
-        / k(368640.0);
+    let [z, g1, g2, g3, g4, g5] = EXPANSION.get(row)?.map(T::of32);
     // 1/ν through f32 (a hardware conversion on the M4F; exact below 2^24).
     let u = T::ONE / T::of32(df as f32);
     Some(z + u * (g1 + u * (g2 + u * (g3 + u * (g4 + u * g5)))))

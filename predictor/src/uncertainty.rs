@@ -22,19 +22,22 @@
 //! Two models carry one each ([`PredictionUncertainty`]): the moisture line
 //! (bounds on the crushing load at a moisture, hence on the disc limit) and
 //! the Y2 surface (bounds on the load a DEM run at the returned bonding
-//! parameters gives). `C` is stored as its upper triangle, row by row, with
-//! rows and columns in the order of the model's own terms; the predictor
-//! scatters it into a dense matrix over the canonical quadratic basis
-//! `[1, x_i, x_i x_j (i<j), x_i²]`, where a term the model lacks has a zero
-//! row and column. `t` is [`crate::student::t_quantile`]; `t · sqrt(MSE)`
-//! is computed once per level when the set is compiled.
+//! parameters gives). `C` is stored as the upper triangle, row by row, of
+//! the matrix over the model's **canonical quadratic basis**
+//! `[1, x_0..x_{k−1}, x_i x_j (i<j, row by row), x_0²..x_{k−1}²]`
+//! ([`canonical_index`]; 3 terms for the moisture line's one factor, 15 for
+//! the surface's four), a term the model lacks having a zero row and
+//! column: the host does that bookkeeping, and the device only unpacks the
+//! triangle into a dense `nalgebra` matrix. `t` is
+//! [`crate::student::t_quantile`]; `t · sqrt(MSE)` is computed once per
+//! level when the set is compiled.
 
 use nalgebra::SMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::real::Real;
 use crate::student::{t_quantile, Confidence, N_CONFIDENCE};
-use crate::{CodedQuadratic, Error, Term};
+use crate::{Error, Term};
 
 /// The most entries of a stored `(XᵀX)⁻¹` triangle: a full quadratic in
 /// [`crate::N_PARAMS`] factors has 15 terms, so 15 · 16 / 2.
@@ -51,13 +54,72 @@ pub struct ModelUncertainty {
     pub df_residual: u32,
     /// Residual mean square, in the response's unit squared.
     pub mse: f64,
-    /// `(XᵀX)⁻¹` in coded units: the upper triangle, row by row
-    /// (`c00, c01, …, c0,p−1, c11, …`), rows and columns in the order of the
-    /// model's terms; `p (p + 1) / 2` entries. Stored in `f32`, the
+    /// `(XᵀX)⁻¹` in coded units over the canonical basis of the model's `k`
+    /// factors (`n = 1 + 2k + k(k−1)/2` terms, see [`canonical_index`]):
+    /// the upper triangle, row by row (`c00, c01, …, c0,n−1, c11, …`),
+    /// `n (n + 1) / 2` entries, zero rows and columns for the terms the model
+    /// lacks. Stored in `f32`, the
     /// precision the firmware evaluates in (unlike the set's other numbers):
     /// it halves the 120-entry triangle in the blob, in RAM and on the
     /// decoder's stack, and the interval moves by under 1e-7 relative.
-    pub xtx_inv: heapless::Vec<f32, MAX_COVARIANCE>,
+    pub xtx_inv: Triangle,
+}
+
+/// The stored `(XᵀX)⁻¹` triangle: a fixed-capacity list of `f32` (derefs to
+/// `heapless::Vec`) that decodes **in place**. heapless's own `Vec` decodes
+/// into a temporary that is then moved, which would put its 484 bytes on
+/// the blob decoder's stack.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Triangle(pub heapless::Vec<f32, MAX_COVARIANCE>);
+
+impl core::ops::Deref for Triangle {
+    type Target = heapless::Vec<f32, MAX_COVARIANCE>;
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
+}
+
+impl core::ops::DerefMut for Triangle {
+    fn deref_mut(&mut self) -> &mut Self::Target {
+        &mut self.0
+    }
+}
+
+impl Serialize for Triangle {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.0.serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Triangle {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let mut t = Triangle::default();
+        Self::deserialize_in_place(d, &mut t)?;
+        Ok(t)
+    }
+
+    fn deserialize_in_place<D: serde::Deserializer<'de>>(
+        d: D,
+        place: &mut Self,
+    ) -> Result<(), D::Error> {
+        struct InPlace<'a>(&'a mut heapless::Vec<f32, MAX_COVARIANCE>);
+        impl<'de> serde::de::Visitor<'de> for InPlace<'_> {
+            type Value = ();
+            fn expecting(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                f.write_str("at most 120 numbers")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+                self.0.clear();
+                while let Some(v) = seq.next_element::<f32>()? {
+                    self.0.push(v).map_err(|_| {
+                        serde::de::Error::invalid_length(MAX_COVARIANCE + 1, &"at most 120")
+                    })?;
+                }
+                Ok(())
+            }
+        }
+        d.deserialize_seq(InPlace(&mut place.0))
+    }
 }
 
 impl ModelUncertainty {
@@ -66,54 +128,13 @@ impl ModelUncertainty {
         Self {
             df_residual: 0,
             mse: 0.0,
-            xtx_inv: heapless::Vec::new(),
+            xtx_inv: Triangle(heapless::Vec::new()),
         }
     }
 
     /// Whether this holds an interval.
     pub fn is_present(&self) -> bool {
         self.df_residual > 0 || !self.xtx_inv.is_empty()
-    }
-
-    /// Checks this against `model`: absent, or `ν ≥ 1`, a finite `MSE ≥ 0`
-    /// and a finite triangle of `p (p + 1) / 2` entries with a positive
-    /// diagonal.
-    pub fn validate(&self, model: &CodedQuadratic, what: &'static str) -> Result<(), Error> {
-        if !self.is_present() {
-            return Ok(());
-        }
-        if self.df_residual == 0 {
-            return Err(Error::InvalidModel(
-                "a prediction interval needs residual degrees of freedom >= 1",
-            ));
-        }
-        if !self.mse.is_finite() || self.xtx_inv.iter().any(|v| !v.is_finite()) {
-            return Err(Error::NonFinite(what));
-        }
-        if self.mse < 0.0 {
-            return Err(Error::OutOfRange {
-                what,
-                value: self.mse,
-                min: 0.0,
-                max: f64::MAX,
-            });
-        }
-        let p = model.terms().len();
-        if self.xtx_inv.len() != p * (p + 1) / 2 {
-            return Err(Error::InvalidModel(
-                "(X'X)^-1 must hold p (p + 1) / 2 entries, p the model's terms",
-            ));
-        }
-        let mut k = 0;
-        for row in 0..p {
-            if self.xtx_inv.get(k).is_none_or(|d| *d <= 0.0) {
-                return Err(Error::InvalidModel(
-                    "(X'X)^-1 must have a positive diagonal",
-                ));
-            }
-            k += p - row;
-        }
-        Ok(())
     }
 }
 
@@ -153,10 +174,17 @@ impl Default for PredictionUncertainty {
 /// payload is a format-2 payload without these trailing bytes.
 pub(crate) const NONE_ENCODING: [u8; 20] = [0; 20];
 
-/// The index of `term` in the canonical basis of `k` factors (`k = 1`:
-/// `[1, x, x²]`; `k = 4`: `[1, x0..x3, x0x1, x0x2, x0x3, x1x2, x1x3, x2x3,
-/// x0²..x3²]`).
-fn canonical(term: Term, k: usize) -> Option<usize> {
+/// The length `1 + 2k + k(k−1)/2` of the canonical quadratic basis of `k`
+/// factors.
+pub const fn basis_len(k: usize) -> usize {
+    1 + 2 * k + k * k.saturating_sub(1) / 2
+}
+
+/// The index of `term` in the canonical quadratic basis of `k` factors
+/// (`k = 1`: `[1, x, x²]`; `k = 4`: `[1, x0..x3, x0x1, x0x2, x0x3, x1x2,
+/// x1x3, x2x3, x0²..x3²]`); `None` if the term names a factor beyond `k`.
+/// The host uses it to lay out [`ModelUncertainty::xtx_inv`].
+pub fn canonical_index(term: Term, k: usize) -> Option<usize> {
     let pairs = k * k.saturating_sub(1) / 2;
     match term {
         Term::Intercept => Some(0),
@@ -192,69 +220,98 @@ impl<T: Real, const P: usize> Interval<T, P> {
         }
     }
 
-    /// Compiles `u` for `model` (already validated) in `factors` factors.
+    /// Checks and compiles `u` (for `P` basis terms); `what` names it in
+    /// errors.
+    #[inline]
     pub(crate) fn compile_into(
         &mut self,
         u: &ModelUncertainty,
-        model: &CodedQuadratic,
-        factors: usize,
+        what: &'static str,
     ) -> Result<(), Error> {
         self.present = false;
-        self.c.fill(T::ZERO);
-        if !u.is_present() {
-            return Ok(());
-        }
-        let terms = model.terms();
-        let mut entries = u.xtx_inv.iter();
-        for (a, ta) in terms.iter().enumerate() {
-            let ia = canonical(ta.term, factors)
-                .filter(|i| *i < P)
-                .ok_or(Error::InvalidModel("interval term outside the basis"))?;
-            for tb in terms.iter().skip(a) {
-                let ib = canonical(tb.term, factors)
-                    .filter(|i| *i < P)
-                    .ok_or(Error::InvalidModel("interval term outside the basis"))?;
-                let v = T::of32(*entries.next().ok_or(Error::InvalidModel(
-                    "(X'X)^-1 must hold p (p + 1) / 2 entries, p the model's terms",
-                ))?);
-                if let Some(s) = self.c.get_mut((ia, ib)) {
-                    *s = v;
-                }
-                if let Some(s) = self.c.get_mut((ib, ia)) {
-                    *s = v;
-                }
-            }
-        }
-        let s = T::of(u.mse).sqrt();
-        for (k, c) in self.k.iter_mut().zip(Confidence::ALL) {
-            let t: T = t_quantile(c, u.df_residual).ok_or(Error::InvalidModel(
-                "a prediction interval needs residual degrees of freedom >= 1",
-            ))?;
-            *k = t * s;
-        }
-        self.present = true;
+        self.present = unpack(self.c.as_mut_slice(), P, &mut self.k, u, what)?;
         Ok(())
     }
 
     /// The half width `t · sqrt(MSE (1 + bᵀ C b))` at basis vector `b`, or
-    /// `None` without an interval.
-    #[inline]
-    pub(crate) fn half_width(&self, b: &nalgebra::SVector<T, P>, c: Confidence) -> Option<T> {
+    /// `None` without an interval. `bᵀ C b` is `nalgebra`'s fixed-size
+    /// matrix-vector product and dot product.
+    #[inline(never)]
+    pub(crate) fn half_width(&self, b: &[T; P], c: Confidence) -> Option<T> {
         if !self.present {
             return None;
         }
+        let k = *self.k.get(c as usize)?;
+        let b = nalgebra::SVector::<T, P>::from_array_storage(nalgebra::ArrayStorage([*b]));
         // bᵀ C b ≥ 0 for the positive-definite C of a fit; a rounding
         // negative is clipped so the width never drops below t·s.
-        let q = b.dot(&(self.c * b)).max_of(T::ZERO);
-        self.k.get(c as usize).map(|k| *k * (T::ONE + q).sqrt())
+        let q = (&self.c * &b).dot(&b).max_of(T::ZERO);
+        Some(k * (T::ONE + q).sqrt())
     }
+}
+
+/// Checks `u` and unpacks its triangle into the dense symmetric `p × p`
+/// matrix `c` (column-major), filling `k` with `t · sqrt(MSE)` per level;
+/// `Ok(false)` for an absent interval (`c` zeroed). Checks: `ν ≥ 1`, a
+/// finite `MSE ≥ 0` ([`Error::OutOfRange`] with the value, NaN included)
+/// and `p (p + 1) / 2` finite entries. The diagonal is not checked: a
+/// matrix that is not positive semi-definite cannot shrink an interval
+/// below `t·s` (the quadratic form is clipped at 0). One function for both
+/// models (not generic in `p`): it is firmware flash.
+fn unpack<T: Real>(
+    c: &mut [T],
+    p: usize,
+    k: &mut [T; N_CONFIDENCE],
+    u: &ModelUncertainty,
+    what: &'static str,
+) -> Result<bool, Error> {
+    c.iter_mut().for_each(|v| *v = T::ZERO);
+    if !u.is_present() {
+        return Ok(false);
+    }
+    if !(u.mse >= 0.0 && u.mse <= f64::MAX) {
+        return Err(Error::OutOfRange {
+            what,
+            value: u.mse,
+            min: 0.0,
+            max: f64::MAX,
+        });
+    }
+    if u.xtx_inv.len() != p * (p + 1) / 2 {
+        return Err(Error::InvalidModel(
+            "(X'X)^-1 must hold n (n + 1) / 2 entries, n the canonical basis length",
+        ));
+    }
+    let mut entries = u.xtx_inv.iter();
+    for r in 0..p {
+        for col in r..p {
+            let v = entries.next().copied().unwrap_or(f32::NAN);
+            if !v.is_finite() {
+                return Err(Error::NonFinite(what));
+            }
+            let v = T::of32(v);
+            if let Some(s) = c.get_mut(col * p + r) {
+                *s = v;
+            }
+            if let Some(s) = c.get_mut(r * p + col) {
+                *s = v;
+            }
+        }
+    }
+    let s = T::of(u.mse).sqrt();
+    for (k, conf) in k.iter_mut().zip(Confidence::ALL) {
+        *k = t_quantile::<T>(conf, u.df_residual).ok_or(Error::InvalidModel(
+            "a prediction interval needs residual degrees of freedom >= 1",
+        ))? * s;
+    }
+    Ok(true)
 }
 
 /// The canonical quadratic basis of four coded factors.
 #[inline]
-pub(crate) fn basis4<T: Real>(x: &[T; 4]) -> nalgebra::SVector<T, 15> {
+pub(crate) fn basis4<T: Real>(x: &[T; 4]) -> [T; 15] {
     let [a, b, d, e] = *x;
-    nalgebra::SVector::<T, 15>::from_array_storage(nalgebra::ArrayStorage([[
+    [
         T::ONE,
         a,
         b,
@@ -270,18 +327,18 @@ pub(crate) fn basis4<T: Real>(x: &[T; 4]) -> nalgebra::SVector<T, 15> {
         b * b,
         d * d,
         e * e,
-    ]]))
+    ]
 }
 
 /// The canonical quadratic basis of one coded factor.
 #[inline]
-pub(crate) fn basis1<T: Real>(x: T) -> nalgebra::SVector<T, 3> {
-    nalgebra::SVector::<T, 3>::from_array_storage(nalgebra::ArrayStorage([[T::ONE, x, x * x]]))
+pub(crate) fn basis1<T: Real>(x: T) -> [T; 3] {
+    [T::ONE, x, x * x]
 }
 
 #[cfg(test)]
 mod tests {
-    use super::canonical;
+    use super::{basis_len, canonical_index as canonical};
     use crate::Term;
 
     #[test]
@@ -305,5 +362,6 @@ mod tests {
         assert_eq!(canonical(Term::Interaction(2, 3), 4), Some(10));
         assert_eq!(canonical(Term::Square(0), 1), Some(2));
         assert_eq!(canonical(Term::Linear(1), 1), None);
+        assert_eq!((basis_len(1), basis_len(4)), (3, 15));
     }
 }

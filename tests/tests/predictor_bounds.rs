@@ -340,23 +340,29 @@ fn format_1_blobs_and_json_still_read_and_carry_no_bounds() {
 }
 
 #[test]
-fn malformed_intervals_are_refused_by_name() {
+fn malformed_intervals_are_refused_by_name_when_compiled() {
     let set = builtin::paper();
     let mut short = set.clone();
     short.uncertainty.max_load.xtx_inv.pop();
-    assert!(matches!(short.validate(), Err(Error::InvalidModel(_))));
+    assert!(matches!(
+        Predictor::new(&short),
+        Err(Error::InvalidModel(_))
+    ));
     let mut nan = set.clone();
     nan.uncertainty.moisture_load.mse = f64::NAN;
-    assert!(matches!(nan.validate(), Err(Error::NonFinite(_))));
+    assert!(matches!(Predictor::new(&nan), Err(Error::NonFinite(_))));
     let mut neg = set.clone();
     neg.uncertainty.moisture_load.mse = -1.0;
-    assert!(matches!(neg.validate(), Err(Error::OutOfRange { .. })));
+    assert!(matches!(
+        Predictor::new(&neg),
+        Err(Error::OutOfRange { .. })
+    ));
     let mut diag = set.clone();
-    diag.uncertainty.moisture_load.xtx_inv[0] = 0.0;
-    assert!(matches!(diag.validate(), Err(Error::InvalidModel(_))));
+    diag.uncertainty.moisture_load.xtx_inv[0] = -1.0;
+    assert!(matches!(Predictor::new(&diag), Err(Error::InvalidModel(_))));
     let mut df0 = set.clone();
     df0.uncertainty.max_load.df_residual = 0;
-    assert!(matches!(df0.validate(), Err(Error::InvalidModel(_))));
+    assert!(matches!(Predictor::new(&df0), Err(Error::InvalidModel(_))));
     // a set with only the moisture line's interval: load bounds, NaN surface bounds
     let mut line_only = set;
     line_only.uncertainty.max_load = ModelUncertainty::none();

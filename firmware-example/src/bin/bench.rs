@@ -13,7 +13,9 @@
 //! - **Instructions** of one full evaluation (moisture → load → bonding
 //!   parameters, inverse solve included → Y1 → Hertz speed → disc limit:
 //!   `Predictor::predict`), at every moisture of the demo sweep, in both
-//!   inverse modes, and of one controller step (monitor + predict). Counted
+//!   inverse modes, of the prediction bounds (`predict_bounds`) and the
+//!   conservative disc limit, and of one controller step (monitor +
+//!   predict), on the predicted load and on its lower bound. Counted
 //!   with SysTick under `-icount` (see `board::InstructionCounter`); each
 //!   figure includes a few dozen instructions of call, argument and result
 //!   handling, so it is an upper bound (`scripts/trace_count.sh` gives the
@@ -37,15 +39,31 @@ use core::hint::black_box;
 use board::{InstructionCounter, Out, StackProbe};
 use cortex_m_rt::entry;
 use fertibond_predictor::{
-    builtin, CoefficientSet, Error, InverseMode, Prediction, Predictor, SpreaderGeometry,
+    builtin, Bounds, CoefficientSet, Confidence, Error, InverseMode, Prediction, Predictor,
+    SpreaderGeometry,
 };
 use panic_semihosting as _;
-use spreader_firmware::control::{Controller, ControllerConfig, Status};
+use spreader_firmware::control::{Controller, ControllerConfig, LimitBasis, Status};
 use spreader_firmware::demo::{BLOBS, SWEEP_PCT};
 
 #[inline(never)]
 fn predict(p: &Predictor, m: f32, g: &SpreaderGeometry) -> Result<Prediction, Error> {
     p.predict(m, g)
+}
+
+#[inline(never)]
+fn predict_bounds(
+    p: &Predictor,
+    m: f32,
+    g: &SpreaderGeometry,
+    c: Confidence,
+) -> Result<(Prediction, Bounds), Error> {
+    p.predict_bounds(m, g, c)
+}
+
+#[inline(never)]
+fn conservative(p: &Predictor, m: f32, g: &SpreaderGeometry, c: Confidence) -> Result<f32, Error> {
+    p.conservative_disc_limit_rpm(m, g, c)
 }
 
 #[inline(never)]
@@ -250,6 +268,58 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
     }
     writeln!(out, "FIGURE stack_predict_max {worst_stack} bytes")?;
 
+    // The prediction bounds (the whole chain plus both intervals) and the
+    // conservative disc limit alone (the moisture line's interval), worst
+    // over the sweep's feasible moistures, at the highest level.
+    let conf = Confidence::P999;
+    let mut bounds_max = 0.0f32;
+    let mut lower_max = 0.0f32;
+    let mut bounds_stack = 0usize;
+    for m in SWEEP_PCT {
+        let (n, r) = counter.instructions(|| {
+            predict_bounds(
+                black_box(&predictor),
+                black_box(m),
+                black_box(&geometry),
+                black_box(conf),
+            )
+        });
+        if r.is_ok() {
+            bounds_max = bounds_max.max(n);
+        }
+        let (n, _) = counter.instructions(|| {
+            conservative(
+                black_box(&predictor),
+                black_box(m),
+                black_box(&geometry),
+                black_box(conf),
+            )
+        });
+        lower_max = lower_max.max(n);
+        if let Some(s) = stack_of(|| {
+            predict_bounds(
+                black_box(&predictor),
+                black_box(m),
+                black_box(&geometry),
+                black_box(conf),
+            )
+            .is_ok()
+        }) {
+            bounds_stack = bounds_stack.max(s);
+        }
+    }
+    writeln!(
+        out,
+        "FIGURE instructions_predict_bounds_max {:.0} instructions",
+        bounds_max
+    )?;
+    writeln!(
+        out,
+        "FIGURE instructions_conservative_limit_max {:.0} instructions",
+        lower_max
+    )?;
+    writeln!(out, "FIGURE stack_predict_bounds_max {bounds_stack} bytes")?;
+
     // Start-up in place (the firmware's path): the built-in set written
     // into the scratch, compiled into the controller's storage.
     let mut c = Controller::unloaded();
@@ -288,6 +358,45 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
         step_max
     )?;
     writeln!(out, "FIGURE stack_controller_step_max {step_stack} bytes")?;
+
+    // The same steps on the lower load bound (the conservative limit), by
+    // the same controller reconfigured (a second one would not fit the
+    // stack beside the by-value paths measured below).
+    let lower_config = ControllerConfig {
+        limit_basis: LimitBasis::LowerBound(Confidence::P95),
+        ..ControllerConfig::default()
+    };
+    let lc = &mut c;
+    if lc.init_builtin(lower_config, &mut scratch).is_err() {
+        writeln!(out, "BENCH FAILED: conservative controller start-up failed")?;
+        return Ok(false);
+    }
+    let mut lower_step_max = 0.0f32;
+    let mut lower_step_stack = 0usize;
+    for (k, m) in SWEEP_PCT.iter().enumerate() {
+        let (n, st) = counter.instructions(|| step(black_box(lc), black_box(*m)));
+        if k >= 3 && st.prediction.is_some() {
+            lower_step_max = lower_step_max.max(n);
+        }
+        if let Some(s) = stack_of(|| step(black_box(lc), black_box(*m))) {
+            lower_step_stack = lower_step_stack.max(s);
+        }
+    }
+    writeln!(
+        out,
+        "FIGURE instructions_controller_step_lower_bound_max {:.0} instructions",
+        lower_step_max
+    )?;
+    writeln!(
+        out,
+        "FIGURE stack_controller_step_lower_bound_max {lower_step_stack} bytes"
+    )?;
+    if c.init_builtin(ControllerConfig::default(), &mut scratch)
+        .is_err()
+    {
+        writeln!(out, "BENCH FAILED: controller restart failed")?;
+        return Ok(false);
+    }
 
     // A blob load: decode in place, CRC, validate, compile in place (the
     // path the controller takes), and the by-value paths for comparison.

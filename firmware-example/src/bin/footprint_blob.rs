@@ -10,7 +10,7 @@ mod board;
 
 use core::hint::black_box;
 
-use fertibond_predictor::{builtin, CoefficientSet, Predictor, SpreaderGeometry};
+use fertibond_predictor::{builtin, CoefficientSet, Confidence, Predictor, SpreaderGeometry};
 use panic_semihosting as _;
 use spreader_firmware::demo::BLOBS;
 
@@ -36,9 +36,14 @@ fn main() -> ! {
         core::mem::swap(&mut active, &mut candidate);
     }
     let rpm = if builtin_ok {
-        active
-            .predict(moisture_pct, &geometry)
-            .map_or(-1.0, |x| x.disc_speed_limit_rpm)
+        let c = black_box(Confidence::P95);
+        match (
+            active.predict(moisture_pct, &geometry),
+            active.conservative_disc_limit_rpm(moisture_pct, &geometry, c),
+        ) {
+            (Ok(x), Ok(lower)) => x.disc_speed_limit_rpm + lower,
+            _ => -1.0,
+        }
     } else {
         -1.0
     };

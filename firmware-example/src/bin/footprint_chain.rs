@@ -1,6 +1,8 @@
 //! Footprint probe: the baseline shell plus the built-in coefficient set,
-//! `Predictor::new` and one full `predict` (moisture → load → inverse →
-//! parameters → Y1 → Hertz → disc limit), in the default inverse mode.
+//! `Predictor::new` and one controller evaluation: a full `predict`
+//! (moisture → load → inverse → parameters → Y1 → Hertz → disc limit, in
+//! the default inverse mode) and the conservative disc limit (at the lower
+//! prediction bound of the load), what a controller step runs.
 //!
 //! The evaluation sits in its own function, `evaluate`, so that
 //! scripts/footprint.sh can also size the code reachable from one call
@@ -13,14 +15,21 @@ mod board;
 
 use core::hint::black_box;
 
-use fertibond_predictor::{builtin, Predictor, SpreaderGeometry};
+use fertibond_predictor::{builtin, Confidence, Predictor, SpreaderGeometry};
 use panic_semihosting as _;
 
-/// One evaluation of the chain: moisture → disc limit.
+/// One evaluation of the chain: moisture → disc limit, and the
+/// conservative limit.
 #[inline(never)]
 fn evaluate(p: &Predictor, moisture_pct: f32, geometry: &SpreaderGeometry) -> f32 {
-    p.predict(moisture_pct, geometry)
-        .map_or(-1.0, |x| x.disc_speed_limit_rpm)
+    let c = black_box(Confidence::P95);
+    match (
+        p.predict(moisture_pct, geometry),
+        p.conservative_disc_limit_rpm(moisture_pct, geometry, c),
+    ) {
+        (Ok(x), Ok(lower)) => x.disc_speed_limit_rpm + lower,
+        _ => -1.0,
+    }
 }
 
 #[cortex_m_rt::entry]

@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use fertibond_predictor::uncertainty::{basis_len, canonical_index};
 use fertibond_predictor::{
     CodedFactor, CodedQuadratic, FactorCoding, ModelUncertainty, Term, TermCoefficient,
 };
@@ -779,21 +780,35 @@ impl FittedModel {
 
     /// What the predictor's prediction interval of this fit needs: the
     /// residual degrees of freedom, the residual mean square and the upper
-    /// triangle of `(XᵀX)⁻¹` in the order of the terms of
-    /// [`FittedModel::to_coded_quadratic`] (at most
-    /// [`fertibond_predictor::MAX_COVARIANCE`] entries: 15 terms).
+    /// triangle of `(XᵀX)⁻¹` over the canonical quadratic basis of the
+    /// model's factors ([`fertibond_predictor::uncertainty::canonical_index`];
+    /// at most 4 factors, 15 terms).
     pub fn to_model_uncertainty(&self) -> Result<ModelUncertainty, FitError> {
         let p = self.coefficients.len();
+        let k = self.factors.len();
+        let n = basis_len(k);
+        let too_big = || {
+            FitError::InvalidModel(format!(
+                "a prediction interval holds a quadratic in at most 4 factors; this model has {k}"
+            ))
+        };
+        // (X'X)^-1 over the canonical basis: each term's row and column at
+        // its canonical index, zeros for the terms the model lacks.
+        let mut idx = Vec::with_capacity(p);
+        for c in &self.coefficients {
+            idx.push(canonical_index(c.term, k).ok_or_else(too_big)?);
+        }
+        let mut dense = vec![0.0; n * n];
+        for (a, ia) in idx.iter().enumerate() {
+            for (b, ib) in idx.iter().enumerate() {
+                dense[ia * n + ib] = self.xtx_inv[a * p + b];
+            }
+        }
         let mut tri = heapless::Vec::new();
-        for r in 0..p {
-            for c in r..p {
+        for r in 0..n {
+            for c in r..n {
                 // f32: the stored precision (see `ModelUncertainty::xtx_inv`)
-                tri.push(self.xtx_inv[r * p + c] as f32).map_err(|_| {
-                    FitError::InvalidModel(format!(
-                        "{} terms: a prediction interval holds at most 15 (the full quadratic in 4 factors)",
-                        p
-                    ))
-                })?;
+                tri.push(dense[r * n + c] as f32).map_err(|_| too_big())?;
             }
         }
         Ok(ModelUncertainty {
@@ -801,7 +816,7 @@ impl FittedModel {
                 FitError::InvalidModel("too many residual degrees of freedom".into())
             })?,
             mse: self.stats.mse,
-            xtx_inv: tri,
+            xtx_inv: fertibond_predictor::Triangle(tri),
         })
     }
 
