@@ -7,6 +7,7 @@ set -uo pipefail
 need_apt=()
 command -v qemu-system-arm >/dev/null 2>&1 || need_apt+=(qemu-system-arm)
 command -v arm-none-eabi-size >/dev/null 2>&1 || need_apt+=(binutils-arm-none-eabi)
+command -v arm-none-eabi-gcc >/dev/null 2>&1 || need_apt+=(gcc-arm-none-eabi)   # the C example of the C ABI
 command -v rsvg-convert >/dev/null 2>&1 || need_apt+=(librsvg2-bin)   # optional: PNG copies of figures
 if [ ${#need_apt[@]} -gt 0 ]; then
     if command -v apt-get >/dev/null 2>&1; then

@@ -6,12 +6,29 @@
 # survived into the probes.
 #
 #   bash firmware-example/scripts/footprint.sh firmware-example/target/thumbv7em-none-eabihf/release
+#   bash firmware-example/scripts/footprint.sh --c DIR   # the C example's probes (c/build.sh)
 set -euo pipefail
-dir=${1:?usage: footprint.sh ELF_DIR}
 
 section() { # section ELF NAME -> bytes (0 if absent)
     arm-none-eabi-size -A "$1" | awk -v s="$2" '$1 == s { n = $2 } END { print n + 0 }'
 }
+
+if [ "${1:-}" = "--c" ]; then
+    # The C ABI in a C firmware: c-footprint-chain (fb_init, fb_load_builtin,
+    # fb_predict, fb_conservative_disc_limit_rpm) and c-footprint-blob (+
+    # fb_load_blob and the blob bytes) minus c-footprint-base (the same C
+    # shell without the library).
+    dir=${2:?usage: footprint.sh --c DIR}
+    base="$dir/c-footprint-base"
+    for probe in chain blob; do
+        elf="$dir/c-footprint-$probe"
+        echo "FIGURE c_flash_text_added_$probe $(( $(section "$elf" .text) - $(section "$base" .text) )) bytes"
+        echo "FIGURE c_flash_rodata_added_$probe $(( $(section "$elf" .rodata) - $(section "$base" .rodata) )) bytes"
+        echo "FIGURE c_static_ram_added_$probe $(( $(section "$elf" .data) + $(section "$elf" .bss) - $(section "$base" .data) - $(section "$base" .bss) )) bytes (the caller's FbPredictor and FbScratch)"
+    done
+    exit 0
+fi
+dir=${1:?usage: footprint.sh ELF_DIR}
 
 for probe in footprint-base footprint-chain footprint-blob; do
     [ -f "$dir/$probe" ] || { echo "footprint: FAIL: $dir/$probe not built"; exit 1; }

@@ -9,6 +9,10 @@
 //! `arm-none-eabi-nm` is missing, like scripts/test.sh does for cross builds.
 //! Deliberately verified to fire: exporting `fn f(b: &[u8]) -> u8 { b[5] }`
 //! makes it find `core::panicking::panic_bounds_check`.
+//!
+//! The same check runs on the C ABI (`predictor/ffi`, built as the
+//! staticlib a C firmware links, with the `firmware` profile: fat LTO,
+//! `panic = "abort"`).
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -21,9 +25,7 @@ fn tool_ok(cmd: &str, arg: &str) -> bool {
         .unwrap_or(false)
 }
 
-#[test]
-fn firmware_surface_links_without_panics() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+fn cross_tools_present() -> bool {
     let installed = Command::new("rustup")
         .args(["target", "list", "--installed"])
         .output()
@@ -33,6 +35,97 @@ fn firmware_surface_links_without_panics() {
         println!(
             "############ SKIPPED: thumbv7em-none-eabihf or arm-none-eabi-nm missing ############"
         );
+        return false;
+    }
+    true
+}
+
+/// The symbols of the LTO'd crate object `member` in the archive `lib`
+/// (compiler_builtins members are separate).
+fn crate_symbols(lib: &std::path::Path, member: &str) -> Vec<String> {
+    let nm = Command::new("arm-none-eabi-nm")
+        .args(["-C", "-S", "--size-sort"])
+        .arg(lib)
+        .output()
+        .expect("nm runs");
+    let text = String::from_utf8_lossy(&nm.stdout);
+    let mut ours = Vec::new();
+    let mut in_ours = false;
+    for line in text.lines() {
+        if let Some(m) = line.strip_suffix(':') {
+            in_ours = m.starts_with(member);
+            continue;
+        }
+        if in_ours {
+            ours.push(line.to_string());
+        }
+    }
+    assert!(
+        !ours.is_empty(),
+        "no symbols found for the crate object in {}",
+        lib.display()
+    );
+    ours
+}
+
+#[test]
+fn the_c_abi_links_without_panics() {
+    if !cross_tools_present() {
+        return;
+    }
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let target_dir = root.join("target").join("no-panic-ffi");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = Command::new(cargo)
+        .current_dir(&root)
+        .env("CARGO_TARGET_DIR", &target_dir)
+        .env_remove("RUSTFLAGS")
+        .args([
+            "rustc",
+            "--locked",
+            "-p",
+            "fertibond-predictor-ffi",
+            "--target",
+            "thumbv7em-none-eabihf",
+            "--profile",
+            "firmware",
+            "--crate-type",
+            "staticlib",
+        ])
+        .output()
+        .expect("cargo runs");
+    assert!(
+        out.status.success(),
+        "build failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lib = target_dir.join("thumbv7em-none-eabihf/firmware/libfertibond_predictor_ffi.a");
+    let ours = crate_symbols(&lib, "fertibond_predictor_ffi");
+    let panics: Vec<&String> = ours
+        .iter()
+        .filter(|l| l.contains("core::panicking"))
+        .collect();
+    assert!(panics.is_empty(), "panic paths are linked:\n{panics:#?}");
+    for export in [
+        "fb_init",
+        "fb_load_builtin",
+        "fb_load_blob",
+        "fb_predict",
+        "fb_predict_bounds",
+        "fb_status_message",
+    ] {
+        assert!(
+            ours.iter().any(|l| l.ends_with(&format!(" T {export}"))),
+            "{export} is not exported"
+        );
+    }
+    println!("C ABI staticlib: no core::panicking symbol");
+}
+
+#[test]
+fn firmware_surface_links_without_panics() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    if !cross_tools_present() {
         return;
     }
     let target_dir = root.join("target").join("no-panic");
@@ -56,29 +149,7 @@ fn firmware_surface_links_without_panics() {
         String::from_utf8_lossy(&out.stderr)
     );
     let lib = target_dir.join("thumbv7em-none-eabihf/release/libfertibond_predictor_no_panic.a");
-    let nm = Command::new("arm-none-eabi-nm")
-        .args(["-C", "-S", "--size-sort"])
-        .arg(&lib)
-        .output()
-        .expect("nm runs");
-    let text = String::from_utf8_lossy(&nm.stdout);
-    // Only the LTO'd crate object (compiler_builtins members are separate).
-    let mut ours = Vec::new();
-    let mut in_ours = false;
-    for line in text.lines() {
-        if let Some(member) = line.strip_suffix(':') {
-            in_ours = member.starts_with("fertibond_predictor_no_panic");
-            continue;
-        }
-        if in_ours {
-            ours.push(line.to_string());
-        }
-    }
-    assert!(
-        !ours.is_empty(),
-        "no symbols found for the crate object in {}",
-        lib.display()
-    );
+    let ours = crate_symbols(&lib, "fertibond_predictor_no_panic");
     let panics: Vec<&String> = ours
         .iter()
         .filter(|l| l.contains("core::panicking"))

@@ -5,7 +5,8 @@ use std::process::ExitCode;
 use anyhow::{bail, Context};
 use fertibond::export;
 use fertibond_predictor::{
-    builtin, CoefficientSet, InverseMode, Prediction, Predictor, Saturation, SpreaderGeometry,
+    builtin, Bounds, CoefficientSet, Confidence, InverseMode, Prediction, Predictor, Saturation,
+    SpreaderGeometry,
 };
 
 /// Arguments of `fertibond predict`.
@@ -34,6 +35,11 @@ pub struct PredictArgs {
     /// Print JSON instead of `key = value` lines.
     #[arg(long)]
     json: bool,
+    /// Confidence of the prediction bounds (two-sided): 0.8, 0.9, 0.95,
+    /// 0.98, 0.99, 0.995, 0.998 or 0.999. Bounds are printed when the set
+    /// carries prediction intervals (format 2).
+    #[arg(long, default_value_t = 0.95)]
+    confidence: f64,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -70,6 +76,7 @@ struct PredictConfig {
     geometry: SpreaderGeometry,
     saturate: bool,
     json: bool,
+    confidence: Confidence,
 }
 
 fn load_set(spec: &str) -> anyhow::Result<CoefficientSet> {
@@ -109,6 +116,17 @@ impl PredictConfig {
             },
             saturate: a.saturate,
             json: a.json,
+            confidence: Confidence::from_level(a.confidence).with_context(|| {
+                format!(
+                    "--confidence {}: must be one of {}",
+                    a.confidence,
+                    Confidence::ALL
+                        .iter()
+                        .map(|c| c.level().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })?,
         })
     }
 }
@@ -126,6 +144,26 @@ fn fields(p: &Prediction) -> [(&'static str, f32); 10] {
         ("impact_speed_limit_m_per_s", p.impact_speed_limit_m_per_s),
         ("disc_speed_limit_rpm", p.disc_speed_limit_rpm),
     ]
+}
+
+fn bound_fields(b: &Bounds) -> [(&'static str, f32); 6] {
+    [
+        ("max_load_lower_N", b.max_load_lower_n),
+        ("max_load_upper_N", b.max_load_upper_n),
+        ("disc_speed_limit_lower_rpm", b.disc_speed_limit_lower_rpm),
+        ("disc_speed_limit_upper_rpm", b.disc_speed_limit_upper_rpm),
+        ("surface_load_lower_N", b.surface_load_lower_n),
+        ("surface_load_upper_N", b.surface_load_upper_n),
+    ]
+}
+
+/// A number as JSON through its `f32` value (the firmware's shortest
+/// round-trip digits); NaN and infinities, which JSON lacks, as `null`.
+fn json_f32(v: f32) -> anyhow::Result<serde_json::Value> {
+    if !v.is_finite() {
+        return Ok(serde_json::Value::Null);
+    }
+    Ok(serde_json::from_str(&serde_json::to_string(&v)?)?)
 }
 
 fn saturation_names(s: &Saturation) -> Vec<&'static str> {
@@ -172,6 +210,18 @@ pub fn run(a: PredictArgs) -> anyhow::Result<ExitCode> {
         InverseMode::MinimumDistance => "minimum-distance",
         InverseMode::Table9 => "table9",
     };
+    // Bounds where the set carries intervals and the moisture is in range
+    // (a saturated prediction has none: its moisture was clamped or
+    // replaced).
+    let bounds = if predictor.has_bounds().0 && !sat.moisture_clamped && !sat.moisture_non_finite {
+        match predictor.predict_bounds(cfg.moisture_pct, &cfg.geometry, cfg.confidence) {
+            Ok((_, b)) => Some(b),
+            Err(fertibond_predictor::Error::Infeasible { .. }) => None,
+            Err(e) => return Err(e).context("prediction bounds"),
+        }
+    } else {
+        None
+    };
     let sat_names = saturation_names(&sat);
     if cfg.json {
         // Serialized through f32 fields so each number prints in f32's
@@ -189,6 +239,19 @@ pub fn run(a: PredictArgs) -> anyhow::Result<ExitCode> {
             obj.insert(k.into(), serde_json::from_str::<serde_json::Value>(&text)?);
         }
         obj.insert("saturated".into(), serde_json::json!(sat_names));
+        match &bounds {
+            Some(b) => {
+                let mut bo = serde_json::Map::new();
+                bo.insert("confidence".into(), serde_json::json!(b.confidence.level()));
+                for (k, v) in bound_fields(b) {
+                    bo.insert(k.into(), json_f32(v)?);
+                }
+                obj.insert("bounds".into(), serde_json::Value::Object(bo));
+            }
+            None => {
+                obj.insert("bounds".into(), serde_json::Value::Null);
+            }
+        }
         println!(
             "{}",
             serde_json::to_string_pretty(&serde_json::Value::Object(obj))?
@@ -210,6 +273,15 @@ pub fn run(a: PredictArgs) -> anyhow::Result<ExitCode> {
                 sat_names.join(",")
             }
         );
+        match &bounds {
+            Some(b) => {
+                println!("confidence = {}", b.confidence.level());
+                for (k, v) in bound_fields(b) {
+                    println!("{k} = {v}");
+                }
+            }
+            None => println!("bounds = none (the set carries no prediction intervals, or the prediction was saturated or infeasible)"),
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -278,6 +350,17 @@ mod tests {
         assert!(run(&["predict", "--moisture", "NaN"]).is_err());
         assert!(run(&["predict", "--moisture", "NaN", "--saturate"]).is_ok());
         assert!(run(&["predict", "--moisture", "12", "--entry-radius-m", "-1"]).is_err());
+        assert!(run(&[
+            "predict",
+            "--moisture",
+            "12",
+            "--confidence",
+            "0.99",
+            "--json"
+        ])
+        .is_ok());
+        let e = run(&["predict", "--moisture", "12", "--confidence", "0.97"]).expect_err("level");
+        assert!(format!("{e:#}").contains("0.95"), "{e:#}");
     }
 
     #[test]
