@@ -1,4 +1,4 @@
-//! The regeneration's coefficient files: stage 7, export, writes the
+//! The regeneration's coefficient files: stage 8, export, writes the
 //! regenerated set (name `regenerated`) as JSON, blob and generated Rust
 //! module under `DIR/coefficients/`; [`write_model_tables`] writes the
 //! tables its surfaces are fitted from under `DIR/model/` (called by stage
@@ -8,6 +8,7 @@ use std::path::Path;
 
 use fertibond_predictor::CoefficientSet;
 
+use super::bootstrap::BootstrapSummary;
 use super::context::{factors_of, Ctx};
 use super::error::{io_err, RegenError};
 use super::inputs::Measured;
@@ -15,14 +16,16 @@ use crate::campaign::{self, RunRecord, RunSpec};
 use crate::export;
 
 /// Writes the coefficient files of `set` (stage `export`; without blob and
-/// module when the predictor `refused` it) and returns their paths.
+/// module when the predictor `refused` it; the JSON with the bootstrap's
+/// `intervals`) and returns their paths.
 pub(crate) fn run(
     ctx: &mut Ctx,
     set: &CoefficientSet,
     refused: bool,
+    intervals: Option<&BootstrapSummary>,
 ) -> Result<Vec<String>, RegenError> {
     let dir = ctx.opts.out.join("coefficients");
-    ctx.timed("export", |_| export_set(&dir, set, refused))
+    ctx.timed("export", |_| export_set(&dir, set, refused, intervals))
 }
 
 /// Writes the tables the regenerated surfaces and line are fitted from:
@@ -60,11 +63,21 @@ pub(crate) fn write_model_tables(
     std::fs::write(&m_path, ms).map_err(io_err(&m_path))
 }
 
-/// Writes `dir/regenerated.json` and, unless the predictor `refused` the
-/// set, `regenerated.blob` and `regenerated.rs`; returns the files written.
-fn export_set(dir: &Path, set: &CoefficientSet, refused: bool) -> Result<Vec<String>, RegenError> {
+/// Writes `dir/regenerated.json` (with `calibration_intervals`) and,
+/// unless the predictor `refused` the set, `regenerated.blob` and
+/// `regenerated.rs`; returns the files written.
+fn export_set(
+    dir: &Path,
+    set: &CoefficientSet,
+    refused: bool,
+    intervals: Option<&BootstrapSummary>,
+) -> Result<Vec<String>, RegenError> {
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    let json = export::json::to_string(set)?;
+    let extra = match intervals {
+        Some(i) => Some(serde_json::to_value(i).map_err(export::ExportError::from)?),
+        None => None,
+    };
+    let json = export::json::to_string_with_intervals(set, extra)?;
     // A set the predictor refuses gets no blob and no Rust module (it must
     // not pass for a usable built-in set); stale ones are removed.
     let blob = if refused {

@@ -65,9 +65,14 @@
 //!    own uncertainty per moisture: `U = t_{0.975, n−1} · sqrt(s²/n + MSE_BBD)`
 //!    (replicate scatter of the mean plus the response surface's residual
 //!    variance), and checks whether the measured load lies within `Ȳ_sim ± U`.
-//! 7. **Export.** The regenerated coefficient set (name `regenerated`) as
-//!    JSON, blob and generated Rust module under `DIR/coefficients/` (JSON
-//!    only when the predictor refuses the set).
+//! 7. **Bootstrap** ([`bootstrap`]): 95 % intervals of A, B, D, E at each
+//!    moisture and of the moisture line, by resampling the packings (the
+//!    Box-Behnken centre points and the validation replicates), the surface
+//!    fit's residuals and the measured samples: no extra DEM run.
+//! 8. **Export.** The regenerated coefficient set (name `regenerated`) as
+//!    JSON (with the bootstrap intervals under `calibration_intervals`),
+//!    blob and generated Rust module under `DIR/coefficients/` (JSON only
+//!    when the predictor refuses the set).
 //!
 //! `DIR/report.md` and the SVG figures are written by [`report`], next to
 //! the paper's tables as [`paper`] reads and refits them;
@@ -75,7 +80,7 @@
 //!
 //! # Code layout
 //!
-//! [`regenerate`] (`pipeline.rs`) is the seven stage calls in order, then
+//! [`regenerate`] (`pipeline.rs`) is the eight stage calls in order, then
 //! the report. Each stage lives in its own file and returns its part of the
 //! result:
 //!
@@ -87,7 +92,7 @@
 //! | `sources.rs` | the measured data, material and Table 3's levels, read and checked before any run |
 //! | `levels.rs` | the reader of Table 3's factor levels |
 //! | `context.rs` | the run builder and the campaign runner every stage uses (stage times, failed runs) |
-//! | `screening.rs`, `ascent.rs`, `box_behnken.rs`, `moisture.rs`, `inverse.rs`, `validation.rs`, `export.rs` | stages 1-7 |
+//! | `screening.rs`, `ascent.rs`, `box_behnken.rs`, `moisture.rs`, `inverse.rs`, `validation.rs`, `bootstrap.rs`, `export.rs` | stages 1-8 |
 //! | `paper.rs` | the paper's tables for the comparison (Tables 4 and 7 refitted, 5, 6 and 9 as printed) |
 //! | `report/` | `markdown.rs` (`report.md`), `svg.rs` (figures), `json.rs` (`regeneration.json`) |
 //! | `inputs.rs` | the measured-data and material file formats |
@@ -102,6 +107,7 @@ pub mod paper;
 pub mod report;
 
 mod ascent;
+pub mod bootstrap;
 mod box_behnken;
 mod context;
 mod error;

@@ -1,4 +1,4 @@
-//! [`regenerate`]: the seven stages of the chain in order (see the module
+//! [`regenerate`]: the eight stages of the chain in order (see the module
 //! docs of [`crate::regen`]), then the report and `regeneration.json`.
 
 use std::time::Instant;
@@ -10,7 +10,7 @@ use super::paper::PaperTables;
 use super::report;
 use super::result::{Models, Regeneration, StageTime};
 use super::sources::Sources;
-use super::{ascent, box_behnken, export, inverse, moisture, screening, validation};
+use super::{ascent, bootstrap, box_behnken, export, inverse, moisture, screening, validation};
 use crate::fit::FitReport;
 
 /// Runs the whole chain and writes `DIR/regeneration.json`, `DIR/report.md`,
@@ -34,7 +34,21 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         &moisture,
         &inverse,
     )?;
-    let coefficient_files = export::run(&mut ctx, &inverse.set, inverse.refusal.is_some())?;
+    let intervals = bootstrap::run(
+        &mut ctx,
+        &sources.measured,
+        &sources.moisture_levels,
+        &bbd,
+        &inverse,
+        &validation.rows,
+        moisture.line,
+    )?;
+    let coefficient_files = export::run(
+        &mut ctx,
+        &inverse.set,
+        inverse.refusal.is_some(),
+        intervals.as_ref(),
+    )?;
 
     let regen = Regeneration {
         resolution: opts.resolution.clone(),
@@ -50,6 +64,7 @@ pub fn regenerate(opts: &RegenOptions) -> Result<Regeneration, RegenError> {
         moisture_line: moisture.line,
         validation: validation.rows,
         mean_relative_error: validation.mean_relative_error,
+        parameter_intervals: intervals,
         inverse_rule: inverse.rule,
         predictor_refusal: inverse.refusal,
         coefficient_files,

@@ -252,6 +252,9 @@ pub struct Regeneration {
     pub validation: Vec<ValidationRow>,
     /// Mean relative error over the moistures (-).
     pub mean_relative_error: f64,
+    /// The bootstrap's 95 % intervals of the parameters and the moisture
+    /// line (`None` when the predictor refused the set).
+    pub parameter_intervals: Option<super::bootstrap::BootstrapSummary>,
     /// How the parameters per moisture were solved.
     pub inverse_rule: String,
     /// Why the predictor refused the regenerated surfaces, if it did (the

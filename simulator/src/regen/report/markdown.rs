@@ -24,6 +24,7 @@ pub(crate) fn render(
     box_behnken(&mut md, g, paper, residual_figures);
     moisture(&mut md, g);
     validation(&mut md, g, paper);
+    intervals(&mut md, g);
     closing(&mut md, g);
     md
 }
@@ -402,6 +403,65 @@ fn validation(md: &mut String, g: &Regeneration, paper: &PaperTables) {
         md,
         "\n**Mean relative error**: ours {:.2} %, paper {PAPER_MEAN_ERROR_PCT} % (Fig. 11).\n\n![validation](fig_validation.svg)\n",
         100.0 * g.mean_relative_error
+    );
+}
+
+/// The bootstrap intervals of the parameters and of the moisture line.
+fn intervals(md: &mut String, g: &Regeneration) {
+    let Some(b) = &g.parameter_intervals else {
+        let _ = writeln!(
+            md,
+            "## 7. Uncertainty of the parameters
+
+No bootstrap: the predictor refused the set, so there is no inverse rule to resample.
+"
+        );
+        return;
+    };
+    let _ = writeln!(
+        md,
+        "## 7. Uncertainty of the parameters (bootstrap)
+
+         {:.0} % intervals from {} resamples of the runs already made, **{} extra DEM runs**:          packing shifts drawn from {} centre-point and {} validation-replicate deviations,          residuals of the Box-Behnken quadratic, and the {} measured samples within their          moisture; the inverse rule redone on each ({} resamples refused by it).          Percentile intervals; method in the docs of `fertibond::regen::bootstrap`.
+
+         | moisture (%) | A (N/m³) | B (N/m³) | D (Pa) | E (mm) | clamped |
+|---|---|---|---|---|---|",
+        100.0 * b.level,
+        b.resamples,
+        b.extra_dem_runs,
+        b.centre_point_deviations,
+        b.validation_replicate_deviations,
+        b.measured_samples,
+        b.refused
+    );
+    for r in &b.per_moisture {
+        let cell = |i: usize, prec: usize| {
+            let v = &r.params[i];
+            format!(
+                "{:.*e} [{:.*e}, {:.*e}]",
+                prec, v.estimate, prec, v.lower, prec, v.upper
+            )
+        };
+        let _ = writeln!(
+            md,
+            "| {:.2} | {} | {} | {} | {} | {} |",
+            r.moisture_content_pct,
+            cell(0, 3),
+            cell(1, 3),
+            cell(2, 3),
+            cell(3, 3),
+            r.clamped
+        );
+    }
+    let (c0, c1) = (&b.moisture_intercept_n, &b.moisture_slope_n_per_pct);
+    let _ = writeln!(
+        md,
+        "
+Moisture law Y = c1 M + c0: c1 = {:.4} [{:.4}, {:.4}] N per %, c0 = {:.3} [{:.3}, {:.3}] N.
+
+         ![parameter intervals](fig_parameter_intervals.svg)
+",
+        c1.estimate, c1.lower, c1.upper, c0.estimate, c0.lower, c0.upper
     );
 }
 

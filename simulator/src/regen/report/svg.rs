@@ -4,7 +4,9 @@
 //! reduced Box-Behnken model), `fig_moisture.svg` (maximum load vs moisture
 //! with its line and the paper's Eq. 12, paper Fig. 10),
 //! `fig_validation.svg` (simulated vs measured with the stated 95 % band,
-//! paper Fig. 11) and `fig_curves.svg` (force-displacement curves of the
+//! paper Fig. 11), `fig_parameter_intervals.svg` (the bootstrap's 95 %
+//! intervals of A, B, D, E per moisture, relative to the estimates) and
+//! `fig_curves.svg` (force-displacement curves of the
 //! chosen ascent step and the first validation replicate per moisture, read
 //! from the campaigns).
 
@@ -29,6 +31,9 @@ pub(crate) fn write(out: &Path, g: &Regeneration, m: &Models) -> Result<Vec<Path
     save(out, "fig_moisture.svg", &moisture(g))?;
     save(out, "fig_validation.svg", &validation(g))?;
     save(out, "fig_curves.svg", &curves(out, g))?;
+    if g.parameter_intervals.is_some() {
+        save(out, "fig_parameter_intervals.svg", &intervals(g))?;
+    }
     Ok(written)
 }
 
@@ -115,6 +120,35 @@ fn validation(g: &Regeneration) -> String {
                     })
                     .collect(),
             ));
+    }
+    chart.render()
+}
+
+/// The bootstrap intervals of A, B, D, E per moisture, each as its ends'
+/// ratio to the estimate (one scale for four units).
+fn intervals(g: &Regeneration) -> String {
+    let mut chart = Chart::new(
+        "95 % bootstrap intervals of the parameters",
+        "moisture content (%)",
+        "interval end / estimate (-)",
+    );
+    let Some(b) = &g.parameter_intervals else {
+        return chart.render();
+    };
+    for (q, name) in ["A", "B", "D", "E"].iter().enumerate() {
+        for (end, label) in [(0, "lower"), (1, "upper")] {
+            let pts = b
+                .per_moisture
+                .iter()
+                .filter(|r| r.params[q].estimate != 0.0)
+                .map(|r| {
+                    let v = &r.params[q];
+                    let x = if end == 0 { v.lower } else { v.upper };
+                    (r.moisture_content_pct, x / v.estimate)
+                })
+                .collect();
+            chart = chart.with(Series::line(&format!("{name} {label}"), pts));
+        }
     }
     chart.render()
 }

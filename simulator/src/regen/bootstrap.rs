@@ -1,0 +1,347 @@
+//! Stage 7, uncertainty of the calibrated parameters: a bootstrap over
+//! packings, replicates and measured samples that reuses the runs already
+//! made (0 extra DEM runs).
+//!
+//! Each of [`BOOTSTRAP_RESAMPLES`] resamples redoes stages 3-5 on
+//! resampled data, from the same simulations:
+//!
+//! 1. **Packings.** The Box-Behnken surface is fitted to runs on one pellet
+//!    (the design pellet), so another calibration pellet would shift it:
+//!    `δ*` is drawn from the pool of packing deviations the chain measured,
+//!    the centre points' deviations from their mean (5 packings) and each
+//!    moisture's validation replicates' deviations from their mean (`n`
+//!    packings per moisture), each scaled by `sqrt(n_g / (n_g − 1))` for the
+//!    group mean it was taken from.
+//! 2. **Surface fit.** Residual bootstrap of the full quadratic:
+//!    `y*_i = ŷ_i + e*_i + δ*`, `e*` drawn from the residuals scaled by
+//!    `sqrt(n / (n − p))`, refitted by least squares on the same coded
+//!    design (`β* = (XᵀX)⁻¹ Xᵀ y*`).
+//! 3. **Replicates of the measurement.** The measured samples are drawn
+//!    with replacement within each moisture: new mean loads (the inverse
+//!    rule's targets) and a new least-squares moisture line.
+//! 4. **Parameters.** The predictor's inverse rule (same anchor as the set)
+//!    on the resampled surface at each resampled target; a target outside
+//!    the surface's reach is clamped into it (as in stage 5) and counted; a
+//!    resample whose surface the rule refuses is counted and left out.
+//!
+//! The 95 % interval of each parameter at each moisture, and of the moisture
+//! line's intercept and slope, are the 2.5 and 97.5 percentiles of the
+//! resamples (Efron & Tibshirani, *An Introduction to the Bootstrap*, 1993,
+//! ch. 13 and §9.5 for residual resampling). The resampling is seeded from
+//! the regeneration's seed, so a rerun gives the same intervals.
+
+use nalgebra::{DMatrix, DVector};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use super::box_behnken::BoxBehnken;
+use super::context::Ctx;
+use super::error::RegenError;
+use super::inputs::{Measured, MoistureLevel};
+use super::inverse::Inverse;
+use super::result::ValidationRow;
+use fertibond_predictor::{CodedQuadratic, ReferencePredictor, TermCoefficient};
+
+/// Bootstrap resamples per regeneration.
+pub const BOOTSTRAP_RESAMPLES: usize = 1000;
+/// The intervals' confidence level.
+pub const BOOTSTRAP_LEVEL: f64 = 0.95;
+
+/// A point estimate with its bootstrap interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Interval {
+    /// The estimate of the regeneration itself.
+    pub estimate: f64,
+    /// Lower end (2.5 percentile), in the estimate's unit.
+    pub lower: f64,
+    /// Upper end (97.5 percentile).
+    pub upper: f64,
+}
+
+/// The bootstrap intervals of one moisture's parameters.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParameterIntervals {
+    /// Moisture content (%).
+    pub moisture_content_pct: f64,
+    /// A (N/m^3), B (N/m^3), D (Pa), E (mm).
+    pub params: [Interval; 4],
+    /// Resamples whose target had to be clamped into the surface's reach.
+    pub clamped: usize,
+}
+
+/// The bootstrap stage's result (in `regeneration.json`, `report.md` and the
+/// coefficient JSON).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BootstrapSummary {
+    /// Resamples drawn.
+    pub resamples: usize,
+    /// Of which the inverse rule refused the resampled surface.
+    pub refused: usize,
+    /// The intervals' confidence level.
+    pub level: f64,
+    /// DEM runs the bootstrap added (it resamples the runs already made).
+    pub extra_dem_runs: usize,
+    /// Packing deviations in the pool: from the Box-Behnken centre points.
+    pub centre_point_deviations: usize,
+    /// ... and from the validation replicates.
+    pub validation_replicate_deviations: usize,
+    /// Measured samples resampled (within their moisture).
+    pub measured_samples: usize,
+    /// Per measured moisture.
+    pub per_moisture: Vec<ParameterIntervals>,
+    /// The moisture line's intercept c0 (N).
+    pub moisture_intercept_n: Interval,
+    /// The moisture line's slope c1 (N per %).
+    pub moisture_slope_n_per_pct: Interval,
+}
+
+/// Centred deviations of `g`, scaled by `sqrt(n / (n − 1))`.
+fn deviations(g: &[f64], out: &mut Vec<f64>) {
+    let n = g.len();
+    if n < 2 {
+        return;
+    }
+    let m = g.iter().sum::<f64>() / n as f64;
+    let k = (n as f64 / (n as f64 - 1.0)).sqrt();
+    out.extend(g.iter().map(|v| k * (v - m)));
+}
+
+/// The `q` quantile (linear interpolation between order statistics).
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let h = q * (sorted.len() - 1) as f64;
+    let (i, f) = (h.floor() as usize, h - h.floor());
+    let a = sorted[i];
+    let b = sorted[(i + 1).min(sorted.len() - 1)];
+    a + f * (b - a)
+}
+
+fn interval(estimate: f64, mut v: Vec<f64>) -> Interval {
+    v.retain(|x| x.is_finite());
+    v.sort_by(f64::total_cmp);
+    let a = (1.0 - BOOTSTRAP_LEVEL) / 2.0;
+    Interval {
+        estimate,
+        lower: quantile(&v, a),
+        upper: quantile(&v, 1.0 - a),
+    }
+}
+
+/// Least-squares line `y = c0 + c1 m` of `(m, y)` points.
+fn line(pts: &[(f64, f64)]) -> (f64, f64) {
+    let n = pts.len() as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let c1 = sxy / sxx;
+    (my - c1 * mx, c1)
+}
+
+/// Runs the bootstrap (stage `bootstrap`, no simulations).
+pub(crate) fn run(
+    ctx: &mut Ctx,
+    measured: &Measured,
+    levels: &[MoistureLevel],
+    bbd: &BoxBehnken,
+    inverse: &Inverse,
+    validation: &[ValidationRow],
+    moisture_line: (f64, f64),
+) -> Result<Option<BootstrapSummary>, RegenError> {
+    let seed = ctx.opts.seed;
+    ctx.timed("bootstrap", |ctx| {
+        if inverse.pred.is_none() {
+            ctx.say("bootstrap: skipped (the predictor refused the set, so there is no inverse rule to resample)");
+            return Ok(None);
+        }
+        Ok(Some(resample(
+            seed,
+            measured,
+            levels,
+            bbd,
+            inverse,
+            validation,
+            moisture_line,
+        )))
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn resample(
+    seed: u64,
+    measured: &Measured,
+    levels: &[MoistureLevel],
+    bbd: &BoxBehnken,
+    inverse: &Inverse,
+    validation: &[ValidationRow],
+    moisture_line: (f64, f64),
+) -> BootstrapSummary {
+    let model = &bbd.y2_full;
+    let terms: Vec<_> = model.coefficients.iter().map(|c| c.term).collect();
+    let (n, p) = (model.observed.len(), terms.len());
+    // The packing pool: centre points and validation replicates.
+    let mut pool = Vec::new();
+    let centre: Vec<f64> = model
+        .coded_runs
+        .iter()
+        .zip(&model.observed)
+        .filter(|(x, _)| x.iter().all(|v| v.abs() < 1e-9))
+        .map(|(_, y)| *y)
+        .collect();
+    deviations(&centre, &mut pool);
+    let n_centre = pool.len();
+    for v in validation {
+        let sims: Vec<f64> = v.simulated_n.iter().flatten().copied().collect();
+        deviations(&sims, &mut pool);
+    }
+    let n_val = pool.len() - n_centre;
+    // The fit: residuals and the least-squares operator of the design.
+    let x = DMatrix::from_fn(n, p, |r, c| terms[c].basis(&model.coded_runs[r]));
+    let c = DMatrix::from_row_slice(p, p, &model.xtx_inv);
+    let op = &c * x.transpose();
+    let scale = (n as f64 / (n - p).max(1) as f64).sqrt();
+    let resid: Vec<f64> = model
+        .observed
+        .iter()
+        .zip(&model.fitted)
+        .map(|(y, f)| scale * (y - f))
+        .collect();
+    // The measured samples by moisture level.
+    let groups: Vec<Vec<f64>> = levels
+        .iter()
+        .map(|l| {
+            measured
+                .samples
+                .iter()
+                .filter(|s| (s.moisture_content_pct - l.moisture_content_pct).abs() < 1e-9)
+                .map(|s| s.max_load_n)
+                .collect()
+        })
+        .collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xB007_5742_0000_0018);
+    let nk = inverse.knots.len();
+    let mut params: Vec<[Vec<f64>; 4]> = (0..nk).map(|_| Default::default()).collect();
+    let mut clamped = vec![0usize; nk];
+    let (mut c0s, mut c1s) = (Vec::new(), Vec::new());
+    let mut refused = 0;
+    let mut set = inverse.set.clone();
+    for _ in 0..BOOTSTRAP_RESAMPLES {
+        let delta = if pool.is_empty() {
+            0.0
+        } else {
+            pool[rng.gen_range(0..pool.len())]
+        };
+        let ystar = DVector::from_iterator(
+            n,
+            model
+                .fitted
+                .iter()
+                .map(|f| f + resid[rng.gen_range(0..n)] + delta),
+        );
+        let beta = &op * ystar;
+        // resampled measurements: level means and the moisture line
+        let mut pts = Vec::new();
+        let targets: Vec<f64> = groups
+            .iter()
+            .zip(levels)
+            .map(|(g, l)| {
+                if g.is_empty() {
+                    return l.mean_load_n;
+                }
+                let mut s = 0.0;
+                for _ in 0..g.len() {
+                    let v = g[rng.gen_range(0..g.len())];
+                    pts.push((l.moisture_content_pct, v));
+                    s += v;
+                }
+                s / g.len() as f64
+            })
+            .collect();
+        if pts.len() >= 2 {
+            let (c0, c1) = line(&pts);
+            c0s.push(c0);
+            c1s.push(c1);
+        }
+        let tc: Vec<TermCoefficient> = terms
+            .iter()
+            .zip(beta.iter())
+            .map(|(t, v)| TermCoefficient {
+                term: *t,
+                value: *v,
+            })
+            .collect();
+        let Ok(q) = CodedQuadratic::new(set.max_load.factors(), &tc) else {
+            refused += 1;
+            continue;
+        };
+        set.max_load = q;
+        let Ok(pred) = ReferencePredictor::new(&set) else {
+            refused += 1;
+            continue;
+        };
+        for (j, k) in inverse.knots.iter().enumerate() {
+            let t = targets.get(j).copied().unwrap_or(k.target_n);
+            let (lo, hi) = pred.reachable_load_n();
+            let tc = t.clamp(lo, hi);
+            if tc != t {
+                clamped[j] += 1;
+            }
+            if let Ok(x) = pred.parameters_for_load(tc) {
+                for (q, f) in set.max_load.factors().iter().enumerate().take(4) {
+                    params[j][q].push(f.coding.decode(x[q]));
+                }
+            }
+        }
+    }
+    let per_moisture = inverse
+        .knots
+        .iter()
+        .zip(params)
+        .zip(clamped)
+        .map(|((k, ps), cl)| {
+            let [a, b, d, e] = ps;
+            ParameterIntervals {
+                moisture_content_pct: k.moisture_pct,
+                params: [
+                    interval(k.params[0], a),
+                    interval(k.params[1], b),
+                    interval(k.params[2], d),
+                    interval(k.params[3], e),
+                ],
+                clamped: cl,
+            }
+        })
+        .collect();
+    BootstrapSummary {
+        resamples: BOOTSTRAP_RESAMPLES,
+        refused,
+        level: BOOTSTRAP_LEVEL,
+        extra_dem_runs: 0,
+        centre_point_deviations: n_centre,
+        validation_replicate_deviations: n_val,
+        measured_samples: measured.samples.len(),
+        per_moisture,
+        moisture_intercept_n: interval(moisture_line.0, c0s),
+        moisture_slope_n_per_pct: interval(moisture_line.1, c1s),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{deviations, line, quantile};
+
+    #[test]
+    fn quantiles_deviations_and_the_line_are_the_textbook_ones() {
+        let v: Vec<f64> = (0..=100).map(f64::from).collect();
+        assert_eq!(quantile(&v, 0.025), 2.5);
+        assert_eq!(quantile(&v, 0.975), 97.5);
+        let mut d = Vec::new();
+        deviations(&[1.0, 3.0], &mut d);
+        assert_eq!(d, vec![-(2.0f64.sqrt()), 2.0f64.sqrt()]);
+        let (c0, c1) = line(&[(0.0, 1.0), (1.0, 3.0), (2.0, 5.0)]);
+        assert!((c0 - 1.0).abs() < 1e-12 && (c1 - 2.0).abs() < 1e-12);
+    }
+}
