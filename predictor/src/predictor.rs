@@ -541,7 +541,7 @@ impl<T: Real> PredictorOf<T> {
             let step = (hi - lo) / T::of(32.0);
             let mut m = lo;
             for _ in 0..31 {
-                m = m + step;
+                m += step;
                 consider(m)?;
             }
         }
@@ -561,7 +561,7 @@ impl<T: Real> PredictorOf<T> {
     ) -> Result<(PredictionOf<T>, BoundsOf<T>), Error> {
         let (p, x, (r, s)) = self.predict_coded(moisture_pct, spreader)?;
         let (lo, hi) = self.load_bounds_unchecked(moisture_pct, confidence)?;
-        let nan = T::ZERO / T::ZERO;
+        let nan = T::of(f64::NAN);
         let (s_lo, s_hi) = match self.y2_interval.half_width(&basis4(&x), confidence) {
             Some(h) => (p.surface_load_n - h, p.surface_load_n + h),
             None => (nan, nan),

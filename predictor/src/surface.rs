@@ -17,7 +17,7 @@ pub(crate) struct Surface<T> {
 fn add<T: Real>(slot: Option<&mut T>, v: T) -> Result<(), Error> {
     match slot {
         Some(s) => {
-            *s = *s + v;
+            *s += v;
             Ok(())
         }
         None => Err(Error::InvalidModel("term names a factor the model lacks")),
@@ -55,7 +55,7 @@ impl<T: Real> Surface<T> {
             }
             let half = v / (T::ONE + T::ONE);
             match t.term {
-                Term::Intercept => s.c0 = s.c0 + v,
+                Term::Intercept => s.c0 += v,
                 Term::Linear(i) => add(s.lin.get_mut(usize::from(i)), v)?,
                 Term::Square(i) => add(
                     s.q.get_mut(usize::from(i))
@@ -79,9 +79,9 @@ impl<T: Real> Surface<T> {
         for ((l, row), xi) in self.lin.iter().zip(self.q.iter()).zip(x.iter()) {
             let mut qx = T::ZERO;
             for (qij, xj) in row.iter().zip(x.iter()) {
-                qx = qx + *qij * *xj;
+                qx += *qij * *xj;
             }
-            y = y + *xi * (*l + qx);
+            y += *xi * (*l + qx);
         }
         y
     }
@@ -93,9 +93,9 @@ impl<T: Real> Surface<T> {
         for (gi, row) in g.iter_mut().zip(self.q.iter()) {
             let mut qx = T::ZERO;
             for (qij, xj) in row.iter().zip(x.iter()) {
-                qx = qx + *qij * *xj;
+                qx += *qij * *xj;
             }
-            *gi = *gi + (T::ONE + T::ONE) * qx;
+            *gi += (T::ONE + T::ONE) * qx;
         }
         g
     }
@@ -107,9 +107,9 @@ impl<T: Real> Surface<T> {
         for (row, ui) in self.q.iter().zip(u.iter()) {
             let mut qu = T::ZERO;
             for (qij, uj) in row.iter().zip(u.iter()) {
-                qu = qu + *qij * *uj;
+                qu += *qij * *uj;
             }
-            c = c + *ui * qu;
+            c += *ui * qu;
         }
         c
     }
@@ -120,7 +120,7 @@ impl<T: Real> Surface<T> {
 pub(crate) fn dot<T: Real>(a: &[T; N_PARAMS], b: &[T; N_PARAMS]) -> T {
     let mut s = T::ZERO;
     for (x, y) in a.iter().zip(b.iter()) {
-        s = s + *x * *y;
+        s += *x * *y;
     }
     s
 }

@@ -245,6 +245,9 @@ impl<T: Real, const P: usize> Interval<T, P> {
         let b = nalgebra::SVector::<T, P>::from_array_storage(nalgebra::ArrayStorage([*b]));
         // bᵀ C b ≥ 0 for the positive-definite C of a fit; a rounding
         // negative is clipped so the width never drops below t·s.
+        // by reference: `self.c * b` would copy the matrix (900 B in f32)
+        // onto the stack first
+        #[allow(clippy::op_ref)]
         let q = (&self.c * &b).dot(&b).max_of(T::ZERO);
         Some(k * (T::ONE + q).sqrt())
     }

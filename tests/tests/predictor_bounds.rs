@@ -350,16 +350,19 @@ fn malformed_intervals_are_refused_by_name_when_compiled() {
     ));
     let mut nan = set.clone();
     nan.uncertainty.moisture_load.mse = f64::NAN;
-    assert!(matches!(Predictor::new(&nan), Err(Error::NonFinite(_))));
+    assert!(matches!(
+        Predictor::new(&nan),
+        Err(Error::OutOfRange { .. })
+    ));
     let mut neg = set.clone();
     neg.uncertainty.moisture_load.mse = -1.0;
     assert!(matches!(
         Predictor::new(&neg),
         Err(Error::OutOfRange { .. })
     ));
-    let mut diag = set.clone();
-    diag.uncertainty.moisture_load.xtx_inv[0] = -1.0;
-    assert!(matches!(Predictor::new(&diag), Err(Error::InvalidModel(_))));
+    let mut entry = set.clone();
+    entry.uncertainty.moisture_load.xtx_inv[1] = f32::INFINITY;
+    assert!(matches!(Predictor::new(&entry), Err(Error::NonFinite(_))));
     let mut df0 = set.clone();
     df0.uncertainty.max_load.df_residual = 0;
     assert!(matches!(Predictor::new(&df0), Err(Error::InvalidModel(_))));

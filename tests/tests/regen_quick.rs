@@ -16,7 +16,7 @@
 
 use std::path::PathBuf;
 
-use fertibond_predictor::{CoefficientSet, ReferencePredictor};
+use fertibond_predictor::ReferencePredictor;
 use fertibond_validation::data_file;
 use serde_json::Value;
 
@@ -119,7 +119,7 @@ fn regenerated_set_at_table9_moistures() {
     // Parsed without the predictor's checks: whether the predictor accepts
     // the set is reported in `predictor_refusal` (and, if accepted, the
     // set must load).
-    let set: CoefficientSet = serde_json::from_str(&json).unwrap();
+    let set = fertibond::export::json::set_from_str_unchecked(&json).unwrap();
     if g["predictor_refusal"].is_null() {
         ReferencePredictor::new(&set).expect("the run says the predictor accepts the set");
     } else {
@@ -160,6 +160,43 @@ fn regenerated_set_at_table9_moistures() {
     }
 }
 
+/// The bootstrap's intervals (no extra DEM run): in `regeneration.json`,
+/// equal in the coefficient JSON, in `report.md` with its figure, one per
+/// measured moisture, ordered and finite.
+#[test]
+#[ignore = "needs a --quick regeneration: see the module docs"]
+fn parameter_intervals_are_in_the_report_and_the_coefficient_json() {
+    let (dir, g) = output();
+    let b = &g["parameter_intervals"];
+    assert!(b.is_object(), "no parameter_intervals in regeneration.json");
+    assert_eq!(b["extra_dem_runs"], 0);
+    let rows = b["per_moisture"].as_array().expect("per_moisture");
+    assert_eq!(rows.len(), g["validation"].as_array().unwrap().len());
+    for r in rows {
+        for p in r["params"].as_array().unwrap() {
+            let (lo, est, hi) = (f(&p["lower"]), f(&p["estimate"]), f(&p["upper"]));
+            assert!(lo.is_finite() && hi.is_finite() && lo <= hi, "{p}");
+            assert!(lo > 0.0 && est > 0.0, "{p}");
+        }
+    }
+    for k in ["moisture_intercept_n", "moisture_slope_n_per_pct"] {
+        assert!(f(&b[k]["lower"]) <= f(&b[k]["upper"]), "{k}");
+    }
+    let json: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("coefficients/regenerated.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(&json[fertibond::export::json::INTERVALS_KEY], b);
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(md.contains("## 7. Uncertainty of the parameters (bootstrap)"));
+    assert!(md.contains("fig_parameter_intervals.svg"));
+    assert!(
+        std::fs::read_to_string(dir.join("fig_parameter_intervals.svg"))
+            .unwrap()
+            .starts_with("<svg")
+    );
+}
+
 /// The drift check: the pipeline is deterministic (same seed, same inputs:
 /// bit-identical results), so a fresh `--quick` regeneration (seed 1, the
 /// default `data/`) must reproduce, byte for byte, the committed copy in
@@ -194,13 +231,15 @@ fn regenerated_set_equals_the_committed_and_builtin_simulation_set() {
         Some(&builtin)
     );
     let json = String::from_utf8(read(fresh.join("regenerated.json"))).expect("UTF-8");
-    let set: CoefficientSet = serde_json::from_str(&json).expect("JSON");
+    let set = fertibond::export::json::set_from_str_unchecked(&json).expect("JSON");
     assert!(
         set == builtin,
         "the fresh JSON set differs from builtin::simulation()"
     );
+    let v: Value = serde_json::from_str(&json).expect("JSON");
+    let intervals = v.get(fertibond::export::json::INTERVALS_KEY).cloned();
     assert_eq!(
-        fertibond::export::json::to_string(&builtin).expect("JSON"),
+        fertibond::export::json::to_string_with_intervals(&builtin, intervals).expect("JSON"),
         json,
         "builtin::simulation() does not serialise to the fresh JSON"
     );

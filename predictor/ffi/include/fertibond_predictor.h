@@ -215,6 +215,11 @@ FbStatus fb_load_builtin(struct FbPredictor *p, struct FbScratch *scratch);
 // Loads a coefficient blob (`len` bytes at `blob`; formats 1 and 2) into
 // `p`, decoding it in `scratch`: header, CRC-32, decoding and every check
 // of the set. On failure `p` is left unloaded.
+//
+// # Safety
+//
+// A non-NULL `blob` must point to `len` readable bytes that do not change
+// during the call (NULL returns `FB_ERR_NULL_POINTER`).
 FbStatus fb_load_blob(struct FbPredictor *p,
                       struct FbScratch *scratch,
                       const uint8_t *blob,

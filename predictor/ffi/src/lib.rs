@@ -434,8 +434,13 @@ pub extern "C" fn fb_load_builtin(
 /// Loads a coefficient blob (`len` bytes at `blob`; formats 1 and 2) into
 /// `p`, decoding it in `scratch`: header, CRC-32, decoding and every check
 /// of the set. On failure `p` is left unloaded.
+///
+/// # Safety
+///
+/// A non-NULL `blob` must point to `len` readable bytes that do not change
+/// during the call (NULL returns `FB_ERR_NULL_POINTER`).
 #[no_mangle]
-pub extern "C" fn fb_load_blob(
+pub unsafe extern "C" fn fb_load_blob(
     p: Option<&mut FbPredictor>,
     scratch: Option<&mut FbScratch>,
     blob: *const u8,

@@ -42,6 +42,12 @@ pub struct PredictArgs {
     confidence: f64,
 }
 
+#[derive(Debug, Clone, Copy, PartialEq, clap::ValueEnum)]
+enum ExportFormat {
+    Blob,
+    Edem,
+}
+
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 enum ModeArg {
     MinimumDistance,
@@ -51,10 +57,28 @@ enum ModeArg {
 /// Arguments of `fertibond export`.
 #[derive(Debug, clap::Args)]
 pub struct ExportArgs {
-    /// Which set to regenerate (`paper`; the `simulation` set comes from
-    /// `fertibond regenerate`, not from this command).
+    /// What to write: `blob` (the predictor's blob and JSON, and with
+    /// `--rust` its generated module, regenerated from `--data`) or `edem`
+    /// (the set's bonding parameters per moisture and Table 2's contact
+    /// coefficients in EDEM's field names and units, as CSV).
+    #[arg(long, value_enum, default_value_t = ExportFormat::Blob)]
+    format: ExportFormat,
+    /// Which set: for `blob`, the set to regenerate (`paper`; the
+    /// `simulation` set comes from `fertibond regenerate`); for `edem`, a
+    /// built-in name (`paper`, `simulation`) or a blob or JSON file.
     #[arg(long, default_value = "paper")]
     set: String,
+    /// `edem`: the CSV to write (default: `<out-dir>/<set>_edem.csv`).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// `edem`: the material file (Tables 1 and 2, `data/material/README.md`;
+    /// default: the tables under `--data`).
+    #[arg(long)]
+    material: Option<PathBuf>,
+    /// `edem`: the bonded spheres' radius, mm, to add Bonding V2's Bonded
+    /// Disk Scale (bonded disk radius / sphere radius).
+    #[arg(long)]
+    sphere_radius_mm: Option<f64>,
     /// The data directory.
     #[arg(long, default_value = "data")]
     data: PathBuf,
@@ -286,7 +310,39 @@ pub fn run(a: PredictArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// `fertibond export --format edem`.
+fn export_edem(a: &ExportArgs) -> anyhow::Result<ExitCode> {
+    use fertibond::regen::inputs::MaterialFile;
+    let set = load_set(&a.set)?;
+    let (material, origin) = match &a.material {
+        Some(p) => (MaterialFile::read(p)?, p.clone()),
+        None => (
+            MaterialFile::from_data_dir(&a.data)?,
+            a.data.join("measured/table2_contact_ranges.csv"),
+        ),
+    };
+    let contact = material.choice(&origin)?;
+    let text = export::edem::sheet(&set, &material, &contact, a.sphere_radius_mm)
+        .with_context(|| format!("the EDEM sheet of set {:?}", a.set))?;
+    let label = Path::new(&a.set)
+        .file_stem()
+        .map_or_else(|| a.set.clone(), |s| s.to_string_lossy().into_owned());
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| a.out_dir.join(format!("{label}_edem.csv")));
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    std::fs::write(&out, text).with_context(|| format!("writing {}", out.display()))?;
+    println!("wrote {} ({} knots)", out.display(), set.table.len());
+    Ok(ExitCode::SUCCESS)
+}
+
 pub fn export(a: ExportArgs) -> anyhow::Result<ExitCode> {
+    if a.format == ExportFormat::Edem {
+        return export_edem(&a);
+    }
     let set = match a.set.as_str() {
         "paper" => export::paper_set(&a.data).with_context(|| format!("regenerating the paper set from {}", a.data.display()))?,
         "simulation" => bail!("the `simulation` set is regenerated from fertibond's own DEM campaigns by `fertibond regenerate --quick --out DIR` (DIR/coefficients/regenerated.{{json,blob,rs}}), not by `export`"),
@@ -386,6 +442,23 @@ mod tests {
             ])
             .is_ok());
         }
+        let sheet = dir.path().join("paper_edem.csv");
+        assert!(run(&[
+            "export",
+            "--format",
+            "edem",
+            "--data",
+            data,
+            "--out",
+            sheet.to_str().expect("utf-8"),
+            "--sphere-radius-mm",
+            "0.5"
+        ])
+        .is_ok());
+        assert!(std::fs::read_to_string(&sheet)
+            .expect("sheet")
+            .contains("Bonded Disk Scale"));
+        assert!(run(&["export", "--format", "edem", "--sphere-radius-mm", "-1"]).is_err());
         let bad = dir.path().join("bad.blob");
         std::fs::write(&bad, b"FBCS not a blob").expect("write");
         let e = run(&[

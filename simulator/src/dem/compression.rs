@@ -139,6 +139,9 @@ pub struct ContactPatch {
     pub lever_arms: Option<LeverArms>,
 }
 
+// serde's `try_from` container attribute (above) needs `TryFrom`; the
+// conversion cannot fail.
+#[allow(clippy::infallible_try_from)]
 impl TryFrom<ContactPatch> for ContactConfig {
     type Error = std::convert::Infallible;
     fn try_from(p: ContactPatch) -> Result<Self, Self::Error> {
@@ -561,7 +564,8 @@ impl CompressionTest {
         })
     }
 
-    /// Writes VTK frames into `dir` (every `vtk_every_mm`, default 0.1 mm).
+    /// Writes VTK frames into `dir` (every `vtk_every_mm`, default 0.1 mm),
+    /// with their series file `frames.pvd` (plate travel as time).
     pub fn with_vtk(mut self, dir: &Path) -> Self {
         self.vtk_dir = Some(dir.to_path_buf());
         self
@@ -635,7 +639,7 @@ impl CompressionTest {
         let mut curve = Vec::new();
         let vtk_every = self.config.vtk_every_mm.unwrap_or(0.1);
         let mut next_vtk = 0.0;
-        let mut frame = 0;
+        let mut frames = self.vtk_dir.as_deref().map(super::vtk::FrameSeries::new);
         let (mut chunk_sum, mut chunk_n, mut chunk_end) = (0.0, 0usize, l.chunk_mm);
         let (mut peak_chunk, mut peak_chunk_at) = (f64::NEG_INFINITY, 0.0);
         let mut stop = StopReason::MaxTravel;
@@ -644,11 +648,10 @@ impl CompressionTest {
             (f64::NEG_INFINITY, 0usize, None::<usize>);
         curve.push(self.row());
         loop {
-            if let Some(dir) = &self.vtk_dir {
+            if let Some(series) = &mut frames {
                 let travel = self.system.time * v * 1e3;
                 if travel >= next_vtk {
-                    super::vtk::write_frame(dir, frame, &self.system)?;
-                    frame += 1;
+                    series.write(&self.system, travel)?;
                     next_vtk += vtk_every;
                 }
             }

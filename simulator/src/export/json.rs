@@ -35,8 +35,9 @@ pub fn to_string_with_intervals(
     Ok(serde_json::to_string_pretty(&v)? + "\n")
 }
 
-/// Parses and validates a set (`origin` names it in errors).
-pub fn from_str(text: &str, origin: &str) -> Result<CoefficientSet, ExportError> {
+/// Parses a set without the predictor's checks (a format-1 file without
+/// intervals, [`INTERVALS_KEY`] skipped).
+pub fn set_from_str_unchecked(text: &str) -> Result<CoefficientSet, ExportError> {
     let mut value: serde_json::Value = serde_json::from_str(text)?;
     if let Some(obj) = value.as_object_mut() {
         obj.remove(INTERVALS_KEY);
@@ -47,7 +48,12 @@ pub fn from_str(text: &str, origin: &str) -> Result<CoefficientSet, ExportError>
             );
         }
     }
-    let set: CoefficientSet = serde_json::from_value(value)?;
+    Ok(serde_json::from_value(value)?)
+}
+
+/// Parses and validates a set (`origin` names it in errors).
+pub fn from_str(text: &str, origin: &str) -> Result<CoefficientSet, ExportError> {
+    let set = set_from_str_unchecked(text)?;
     Predictor::new(&set).map_err(|source| ExportError::Predictor {
         what: format!("coefficient set {origin}"),
         source,

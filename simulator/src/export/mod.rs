@@ -13,6 +13,8 @@
 //! - [`blob`]: the CRC-checked postcard blob the firmware reads from flash;
 //! - [`json`]: the same set as JSON (for people and for `fertibond predict
 //!   --set FILE.json`);
+//! - [`edem`]: the bonding parameters per moisture and the contact
+//!   coefficients in EDEM's field names and units (CSV);
 //! - [`rust`]: the const module compiled into the predictor
 //!   (`predictor/src/builtin/paper.rs`). Floats are written in Rust's
 //!   shortest round-trip form, so the compiled set equals the regenerated
@@ -21,6 +23,7 @@
 //! [`CoefficientSet`]: fertibond_predictor::CoefficientSet
 
 pub mod blob;
+pub mod edem;
 pub mod json;
 pub mod regenerate;
 pub mod rust;

@@ -16,9 +16,12 @@
 //!    `y*_i = ŷ_i + e*_i + δ*`, `e*` drawn from the residuals scaled by
 //!    `sqrt(n / (n − p))`, refitted by least squares on the same coded
 //!    design (`β* = (XᵀX)⁻¹ Xᵀ y*`).
-//! 3. **Replicates of the measurement.** The measured samples are drawn
-//!    with replacement within each moisture: new mean loads (the inverse
-//!    rule's targets) and a new least-squares moisture line.
+//! 3. **The measurement.** Residual bootstrap of the moisture line: each
+//!    measured sample becomes `ŷ(M_s) + e*`, `e*` drawn from the line's
+//!    residuals scaled by `sqrt(n / (n − 2))` (the sample-to-sample and
+//!    level-to-level scatter; it works as well with one sample per moisture,
+//!    as `data/measured/` has), giving new mean loads per moisture (the
+//!    inverse rule's targets) and a new least-squares line.
 //! 4. **Parameters.** The predictor's inverse rule (same anchor as the set)
 //!    on the resampled surface at each resampled target; a target outside
 //!    the surface's reach is clamped into it (as in stage 5) and counted; a
@@ -86,7 +89,8 @@ pub struct BootstrapSummary {
     pub centre_point_deviations: usize,
     /// ... and from the validation replicates.
     pub validation_replicate_deviations: usize,
-    /// Measured samples resampled (within their moisture).
+    /// Measured samples whose residuals about the moisture line are
+    /// resampled.
     pub measured_samples: usize,
     /// Per measured moisture.
     pub per_moisture: Vec<ParameterIntervals>,
@@ -209,17 +213,24 @@ fn resample(
         .zip(&model.fitted)
         .map(|(y, f)| scale * (y - f))
         .collect();
-    // The measured samples by moisture level.
-    let groups: Vec<Vec<f64>> = levels
+    // The measured samples: their level and residual about the line.
+    let (c0, c1) = moisture_line;
+    let samples: Vec<(usize, f64)> = measured
+        .samples
         .iter()
-        .map(|l| {
-            measured
-                .samples
+        .filter_map(|s| {
+            levels
                 .iter()
-                .filter(|s| (s.moisture_content_pct - l.moisture_content_pct).abs() < 1e-9)
-                .map(|s| s.max_load_n)
-                .collect()
+                .position(|l| (s.moisture_content_pct - l.moisture_content_pct).abs() < 1e-9)
+                .map(|j| (j, s.moisture_content_pct))
         })
+        .collect();
+    let ns = samples.len();
+    let line_scale = (ns as f64 / (ns.saturating_sub(2)).max(1) as f64).sqrt();
+    let line_resid: Vec<f64> = measured
+        .samples
+        .iter()
+        .map(|s| line_scale * (s.max_load_n - (c0 + c1 * s.moisture_content_pct)))
         .collect();
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xB007_5742_0000_0018);
     let nk = inverse.knots.len();
@@ -243,27 +254,23 @@ fn resample(
         );
         let beta = &op * ystar;
         // resampled measurements: level means and the moisture line
-        let mut pts = Vec::new();
-        let targets: Vec<f64> = groups
+        let mut pts = Vec::with_capacity(ns);
+        let mut sums = vec![(0.0, 0usize); levels.len()];
+        for (j, m) in &samples {
+            let y = c0 + c1 * m + line_resid[rng.gen_range(0..line_resid.len())];
+            pts.push((*m, y));
+            sums[*j].0 += y;
+            sums[*j].1 += 1;
+        }
+        let targets: Vec<f64> = sums
             .iter()
             .zip(levels)
-            .map(|(g, l)| {
-                if g.is_empty() {
-                    return l.mean_load_n;
-                }
-                let mut s = 0.0;
-                for _ in 0..g.len() {
-                    let v = g[rng.gen_range(0..g.len())];
-                    pts.push((l.moisture_content_pct, v));
-                    s += v;
-                }
-                s / g.len() as f64
-            })
+            .map(|(&(s, k), l)| if k > 0 { s / k as f64 } else { l.mean_load_n })
             .collect();
-        if pts.len() >= 2 {
-            let (c0, c1) = line(&pts);
-            c0s.push(c0);
-            c1s.push(c1);
+        if pts.len() >= 3 {
+            let (a, b) = line(&pts);
+            c0s.push(a);
+            c1s.push(b);
         }
         let tc: Vec<TermCoefficient> = terms
             .iter()

@@ -411,21 +411,19 @@ fn intervals(md: &mut String, g: &Regeneration) {
     let Some(b) = &g.parameter_intervals else {
         let _ = writeln!(
             md,
-            "## 7. Uncertainty of the parameters
-
-No bootstrap: the predictor refused the set, so there is no inverse rule to resample.
-"
+            "## 7. Uncertainty of the parameters\n\nNo bootstrap: the predictor refused the set, so there is no inverse rule to resample.\n"
         );
         return;
     };
     let _ = writeln!(
         md,
-        "## 7. Uncertainty of the parameters (bootstrap)
-
-         {:.0} % intervals from {} resamples of the runs already made, **{} extra DEM runs**:          packing shifts drawn from {} centre-point and {} validation-replicate deviations,          residuals of the Box-Behnken quadratic, and the {} measured samples within their          moisture; the inverse rule redone on each ({} resamples refused by it).          Percentile intervals; method in the docs of `fertibond::regen::bootstrap`.
-
-         | moisture (%) | A (N/m³) | B (N/m³) | D (Pa) | E (mm) | clamped |
-|---|---|---|---|---|---|",
+        "## 7. Uncertainty of the parameters (bootstrap)\n\n\
+         {:.0} % intervals from {} resamples of the runs already made, **{} extra DEM runs**: \
+         packing shifts drawn from {} centre-point and {} validation-replicate deviations, \
+         residuals of the Box-Behnken quadratic, and residuals of the {} measured samples \
+         about the moisture line; the inverse rule redone on each ({} resamples refused by it). \
+         Percentile intervals; method in the docs of `fertibond::regen::bootstrap`.\n\n\
+         | moisture (%) | A (N/m³) | B (N/m³) | D (Pa) | E (mm) | clamped |\n|---|---|---|---|---|---|",
         100.0 * b.level,
         b.resamples,
         b.extra_dem_runs,
@@ -456,11 +454,7 @@ No bootstrap: the predictor refused the set, so there is no inverse rule to resa
     let (c0, c1) = (&b.moisture_intercept_n, &b.moisture_slope_n_per_pct);
     let _ = writeln!(
         md,
-        "
-Moisture law Y = c1 M + c0: c1 = {:.4} [{:.4}, {:.4}] N per %, c0 = {:.3} [{:.3}, {:.3}] N.
-
-         ![parameter intervals](fig_parameter_intervals.svg)
-",
+        "\nMoisture law Y = c1 M + c0: c1 = {:.4} [{:.4}, {:.4}] N per %, c0 = {:.3} [{:.3}, {:.3}] N.\n\n![parameter intervals](fig_parameter_intervals.svg)\n",
         c1.estimate, c1.lower, c1.upper, c0.estimate, c0.lower, c0.upper
     );
 }
