@@ -615,6 +615,164 @@ fn on_panic(_: &core::panic::PanicInfo) -> ! {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fertibond_predictor::{CoefficientSet, PredictionUncertainty, MAX_BLOB_LEN};
+
+    fn zeroed() -> (Box<FbPredictor>, Box<FbScratch>) {
+        (
+            Box::new(FbPredictor {
+                state: 0,
+                storage: [0; FB_PREDICTOR_WORDS],
+            }),
+            Box::new(FbScratch {
+                state: 0,
+                storage: [0; FB_SCRATCH_WORDS],
+            }),
+        )
+    }
+
+    const G: FbGeometry = FbGeometry {
+        vane_entry_radius_m: 0.1,
+        safety_factor: 1.5,
+    };
+
+    fn blob_of(set: &CoefficientSet) -> Vec<u8> {
+        let mut b = vec![0u8; MAX_BLOB_LEN];
+        let n = set.to_blob(&mut b).expect("fits");
+        b.truncate(n);
+        b
+    }
+
+    fn load_blob(p: &mut FbPredictor, s: &mut FbScratch, b: &[u8]) -> FbStatus {
+        // SAFETY: `b` is a live slice of `b.len()` bytes for the call.
+        unsafe { fb_load_blob(Some(p), Some(s), b.as_ptr(), b.len()) }
+    }
+
+    #[test]
+    fn the_c_abi_gives_the_rust_predictions_and_its_errors() {
+        let (mut p, mut s) = zeroed();
+        let mut out = FbPrediction::default();
+        assert_eq!(
+            fb_predict(Some(&p), 12.0, Some(&G), Some(&mut out)),
+            FbStatus::FbErrUninitialized
+        );
+        assert_eq!(fb_init(Some(&mut p)), FbStatus::FbOk);
+        assert_eq!(
+            fb_predict(Some(&p), 12.0, Some(&G), Some(&mut out)),
+            FbStatus::FbErrNotLoaded
+        );
+        assert_eq!(fb_init(None), FbStatus::FbErrNullPointer);
+        assert_eq!(fb_load_builtin(Some(&mut p), Some(&mut s)), FbStatus::FbOk);
+        let rust = Predictor::new(&builtin::paper()).expect("paper set");
+        let g = SpreaderGeometry {
+            vane_entry_radius_m: 0.1,
+            safety_factor: 1.5,
+        };
+        for m in [7.4f32, 10.0, 12.4, 15.0, 18.0] {
+            assert_eq!(
+                fb_predict(Some(&p), m, Some(&G), Some(&mut out)),
+                FbStatus::FbOk
+            );
+            assert_eq!(out, rust.predict(m, &g).expect("feasible").into());
+            let mut b = FbBounds::default();
+            assert_eq!(
+                fb_predict_bounds(Some(&p), m, Some(&G), 2, Some(&mut out), Some(&mut b)),
+                FbStatus::FbOk
+            );
+            let (_, rb) = rust.predict_bounds(m, &g, Confidence::P95).expect("bounds");
+            assert_eq!(b.max_load_lower_n, rb.max_load_lower_n);
+            assert_eq!(b.surface_load_upper_n, rb.surface_load_upper_n);
+            let mut rpm = 0.0;
+            assert_eq!(
+                fb_conservative_disc_limit_rpm(Some(&p), m, Some(&G), 2, Some(&mut rpm)),
+                FbStatus::FbOk
+            );
+            assert_eq!(rpm, rb.disc_speed_limit_lower_rpm);
+        }
+        // the wet end: parameters infeasible, the disc limit still defined
+        let mut rpm = 0.0;
+        assert_eq!(
+            fb_predict(Some(&p), 18.9, Some(&G), Some(&mut out)),
+            FbStatus::FbErrInfeasible
+        );
+        assert_eq!(
+            fb_disc_limit_rpm(Some(&p), 18.9, Some(&G), Some(&mut rpm)),
+            FbStatus::FbOk
+        );
+        assert_eq!(
+            rpm,
+            rust.predict_saturating(18.9, &g).0.disc_speed_limit_rpm
+        );
+        // bad inputs
+        assert_eq!(
+            fb_predict(Some(&p), f32::NAN, Some(&G), Some(&mut out)),
+            FbStatus::FbErrNonFinite
+        );
+        assert_eq!(
+            fb_predict(Some(&p), 30.0, Some(&G), Some(&mut out)),
+            FbStatus::FbErrOutOfRange
+        );
+        assert_eq!(
+            fb_predict(Some(&p), 12.0, None, Some(&mut out)),
+            FbStatus::FbErrNullPointer
+        );
+        assert_eq!(
+            fb_conservative_disc_limit_rpm(Some(&p), 12.0, Some(&G), 8, Some(&mut rpm)),
+            FbStatus::FbErrBadConfidence
+        );
+        assert_eq!(fb_set_mode(Some(&mut p), 2), FbStatus::FbErrBadMode);
+        assert_eq!(fb_set_mode(Some(&mut p), 1), FbStatus::FbOk);
+        assert_eq!(
+            fb_predict(Some(&p), 12.0, Some(&G), Some(&mut out)),
+            FbStatus::FbOk
+        );
+        assert_eq!(
+            out,
+            rust.clone()
+                .with_mode(InverseMode::Table9)
+                .expect("table")
+                .predict(12.0, &g)
+                .expect("table9")
+                .into()
+        );
+    }
+
+    #[test]
+    fn blobs_load_into_caller_storage_and_a_bad_one_leaves_it_unloaded() {
+        let (mut p, mut s) = zeroed();
+        fb_init(Some(&mut p));
+        let paper = builtin::paper();
+        let good = blob_of(&paper);
+        assert_eq!(load_blob(&mut p, &mut s, &good), FbStatus::FbOk);
+        let mut out = FbPrediction::default();
+        assert_eq!(
+            fb_predict(Some(&p), 12.0, Some(&G), Some(&mut out)),
+            FbStatus::FbOk
+        );
+        let mut bad = good.clone();
+        bad[good.len() / 2] ^= 0x10;
+        assert_eq!(load_blob(&mut p, &mut s, &bad), FbStatus::FbErrBlobCrc);
+        assert_eq!(
+            fb_predict(Some(&p), 12.0, Some(&G), Some(&mut out)),
+            FbStatus::FbErrNotLoaded
+        );
+        assert_eq!(
+            load_blob(&mut p, &mut s, &good[..7]),
+            FbStatus::FbErrBlobTruncated
+        );
+        // SAFETY: a NULL blob is refused before any read.
+        let null = unsafe { fb_load_blob(Some(&mut p), Some(&mut s), core::ptr::null(), 10) };
+        assert_eq!(null, FbStatus::FbErrNullPointer);
+        // format 1 loads, without bounds
+        let mut v1 = paper;
+        v1.format_version = 1;
+        v1.uncertainty = PredictionUncertainty::none();
+        assert_eq!(load_blob(&mut p, &mut s, &blob_of(&v1)), FbStatus::FbOk);
+        let mut b = FbBounds::default();
+        assert_eq!(
+            fb_predict_bounds(Some(&p), 12.0, Some(&G), 0, Some(&mut out), Some(&mut b)),
+            FbStatus::FbErrNoBounds
+        );
+    }
 
     #[test]
     fn every_status_has_a_nul_terminated_message_and_round_trips() {
