@@ -34,6 +34,18 @@
 //! where that can happen, configure a lower fallback. An operator may set a
 //! lower fallback, never a higher one ([`ControllerError::UnsafeFallback`]).
 //!
+//! # Conservative limit
+//!
+//! With [`ControllerConfig::limit_basis`] set to
+//! [`LimitBasis::LowerBound`], the controller commands the disc limit at
+//! the lower prediction bound of the crushing load at that confidence
+//! (`Predictor::conservative_disc_limit_rpm`), instead of at the predicted
+//! load: the speed at which only a fraction `(1 − c)/2` of pellets would be
+//! weaker than the model allows. The fallback is then also at most the
+//! smallest such limit over the moisture range
+//! (`Predictor::lowest_load_bound_n`), and a coefficient set without
+//! prediction intervals is refused (it cannot give that limit).
+//!
 //! # Targets the bonding-parameter inverse cannot reach
 //!
 //! Near the wet end of the range (paper set: above about 18.1 % moisture,
@@ -58,7 +70,7 @@
 use core::fmt;
 
 use fertibond_predictor::{
-    builtin, CoefficientSet, Error, Prediction, Predictor, SpreaderGeometry,
+    builtin, CoefficientSet, Confidence, Error, Prediction, Predictor, SpreaderGeometry,
 };
 
 use crate::sensor::{
@@ -83,6 +95,19 @@ pub struct ControllerConfig {
     /// disc limit over the moisture range; see the module docs). A value
     /// above that minimum is rejected.
     pub fallback_disc_speed_rpm: Option<f32>,
+    /// Which load the commanded limit is computed at (default:
+    /// [`LimitBasis::Predicted`]; see the module docs).
+    pub limit_basis: LimitBasis,
+}
+
+/// The load the commanded disc limit is computed at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LimitBasis {
+    /// The predicted crushing load (the moisture line).
+    Predicted,
+    /// The lower bound of a new pellet's crushing load at this confidence
+    /// (the moisture line's prediction interval): a conservative limit.
+    LowerBound(Confidence),
 }
 
 impl ControllerConfig {
@@ -94,6 +119,7 @@ impl ControllerConfig {
         },
         monitor: MonitorConfig::DEFAULT,
         fallback_disc_speed_rpm: None,
+        limit_basis: LimitBasis::Predicted,
     };
 }
 
@@ -225,6 +251,7 @@ pub struct Controller {
     fallback_rpm: f32,
     configured_fallback: Option<f32>,
     monitor: SensorMonitor,
+    limit_basis: LimitBasis,
 }
 
 /// The smallest disc limit over the moisture range (see the module docs):
@@ -253,6 +280,29 @@ fn safe_fallback(p: &Predictor, g: &SpreaderGeometry) -> Result<f32, ControllerE
     Ok(min)
 }
 
+/// [`safe_fallback`] for the configured limit basis: on the lower bound,
+/// also at most the smallest conservative limit over the moisture range.
+fn basis_fallback(
+    p: &Predictor,
+    g: &SpreaderGeometry,
+    basis: LimitBasis,
+) -> Result<f32, ControllerError> {
+    let safe = safe_fallback(p, g)?;
+    let LimitBasis::LowerBound(c) = basis else {
+        return Ok(safe);
+    };
+    let lower = p
+        .lowest_load_bound_n(c)
+        .and_then(|(_, m)| p.conservative_disc_limit_rpm(m, g, c))
+        .map_err(ControllerError::Coefficients)?;
+    if !(lower.is_finite() && lower > 0.0) {
+        return Err(ControllerError::Coefficients(Error::InvalidModel(
+            "the lower load bound is not positive somewhere in the moisture range",
+        )));
+    }
+    Ok(safe.min(lower))
+}
+
 fn choose_fallback(configured: Option<f32>, safe_max_rpm: f32) -> Result<f32, ControllerError> {
     match configured {
         None => Ok(safe_max_rpm),
@@ -279,6 +329,7 @@ impl Controller {
             fallback_rpm: 0.0,
             configured_fallback: None,
             monitor: SensorMonitor::DEFAULT,
+            limit_basis: LimitBasis::Predicted,
         }
     }
 
@@ -345,10 +396,11 @@ impl Controller {
             .map_err(ControllerError::Coefficients)?;
         let fallback_rpm = choose_fallback(
             config.fallback_disc_speed_rpm,
-            safe_fallback(&self.candidate, &config.geometry)?,
+            basis_fallback(&self.candidate, &config.geometry, config.limit_basis)?,
         )?;
         core::mem::swap(&mut self.predictor, &mut self.candidate);
         self.source = source;
+        self.limit_basis = config.limit_basis;
         self.geometry = config.geometry;
         self.fallback_rpm = fallback_rpm;
         self.configured_fallback = config.fallback_disc_speed_rpm;
@@ -369,6 +421,11 @@ impl Controller {
     /// The disc speed commanded while faulted, rpm.
     pub fn fallback_rpm(&self) -> f32 {
         self.fallback_rpm
+    }
+
+    /// The load the commanded limit is computed at.
+    pub fn limit_basis(&self) -> LimitBasis {
+        self.limit_basis
     }
 
     /// Installs the coefficient set in `blob` if it passes every check;
@@ -394,7 +451,7 @@ impl Controller {
             .map_err(ControllerError::Coefficients)?;
         let fallback_rpm = choose_fallback(
             self.configured_fallback,
-            safe_fallback(&self.candidate, &self.geometry)?,
+            basis_fallback(&self.candidate, &self.geometry, self.limit_basis)?,
         )?;
         core::mem::swap(&mut self.predictor, &mut self.candidate);
         self.fallback_rpm = fallback_rpm;
@@ -448,7 +505,18 @@ impl Controller {
             }
             Err(e) => return fallback(Fault::Model(e)),
         };
-        let rpm = prediction.disc_speed_limit_rpm;
+        let rpm = match self.limit_basis {
+            LimitBasis::Predicted => prediction.disc_speed_limit_rpm,
+            LimitBasis::LowerBound(c) => {
+                match self
+                    .predictor
+                    .conservative_disc_limit_rpm(moisture, &self.geometry, c)
+                {
+                    Ok(rpm) => rpm,
+                    Err(e) => return fallback(Fault::Model(e)),
+                }
+            }
+        };
         if !(rpm.is_finite() && rpm > 0.0) {
             return fallback(Fault::Model(Error::NonFinite("disc-speed limit")));
         }

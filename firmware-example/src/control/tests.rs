@@ -466,3 +466,47 @@ fn arbitrary_bytes_and_every_truncation_are_rejected_without_panic() {
     }
     assert_eq!(c.source(), SetSource::Builtin);
 }
+
+#[test]
+fn the_lower_bound_basis_commands_the_conservative_limit_and_a_fallback_below_it() {
+    let config = ControllerConfig {
+        limit_basis: LimitBasis::LowerBound(Confidence::P95),
+        ..ControllerConfig::default()
+    };
+    let mut c = Controller::with_builtin(config).expect("the paper set has intervals");
+    let point = controller();
+    assert!(c.fallback_rpm() < point.fallback_rpm());
+    let g = config.geometry;
+    for _ in 0..3 {
+        c.evaluate(12.0);
+    }
+    let (lo, hi) = c.predictor().moisture_range_pct();
+    for k in 0..=200 {
+        let m = lo + (hi - lo) * k as f32 / 200.0;
+        let st = c.evaluate(m);
+        assert!(!st.fault_flag(), "{m}: {st:?}");
+        let want = c
+            .predictor()
+            .conservative_disc_limit_rpm(m, &g, Confidence::P95)
+            .expect("in range");
+        assert_eq!(st.disc_speed_limit_rpm, want);
+        let p = st.prediction.expect("a prediction");
+        assert!(want < p.disc_speed_limit_rpm);
+        assert!(c.fallback_rpm() <= want, "{m}: fallback above the limit");
+    }
+    assert_eq!(c.limit_basis(), LimitBasis::LowerBound(Confidence::P95));
+    // a set without intervals cannot give the limit: refused, kept
+    let before = c.predictor().clone();
+    let mut scratch = CoefficientSet::empty();
+    assert!(matches!(
+        c.load_coefficients(BLOBS.paper_format1, &mut scratch),
+        Err(ControllerError::Coefficients(Error::NoUncertainty(_)))
+    ));
+    assert_eq!(c.predictor(), &before);
+    // ... but a controller on the predicted load takes it
+    let mut d = controller();
+    d.load_coefficients(BLOBS.paper_format1, &mut scratch)
+        .expect("format 1 still reads");
+    assert_eq!(d.source(), SetSource::Blob);
+}
+

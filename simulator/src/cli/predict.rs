@@ -5,7 +5,8 @@ use std::process::ExitCode;
 use anyhow::{bail, Context};
 use fertibond::export;
 use fertibond_predictor::{
-    builtin, CoefficientSet, InverseMode, Prediction, Predictor, Saturation, SpreaderGeometry,
+    builtin, Bounds, CoefficientSet, Confidence, InverseMode, Prediction, Predictor, Saturation,
+    SpreaderGeometry,
 };
 
 /// Arguments of `fertibond predict`.
@@ -34,6 +35,17 @@ pub struct PredictArgs {
     /// Print JSON instead of `key = value` lines.
     #[arg(long)]
     json: bool,
+    /// Confidence of the prediction bounds (two-sided): 0.8, 0.9, 0.95,
+    /// 0.98, 0.99, 0.995, 0.998 or 0.999. Bounds are printed when the set
+    /// carries prediction intervals (format 2).
+    #[arg(long, default_value_t = 0.95)]
+    confidence: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, clap::ValueEnum)]
+enum ExportFormat {
+    Blob,
+    Edem,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -45,10 +57,28 @@ enum ModeArg {
 /// Arguments of `fertibond export`.
 #[derive(Debug, clap::Args)]
 pub struct ExportArgs {
-    /// Which set to regenerate (`paper`; the `simulation` set comes from
-    /// `fertibond regenerate`, not from this command).
+    /// What to write: `blob` (the predictor's blob and JSON, and with
+    /// `--rust` its generated module, regenerated from `--data`) or `edem`
+    /// (the set's bonding parameters per moisture and Table 2's contact
+    /// coefficients in EDEM's field names and units, as CSV).
+    #[arg(long, value_enum, default_value_t = ExportFormat::Blob)]
+    format: ExportFormat,
+    /// Which set: for `blob`, the set to regenerate (`paper`; the
+    /// `simulation` set comes from `fertibond regenerate`); for `edem`, a
+    /// built-in name (`paper`, `simulation`) or a blob or JSON file.
     #[arg(long, default_value = "paper")]
     set: String,
+    /// `edem`: the CSV to write (default: `<out-dir>/<set>_edem.csv`).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// `edem`: the material file (Tables 1 and 2, `data/material/README.md`;
+    /// default: the tables under `--data`).
+    #[arg(long)]
+    material: Option<PathBuf>,
+    /// `edem`: the bonded spheres' radius, mm, to add Bonding V2's Bonded
+    /// Disk Scale (bonded disk radius / sphere radius).
+    #[arg(long)]
+    sphere_radius_mm: Option<f64>,
     /// The data directory.
     #[arg(long, default_value = "data")]
     data: PathBuf,
@@ -70,6 +100,7 @@ struct PredictConfig {
     geometry: SpreaderGeometry,
     saturate: bool,
     json: bool,
+    confidence: Confidence,
 }
 
 fn load_set(spec: &str) -> anyhow::Result<CoefficientSet> {
@@ -109,6 +140,17 @@ impl PredictConfig {
             },
             saturate: a.saturate,
             json: a.json,
+            confidence: Confidence::from_level(a.confidence).with_context(|| {
+                format!(
+                    "--confidence {}: must be one of {}",
+                    a.confidence,
+                    Confidence::ALL
+                        .iter()
+                        .map(|c| c.level().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })?,
         })
     }
 }
@@ -126,6 +168,26 @@ fn fields(p: &Prediction) -> [(&'static str, f32); 10] {
         ("impact_speed_limit_m_per_s", p.impact_speed_limit_m_per_s),
         ("disc_speed_limit_rpm", p.disc_speed_limit_rpm),
     ]
+}
+
+fn bound_fields(b: &Bounds) -> [(&'static str, f32); 6] {
+    [
+        ("max_load_lower_N", b.max_load_lower_n),
+        ("max_load_upper_N", b.max_load_upper_n),
+        ("disc_speed_limit_lower_rpm", b.disc_speed_limit_lower_rpm),
+        ("disc_speed_limit_upper_rpm", b.disc_speed_limit_upper_rpm),
+        ("surface_load_lower_N", b.surface_load_lower_n),
+        ("surface_load_upper_N", b.surface_load_upper_n),
+    ]
+}
+
+/// A number as JSON through its `f32` value (the firmware's shortest
+/// round-trip digits); NaN and infinities, which JSON lacks, as `null`.
+fn json_f32(v: f32) -> anyhow::Result<serde_json::Value> {
+    if !v.is_finite() {
+        return Ok(serde_json::Value::Null);
+    }
+    Ok(serde_json::from_str(&serde_json::to_string(&v)?)?)
 }
 
 fn saturation_names(s: &Saturation) -> Vec<&'static str> {
@@ -172,6 +234,18 @@ pub fn run(a: PredictArgs) -> anyhow::Result<ExitCode> {
         InverseMode::MinimumDistance => "minimum-distance",
         InverseMode::Table9 => "table9",
     };
+    // Bounds where the set carries intervals and the moisture is in range
+    // (a saturated prediction has none: its moisture was clamped or
+    // replaced).
+    let bounds = if predictor.has_bounds().0 && !sat.moisture_clamped && !sat.moisture_non_finite {
+        match predictor.predict_bounds(cfg.moisture_pct, &cfg.geometry, cfg.confidence) {
+            Ok((_, b)) => Some(b),
+            Err(fertibond_predictor::Error::Infeasible { .. }) => None,
+            Err(e) => return Err(e).context("prediction bounds"),
+        }
+    } else {
+        None
+    };
     let sat_names = saturation_names(&sat);
     if cfg.json {
         // Serialized through f32 fields so each number prints in f32's
@@ -189,6 +263,19 @@ pub fn run(a: PredictArgs) -> anyhow::Result<ExitCode> {
             obj.insert(k.into(), serde_json::from_str::<serde_json::Value>(&text)?);
         }
         obj.insert("saturated".into(), serde_json::json!(sat_names));
+        match &bounds {
+            Some(b) => {
+                let mut bo = serde_json::Map::new();
+                bo.insert("confidence".into(), serde_json::json!(b.confidence.level()));
+                for (k, v) in bound_fields(b) {
+                    bo.insert(k.into(), json_f32(v)?);
+                }
+                obj.insert("bounds".into(), serde_json::Value::Object(bo));
+            }
+            None => {
+                obj.insert("bounds".into(), serde_json::Value::Null);
+            }
+        }
         println!(
             "{}",
             serde_json::to_string_pretty(&serde_json::Value::Object(obj))?
@@ -210,11 +297,52 @@ pub fn run(a: PredictArgs) -> anyhow::Result<ExitCode> {
                 sat_names.join(",")
             }
         );
+        match &bounds {
+            Some(b) => {
+                println!("confidence = {}", b.confidence.level());
+                for (k, v) in bound_fields(b) {
+                    println!("{k} = {v}");
+                }
+            }
+            None => println!("bounds = none (the set carries no prediction intervals, or the prediction was saturated or infeasible)"),
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
 
+/// `fertibond export --format edem`.
+fn export_edem(a: &ExportArgs) -> anyhow::Result<ExitCode> {
+    use fertibond::measured::MaterialFile;
+    let set = load_set(&a.set)?;
+    let (material, origin) = match &a.material {
+        Some(p) => (MaterialFile::read(p)?, p.clone()),
+        None => (
+            MaterialFile::from_data_dir(&a.data)?,
+            a.data.join("measured/table2_contact_ranges.csv"),
+        ),
+    };
+    let contact = material.choice(&origin)?;
+    let text = export::edem::sheet(&set, &material, &contact, a.sphere_radius_mm)
+        .with_context(|| format!("the EDEM sheet of set {:?}", a.set))?;
+    let label = Path::new(&a.set)
+        .file_stem()
+        .map_or_else(|| a.set.clone(), |s| s.to_string_lossy().into_owned());
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| a.out_dir.join(format!("{label}_edem.csv")));
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    std::fs::write(&out, text).with_context(|| format!("writing {}", out.display()))?;
+    println!("wrote {} ({} knots)", out.display(), set.table.len());
+    Ok(ExitCode::SUCCESS)
+}
+
 pub fn export(a: ExportArgs) -> anyhow::Result<ExitCode> {
+    if a.format == ExportFormat::Edem {
+        return export_edem(&a);
+    }
     let set = match a.set.as_str() {
         "paper" => export::paper_set(&a.data).with_context(|| format!("regenerating the paper set from {}", a.data.display()))?,
         "simulation" => bail!("the `simulation` set is regenerated from fertibond's own DEM campaigns by `fertibond regenerate --quick --out DIR` (DIR/coefficients/regenerated.{{json,blob,rs}}), not by `export`"),
@@ -278,6 +406,17 @@ mod tests {
         assert!(run(&["predict", "--moisture", "NaN"]).is_err());
         assert!(run(&["predict", "--moisture", "NaN", "--saturate"]).is_ok());
         assert!(run(&["predict", "--moisture", "12", "--entry-radius-m", "-1"]).is_err());
+        assert!(run(&[
+            "predict",
+            "--moisture",
+            "12",
+            "--confidence",
+            "0.99",
+            "--json"
+        ])
+        .is_ok());
+        let e = run(&["predict", "--moisture", "12", "--confidence", "0.97"]).expect_err("level");
+        assert!(format!("{e:#}").contains("0.95"), "{e:#}");
     }
 
     #[test]
@@ -303,6 +442,23 @@ mod tests {
             ])
             .is_ok());
         }
+        let sheet = dir.path().join("paper_edem.csv");
+        assert!(run(&[
+            "export",
+            "--format",
+            "edem",
+            "--data",
+            data,
+            "--out",
+            sheet.to_str().expect("utf-8"),
+            "--sphere-radius-mm",
+            "0.5"
+        ])
+        .is_ok());
+        assert!(std::fs::read_to_string(&sheet)
+            .expect("sheet")
+            .contains("Bonded Disk Scale"));
+        assert!(run(&["export", "--format", "edem", "--sphere-radius-mm", "-1"]).is_err());
         let bad = dir.path().join("bad.blob");
         std::fs::write(&bad, b"FBCS not a blob").expect("write");
         let e = run(&[

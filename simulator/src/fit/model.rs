@@ -4,7 +4,10 @@
 
 use std::path::PathBuf;
 
-use fertibond_predictor::{CodedFactor, CodedQuadratic, FactorCoding, Term, TermCoefficient};
+use fertibond_predictor::uncertainty::{basis_len, canonical_index};
+use fertibond_predictor::{
+    CodedFactor, CodedQuadratic, FactorCoding, ModelUncertainty, Term, TermCoefficient,
+};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
@@ -288,6 +291,10 @@ pub struct FittedModel {
     pub fitted: Vec<f64>,
     /// The leverage `h_ii` per run.
     pub leverage: Vec<f64>,
+    /// `(XᵀX)⁻¹` of the coded model matrix, row-major, rows and columns in
+    /// the order of [`FittedModel::coefficients`] (for prediction
+    /// intervals: [`FittedModel::to_model_uncertainty`]).
+    pub xtx_inv: Vec<f64>,
 }
 
 /// The fit of `terms` (the intercept added, canonical order) to `data`
@@ -366,6 +373,10 @@ fn fit_terms(
         observed: data.y.clone(),
         fitted: ls.fitted.iter().copied().collect(),
         leverage: ls.leverage,
+        xtx_inv: (0..p)
+            .flat_map(|r| (0..p).map(move |c| (r, c)))
+            .map(|(r, c)| ls.xtx_inv[(r, c)])
+            .collect(),
     })
 }
 
@@ -542,6 +553,48 @@ impl FittedModel {
     /// degrees of freedom (the Pareto chart's limit line).
     pub fn t_critical(&self, alpha: f64) -> Option<f64> {
         crate::stats::t_critical(alpha, self.stats.df_residual as f64)
+    }
+
+    /// What the predictor's prediction interval of this fit needs: the
+    /// residual degrees of freedom, the residual mean square and the upper
+    /// triangle of `(XᵀX)⁻¹` over the canonical quadratic basis of the
+    /// model's factors ([`fertibond_predictor::uncertainty::canonical_index`];
+    /// at most 4 factors, 15 terms).
+    pub fn to_model_uncertainty(&self) -> Result<ModelUncertainty, FitError> {
+        let p = self.coefficients.len();
+        let k = self.factors.len();
+        let n = basis_len(k);
+        let too_big = || {
+            FitError::InvalidModel(format!(
+                "a prediction interval holds a quadratic in at most 4 factors; this model has {k}"
+            ))
+        };
+        // (X'X)^-1 over the canonical basis: each term's row and column at
+        // its canonical index, zeros for the terms the model lacks.
+        let mut idx = Vec::with_capacity(p);
+        for c in &self.coefficients {
+            idx.push(canonical_index(c.term, k).ok_or_else(too_big)?);
+        }
+        let mut dense = vec![0.0; n * n];
+        for (a, ia) in idx.iter().enumerate() {
+            for (b, ib) in idx.iter().enumerate() {
+                dense[ia * n + ib] = self.xtx_inv[a * p + b];
+            }
+        }
+        let mut tri = heapless::Vec::new();
+        for r in 0..n {
+            for c in r..n {
+                // f32: the stored precision (see `ModelUncertainty::xtx_inv`)
+                tri.push(dense[r * n + c] as f32).map_err(|_| too_big())?;
+            }
+        }
+        Ok(ModelUncertainty {
+            df_residual: u32::try_from(self.stats.df_residual).map_err(|_| {
+                FitError::InvalidModel("too many residual degrees of freedom".into())
+            })?,
+            mse: self.stats.mse,
+            xtx_inv: fertibond_predictor::Triangle(tri),
+        })
     }
 
     /// The fit in the predictor's exchange type (at most 7 factors, names of
