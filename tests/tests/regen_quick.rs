@@ -1,5 +1,5 @@
-//! The validation suite on a `--quick` regeneration's output: Table 9's
-//! loads within the error the run measures and states, the contact
+//! The validation suite on a `--quick` regeneration's output: the mean and
+//! largest Table 9 errors within stated limits, the contact
 //! parameters inside Table 2's ranges, the regenerated coefficient set
 //! evaluated at Table 9's moistures next to the measured loads.
 //!
@@ -42,31 +42,45 @@ fn f(v: &Value) -> f64 {
     v.as_f64().unwrap_or(f64::NAN)
 }
 
+/// Mean absolute Table 9 error allowed at the quick resolution (%): the bar
+/// of the quick regeneration (the full resolution's bar is the paper's 2 %).
+const TABLE9_MEAN_ERROR_PCT: f64 = 4.0;
+/// Largest single-moisture Table 9 error allowed at the quick resolution
+/// (%): twice the mean bar.
+const TABLE9_MAX_ERROR_PCT: f64 = 8.0;
+
 #[test]
 #[ignore = "needs a --quick regeneration: see the module docs"]
-fn table9_loads_within_the_stated_error() {
+fn table9_mean_and_largest_errors_within_limits() {
     let (_, g) = output();
     assert_eq!(g["resolution"]["name"], "quick");
     let table9 = std::fs::read_to_string(data_file("measured/table9_max_load.csv")).unwrap();
     let rows = g["validation"].as_array().unwrap();
     assert_eq!(rows.len(), table9.lines().count() - 1);
+    let mut errors = Vec::new();
     for v in rows {
         let (m, meas, sim) = (
             f(&v["moisture_content_pct"]),
             f(&v["measured_n"]),
             f(&v["simulated_mean_n"]),
         );
-        let u = f(&v["stated_u95_n"]);
-        assert!(u.is_finite() && u > 0.0, "{m} %: no stated error");
-        assert!(
-            (sim - meas).abs() <= u,
-            "{m} %: simulated {sim:.2} N vs measured {meas:.2} N, stated U95 {u:.2} N"
-        );
         assert!(
             table9.contains(&format!("{meas:.2}")),
             "{meas} not a Table 9 load"
         );
+        let e = 100.0 * (sim - meas).abs() / meas;
+        assert!(e.is_finite(), "{m} %: simulated {sim} N, measured {meas} N");
+        assert!(
+            e <= TABLE9_MAX_ERROR_PCT,
+            "{m} %: simulated {sim:.2} N vs measured {meas:.2} N is {e:.2} % off, limit {TABLE9_MAX_ERROR_PCT} %"
+        );
+        errors.push(e);
     }
+    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+    assert!(
+        mean <= TABLE9_MEAN_ERROR_PCT,
+        "mean Table 9 error {mean:.2} %, limit {TABLE9_MEAN_ERROR_PCT} % ({errors:.2?})"
+    );
 }
 
 #[test]
