@@ -1,6 +1,5 @@
-//! The binary against hostile input and surroundings (findings of the
-//! session-7 CLI audit): no panic, and errors that name the bad value and
-//! where it came from.
+//! The binary against hostile input and surroundings: no panic, and errors
+//! that name the bad value and where it came from.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -128,7 +127,7 @@ fn diagnose_refuses_files_it_cannot_read_honestly() {
         f.join(",")
     };
 
-    // a length far beyond a pellet's (it used to reach statrs as inf and panic)
+    // a length far beyond a pellet's (it must not reach statrs as inf, which panics)
     let mut rows = body.to_vec();
     rows[3] = edit(&rows[3], col("length_mm"), "1e300");
     let f = measured(&dir, "len.csv", &header, &rows);

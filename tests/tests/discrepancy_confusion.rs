@@ -26,12 +26,11 @@ use fertibond_validation::data_dir;
 
 /// Replicates per moisture in the synthetic files (the paper's 20).
 const REPLICATES: usize = fertibond::discrepancy::synth::DEFAULT_REPLICATES;
-/// Strengths of the coarse matrix, stated before it was run: those at which
-/// every effect was named in 100 % of the detection-power runs
-/// (docs/DISCREPANCY.md, "Detection power"; scatter seeds 101-110, not the
-/// seeds used here). Below 0.5 some effects are not measurable in such data
-/// (the honest answer there is `none`); at 0.5 swelling was named in 90 %
-/// (session 5's swelling; since it acts after bond formation, 100 %).
+/// Strengths of the coarse matrix, stated before it was run, above the
+/// weakest strength at which every effect is named in 100 % of the
+/// detection-power runs, 0.5 (docs/DISCREPANCY.md, "Detection power";
+/// scatter seeds 101-110, not the seeds used here). Below 0.5 some effects
+/// are not measurable in such data (the honest answer there is `none`).
 const STRENGTHS: [f64; 2] = [0.75, 1.0];
 
 /// Required fraction of right answers (issue 6).

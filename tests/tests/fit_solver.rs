@@ -179,9 +179,9 @@ fn a_stationary_centre_is_left_deterministically() {
 #[test]
 fn far_targets_report_the_surface_extreme_on_their_side() {
     // Table 7's Y2 surface spans about [63.157, 100.769] N over the box; a
-    // target beyond it, however far, reports that end (the Newton iteration
-    // used to stall at coded E = ±0.5 from |target| ≈ 3e5 on, and at the
-    // centre for 1e300).
+    // target beyond it, however far, reports that end (these targets include
+    // those at which a Newton iteration can stall: at coded E = ±0.5 from
+    // |target| ≈ 3e5 on, and at the centre for 1e300).
     let m = bbd_y2();
     for target in [110.0, 1e5, 3e5, 1e6, 1e12, 1e300] {
         let e = solve_target(&m, target, &TargetOptions::default()).unwrap_err();

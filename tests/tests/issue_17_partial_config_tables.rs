@@ -1,7 +1,8 @@
 //! Issue 17: every table of a compression config accepts any subset of its
 //! keys, and each nested material or coefficient table is laid over the
-//! defaults of its own slot. (`[bond]` with only `normal_stiffness_n_per_m3`
-//! used to be refused with "missing field `shear_stiffness_n_per_m3`".)
+//! defaults of its own slot: `[bond]` with only `normal_stiffness_n_per_m3`
+//! parses, and is not refused with "missing field
+//! `shear_stiffness_n_per_m3`".
 
 use fertibond::dem::{BondParams, CompressionConfig, InteractionCoefficients, Material};
 

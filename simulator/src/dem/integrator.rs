@@ -21,16 +21,17 @@
 //! **Threads.** A run is serial unless `threads > 1` (campaigns parallelise
 //! across runs instead, and the serial path is the default). With
 //! `threads > 1`, [`System::run`] uses a persistent two-thread split of the
-//! spheres (`integrator/split.rs`): one helper thread, started once per
-//! [`HEALTH_INTERVAL`] steps (the divergence check runs between), owns the
-//! upper range of the spheres and the calling thread the lower one; each
-//! computes the bonds and candidate pairs of its range (a bond across the
-//! cut on both threads, identically), adds outputs onto its own spheres
-//! only, in the order above, and integrates them; the calling thread also
-//! reduces the wall forces, books broken bonds and rebuilds the neighbour
-//! list. Two spin barriers per step. The LAMMPS bond kinematics (side
-//! table) is split the same way. Because both paths give the same bits, a
-//! parallel run times them against each other now and then and takes the
+//! spheres (`integrator/split/`): one helper thread per split session (the
+//! stretches of [`HEALTH_INTERVAL`] steps up to the next timing of the
+//! serial path, the divergence checks inside it) owns the upper range of
+//! the spheres and the calling thread the lower one; each computes the
+//! bonds and candidate pairs touching its range (one across the cut on
+//! both threads, identically), adds outputs onto its own spheres only, in
+//! the order above, and integrates them; the calling thread also reduces
+//! the wall forces and books broken bonds, in the serial order. One spin
+//! barrier per step (the module docs of `integrator/split/` give the
+//! phases). The LAMMPS bond kinematics is split the same way. Because both
+//! paths give the same bits, a parallel run times them against each other now and then and takes the
 //! split only while it is measured faster (on a busy machine a spinning
 //! helper can lose its core and make the split slower than serial).
 //! [`System::step`] is always serial.

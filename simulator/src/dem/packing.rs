@@ -19,10 +19,10 @@
 //!   below `1e-4 R`. A draw that is still overlapping after 20 000 sweeps
 //!   (it has jammed) is retried with a fresh draw: attempt `k = 1, 2, ...,
 //!   PACKING_ATTEMPTS - 1` draws from the same seed's ChaCha8 stream number
-//!   `k` (`set_stream(k)`), so the retries are deterministic and attempt 0 is
-//!   exactly the single draw of earlier versions (every packing that
-//!   succeeded then is bit-identical now). When every attempt fails the
-//!   error names the sphere count, the pellet, the target fraction, the
+//!   `k` (`set_stream(k)`), so the retries are deterministic and a seed
+//!   whose first draw packs gets exactly that draw (attempt 0; the
+//!   golden-hash and cache tests pin such packings). When every attempt
+//!   fails the error names the sphere count, the pellet, the target fraction, the
 //!   smallest remaining overlap and the likely cause.
 //! - [`bonds_within`]: bonds between every pair whose centre distance is
 //!   below `factor (R_i + R_j)` (the peer: 1.1).

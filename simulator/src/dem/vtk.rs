@@ -24,7 +24,7 @@ pub const SERIES_FILE: &str = "frames.pvd";
 
 /// Whether `name` is a file of [`write_frame`] or [`FrameSeries`]
 /// (`spheres_NNNNN.vtp`, `bonds_NNNNN.vtp`, [`SERIES_FILE`], or the
-/// legacy `.vtk` frames of earlier versions of this writer).
+/// frames of the same names in the legacy `.vtk` format).
 fn is_frame_name(name: &str) -> bool {
     name == SERIES_FILE
         || ["spheres_", "bonds_"].iter().any(|p| {
