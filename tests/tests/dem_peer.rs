@@ -206,7 +206,7 @@ fn peer_preset_matches_lammps_r05() {
 ///
 /// The R = 0.3 mm peak (329.7 N at 2.185 mm): about 440 000 steps. Fails
 /// (290.14 N at 1.940 mm, -12.0 %) and stays ignored. What is known
-/// (VALIDATION.md, "R = 0.3 mm: sensitivity"): up to the final collapse our
+/// (VALIDATION.md, section 3.5): up to the final collapse our
 /// curve follows the peer's within about 1 % in load and 0.3 % in intact
 /// bonds; the peak is the load at which the damaged pellet collapses, and
 /// that travel moves with sub-physical perturbations (time step x 0.999:
@@ -215,7 +215,7 @@ fn peer_preset_matches_lammps_r05() {
 /// 286.53 N at 1.920 mm). `scripts/peer_r03_ensemble.sh` runs the
 /// ensemble. A single-run 5 % criterion on this peak therefore tests one
 /// draw of a chaotic event; the test is kept as the criterion, not
-/// weakened. Both codes' ensembles (VALIDATION.md, fifth pass: 11 runs of
+/// weakened. Both codes' ensembles (VALIDATION.md, section 3.5: 11 runs of
 /// ours, 4 of LAMMPS) cannot be told apart: mean -3.9 %, Welch 95 % CI
 /// [-25, +17] %.
 #[test]

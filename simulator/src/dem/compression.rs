@@ -228,9 +228,9 @@ impl Default for LoadingConfig {
 #[serde(deny_unknown_fields, default)]
 pub struct TimeConfig {
     /// Step as a fraction of the critical time (-) (default: 0.05). The paper
-    /// uses 10 %; on the default pellet, over 16 packings, halving 5 % to
-    /// 2.5 % moves the peak by +0.32 % on average (95 % interval -2.0 to
-    /// +2.7 %; single packings up to 10 %), see VALIDATION.md.
+    /// uses 10 %; on the default pellet, over 128 packings, halving 5 % to
+    /// 2.5 % moves the peak by -0.15 % on average (95 % interval -0.92 to
+    /// +0.62 %; single packings up to 15.6 %), see VALIDATION.md, section 2.
     pub timestep_fraction: f64,
     /// A fixed step (s), overriding the fraction (default: none).
     pub timestep_s: Option<f64>,
