@@ -509,4 +509,3 @@ fn the_lower_bound_basis_commands_the_conservative_limit_and_a_fallback_below_it
         .expect("format 1 still reads");
     assert_eq!(d.source(), SetSource::Blob);
 }
-

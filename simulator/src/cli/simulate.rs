@@ -15,6 +15,10 @@ use fertibond::study::{lammps::peer_data_file, simulate};
 pub enum Preset {
     /// The paper's set-up on the default random pellet.
     Paper,
+    /// The EDEM-equivalent pellet: the default pellet with EDEM's
+    /// separation rule and the plate gap calibrated to the paper's EDEM
+    /// runs (`data/edem/`).
+    Edem,
     /// The LAMMPS peer deck on its R = 0.5 mm structure.
     PeerR05,
     /// The LAMMPS peer deck on its R = 0.3 mm structure.
@@ -177,6 +181,7 @@ pub(super) fn base_config(
     } else {
         match preset {
             Preset::Paper => CompressionConfig::default(),
+            Preset::Edem => CompressionConfig::edem_equivalent(),
             Preset::PeerR05 => CompressionConfig::lammps_peer(
                 PeerStructure::R05,
                 peer_file(peer_data, PeerStructure::R05),

@@ -43,6 +43,7 @@ pub mod cohesion;
 pub mod compression;
 mod contact_sphere_sphere;
 mod contact_sphere_wall;
+mod edem_preset;
 mod error;
 mod integrator;
 pub mod lammps_io;
@@ -67,6 +68,7 @@ pub use contact_sphere_sphere::{
     ContactForce, HertzMindlin, LeverArms, RollingModel, TangentialDamping,
 };
 pub use contact_sphere_wall::Wall;
+pub use edem_preset::EDEM_PLATE_GAP_MM;
 pub use error::DemError;
 pub use integrator::{EnergyAccount, EngineParams, System, HEALTH_INTERVAL};
 pub use material::{InteractionCoefficients, Material};

@@ -41,9 +41,9 @@ use serde::Serialize;
 use super::box_behnken::BoxBehnken;
 use super::context::Ctx;
 use super::error::RegenError;
-use crate::measured::{MeasuredSet, MoistureLevel};
 use super::inverse::Inverse;
 use super::result::ValidationRow;
+use crate::measured::{MeasuredSet, MoistureLevel};
 use fertibond_predictor::{CodedQuadratic, ReferencePredictor, TermCoefficient};
 
 /// Bootstrap resamples per regeneration.

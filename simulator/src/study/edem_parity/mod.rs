@@ -7,7 +7,8 @@
 //! base configuration with A..E set to the point's); run them as a
 //! resumable campaign under `OUT/campaign/` ([`crate::campaign`]: atomic,
 //! killed and rerun it resumes, `fertibond campaign slurm` scripts it for a
-//! cluster); analyse; write `OUT/parity.csv`, `OUT/summary.json`,
+//! cluster; every run's result, A..E, seed and state hash are gathered in
+//! `OUT/campaign/results.csv`); analyse; write `OUT/parity.csv`, `OUT/summary.json`,
 //! `OUT/report.md` and the parity plots `OUT/parity_y2.svg`,
 //! `OUT/parity_y1.svg`.
 //!
@@ -117,7 +118,7 @@ pub fn run(opts: &ParityOptions) -> Result<Option<Parity>, ParityError> {
         return Ok(None);
     }
     campaign.run_pending(opts.threads, opts.quiet)?;
-    let records = campaign.records()?;
+    let records = campaign::collect(&campaign)?;
     let parity = analysis::analyse(&points, &records, opts);
     write(&opts.out, &parity)?;
     Ok(Some(parity))
