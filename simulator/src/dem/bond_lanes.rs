@@ -2,14 +2,16 @@
 //! their per-lane arrays ([`Lane`], read and written by [`at`] and [`put`],
 //! or [`at_n`] and [`put_n`] for any number of components), the sphere data
 //! a pass reads ([`Ends`]) and where it puts each bond's output
-//! ([`BondSink`], [`Accumulate`]).
+//! ([`BondSink`], [`Accumulate`]), and the last loop of a block that
+//! writes each bond back and emits its output ([`write_back`]).
 //!
 //! The two laws, [`super::bond`]'s incremental law and [`super::bond_bpm`]'s
 //! total formulation, each hold their own forces and take these from here.
 //! The bond state and constants they both read ([`super::bond::Bond`],
 //! [`super::bond::BondLaw`] with the failure rule) are defined in
-//! [`super::bond`]; `bond_bpm` uses those types, and `bond` uses nothing of
-//! `bond_bpm`.
+//! [`super::bond`]; `bond_bpm` uses those types, `bond` uses nothing of
+//! `bond_bpm`, and this module uses neither (a bond reaches
+//! [`write_back`] through the [`LaneBond`] trait).
 //!
 //! Lane arrays are structure-of-arrays copies of a block's inputs and
 //! results, so that a law's straight loops over the lanes vectorise; the
@@ -119,6 +121,73 @@ impl BondSink for Accumulate<'_> {
     }
     #[inline(always)]
     fn dead(&mut self, _k: usize) {}
+}
+
+/// Each lane's output of a step: the force on sphere j (on i it is the
+/// negative) and the torques on i and j.
+pub(crate) struct Outputs {
+    pub f_j: [Lane; 3],
+    pub t_i: [Lane; 3],
+    pub t_j: [Lane; 3],
+}
+
+impl Outputs {
+    /// All lanes zero.
+    pub const ZERO: Outputs = Outputs {
+        f_j: [[0.0; BLOCK]; 3],
+        t_i: [[0.0; BLOCK]; 3],
+        t_j: [[0.0; BLOCK]; 3],
+    };
+}
+
+/// A bond as the last loop of a block ([`write_back`]) sees it; the bond
+/// state of both laws ([`super::bond::Bond`]) implements it.
+pub(crate) trait LaneBond {
+    /// Its spheres i and j.
+    fn ends(&self) -> (usize, usize);
+    /// Whether it held before this step.
+    fn intact(&self) -> bool;
+    /// Breaks it in this step.
+    fn break_now(&mut self);
+}
+
+/// The last loop of a block whose first bond has index `first`: for each
+/// bond of `blk` (lane `k`) that held before this step, `store` writes the
+/// lane's new state into it and says whether it fails now. A bond that
+/// fails breaks and, as one broken before, adds nothing; every other one
+/// hands its lane of `out` to `sink`. Returns the number of bonds that
+/// broke.
+#[inline(always)]
+pub(crate) fn write_back<B: LaneBond, S: BondSink + ?Sized>(
+    blk: &mut [B],
+    first: usize,
+    sink: &mut S,
+    out: &Outputs,
+    mut store: impl FnMut(usize, &mut B) -> bool,
+) -> usize {
+    let mut broke = 0;
+    for (k, b) in blk.iter_mut().enumerate() {
+        if !b.intact() {
+            sink.dead(first + k);
+            continue;
+        }
+        if store(k, b) {
+            b.break_now();
+            broke += 1;
+            sink.dead(first + k);
+            continue;
+        }
+        let (i, j) = b.ends();
+        sink.live(
+            first + k,
+            i,
+            j,
+            at(&out.f_j, k),
+            at(&out.t_i, k),
+            at(&out.t_j, k),
+        );
+    }
+    broke
 }
 
 /// One bond's output of a step, as a law's pass hands it to its sink: the
