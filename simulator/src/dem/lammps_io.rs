@@ -44,17 +44,57 @@ pub fn parse(text: &str, path: &Path) -> Result<LammpsStructure, DemError> {
         line,
         msg,
     };
+    let mut raw = read_sections(text, &err)?;
+    raw.check_counts(&err)?;
+    check_atoms(&mut raw.atoms, &err)?;
+    let ids: Vec<u64> = raw.atoms.iter().map(|a| a.id).collect();
+    let bonds = resolve_bonds(&ids, raw.bonds, &err)?;
+    let atoms = raw.atoms;
+    Ok(LammpsStructure {
+        pos: atoms.iter().map(|a| a.pos).collect(),
+        radius: atoms.iter().map(|a| a.radius).collect(),
+        density: atoms.iter().map(|a| a.density).collect(),
+        bonds,
+    })
+}
+
+/// An Atoms line as read, with the line it came from.
+struct RawAtom {
+    id: u64,
+    radius: f64,
+    density: f64,
+    pos: V3,
+    line: usize,
+}
+
+/// What [`read_sections`] collects: the atoms, the bonds as (atom id,
+/// atom id, line), and the header's counts with their lines.
+struct RawData {
+    atoms: Vec<RawAtom>,
+    bonds: Vec<(u64, u64, usize)>,
+    n_atoms: Option<(usize, usize)>,
+    n_bonds: Option<(usize, usize)>,
+}
+
+/// Reads the header counts and the Atoms and Bonds sections line by line,
+/// checking each line on its own.
+fn read_sections(
+    text: &str,
+    err: &impl Fn(usize, String) -> DemError,
+) -> Result<RawData, DemError> {
     let mut section = String::new();
-    // each with the line it came from
-    let mut atoms: Vec<(u64, f64, f64, V3, usize)> = Vec::new();
-    let mut bonds_raw: Vec<(u64, u64, usize)> = Vec::new();
-    let (mut n_atoms, mut n_bonds) = (None, None);
-    for (ln, raw) in text.lines().enumerate() {
+    let mut raw = RawData {
+        atoms: Vec::new(),
+        bonds: Vec::new(),
+        n_atoms: None,
+        n_bonds: None,
+    };
+    for (ln, line) in text.lines().enumerate() {
         let ln = ln + 1;
         if ln == 1 {
             continue; // title line
         }
-        let line = raw.split('#').next().unwrap_or("").trim();
+        let line = line.split('#').next().unwrap_or("").trim();
         if line.is_empty() {
             continue;
         }
@@ -68,42 +108,15 @@ pub fn parse(text: &str, path: &Path) -> Result<LammpsStructure, DemError> {
             continue;
         }
         let t: Vec<&str> = line.split_whitespace().collect();
-        let num = |s: &str| -> Result<f64, DemError> {
-            s.parse::<f64>()
-                .map_err(|_| err(ln, format!("`{s}` is not a number")))
-        };
-        let int = |s: &str| -> Result<u64, DemError> {
-            s.parse::<u64>()
-                .map_err(|_| err(ln, format!("`{s}` is not a positive integer")))
-        };
         match section.as_str() {
             "" => {
                 if t.len() >= 2 && t[1] == "atoms" {
-                    n_atoms = Some((int(t[0])? as usize, ln));
+                    raw.n_atoms = Some((int(t[0], ln, err)? as usize, ln));
                 } else if t.len() >= 2 && t[1] == "bonds" {
-                    n_bonds = Some((int(t[0])? as usize, ln));
+                    raw.n_bonds = Some((int(t[0], ln, err)? as usize, ln));
                 }
             }
-            "Atoms" => {
-                if t.len() < 8 {
-                    return Err(err(ln, format!("an Atoms line needs 8 columns (id mol type diameter density x y z), found {}", t.len())));
-                }
-                let d = num(t[3])?;
-                let rho = num(t[4])?;
-                if !(d > 0.0 && d.is_finite()) {
-                    return Err(err(ln, format!("diameter {d} must be > 0")));
-                }
-                if !(rho > 0.0 && rho.is_finite()) {
-                    return Err(err(ln, format!("density {rho} must be > 0")));
-                }
-                atoms.push((
-                    int(t[0])?,
-                    0.5 * d,
-                    rho,
-                    [num(t[5])?, num(t[6])?, num(t[7])?],
-                    ln,
-                ));
-            }
+            "Atoms" => raw.atoms.push(atom_line(&t, ln, err)?),
             "Bonds" => {
                 if t.len() < 4 {
                     return Err(err(
@@ -111,64 +124,144 @@ pub fn parse(text: &str, path: &Path) -> Result<LammpsStructure, DemError> {
                         "a Bonds line needs 4 columns (id type atom1 atom2)".into(),
                     ));
                 }
-                let (a, b) = (int(t[2])?, int(t[3])?);
+                let (a, b) = (int(t[2], ln, err)?, int(t[3], ln, err)?);
                 if a == b {
                     return Err(err(ln, format!("bond from atom {a} to itself")));
                 }
-                bonds_raw.push((a, b, ln));
+                raw.bonds.push((a, b, ln));
             }
             _ => {}
         }
     }
-    if let Some((n, hl)) = n_atoms {
-        if n != atoms.len() {
-            return Err(err(
-                hl,
-                format!("header says {n} atoms, Atoms section has {}", atoms.len()),
-            ));
-        }
-    }
-    if let Some((n, hl)) = n_bonds {
-        if n != bonds_raw.len() {
-            return Err(err(
-                hl,
-                format!(
-                    "header says {n} bonds, Bonds section has {}",
-                    bonds_raw.len()
-                ),
-            ));
-        }
-    }
-    if atoms.is_empty() {
-        return Err(err(0, "no atoms (no Atoms section with data lines)".into()));
-    }
-    atoms.sort_by_key(|a| (a.0, a.4));
-    if let Some(w) = atoms.windows(2).find(|w| w[0].0 == w[1].0) {
+    Ok(raw)
+}
+
+/// A number of line `ln`.
+fn num(s: &str, ln: usize, err: &impl Fn(usize, String) -> DemError) -> Result<f64, DemError> {
+    s.parse::<f64>()
+        .map_err(|_| err(ln, format!("`{s}` is not a number")))
+}
+
+/// A positive integer of line `ln`.
+fn int(s: &str, ln: usize, err: &impl Fn(usize, String) -> DemError) -> Result<u64, DemError> {
+    s.parse::<u64>()
+        .map_err(|_| err(ln, format!("`{s}` is not a positive integer")))
+}
+
+/// One Atoms line, split into its columns `t`.
+fn atom_line(
+    t: &[&str],
+    ln: usize,
+    err: &impl Fn(usize, String) -> DemError,
+) -> Result<RawAtom, DemError> {
+    if t.len() < 8 {
         return Err(err(
-            w[1].4,
-            format!("atom id {} already used on line {}", w[1].0, w[0].4),
+            ln,
+            format!(
+                "an Atoms line needs 8 columns (id mol type diameter density x y z), found {}",
+                t.len()
+            ),
         ));
     }
-    // two atoms at one point have no contact normal (the run would go NaN)
+    let d = num(t[3], ln, err)?;
+    let rho = num(t[4], ln, err)?;
+    if !(d > 0.0 && d.is_finite()) {
+        return Err(err(ln, format!("diameter {d} must be > 0")));
+    }
+    if !(rho > 0.0 && rho.is_finite()) {
+        return Err(err(ln, format!("density {rho} must be > 0")));
+    }
+    Ok(RawAtom {
+        id: int(t[0], ln, err)?,
+        radius: 0.5 * d,
+        density: rho,
+        pos: [
+            num(t[5], ln, err)?,
+            num(t[6], ln, err)?,
+            num(t[7], ln, err)?,
+        ],
+        line: ln,
+    })
+}
+
+impl RawData {
+    /// The sections hold as many atoms and bonds as the header says, and
+    /// at least one atom.
+    fn check_counts(&self, err: &impl Fn(usize, String) -> DemError) -> Result<(), DemError> {
+        if let Some((n, hl)) = self.n_atoms {
+            if n != self.atoms.len() {
+                return Err(err(
+                    hl,
+                    format!(
+                        "header says {n} atoms, Atoms section has {}",
+                        self.atoms.len()
+                    ),
+                ));
+            }
+        }
+        if let Some((n, hl)) = self.n_bonds {
+            if n != self.bonds.len() {
+                return Err(err(
+                    hl,
+                    format!(
+                        "header says {n} bonds, Bonds section has {}",
+                        self.bonds.len()
+                    ),
+                ));
+            }
+        }
+        if self.atoms.is_empty() {
+            return Err(err(0, "no atoms (no Atoms section with data lines)".into()));
+        }
+        Ok(())
+    }
+}
+
+/// Sorts the atoms by id and refuses an id used twice and two atoms at one
+/// point (they have no contact normal: the run would go NaN).
+fn check_atoms(
+    atoms: &mut [RawAtom],
+    err: &impl Fn(usize, String) -> DemError,
+) -> Result<(), DemError> {
+    atoms.sort_by_key(|a| (a.id, a.line));
+    if let Some(w) = atoms.windows(2).find(|w| w[0].id == w[1].id) {
+        return Err(err(
+            w[1].line,
+            format!("atom id {} already used on line {}", w[1].id, w[0].line),
+        ));
+    }
     let mut by_pos: Vec<usize> = (0..atoms.len()).collect();
     by_pos.sort_by(|&a, &b| {
-        let (p, q) = (atoms[a].3, atoms[b].3);
+        let (p, q) = (atoms[a].pos, atoms[b].pos);
         p[0].total_cmp(&q[0])
             .then(p[1].total_cmp(&q[1]))
             .then(p[2].total_cmp(&q[2]))
     });
-    if let Some(w) = by_pos.windows(2).find(|w| atoms[w[0]].3 == atoms[w[1]].3) {
+    if let Some(w) = by_pos
+        .windows(2)
+        .find(|w| atoms[w[0]].pos == atoms[w[1]].pos)
+    {
         let (a, b) = (&atoms[w[0]], &atoms[w[1]]);
-        let (first, second) = if a.4 < b.4 { (a, b) } else { (b, a) };
+        let (first, second) = if a.line < b.line { (a, b) } else { (b, a) };
         return Err(err(
-            second.4,
+            second.line,
             format!(
                 "atom {} sits at the same point as atom {} (line {})",
-                second.0, first.0, first.4
+                second.id, first.id, first.line
             ),
         ));
     }
-    let ids: Vec<u64> = atoms.iter().map(|a| a.0).collect();
+    Ok(())
+}
+
+/// The bonds as sorted pairs of 0-based indices into `ids` (the atom ids in
+/// increasing order); refuses a bond to a missing atom and a bond listed
+/// twice.
+fn resolve_bonds(
+    ids: &[u64],
+    bonds_raw: Vec<(u64, u64, usize)>,
+    err: &impl Fn(usize, String) -> DemError,
+) -> Result<Vec<(u32, u32)>, DemError> {
     let index = |id: u64, ln: usize| -> Result<u32, DemError> {
         ids.binary_search(&id).map(|k| k as u32).map_err(|_| {
             err(
@@ -195,13 +288,7 @@ pub fn parse(text: &str, path: &Path) -> Result<LammpsStructure, DemError> {
             ),
         ));
     }
-    let bonds: Vec<(u32, u32)> = lined.into_iter().map(|(i, j, _)| (i, j)).collect();
-    Ok(LammpsStructure {
-        pos: atoms.iter().map(|a| a.3).collect(),
-        radius: atoms.iter().map(|a| a.1).collect(),
-        density: atoms.iter().map(|a| a.2).collect(),
-        bonds,
-    })
+    Ok(lined.into_iter().map(|(i, j, _)| (i, j)).collect())
 }
 
 /// Writes a data file readable by LAMMPS (`read_data`) and by [`read`].
