@@ -28,7 +28,7 @@ use std::fmt::Write as _;
 use fertibond_predictor::CoefficientSet;
 
 use super::ExportError;
-use crate::dem::material::Material;
+use crate::dem::material::{InteractionCoefficients, Material};
 use crate::measured::{ContactChoice, ContactRanges, MaterialFile};
 
 /// The sheet's header line.
@@ -53,6 +53,22 @@ pub fn sheet(
     contact: &ContactChoice,
     sphere_radius_mm: Option<f64>,
 ) -> Result<String, ExportError> {
+    check(set, sphere_radius_mm)?;
+    let mut sheet = Sheet {
+        out: String::from(HEADER),
+    };
+    sheet.out.push('\n');
+    for k in &set.table {
+        let m = k.moisture_pct;
+        sheet.bonding(set, m, k.params, sphere_radius_mm);
+        sheet.material(set, material, m);
+        sheet.interaction(material, contact, m);
+    }
+    Ok(sheet.out)
+}
+
+/// Refuses a set without knots and a sphere radius that is not positive.
+fn check(set: &CoefficientSet, sphere_radius_mm: Option<f64>) -> Result<(), ExportError> {
     if set.table.is_empty() {
         return Err(ExportError::Csv {
             path: "coefficient set".into(),
@@ -72,31 +88,50 @@ pub fn sheet(
             });
         }
     }
-    let p = &material.pellet;
-    let g_pellet = p.youngs_modulus_pa / (2.0 * (1.0 + p.poisson_ratio));
-    let mut out = String::from(HEADER);
-    out.push('\n');
-    let mut row = |m: f64,
-                   section: &str,
-                   element: &str,
-                   name: &str,
-                   value: f64,
-                   unit: &str,
-                   range: Option<[f64; 2]>,
-                   source: &str| {
+    Ok(())
+}
+
+/// The sheet as it is written, row by row.
+struct Sheet {
+    out: String,
+}
+
+impl Sheet {
+    /// One row: at moisture `m`, `value` (in `unit`) of field `name` of
+    /// `element` in `section`, Table 2's range if any, and its source.
+    #[allow(clippy::too_many_arguments)]
+    fn row(
+        &mut self,
+        m: f64,
+        section: &str,
+        element: &str,
+        name: &str,
+        value: f64,
+        unit: &str,
+        range: Option<[f64; 2]>,
+        source: &str,
+    ) {
         let (lo, hi) = range.map_or((String::new(), String::new()), |[a, b]| {
             (format!("{a}"), format!("{b}"))
         });
         let _ = writeln!(
-            out,
+            self.out,
             "{m},{section},{element},{},{value:e},{unit},{lo},{hi},{}",
             field(name),
             field(source)
         );
-    };
-    for k in &set.table {
-        let m = k.moisture_pct;
-        let [a, b, d, e] = k.params;
+    }
+
+    /// The Bonding rows of the knot at moisture `m` with A, B, D, E
+    /// `params`.
+    fn bonding(
+        &mut self,
+        set: &CoefficientSet,
+        m: f64,
+        params: [f64; 4],
+        sphere_radius_mm: Option<f64>,
+    ) {
+        let [a, b, d, e] = params;
         let knot = format!("set {:?}, knot at {m} %", set.name.as_str());
         let bonding = [
             ("Normal Stiffness per unit Area", a, "N/m^3"),
@@ -106,131 +141,99 @@ pub fn sheet(
             ("Bonded Disk Radius", e, "mm"),
         ];
         for (name, v, unit) in bonding {
-            row(m, "Bonding", "pellet-pellet", name, v, unit, None, &knot);
+            self.row(m, "Bonding", "pellet-pellet", name, v, unit, None, &knot);
         }
         if let Some(r) = sphere_radius_mm {
-            row(
+            let source = format!("Bonding V2: bonded disk radius / sphere radius {r} mm");
+            let name = "Bonded Disk Scale";
+            self.row(
                 m,
                 "Bonding",
                 "pellet-pellet",
-                "Bonded Disk Scale",
+                name,
                 e / r,
                 "-",
                 None,
-                &format!("Bonding V2: bonded disk radius / sphere radius {r} mm"),
+                &source,
             );
         }
-        let t1 = "Table 1";
-        row(
-            m,
-            "Material",
-            "pellet",
-            "Poisson's Ratio",
-            p.poisson_ratio,
-            "-",
-            None,
-            t1,
-        );
-        row(
-            m,
-            "Material",
-            "pellet",
-            "Solids Density",
-            p.density_kg_per_m3,
-            "kg/m^3",
-            None,
-            "Table 1 bulk density (divide by the bonded pellet's solid fraction for solid spheres)",
-        );
-        row(
-            m,
-            "Material",
-            "pellet",
-            "Shear Modulus",
-            g_pellet,
-            "Pa",
-            None,
-            "Table 1: E / (2 (1 + nu))",
-        );
+    }
+
+    /// The Material rows of the pellet (Table 1) and the steel.
+    fn material(&mut self, set: &CoefficientSet, material: &MaterialFile, m: f64) {
+        let p = &material.pellet;
+        let g_pellet = p.youngs_modulus_pa / (2.0 * (1.0 + p.poisson_ratio));
         let steel = "the paper's steel (p. 51)";
-        row(
-            m,
-            "Material",
-            "steel",
-            "Poisson's Ratio",
-            set.vane.poisson_ratio,
-            "-",
-            None,
-            steel,
-        );
-        row(
-            m,
-            "Material",
-            "steel",
-            "Solids Density",
-            Material::STEEL.density_kg_per_m3,
-            "kg/m^3",
-            None,
-            "steel, fertibond's DEM default",
-        );
-        row(
-            m,
-            "Material",
-            "steel",
-            "Shear Modulus",
-            set.vane.shear_modulus_pa,
-            "Pa",
-            None,
-            steel,
-        );
+        let rows = [
+            ("pellet", "Poisson's Ratio", p.poisson_ratio, "-", "Table 1"),
+            (
+                "pellet",
+                "Solids Density",
+                p.density_kg_per_m3,
+                "kg/m^3",
+                "Table 1 bulk density (divide by the bonded pellet's solid fraction for solid spheres)",
+            ),
+            (
+                "pellet",
+                "Shear Modulus",
+                g_pellet,
+                "Pa",
+                "Table 1: E / (2 (1 + nu))",
+            ),
+            ("steel", "Poisson's Ratio", set.vane.poisson_ratio, "-", steel),
+            (
+                "steel",
+                "Solids Density",
+                Material::STEEL.density_kg_per_m3,
+                "kg/m^3",
+                "steel, fertibond's DEM default",
+            ),
+            ("steel", "Shear Modulus", set.vane.shear_modulus_pa, "Pa", steel),
+        ];
+        for (element, name, v, unit, source) in rows {
+            self.row(m, "Material", element, name, v, unit, None, source);
+        }
+    }
+
+    /// The Interaction rows: the coefficients the calibration used, with
+    /// Table 2's ranges at moisture `m` where Table 2 has a row there.
+    fn interaction(&mut self, material: &MaterialFile, contact: &ContactChoice, m: f64) {
+        type Range = fn(&ContactRanges) -> [f64; 2];
         let t2 = material
             .contact
             .iter()
             .find(|c| (c.moisture_content_pct - m).abs() <= 0.05);
-        let ranges = |f: fn(&ContactRanges) -> [f64; 2]| t2.map(f);
         let chosen = "calibration value: midpoint of Table 2's ranges common to every moisture";
-        let pp = &contact.pellet_pellet;
-        let ps = &contact.pellet_plate;
-        let inter = [
+        let pairs: [(&str, &InteractionCoefficients, [Range; 3]); 2] = [
             (
                 "pellet-pellet",
-                "Coefficient of Restitution",
-                pp.restitution,
-                ranges(|c| c.ff_restitution),
-            ),
-            (
-                "pellet-pellet",
-                "Coefficient of Static Friction",
-                pp.friction,
-                ranges(|c| c.ff_static_friction),
-            ),
-            (
-                "pellet-pellet",
-                "Coefficient of Rolling Friction",
-                pp.rolling_friction,
-                ranges(|c| c.ff_rolling_friction),
+                &contact.pellet_pellet,
+                [
+                    |c| c.ff_restitution,
+                    |c| c.ff_static_friction,
+                    |c| c.ff_rolling_friction,
+                ],
             ),
             (
                 "pellet-steel",
-                "Coefficient of Restitution",
-                ps.restitution,
-                ranges(|c| c.fs_restitution),
-            ),
-            (
-                "pellet-steel",
-                "Coefficient of Static Friction",
-                ps.friction,
-                ranges(|c| c.fs_static_friction),
-            ),
-            (
-                "pellet-steel",
-                "Coefficient of Rolling Friction",
-                ps.rolling_friction,
-                ranges(|c| c.fs_rolling_friction),
+                &contact.pellet_plate,
+                [
+                    |c| c.fs_restitution,
+                    |c| c.fs_static_friction,
+                    |c| c.fs_rolling_friction,
+                ],
             ),
         ];
-        for (el, name, v, r) in inter {
-            row(m, "Interaction", el, name, v, "-", r, chosen);
+        let names = [
+            "Coefficient of Restitution",
+            "Coefficient of Static Friction",
+            "Coefficient of Rolling Friction",
+        ];
+        for (el, co, ranges) in pairs {
+            let values = [co.restitution, co.friction, co.rolling_friction];
+            for ((name, v), r) in names.into_iter().zip(values).zip(ranges) {
+                self.row(m, "Interaction", el, name, v, "-", t2.map(r), chosen);
+            }
         }
     }
-    Ok(out)
 }
