@@ -41,10 +41,13 @@ use serde::Serialize;
 use super::box_behnken::BoxBehnken;
 use super::context::Ctx;
 use super::error::RegenError;
-use crate::measured::{MeasuredSet, MoistureLevel};
 use super::inverse::Inverse;
 use super::result::ValidationRow;
-use fertibond_predictor::{CodedQuadratic, ReferencePredictor, TermCoefficient};
+use crate::fit::FittedModel;
+use crate::measured::{MeasuredSet, MoistureLevel};
+use fertibond_predictor::{
+    CodedQuadratic, CoefficientSet, ReferencePredictor, Term, TermCoefficient,
+};
 
 /// Bootstrap resamples per regeneration.
 pub const BOOTSTRAP_RESAMPLES: usize = 1000;
@@ -173,20 +176,9 @@ pub(crate) fn run(
     })
 }
 
-#[allow(clippy::too_many_arguments)]
-fn resample(
-    seed: u64,
-    measured: &MeasuredSet,
-    levels: &[MoistureLevel],
-    bbd: &BoxBehnken,
-    inverse: &Inverse,
-    validation: &[ValidationRow],
-    moisture_line: (f64, f64),
-) -> BootstrapSummary {
-    let model = &bbd.y2_full;
-    let terms: Vec<_> = model.coefficients.iter().map(|c| c.term).collect();
-    let (n, p) = (model.observed.len(), terms.len());
-    // The packing pool: centre points and validation replicates.
+/// The packing pool of step 1: the centre points' deviations, then each
+/// moisture's validation replicates'; with the number of each.
+fn packing_pool(model: &FittedModel, validation: &[ValidationRow]) -> (Vec<f64>, usize, usize) {
     let mut pool = Vec::new();
     let centre: Vec<f64> = model
         .coded_runs
@@ -202,7 +194,13 @@ fn resample(
         deviations(&sims, &mut pool);
     }
     let n_val = pool.len() - n_centre;
-    // The fit: residuals and the least-squares operator of the design.
+    (pool, n_centre, n_val)
+}
+
+/// Step 2's fixed parts: the least-squares operator `(XᵀX)⁻¹ Xᵀ` of the
+/// coded design and the scaled residuals.
+fn fit_operator(model: &FittedModel, terms: &[Term]) -> (DMatrix<f64>, Vec<f64>) {
+    let (n, p) = (model.observed.len(), terms.len());
     let x = DMatrix::from_fn(n, p, |r, c| terms[c].basis(&model.coded_runs[r]));
     let c = DMatrix::from_row_slice(p, p, &model.xtx_inv);
     let op = &c * x.transpose();
@@ -213,29 +211,147 @@ fn resample(
         .zip(&model.fitted)
         .map(|(y, f)| scale * (y - f))
         .collect();
-    // The measured samples: their level and residual about the line.
-    let (c0, c1) = moisture_line;
-    let samples: Vec<(usize, f64)> = measured
-        .samples
-        .iter()
-        .filter_map(|s| {
-            levels
-                .iter()
-                .position(|l| (s.moisture_content_pct - l.moisture_content_pct).abs() < 1e-9)
-                .map(|j| (j, s.moisture_content_pct))
-        })
-        .collect();
-    let ns = samples.len();
-    let line_scale = (ns as f64 / (ns.saturating_sub(2)).max(1) as f64).sqrt();
-    let line_resid: Vec<f64> = measured
-        .samples
-        .iter()
-        .map(|s| line_scale * (s.max_load_n - (c0 + c1 * s.moisture_content_pct)))
-        .collect();
+    (op, resid)
+}
+
+/// Step 3's fixed parts: the measured samples at a level (the level's index
+/// and the sample's moisture) and every sample's scaled residual about the
+/// moisture line.
+struct Measurement<'a> {
+    levels: &'a [MoistureLevel],
+    line: (f64, f64),
+    samples: Vec<(usize, f64)>,
+    line_resid: Vec<f64>,
+}
+
+impl<'a> Measurement<'a> {
+    fn new(measured: &MeasuredSet, levels: &'a [MoistureLevel], line: (f64, f64)) -> Self {
+        let (c0, c1) = line;
+        let samples: Vec<(usize, f64)> = measured
+            .samples
+            .iter()
+            .filter_map(|s| {
+                levels
+                    .iter()
+                    .position(|l| (s.moisture_content_pct - l.moisture_content_pct).abs() < 1e-9)
+                    .map(|j| (j, s.moisture_content_pct))
+            })
+            .collect();
+        let ns = samples.len();
+        let line_scale = (ns as f64 / (ns.saturating_sub(2)).max(1) as f64).sqrt();
+        let line_resid: Vec<f64> = measured
+            .samples
+            .iter()
+            .map(|s| line_scale * (s.max_load_n - (c0 + c1 * s.moisture_content_pct)))
+            .collect();
+        Measurement {
+            levels,
+            line,
+            samples,
+            line_resid,
+        }
+    }
+
+    /// One resample of step 3: the resampled samples as (moisture, load)
+    /// and the mean load per level (a level without samples keeps its
+    /// measured mean).
+    fn draw(&self, rng: &mut ChaCha8Rng) -> (Vec<(f64, f64)>, Vec<f64>) {
+        let (c0, c1) = self.line;
+        let mut pts = Vec::with_capacity(self.samples.len());
+        let mut sums = vec![(0.0, 0usize); self.levels.len()];
+        for (j, m) in &self.samples {
+            let y = c0 + c1 * m + self.line_resid[rng.gen_range(0..self.line_resid.len())];
+            pts.push((*m, y));
+            sums[*j].0 += y;
+            sums[*j].1 += 1;
+        }
+        let targets: Vec<f64> = sums
+            .iter()
+            .zip(self.levels)
+            .map(|(&(s, k), l)| if k > 0 { s / k as f64 } else { l.mean_load_n })
+            .collect();
+        (pts, targets)
+    }
+}
+
+/// The resampled parameters of step 4, per knot: A, B, D, E of every
+/// resample, and how many targets were clamped.
+struct KnotDraws {
+    params: Vec<[Vec<f64>; 4]>,
+    clamped: Vec<usize>,
+}
+
+impl KnotDraws {
+    /// Solves every knot on the resampled predictor `pred` at the resampled
+    /// `targets` (a knot without one keeps its target).
+    fn add(
+        &mut self,
+        pred: &ReferencePredictor,
+        set: &CoefficientSet,
+        inverse: &Inverse,
+        targets: &[f64],
+    ) {
+        for (j, k) in inverse.knots.iter().enumerate() {
+            let t = targets.get(j).copied().unwrap_or(k.target_n);
+            let (lo, hi) = pred.reachable_load_n();
+            let tc = t.clamp(lo, hi);
+            if tc != t {
+                self.clamped[j] += 1;
+            }
+            if let Ok(x) = pred.parameters_for_load(tc) {
+                for (q, f) in set.max_load.factors().iter().enumerate().take(4) {
+                    self.params[j][q].push(f.coding.decode(x[q]));
+                }
+            }
+        }
+    }
+
+    /// The intervals per knot.
+    fn intervals(self, inverse: &Inverse) -> Vec<ParameterIntervals> {
+        inverse
+            .knots
+            .iter()
+            .zip(self.params)
+            .zip(self.clamped)
+            .map(|((k, ps), cl)| {
+                let [a, b, d, e] = ps;
+                ParameterIntervals {
+                    moisture_content_pct: k.moisture_pct,
+                    params: [
+                        interval(k.params[0], a),
+                        interval(k.params[1], b),
+                        interval(k.params[2], d),
+                        interval(k.params[3], e),
+                    ],
+                    clamped: cl,
+                }
+            })
+            .collect()
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn resample(
+    seed: u64,
+    measured: &MeasuredSet,
+    levels: &[MoistureLevel],
+    bbd: &BoxBehnken,
+    inverse: &Inverse,
+    validation: &[ValidationRow],
+    moisture_line: (f64, f64),
+) -> BootstrapSummary {
+    let model = &bbd.y2_full;
+    let terms: Vec<_> = model.coefficients.iter().map(|c| c.term).collect();
+    let n = model.observed.len();
+    let (pool, n_centre, n_val) = packing_pool(model, validation);
+    let (op, resid) = fit_operator(model, &terms);
+    let meas = Measurement::new(measured, levels, moisture_line);
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xB007_5742_0000_0018);
     let nk = inverse.knots.len();
-    let mut params: Vec<[Vec<f64>; 4]> = (0..nk).map(|_| Default::default()).collect();
-    let mut clamped = vec![0usize; nk];
+    let mut draws = KnotDraws {
+        params: (0..nk).map(|_| Default::default()).collect(),
+        clamped: vec![0usize; nk],
+    };
     let (mut c0s, mut c1s) = (Vec::new(), Vec::new());
     let mut refused = 0;
     let mut set = inverse.set.clone();
@@ -253,20 +369,7 @@ fn resample(
                 .map(|f| f + resid[rng.gen_range(0..n)] + delta),
         );
         let beta = &op * ystar;
-        // resampled measurements: level means and the moisture line
-        let mut pts = Vec::with_capacity(ns);
-        let mut sums = vec![(0.0, 0usize); levels.len()];
-        for (j, m) in &samples {
-            let y = c0 + c1 * m + line_resid[rng.gen_range(0..line_resid.len())];
-            pts.push((*m, y));
-            sums[*j].0 += y;
-            sums[*j].1 += 1;
-        }
-        let targets: Vec<f64> = sums
-            .iter()
-            .zip(levels)
-            .map(|(&(s, k), l)| if k > 0 { s / k as f64 } else { l.mean_load_n })
-            .collect();
+        let (pts, targets) = meas.draw(&mut rng);
         if pts.len() >= 3 {
             let (a, b) = line(&pts);
             c0s.push(a);
@@ -289,39 +392,8 @@ fn resample(
             refused += 1;
             continue;
         };
-        for (j, k) in inverse.knots.iter().enumerate() {
-            let t = targets.get(j).copied().unwrap_or(k.target_n);
-            let (lo, hi) = pred.reachable_load_n();
-            let tc = t.clamp(lo, hi);
-            if tc != t {
-                clamped[j] += 1;
-            }
-            if let Ok(x) = pred.parameters_for_load(tc) {
-                for (q, f) in set.max_load.factors().iter().enumerate().take(4) {
-                    params[j][q].push(f.coding.decode(x[q]));
-                }
-            }
-        }
+        draws.add(&pred, &set, inverse, &targets);
     }
-    let per_moisture = inverse
-        .knots
-        .iter()
-        .zip(params)
-        .zip(clamped)
-        .map(|((k, ps), cl)| {
-            let [a, b, d, e] = ps;
-            ParameterIntervals {
-                moisture_content_pct: k.moisture_pct,
-                params: [
-                    interval(k.params[0], a),
-                    interval(k.params[1], b),
-                    interval(k.params[2], d),
-                    interval(k.params[3], e),
-                ],
-                clamped: cl,
-            }
-        })
-        .collect();
     BootstrapSummary {
         resamples: BOOTSTRAP_RESAMPLES,
         refused,
@@ -330,7 +402,7 @@ fn resample(
         centre_point_deviations: n_centre,
         validation_replicate_deviations: n_val,
         measured_samples: measured.samples.len(),
-        per_moisture,
+        per_moisture: draws.intervals(inverse),
         moisture_intercept_n: interval(moisture_line.0, c0s),
         moisture_slope_n_per_pct: interval(moisture_line.1, c1s),
     }
