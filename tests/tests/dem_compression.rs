@@ -2,6 +2,7 @@
 //! time-step convergence of the peak, the summary contents.
 
 use fertibond::dem::{CompressionConfig, CompressionTest};
+use fertibond_validation::small_pellet as small;
 
 /// The pinned state hash of the 0.4 mm default run. A change of physics,
 /// packing or summation order changes it: check the physics tests, then
@@ -10,16 +11,6 @@ const GOLDEN_HASH: u64 = 0x9967_adc7_0445_ea6e;
 
 /// Halving the step must move the peak by less than this (the issue: 1 %).
 const DT_PEAK_TOL: f64 = 0.01;
-
-/// A small pellet that breaks within a short travel.
-fn small() -> CompressionConfig {
-    let mut c = CompressionConfig::default();
-    c.pellet.diameter_mm = 4.0;
-    c.pellet.length_mm = 4.0;
-    c.pellet.packing_fraction = 0.45;
-    c.loading.max_travel_mm = 1.5;
-    c
-}
 
 #[test]
 fn runs_are_bitwise_identical_for_one_and_two_threads() {

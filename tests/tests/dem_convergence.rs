@@ -2,21 +2,12 @@
 //! pairing, statistics, verdicts, outputs, failures and determinism, on the
 //! 4 x 4 mm pellet (43 spheres at seed 1) so the default suite stays fast.
 
-use fertibond::dem::{CompressionConfig, Packing};
+use fertibond::dem::Packing;
 use fertibond::study::convergence::{
     parse_runs_csv, parse_seeds, reuse_runs, run_study, ConvergenceError, ConvergenceRun, Ensemble,
     Factor, PlannedRun, StudyConfig, StudyResult, Verdict,
 };
-
-/// The small pellet of `dem_compression` (breaks within 1.5 mm).
-fn small() -> CompressionConfig {
-    let mut c = CompressionConfig::default();
-    c.pellet.diameter_mm = 4.0;
-    c.pellet.length_mm = 4.0;
-    c.pellet.packing_fraction = 0.45;
-    c.loading.max_travel_mm = 1.5;
-    c
-}
+use fertibond_validation::small_pellet as small;
 
 /// Three packings, both factors halved once. The base plate runs at
 /// 100 mm/s so the halved-speed run costs what a default run does. (At

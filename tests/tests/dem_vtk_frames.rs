@@ -7,13 +7,10 @@
 use fertibond::dem::{CompressionConfig, CompressionTest};
 use vtkio::model::{Attribute, DataSet, Piece};
 
-/// A small pellet that breaks bonds within a short travel.
+/// A small pellet that breaks bonds within a short travel, with frames
+/// every 0.25 mm.
 fn small() -> CompressionConfig {
-    let mut c = CompressionConfig::default();
-    c.pellet.diameter_mm = 4.0;
-    c.pellet.length_mm = 4.0;
-    c.pellet.packing_fraction = 0.45;
-    c.loading.max_travel_mm = 1.5;
+    let mut c = fertibond_validation::small_pellet();
     c.vtk_every_mm = Some(0.25);
     c
 }

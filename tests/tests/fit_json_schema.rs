@@ -3,11 +3,9 @@
 //! fit, the actual-unit equation equals the coded one, the report is a
 //! coding file).
 
-use fertibond::fit::{
-    fit_csv_full, parse_term, read_coding_file, FitReport, FitSettings, ModelKind, SCHEMA_ID,
-};
+use fertibond::fit::{parse_term, read_coding_file, FitReport, SCHEMA_ID};
 use fertibond_predictor::CodedQuadratic;
-use fertibond_validation::data_file;
+use fertibond_validation::paper_bbd_y2 as fit;
 use serde_json::Value;
 
 /// Relative agreement between evaluation paths (coded vs actual units,
@@ -16,16 +14,6 @@ const EVAL_REL_TOL: f64 = 1e-9;
 /// The actual-unit polynomial sums terms of size up to ~1e3 that cancel to
 /// ~80 N (e.g. 642.6 E² against -323 E): a few more digits are lost.
 const ACTUAL_REL_TOL: f64 = 1e-7;
-
-fn fit() -> fertibond::fit::FittedModel {
-    fit_csv_full(
-        &data_file("paper-simulation/table7_bbd_runs.csv"),
-        "Y2",
-        &["A", "B", "D", "E"],
-        &FitSettings::new(ModelKind::Quadratic),
-    )
-    .unwrap()
-}
 
 #[test]
 fn report_has_the_documented_keys() {

@@ -2,25 +2,14 @@
 //! the coded box that is closest to the design centre.
 
 use fertibond::fit::{
-    fit_csv_full, solve_target, FitError, FitSettings, FittedModel, ModelKind, RunData,
-    TargetOptions,
+    solve_target, FitError, FitSettings, FittedModel, ModelKind, RunData, TargetOptions,
 };
-use fertibond_validation::data_file;
+use fertibond_validation::paper_bbd_y2 as bbd_y2;
 
 /// Tolerance on |ŷ − target| checked here (response units, N).
 const TARGET_TOL: f64 = 1e-7;
 /// Slack on the distance comparison with the brute-force ray search (coded).
 const DIST_TOL: f64 = 1e-6;
-
-fn bbd_y2() -> FittedModel {
-    fit_csv_full(
-        &data_file("paper-simulation/table7_bbd_runs.csv"),
-        "Y2",
-        &["A", "B", "D", "E"],
-        &FitSettings::new(ModelKind::Quadratic),
-    )
-    .unwrap()
-}
 
 /// Deterministic quasi-random unit directions in 4-D.
 fn directions(n: usize, k: usize) -> Vec<Vec<f64>> {

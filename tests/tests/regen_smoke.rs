@@ -3,7 +3,8 @@
 //! figures and coefficient files are written and read back, stage times are
 //! printed, and a second invocation resumes without running anything.
 
-use std::process::Command;
+use std::path::Path;
+use std::process::{Command, Output};
 
 use fertibond::export;
 use fertibond_validation::data_dir;
@@ -14,29 +15,55 @@ fn bin() -> std::path::PathBuf {
     std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/release/fertibond")
 }
 
+/// `fertibond regenerate --resolution smoke` into `out` with the `extra`
+/// arguments.
+fn regenerate(out: &Path, extra: &[&str]) -> Output {
+    Command::new(bin())
+        .args(["regenerate", "--resolution", "smoke"])
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .arg("--data")
+        .arg(data_dir())
+        .output()
+        .expect("fertibond binary (cargo build --release -p fertibond)")
+}
+
 #[test]
 fn smoke_regeneration_writes_everything_and_resumes() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("regen");
-    let run = || {
-        Command::new(bin())
-            .args([
-                "regenerate",
-                "--resolution",
-                "smoke",
-                "--threads",
-                "2",
-                "--out",
-            ])
-            .arg(&out)
-            .arg("--data")
-            .arg(data_dir())
-            .output()
-            .expect("fertibond binary (cargo build --release -p fertibond)")
-    };
+    let run = || regenerate(&out, &["--threads", "2"]);
     let first = run();
     let stderr = String::from_utf8_lossy(&first.stderr).to_string();
     assert!(first.status.success(), "{stderr}");
+    let (g, report) = check_stages_and_files(&out, &stderr);
+    check_ascent(&g["ascent"]);
+    let json = check_export(&out, &g, &report);
+
+    // Resume: nothing left to run, same results.
+    let before = std::fs::read_to_string(out.join("campaigns/validation/results.csv")).unwrap();
+    let second = run();
+    let stderr2 = String::from_utf8_lossy(&second.stderr).to_string();
+    assert!(second.status.success(), "{stderr2}");
+    assert!(stderr2.contains("(0 run now)"), "{stderr2}");
+    assert!(!stderr2.contains("run now) in") || !stderr2.contains("(1 run now)"));
+    let after = std::fs::read_to_string(out.join("campaigns/validation/results.csv")).unwrap();
+    assert_eq!(before, after);
+    assert_eq!(
+        json,
+        std::fs::read_to_string(out.join("coefficients/regenerated.json")).unwrap()
+    );
+
+    // Another seed into the same directory is refused.
+    let third = regenerate(&out, &["--seed", "9", "--quiet"]);
+    assert!(!third.status.success());
+    assert!(String::from_utf8_lossy(&third.stderr).contains("other settings"));
+}
+
+/// Every stage ran (by the first run's `stderr`) and wrote its files into
+/// `out`; returns `regeneration.json` and the report.
+fn check_stages_and_files(out: &Path, stderr: &str) -> (serde_json::Value, String) {
     for stage in [
         "screening",
         "steepest-ascent",
@@ -79,13 +106,16 @@ fn smoke_regeneration_writes_everything_and_resumes() {
     assert_eq!(g["screening"]["runs"].as_array().unwrap().len(), 12);
     assert_eq!(g["bbd"]["runs"].as_array().unwrap().len(), 29);
     assert_eq!(g["validation"].as_array().unwrap().len(), 5);
-    // The steepest-ascent rule: the chosen step is the simulated step
-    // nearest the target; the path ends because a simulated step passed the
-    // target or for a stated reason; no forward step follows the pair that
-    // first passed it; and the predicted path (shifted through the
-    // simulated centre) reaches the target at step n unless the step was
-    // capped.
-    let a = &g["ascent"];
+    (g, report)
+}
+
+/// The steepest-ascent rule, on `regeneration.json`'s `ascent`: the chosen
+/// step is the simulated step nearest the target; the path ends because a
+/// simulated step passed the target or for a stated reason; no forward
+/// step follows the pair that first passed it; and the predicted path
+/// (shifted through the simulated centre) reaches the target at step n
+/// unless the step was capped.
+fn check_ascent(a: &serde_json::Value) {
     let target = a["target_n"].as_f64().unwrap();
     let ascent = a["ascent"].as_bool().unwrap();
     let steps = a["steps"].as_array().unwrap();
@@ -130,11 +160,14 @@ fn smoke_regeneration_writes_everything_and_resumes() {
             "{pred} vs {target}"
         );
     }
-    // The exported set: if the run says the predictor accepted its
-    // surfaces, the JSON reads back through the predictor's own checks and
-    // the blob decodes to the same set; if it says the predictor refused
-    // them, the JSON is there for inspection, no blob is written, and the
-    // report says so.
+}
+
+/// The exported set: if the run (`g`) says the predictor accepted its
+/// surfaces, the JSON reads back through the predictor's own checks and the
+/// blob decodes to the same set; if it says the predictor refused them, the
+/// JSON is there for inspection, no blob is written, and the report says
+/// so. Returns the JSON.
+fn check_export(out: &Path, g: &serde_json::Value, report: &str) -> String {
     let json = std::fs::read_to_string(out.join("coefficients/regenerated.json")).unwrap();
     let blob_path = out.join("coefficients/regenerated.blob");
     if g["predictor_refusal"].is_null() {
@@ -153,37 +186,5 @@ fn smoke_regeneration_writes_everything_and_resumes() {
         assert!(!out.join("coefficients/regenerated.rs").exists());
         assert!(report.contains("The predictor refuses these surfaces"));
     }
-
-    // Resume: nothing left to run, same results.
-    let before = std::fs::read_to_string(out.join("campaigns/validation/results.csv")).unwrap();
-    let second = run();
-    let stderr2 = String::from_utf8_lossy(&second.stderr).to_string();
-    assert!(second.status.success(), "{stderr2}");
-    assert!(stderr2.contains("(0 run now)"), "{stderr2}");
-    assert!(!stderr2.contains("run now) in") || !stderr2.contains("(1 run now)"));
-    let after = std::fs::read_to_string(out.join("campaigns/validation/results.csv")).unwrap();
-    assert_eq!(before, after);
-    assert_eq!(
-        json,
-        std::fs::read_to_string(out.join("coefficients/regenerated.json")).unwrap()
-    );
-
-    // Another seed into the same directory is refused.
-    let third = Command::new(bin())
-        .args([
-            "regenerate",
-            "--resolution",
-            "smoke",
-            "--seed",
-            "9",
-            "--quiet",
-            "--out",
-        ])
-        .arg(&out)
-        .arg("--data")
-        .arg(data_dir())
-        .output()
-        .unwrap();
-    assert!(!third.status.success());
-    assert!(String::from_utf8_lossy(&third.stderr).contains("other settings"));
+    json
 }
