@@ -145,12 +145,55 @@ impl Range {
     }
 }
 
-fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
+/// A stage's outcome: `Ok(false)` when a measurement was impossible (the
+/// stage has said why).
+type Stage = Result<bool, core::fmt::Error>;
+
+fn run(out: &mut Out) -> Stage {
     let cp = match cortex_m::Peripherals::take() {
         Some(cp) => cp,
         None => return Ok(false),
     };
     let counter = InstructionCounter::start(cp.SYST);
+    if !self_checks(out, &counter)? {
+        return Ok(false);
+    }
+    let geometry = ControllerConfig::default().geometry;
+    let set = builtin::paper();
+    let predictor = match Predictor::new(&set) {
+        Ok(p) => p,
+        Err(e) => {
+            writeln!(out, "BENCH FAILED: built-in set: {e}")?;
+            return Ok(false);
+        }
+    };
+    drop(set);
+    if !sweep(out, &counter, &predictor, &geometry)? {
+        return Ok(false);
+    }
+    bounds(out, &counter, &predictor, &geometry)?;
+    let mut c = Controller::unloaded();
+    let mut scratch = CoefficientSet::empty();
+    if !controller_steps(out, &counter, &mut c, &mut scratch)? {
+        return Ok(false);
+    }
+    if !blob_paths(out, &counter, &predictor, &mut c, &mut scratch)? {
+        return Ok(false);
+    }
+    writeln!(
+        out,
+        "INFO size_of_predictor={} size_of_controller={} size_of_coefficient_set={}",
+        core::mem::size_of::<Predictor>(),
+        core::mem::size_of::<Controller>(),
+        core::mem::size_of::<CoefficientSet>()
+    )?;
+    writeln!(out, "BENCH OK")?;
+    Ok(true)
+}
+
+/// The instruction counter runs under `-icount`, and the stack painter
+/// measures a 1 KiB frame as at least 1 KiB and not much more.
+fn self_checks(out: &mut Out, counter: &InstructionCounter) -> Stage {
     writeln!(
         out,
         "INFO systick_ticks_per_instruction={} deterministic={}",
@@ -164,7 +207,6 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
         )?;
         return Ok(false);
     }
-    // The painter must see a 1 KiB frame as at least 1 KiB and not much more.
     match stack_of(|| burn_1k(black_box(7))) {
         Some(s) if (1024..=1024 + 128).contains(&s) => {
             writeln!(out, "INFO stack_probe_selfcheck_1KiB_frame={s} bytes")?
@@ -177,24 +219,25 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
             return Ok(false);
         }
     }
-    let geometry = ControllerConfig::default().geometry;
-    let set = builtin::paper();
-    let predictor = match Predictor::new(&set) {
-        Ok(p) => p,
-        Err(e) => {
-            writeln!(out, "BENCH FAILED: built-in set: {e}")?;
-            return Ok(false);
-        }
-    };
-    drop(set);
+    Ok(true)
+}
+
+/// One full evaluation at mid-range, measured twice at the same call site
+/// (the count must repeat), and the sweep: feasible evaluations (inverse
+/// solved) and the early-out `Infeasible` ones, separately, in both
+/// inverse modes.
+fn sweep(
+    out: &mut Out,
+    counter: &InstructionCounter,
+    predictor: &Predictor,
+    geometry: &SpreaderGeometry,
+) -> Stage {
     let table = predictor.clone().with_mode(InverseMode::Table9).ok();
 
-    // One full evaluation at mid-range, measured twice at the same call
-    // site: the count must repeat.
     let mut counts = [0.0f32; 2];
     for n in counts.iter_mut() {
         *n = counter
-            .instructions(|| predict(black_box(&predictor), black_box(12.0), black_box(&geometry)))
+            .instructions(|| predict(black_box(predictor), black_box(12.0), black_box(geometry)))
             .0;
     }
     writeln!(
@@ -209,15 +252,13 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
         (counts[0] - counts[1]).abs() < 0.5
     )?;
 
-    // The sweep: feasible evaluations (inverse solved) and the early-out
-    // `Infeasible` ones, separately.
     let mut feasible = Range::new();
     let mut infeasible = Range::new();
     let mut table_range = Range::new();
     let mut worst_stack = 0usize;
     for m in SWEEP_PCT {
         let (n, r) = counter
-            .instructions(|| predict(black_box(&predictor), black_box(m), black_box(&geometry)));
+            .instructions(|| predict(black_box(predictor), black_box(m), black_box(geometry)));
         match r {
             Ok(_) => feasible.add(n),
             Err(_) => infeasible.add(n),
@@ -227,7 +268,7 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
             "INFO moisture_pct={m} instructions={n:.0} ok={}",
             r.is_ok()
         )?;
-        match stack_of(|| predict(black_box(&predictor), black_box(m), black_box(&geometry))) {
+        match stack_of(|| predict(black_box(predictor), black_box(m), black_box(geometry))) {
             Some(s) => worst_stack = worst_stack.max(s),
             None => {
                 writeln!(out, "BENCH FAILED: stack overflow in predict")?;
@@ -236,10 +277,9 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
         }
         if let Some(t) = &table {
             let (n, _) =
-                counter.instructions(|| predict(black_box(t), black_box(m), black_box(&geometry)));
+                counter.instructions(|| predict(black_box(t), black_box(m), black_box(geometry)));
             table_range.add(n);
-            if let Some(s) = stack_of(|| predict(black_box(t), black_box(m), black_box(&geometry)))
-            {
+            if let Some(s) = stack_of(|| predict(black_box(t), black_box(m), black_box(geometry))) {
                 worst_stack = worst_stack.max(s);
             }
         }
@@ -267,10 +307,18 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
         )?;
     }
     writeln!(out, "FIGURE stack_predict_max {worst_stack} bytes")?;
+    Ok(true)
+}
 
-    // The prediction bounds (the whole chain plus both intervals) and the
-    // conservative disc limit alone (the moisture line's interval), worst
-    // over the sweep's feasible moistures, at the highest level.
+/// The prediction bounds (the whole chain plus both intervals) and the
+/// conservative disc limit alone (the moisture line's interval), worst over
+/// the sweep's feasible moistures, at the highest level.
+fn bounds(
+    out: &mut Out,
+    counter: &InstructionCounter,
+    predictor: &Predictor,
+    geometry: &SpreaderGeometry,
+) -> Result<(), core::fmt::Error> {
     let conf = Confidence::P999;
     let mut bounds_max = 0.0f32;
     let mut lower_max = 0.0f32;
@@ -278,9 +326,9 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
     for m in SWEEP_PCT {
         let (n, r) = counter.instructions(|| {
             predict_bounds(
-                black_box(&predictor),
+                black_box(predictor),
                 black_box(m),
-                black_box(&geometry),
+                black_box(geometry),
                 black_box(conf),
             )
         });
@@ -289,18 +337,18 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
         }
         let (n, _) = counter.instructions(|| {
             conservative(
-                black_box(&predictor),
+                black_box(predictor),
                 black_box(m),
-                black_box(&geometry),
+                black_box(geometry),
                 black_box(conf),
             )
         });
         lower_max = lower_max.max(n);
         if let Some(s) = stack_of(|| {
             predict_bounds(
-                black_box(&predictor),
+                black_box(predictor),
                 black_box(m),
-                black_box(&geometry),
+                black_box(geometry),
                 black_box(conf),
             )
             .is_ok()
@@ -319,12 +367,20 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
         lower_max
     )?;
     writeln!(out, "FIGURE stack_predict_bounds_max {bounds_stack} bytes")?;
+    Ok(())
+}
 
-    // Start-up in place (the firmware's path): the built-in set written
-    // into the scratch, compiled into the controller's storage.
-    let mut c = Controller::unloaded();
-    let mut scratch = CoefficientSet::empty();
-    match stack_of(|| start(black_box(&mut c), black_box(&mut scratch))) {
+/// Start-up in place (the firmware's path: the built-in set written into
+/// the scratch, compiled into the controller's storage), the controller's
+/// steps over the sweep on the predicted load and on its lower bound, and
+/// a restart on the default configuration.
+fn controller_steps(
+    out: &mut Out,
+    counter: &InstructionCounter,
+    c: &mut Controller,
+    scratch: &mut CoefficientSet,
+) -> Stage {
+    match stack_of(|| start(black_box(&mut *c), black_box(&mut *scratch))) {
         Some(s) if c.fallback_rpm() > 0.0 => {
             writeln!(out, "FIGURE stack_controller_start {s} bytes")?
         }
@@ -343,12 +399,12 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
     let mut step_max = 0.0f32;
     let mut step_stack = 0usize;
     for (k, m) in SWEEP_PCT.iter().enumerate() {
-        let (n, st) = counter.instructions(|| step(black_box(&mut c), black_box(*m)));
+        let (n, st) = counter.instructions(|| step(black_box(&mut *c), black_box(*m)));
         // The first readings only warm up the monitor (no prediction).
         if k >= 3 && st.prediction.is_some() {
             step_max = step_max.max(n);
         }
-        if let Some(s) = stack_of(|| step(black_box(&mut c), black_box(*m))) {
+        if let Some(s) = stack_of(|| step(black_box(&mut *c), black_box(*m))) {
             step_stack = step_stack.max(s);
         }
     }
@@ -366,8 +422,8 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
         limit_basis: LimitBasis::LowerBound(Confidence::P95),
         ..ControllerConfig::default()
     };
-    let lc = &mut c;
-    if lc.init_builtin(lower_config, &mut scratch).is_err() {
+    let lc = &mut *c;
+    if lc.init_builtin(lower_config, scratch).is_err() {
         writeln!(out, "BENCH FAILED: conservative controller start-up failed")?;
         return Ok(false);
     }
@@ -391,24 +447,34 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
         out,
         "FIGURE stack_controller_step_lower_bound_max {lower_step_stack} bytes"
     )?;
-    if c.init_builtin(ControllerConfig::default(), &mut scratch)
+    if c.init_builtin(ControllerConfig::default(), scratch)
         .is_err()
     {
         writeln!(out, "BENCH FAILED: controller restart failed")?;
         return Ok(false);
     }
+    Ok(true)
+}
 
-    // A blob load: decode in place, CRC, validate, compile in place (the
-    // path the controller takes), and the by-value paths for comparison.
+/// A blob load: decode in place, CRC, validate, compile in place (the path
+/// the controller takes), the by-value paths for comparison, and a blob
+/// update of the controller `c`.
+fn blob_paths(
+    out: &mut Out,
+    counter: &InstructionCounter,
+    predictor: &Predictor,
+    c: &mut Controller,
+    scratch: &mut CoefficientSet,
+) -> Stage {
     let mut work = Predictor::unloaded();
     let (n, ok) = counter.instructions(|| {
         compile_blob(
             black_box(&mut work),
             black_box(BLOBS.paper),
-            black_box(&mut scratch),
+            black_box(&mut *scratch),
         )
     });
-    if !ok || work != predictor {
+    if !ok || work != *predictor {
         writeln!(
             out,
             "BENCH FAILED: the paper blob did not compile to the built-in predictor"
@@ -417,7 +483,7 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
     }
     writeln!(out, "FIGURE instructions_blob_load {:.0} instructions", n)?;
     let (n, _) =
-        counter.instructions(|| load_blob_into(black_box(BLOBS.paper), black_box(&mut scratch)));
+        counter.instructions(|| load_blob_into(black_box(BLOBS.paper), black_box(&mut *scratch)));
     writeln!(out, "INFO instructions_blob_load_from_blob_into={n:.0}")?;
     let (n, _) = counter.instructions(|| load_blob(black_box(BLOBS.paper)));
     writeln!(out, "INFO instructions_blob_load_by_value={n:.0}")?;
@@ -426,23 +492,23 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
         compile_blob(
             black_box(&mut work),
             black_box(BLOBS.paper),
-            black_box(&mut scratch),
+            black_box(&mut *scratch),
         )
     }) {
         writeln!(out, "FIGURE stack_predictor_compile_blob_into {s} bytes")?;
     }
     if let Some(s) =
-        stack_of(|| load_blob_into(black_box(BLOBS.paper), black_box(&mut scratch)).is_ok())
+        stack_of(|| load_blob_into(black_box(BLOBS.paper), black_box(&mut *scratch)).is_ok())
     {
         writeln!(out, "INFO stack_predictor_from_blob_into={s} bytes")?;
     }
     if let Some(s) = stack_of(|| CoefficientSet::from_blob(black_box(BLOBS.paper)).is_ok()) {
         writeln!(out, "INFO stack_from_blob_by_value={s} bytes")?;
     }
-    if let Some(s) = stack_of(|| paper_into(black_box(&mut scratch))) {
+    if let Some(s) = stack_of(|| paper_into(black_box(&mut *scratch))) {
         writeln!(out, "FIGURE stack_builtin_paper_into {s} bytes")?;
     }
-    if let Some(s) = stack_of(|| compile(black_box(&mut work), black_box(&scratch))) {
+    if let Some(s) = stack_of(|| compile(black_box(&mut work), black_box(&*scratch))) {
         writeln!(out, "FIGURE stack_predictor_compile_into {s} bytes")?;
     }
     let set = builtin::paper();
@@ -460,9 +526,9 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
     }
     match stack_of(|| {
         update(
-            black_box(&mut c),
+            black_box(&mut *c),
             black_box(BLOBS.paper),
-            black_box(&mut scratch),
+            black_box(&mut *scratch),
         )
     }) {
         Some(s) => writeln!(out, "FIGURE stack_blob_update {s} bytes")?,
@@ -471,14 +537,6 @@ fn run(out: &mut Out) -> Result<bool, core::fmt::Error> {
             return Ok(false);
         }
     }
-    writeln!(
-        out,
-        "INFO size_of_predictor={} size_of_controller={} size_of_coefficient_set={}",
-        core::mem::size_of::<Predictor>(),
-        core::mem::size_of::<Controller>(),
-        core::mem::size_of::<CoefficientSet>()
-    )?;
-    writeln!(out, "BENCH OK")?;
     Ok(true)
 }
 
