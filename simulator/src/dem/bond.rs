@@ -555,5 +555,22 @@ impl LaneBond for Bond {
     }
 }
 
+/// The bitwise tests' comparison of two bond states.
+#[cfg(test)]
+impl Bond {
+    /// Asserts that `self` and `other` (bond `k` of the test) hold the
+    /// same flags and the same bits of every stored value.
+    pub(crate) fn assert_same_bits(&self, other: &Bond, k: usize) {
+        let bits = |v: V3| v.map(f64::to_bits);
+        let (x, b) = (self, other);
+        assert_eq!((x.intact, x.broke_now), (b.intact, b.broke_now), "bond {k}");
+        assert_eq!(x.f_n.to_bits(), b.f_n.to_bits(), "bond {k}");
+        assert_eq!(x.m_n.to_bits(), b.m_n.to_bits(), "bond {k}");
+        assert_eq!(bits(x.f_t), bits(b.f_t), "bond {k}");
+        assert_eq!(bits(x.m_t), bits(b.m_t), "bond {k}");
+        assert_eq!(bits(x.n_prev), bits(b.n_prev), "bond {k}");
+    }
+}
+
 #[cfg(test)]
 mod tests;

@@ -537,15 +537,7 @@ fn geometry(l: &mut Lanes, law: &BondLaw) {
             unit_or_zero(vec3::cross(rb, vec3::cross(rb, r0))),
         );
         put(&mut l.tdir, k, unit_or_zero(vec3::cross(r0, rb)));
-        // the frame m that takes z onto r_b (Wang & Mora 2009)
-        let sq = std::f64::consts::SQRT_2 * 0.5;
-        let mut mq = [sq * ((r_mag + rb[2]).max(0.0) * rinv).sqrt(), 0.0, 0.0, 0.0];
-        let rxy = (rb[0] * rb[0] + rb[1] * rb[1]).sqrt();
-        if rxy != 0.0 {
-            let m = -sq / rxy * ((r_mag - rb[2]).max(0.0) * rinv).sqrt();
-            mq[1] = m * rb[1];
-            mq[2] = -m * rb[0];
-        }
+        let mq = frame_m(rb, r_mag, rinv);
         // relative rotation of sphere 1 against sphere 2, in frame m
         let q21 = qmul(qmul(qconj(mq), qmul(q2inv, q1)), mq);
         let t = (q21[0] * q21[0] + q21[3] * q21[3]).sqrt();
@@ -571,49 +563,76 @@ fn shear_bend_twist(l: &mut Lanes, law: &BondLaw) {
         let (mq, q21) = (at(&l.mq, k), at(&l.q21, k));
         let mut fs = vec3::scale(at(&l.sdir, k), ks * r_mag * gamma);
         let mut ts = vec3::scale(at(&l.tdir, k), 0.5 * r_mag * ks * r_mag * gamma);
-        let mut psi = if l.t[k] != 0.0 {
+        let psi = if l.t[k] != 0.0 {
             2.0 * l.acos_psi[k]
         } else {
             0.0
         };
-        if q21[3] < 0.0 {
-            psi = -psi;
-        }
-        if q21[3] == 0.0 {
-            psi = 0.0;
-        }
-        let out_plane = q21[0] * q21[0] + q21[3] * q21[3];
-        let in_plane = q21[1] * q21[1] + q21[2] * q21[2];
-        let (cos_phi, sin_phi) = if in_plane == 0.0 {
-            (0.0, 0.0)
-        } else if out_plane == 0.0 {
-            (q21[2] / in_plane.sqrt(), -q21[1] / in_plane.sqrt())
-        } else {
-            let d = (out_plane * in_plane).sqrt();
-            (
-                (q21[1] * q21[3] + q21[0] * q21[2]) / d,
-                (q21[2] * q21[3] - q21[0] * q21[1]) / d,
-            )
-        };
-        let tb = qrot(mq, [-kb * theta * sin_phi, kb * theta * cos_phi, 0.0]);
-        let tt = qrot(mq, [0.0, 0.0, kt * psi]);
-        let fsp = [
-            -0.5 * ks * r_mag * theta * cos_phi,
-            -0.5 * ks * r_mag * theta * sin_phi,
-            0.0,
-        ];
-        let tsp = [
-            0.25 * ks * r_mag * r_mag * theta * sin_phi,
-            -0.25 * ks * r_mag * r_mag * theta * cos_phi,
-            0.0,
-        ];
-        fs = vec3::add(fs, qrot(mq, fsp));
-        ts = vec3::add(ts, qrot(mq, tsp));
+        let [tb, tt, fsb, tsb] = bend_twist(q21, mq, psi, theta, [ks, kt, kb], r_mag);
+        fs = vec3::add(fs, fsb);
+        ts = vec3::add(ts, tsb);
         put(&mut l.fs, k, fs);
         put(&mut l.ts, k, ts);
         put(&mut l.tb, k, tb);
         put(&mut l.tt, k, tt);
     }
+}
+
+/// The frame `m` that takes z onto `r_b` (Wang & Mora 2009), for
+/// `r_mag = |r_b|` and `rinv = 1 / r_mag`.
+#[inline(always)]
+fn frame_m(rb: V3, r_mag: f64, rinv: f64) -> Quat {
+    let sq = std::f64::consts::SQRT_2 * 0.5;
+    let mut mq = [sq * ((r_mag + rb[2]).max(0.0) * rinv).sqrt(), 0.0, 0.0, 0.0];
+    let rxy = (rb[0] * rb[0] + rb[1] * rb[1]).sqrt();
+    if rxy != 0.0 {
+        let m = -sq / rxy * ((r_mag - rb[2]).max(0.0) * rinv).sqrt();
+        mq[1] = m * rb[1];
+        mq[2] = -m * rb[0];
+    }
+    mq
+}
+
+/// From the relative rotation `q21` in frame `mq`, its twist angle `psi`
+/// (before its sign) and its bending angle `theta`, with the shear, twist
+/// and bending stiffnesses `[ks, kt, kb]`: the bending and twisting moments
+/// and the bending's shear force and moment, in sphere 2's frame.
+#[inline(always)]
+fn bend_twist(q21: Quat, mq: Quat, psi: f64, theta: f64, k: [f64; 3], r_mag: f64) -> [V3; 4] {
+    let [ks, kt, kb] = k;
+    let mut psi = psi;
+    if q21[3] < 0.0 {
+        psi = -psi;
+    }
+    if q21[3] == 0.0 {
+        psi = 0.0;
+    }
+    let out_plane = q21[0] * q21[0] + q21[3] * q21[3];
+    let in_plane = q21[1] * q21[1] + q21[2] * q21[2];
+    let (cos_phi, sin_phi) = if in_plane == 0.0 {
+        (0.0, 0.0)
+    } else if out_plane == 0.0 {
+        (q21[2] / in_plane.sqrt(), -q21[1] / in_plane.sqrt())
+    } else {
+        let d = (out_plane * in_plane).sqrt();
+        (
+            (q21[1] * q21[3] + q21[0] * q21[2]) / d,
+            (q21[2] * q21[3] - q21[0] * q21[1]) / d,
+        )
+    };
+    let tb = qrot(mq, [-kb * theta * sin_phi, kb * theta * cos_phi, 0.0]);
+    let tt = qrot(mq, [0.0, 0.0, kt * psi]);
+    let fsp = [
+        -0.5 * ks * r_mag * theta * cos_phi,
+        -0.5 * ks * r_mag * theta * sin_phi,
+        0.0,
+    ];
+    let tsp = [
+        0.25 * ks * r_mag * r_mag * theta * sin_phi,
+        -0.25 * ks * r_mag * r_mag * theta * cos_phi,
+        0.0,
+    ];
+    [tb, tt, qrot(mq, fsp), qrot(mq, tsp)]
 }
 
 /// Step 5 of [`update_block`]: per lane, the stored values and the outputs

@@ -223,3 +223,15 @@ impl BondSink for [BondOut] {
         self[k].live = false;
     }
 }
+
+/// A small deterministic generator (xorshift, no dependency) of values in
+/// [-0.5, 0.5), for the laws' bitwise tests.
+#[cfg(test)]
+pub(crate) fn xorshift(mut state: u64) -> impl FnMut() -> f64 {
+    move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+}

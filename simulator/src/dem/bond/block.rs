@@ -2,7 +2,7 @@
 //! (the equations are in [`super`]'s docs).
 
 use super::super::bond_lanes::{at, put, write_back, BondSink, Ends, Lane, Outputs, BLOCK};
-use super::super::vec3;
+use super::super::vec3::{self, V3};
 use super::{Bond, BondLaw, BreakCriterion};
 
 /// Advances `bonds` by one step (the equations are in the module docs) and
@@ -270,18 +270,8 @@ fn increments<const DAMP: bool>(sc: &mut Scratch, law: &BondLaw, dt: f64) {
         let mut f = vec3::add(vec3::scale(n, f_n), f_t);
         let mut m = vec3::add(vec3::scale(n, m_n), m_t);
         if DAMP {
-            let z2 = 2.0 * law.damping_ratio;
-            let m_star = sc.mi[k] * sc.mj[k] / (sc.mi[k] + sc.mj[k]);
-            let i_star = sc.ii[k] * sc.ij[k] / (sc.ii[k] + sc.ij[k]);
-            let gn = z2 * (law.k_n * s * m_star).sqrt();
-            let gt = z2 * (law.k_t * s * m_star).sqrt();
-            let gtw = z2 * (law.k_twist * s * i_star).sqrt();
-            let gb = z2 * (law.k_bend * s * i_star).sqrt();
-            f = vec3::sub(f, vec3::add(vec3::scale(n, gn * v_n), vec3::scale(v_t, gt)));
-            m = vec3::sub(
-                m,
-                vec3::add(vec3::scale(n, gtw * w_n), vec3::scale(w_t, gb)),
-            );
+            let ends = [sc.mi[k], sc.mj[k], sc.ii[k], sc.ij[k]];
+            (f, m) = damped(law, s, ends, n, (v_n, v_t), (w_n, w_t), (f, m));
         }
         // torques: on j, M + (-l_j n) x F; on i, -M + (l_i n) x (-F)
         let nxf = vec3::cross(n, f);
@@ -329,4 +319,35 @@ fn failures(blk: &[Bond], sc: &mut Scratch, law: &BondLaw) {
     for (k, b) in blk.iter().enumerate() {
         fail[k] |= sc.dist_l[k] > f64::from(b.break_distance);
     }
+}
+
+/// The optional viscous damping ([`super`]'s docs) of a bond with
+/// stiffness scale `s` between spheres of masses and moments of inertia
+/// `[m_i, m_j, I_i, I_j]`, normal `n`, relative velocity `(v_n, v_t)` and
+/// spin `(w_n, w_t)` of its contact point: its force and moment `(f, m)`
+/// less the damping force and moment.
+#[inline(always)]
+pub(super) fn damped(
+    law: &BondLaw,
+    s: f64,
+    ends: [f64; 4],
+    n: V3,
+    (v_n, v_t): (f64, V3),
+    (w_n, w_t): (f64, V3),
+    (f, m): (V3, V3),
+) -> (V3, V3) {
+    let [mi, mj, ii, ij] = ends;
+    let z2 = 2.0 * law.damping_ratio;
+    let m_star = mi * mj / (mi + mj);
+    let i_star = ii * ij / (ii + ij);
+    let gn = z2 * (law.k_n * s * m_star).sqrt();
+    let gt = z2 * (law.k_t * s * m_star).sqrt();
+    let gtw = z2 * (law.k_twist * s * i_star).sqrt();
+    let gb = z2 * (law.k_bend * s * i_star).sqrt();
+    let f = vec3::sub(f, vec3::add(vec3::scale(n, gn * v_n), vec3::scale(v_t, gt)));
+    let m = vec3::sub(
+        m,
+        vec3::add(vec3::scale(n, gtw * w_n), vec3::scale(w_t, gb)),
+    );
+    (f, m)
 }

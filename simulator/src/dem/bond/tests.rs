@@ -1,4 +1,5 @@
 use super::*;
+use crate::dem::bond_lanes::xorshift;
 use crate::dem::particles::Particles;
 
 /// The bond-by-bond form of the update (each bond computes its own
@@ -44,18 +45,8 @@ fn reference_update(b: &mut Bond, law: &BondLaw, p: &Particles, dt: f64) -> Opti
     let mut f = vec3::add(vec3::scale(n, b.f_n), b.f_t);
     let mut m = vec3::add(vec3::scale(n, b.m_n), b.m_t);
     if law.damping_ratio > 0.0 {
-        let z2 = 2.0 * law.damping_ratio;
-        let m_star = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
-        let i_star = p.inertia[i] * p.inertia[j] / (p.inertia[i] + p.inertia[j]);
-        let gn = z2 * (law.k_n * s * m_star).sqrt();
-        let gt = z2 * (law.k_t * s * m_star).sqrt();
-        let gtw = z2 * (law.k_twist * s * i_star).sqrt();
-        let gb = z2 * (law.k_bend * s * i_star).sqrt();
-        f = vec3::sub(f, vec3::add(vec3::scale(n, gn * v_n), vec3::scale(v_t, gt)));
-        m = vec3::sub(
-            m,
-            vec3::add(vec3::scale(n, gtw * w_n), vec3::scale(w_t, gb)),
-        );
+        let ends = [p.mass[i], p.mass[j], p.inertia[i], p.inertia[j]];
+        (f, m) = block::damped(law, s, ends, n, (v_n, v_t), (w_n, w_t), (f, m));
     }
     let nxf = vec3::cross(n, f);
     Some(BondOut {
@@ -84,14 +75,7 @@ fn bits(v: V3) -> [u64; 3] {
 
 #[test]
 fn block_update_matches_the_bond_by_bond_reference_bitwise() {
-    // a small deterministic generator (no dependency)
-    let mut state = 0x2545_f491_4f6c_dd1du64;
-    let mut u = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut u = xorshift(0x2545_f491_4f6c_dd1d);
     let mut p = Particles::default();
     for _ in 0..30 {
         p.push(
@@ -160,13 +144,7 @@ fn block_update_matches_the_bond_by_bond_reference_bitwise() {
             for (k, b) in r.iter_mut().enumerate() {
                 let o = reference_update(b, &law, &p, dt);
                 broke_ref += b.broke_now as usize;
-                let x = &a[k];
-                assert_eq!((x.intact, x.broke_now), (b.intact, b.broke_now), "bond {k}");
-                assert_eq!(x.f_n.to_bits(), b.f_n.to_bits(), "bond {k}");
-                assert_eq!(x.m_n.to_bits(), b.m_n.to_bits(), "bond {k}");
-                assert_eq!(bits(x.f_t), bits(b.f_t), "bond {k}");
-                assert_eq!(bits(x.m_t), bits(b.m_t), "bond {k}");
-                assert_eq!(bits(x.n_prev), bits(b.n_prev), "bond {k}");
+                a[k].assert_same_bits(b, k);
                 assert_eq!(out[k].live, o.is_some(), "bond {k}");
                 if let Some(o) = o {
                     assert_eq!(bits(out[k].f_j), bits(o.f_j), "bond {k}");

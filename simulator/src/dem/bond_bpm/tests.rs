@@ -1,6 +1,6 @@
 use super::*;
 use crate::dem::bond::{BondKinematics, BondParams, BreakCriterion};
-use crate::dem::bond_lanes::BondOut;
+use crate::dem::bond_lanes::{xorshift, BondOut};
 use crate::dem::particles::Particles;
 
 fn bits(v: V3) -> [u64; 3] {
@@ -34,57 +34,19 @@ fn reference(
     let mut fs = vec3::scale(sdir, ks * r_mag * gamma);
     let tdir = unit_or_zero(vec3::cross(r0, rb));
     let mut ts = vec3::scale(tdir, 0.5 * r_mag * ks * r_mag * gamma);
-    // the frame m that takes z onto r_b (Wang & Mora 2009)
-    let sq = std::f64::consts::SQRT_2 * 0.5;
-    let mut mq = [sq * ((r_mag + rb[2]).max(0.0) * rinv).sqrt(), 0.0, 0.0, 0.0];
-    let rxy = (rb[0] * rb[0] + rb[1] * rb[1]).sqrt();
-    if rxy != 0.0 {
-        let m = -sq / rxy * ((r_mag - rb[2]).max(0.0) * rinv).sqrt();
-        mq[1] = m * rb[1];
-        mq[2] = -m * rb[0];
-    }
+    let mq = frame_m(rb, r_mag, rinv);
     // relative rotation of sphere 1 against sphere 2, in frame m
     let q21 = qmul(qmul(qconj(mq), qmul(q2inv, q1)), mq);
     let t = (q21[0] * q21[0] + q21[3] * q21[3]).sqrt();
-    let mut psi = if t != 0.0 {
+    let psi = if t != 0.0 {
         2.0 * acos_limit(q21[0] / t)
     } else {
         0.0
     };
-    if q21[3] < 0.0 {
-        psi = -psi;
-    }
-    if q21[3] == 0.0 {
-        psi = 0.0;
-    }
     let theta = acos_limit(q21[0] * q21[0] - q21[1] * q21[1] - q21[2] * q21[2] + q21[3] * q21[3]);
-    let out_plane = q21[0] * q21[0] + q21[3] * q21[3];
-    let in_plane = q21[1] * q21[1] + q21[2] * q21[2];
-    let (cos_phi, sin_phi) = if in_plane == 0.0 {
-        (0.0, 0.0)
-    } else if out_plane == 0.0 {
-        (q21[2] / in_plane.sqrt(), -q21[1] / in_plane.sqrt())
-    } else {
-        let d = (out_plane * in_plane).sqrt();
-        (
-            (q21[1] * q21[3] + q21[0] * q21[2]) / d,
-            (q21[2] * q21[3] - q21[0] * q21[1]) / d,
-        )
-    };
-    let tb = qrot(mq, [-kb * theta * sin_phi, kb * theta * cos_phi, 0.0]);
-    let tt = qrot(mq, [0.0, 0.0, kt * psi]);
-    let fsp = [
-        -0.5 * ks * r_mag * theta * cos_phi,
-        -0.5 * ks * r_mag * theta * sin_phi,
-        0.0,
-    ];
-    let tsp = [
-        0.25 * ks * r_mag * r_mag * theta * sin_phi,
-        -0.25 * ks * r_mag * r_mag * theta * cos_phi,
-        0.0,
-    ];
-    fs = vec3::add(fs, qrot(mq, fsp));
-    ts = vec3::add(ts, qrot(mq, tsp));
+    let [tb, tt, fsb, tsb] = bend_twist(q21, mq, psi, theta, [ks, kt, kb], r_mag);
+    fs = vec3::add(fs, fsb);
+    ts = vec3::add(ts, tsb);
     // stored values (lab frame) for output and the failure rule
     b.f_n = -fr;
     b.f_t = qrot(q2, fs);
@@ -110,13 +72,7 @@ fn reference(
 /// evaluated for the first time after their spheres have turned.
 #[test]
 fn sphere_orientations_give_the_per_bond_copies_bits() {
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    let mut u = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut u = xorshift(0x9e37_79b9_7f4a_7c15);
     let mut p = Particles::default();
     for _ in 0..24 {
         p.push([1e-3 * u(), 1e-3 * u(), 1e-3 * u()], 2e-4, 1500.0)
@@ -225,13 +181,7 @@ fn sphere_orientations_give_the_per_bond_copies_bits() {
 /// bonds that break now.
 #[test]
 fn blocks_match_the_bond_by_bond_reference_bitwise() {
-    let mut state = 0x2545_f491_4f6c_dd1du64;
-    let mut u = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut u = xorshift(0x2545_f491_4f6c_dd1d);
     let mut p = Particles::default();
     for _ in 0..30 {
         p.push([1e-3 * u(), 1e-3 * u(), 1e-3 * u()], 2e-4, 1500.0)
@@ -292,12 +242,7 @@ fn blocks_match_the_bond_by_bond_reference_bitwise() {
         };
         broke_ref += b.broke_now as usize;
         assert_eq!(sa[k], *st, "bond {k}");
-        let x = &a[k];
-        assert_eq!((x.intact, x.broke_now), (b.intact, b.broke_now), "bond {k}");
-        assert_eq!(x.f_n.to_bits(), b.f_n.to_bits(), "bond {k}");
-        assert_eq!(x.m_n.to_bits(), b.m_n.to_bits(), "bond {k}");
-        assert_eq!(bits(x.f_t), bits(b.f_t), "bond {k}");
-        assert_eq!(bits(x.m_t), bits(b.m_t), "bond {k}");
+        a[k].assert_same_bits(b, k);
         assert_eq!(out[k].live, o.is_some(), "bond {k}");
         if let Some((f_j, t_i, t_j)) = o {
             assert_eq!(bits(out[k].f_j), bits(f_j), "bond {k}");
