@@ -110,11 +110,7 @@ pub fn run(a: EdemCalibrateArgs) -> anyhow::Result<ExitCode> {
         for t in &h.tables {
             println!(
                 "holdout table {}: mean abs. Y2 error {:.2} %, Y1 {:.2} %",
-                if t.table == 0 {
-                    "all".to_string()
-                } else {
-                    t.table.to_string()
-                },
+                t.label(),
                 t.mean_abs_y2_error_pct,
                 t.mean_abs_y1_error_pct
             );

@@ -82,11 +82,7 @@ pub fn run(a: EdemParityArgs) -> anyhow::Result<ExitCode> {
     for t in &parity.tables {
         println!(
             "{},{},{:.2},{:.2},{},{:+.2},{:.2},{:+.2}",
-            if t.table == 0 {
-                "all".into()
-            } else {
-                t.table.to_string()
-            },
+            t.label(),
             t.points,
             t.mean_abs_y2_error_pct,
             t.max_abs_y2_error_pct,

@@ -89,11 +89,7 @@ fn tables(p: &crate::study::edem_parity::Parity) -> String {
     for t in &p.tables {
         s.push_str(&format!(
             "| {} | {} | {:.1} % | {:.1} % ({}) | {:.1} % | {:.1} % |\n",
-            if t.table == 0 {
-                "all".to_string()
-            } else {
-                t.table.to_string()
-            },
+            t.label(),
             t.points,
             t.mean_abs_y2_error_pct,
             t.max_abs_y2_error_pct,

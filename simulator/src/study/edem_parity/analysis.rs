@@ -70,6 +70,17 @@ pub struct TableSummary {
     pub y2_pearson_r: Option<f64>,
 }
 
+impl TableSummary {
+    /// The table's number, or `all` for all the tables run.
+    pub fn label(&self) -> String {
+        if self.table == 0 {
+            "all".to_string()
+        } else {
+            self.table.to_string()
+        }
+    }
+}
+
 /// One factor of the Plackett-Burman comparison.
 #[derive(Debug, Clone, Serialize)]
 pub struct ScreeningRow {
