@@ -8,7 +8,7 @@ use anyhow::Context;
 use fertibond::study::convergence::parse_seeds;
 use fertibond::study::edem_calibration::{self, CalibrationOptions, GridAxis};
 
-use super::simulate::{base_config, Preset};
+use super::simulate::{shipped_base_config, Preset};
 
 /// Arguments of `fertibond edem-calibrate`.
 #[derive(Debug, clap::Args)]
@@ -53,11 +53,7 @@ pub struct EdemCalibrateArgs {
 
 /// Runs `fertibond edem-calibrate`.
 pub fn run(a: EdemCalibrateArgs) -> anyhow::Result<ExitCode> {
-    let base = base_config(
-        a.config.as_deref(),
-        a.preset,
-        &PathBuf::from("data/peers/lammps/data"),
-    )?;
+    let base = shipped_base_config(a.config.as_deref(), a.preset)?;
     let grid = a
         .grid
         .iter()

@@ -8,7 +8,7 @@ use anyhow::Context;
 use fertibond::study::convergence::parse_seeds;
 use fertibond::study::edem_parity::{self, ParityOptions};
 
-use super::simulate::{base_config, Preset};
+use super::simulate::{shipped_base_config, Preset};
 
 /// Arguments of `fertibond edem-parity`.
 #[derive(Debug, clap::Args)]
@@ -50,11 +50,7 @@ pub struct EdemParityArgs {
 
 /// Runs `fertibond edem-parity`.
 pub fn run(a: EdemParityArgs) -> anyhow::Result<ExitCode> {
-    let base = base_config(
-        a.config.as_deref(),
-        a.preset,
-        &PathBuf::from("data/peers/lammps/data"),
-    )?;
+    let base = shipped_base_config(a.config.as_deref(), a.preset)?;
     let base_name = match &a.config {
         Some(p) => p.display().to_string(),
         None => format!("preset {:?}", a.preset).to_lowercase(),

@@ -189,6 +189,15 @@ pub(super) fn base_config(
     })
 }
 
+/// [`base_config`] with the shipped peer structures
+/// (`data/peers/lammps/data`).
+pub(super) fn shipped_base_config(
+    config: Option<&std::path::Path>,
+    preset: Preset,
+) -> anyhow::Result<CompressionConfig> {
+    base_config(config, preset, &PathBuf::from("data/peers/lammps/data"))
+}
+
 fn config_from(args: &SimulateArgs) -> anyhow::Result<CompressionConfig> {
     let a = &args.over;
     let mut cfg = base_config(args.config.as_deref(), args.preset, &args.peer_data)?;
