@@ -8,7 +8,7 @@ use anyhow::Context;
 use fertibond::study::convergence::parse_seeds;
 use fertibond::study::edem_calibration::{self, CalibrationOptions, GridAxis};
 
-use super::simulate::{base_config, Preset};
+use super::simulate::{shipped_base_config, Preset};
 
 /// Arguments of `fertibond edem-calibrate`.
 #[derive(Debug, clap::Args)]
@@ -53,11 +53,7 @@ pub struct EdemCalibrateArgs {
 
 /// Runs `fertibond edem-calibrate`.
 pub fn run(a: EdemCalibrateArgs) -> anyhow::Result<ExitCode> {
-    let base = base_config(
-        a.config.as_deref(),
-        a.preset,
-        &PathBuf::from("data/peers/lammps/data"),
-    )?;
+    let base = shipped_base_config(a.config.as_deref(), a.preset)?;
     let grid = a
         .grid
         .iter()
@@ -110,11 +106,7 @@ pub fn run(a: EdemCalibrateArgs) -> anyhow::Result<ExitCode> {
         for t in &h.tables {
             println!(
                 "holdout table {}: mean abs. Y2 error {:.2} %, Y1 {:.2} %",
-                if t.table == 0 {
-                    "all".to_string()
-                } else {
-                    t.table.to_string()
-                },
+                t.label(),
                 t.mean_abs_y2_error_pct,
                 t.mean_abs_y1_error_pct
             );
