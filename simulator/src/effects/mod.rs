@@ -24,12 +24,11 @@
 //! moisture softening and weakening of binder bridges in agglomerates, e.g.
 //! Rumpf's bridge-strength picture; swelling with mass conservation.
 //!
-//! **Swelling acts after bond formation** (since session 6). The pellets
+//! **Swelling acts after bond formation.** The pellets
 //! are extruded, dried and screened before they take up the water of their
-//! moisture content (paper section 2.1). An earlier version of this
-//! library built the pellet swollen (diameter, length and sphere radius
-//! scaled by `1 + eps`, bonds formed in that state): a geometrically
-//! similar pellet with the same bond count, bond area and strength, whose
+//! moisture content (paper section 2.1). A pellet built swollen
+//! (diameter, length and sphere radius scaled by `1 + eps`, bonds formed
+//! in that state) would be a geometrically similar pellet with the same bond count, bond area and strength, whose
 //! splitting load is unchanged up to packing scatter (its sensitivity
 //! surface on the maximum load was `-0.125 m + 0.137 m^2`, +1.2 % at
 //! `m = 1`). Only swelling against dry-formed bonds can loosen or
