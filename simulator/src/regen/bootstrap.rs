@@ -36,13 +36,13 @@
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
 
 use super::box_behnken::BoxBehnken;
 use super::context::Ctx;
 use super::error::RegenError;
 use super::inverse::Inverse;
 use super::result::ValidationRow;
+pub use super::result::{BootstrapSummary, Interval, ParameterIntervals};
 use crate::fit::FittedModel;
 use crate::measured::{MeasuredSet, MoistureLevel};
 use fertibond_predictor::{
@@ -53,55 +53,6 @@ use fertibond_predictor::{
 pub const BOOTSTRAP_RESAMPLES: usize = 1000;
 /// The intervals' confidence level.
 pub const BOOTSTRAP_LEVEL: f64 = 0.95;
-
-/// A point estimate with its bootstrap interval.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Interval {
-    /// The estimate of the regeneration itself.
-    pub estimate: f64,
-    /// Lower end (2.5 percentile), in the estimate's unit.
-    pub lower: f64,
-    /// Upper end (97.5 percentile).
-    pub upper: f64,
-}
-
-/// The bootstrap intervals of one moisture's parameters.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ParameterIntervals {
-    /// Moisture content (%).
-    pub moisture_content_pct: f64,
-    /// A (N/m^3), B (N/m^3), D (Pa), E (mm).
-    pub params: [Interval; 4],
-    /// Resamples whose target had to be clamped into the surface's reach.
-    pub clamped: usize,
-}
-
-/// The bootstrap stage's result (in `regeneration.json`, `report.md` and the
-/// coefficient JSON).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct BootstrapSummary {
-    /// Resamples drawn.
-    pub resamples: usize,
-    /// Of which the inverse rule refused the resampled surface.
-    pub refused: usize,
-    /// The intervals' confidence level.
-    pub level: f64,
-    /// DEM runs the bootstrap added (it resamples the runs already made).
-    pub extra_dem_runs: usize,
-    /// Packing deviations in the pool: from the Box-Behnken centre points.
-    pub centre_point_deviations: usize,
-    /// ... and from the validation replicates.
-    pub validation_replicate_deviations: usize,
-    /// Measured samples whose residuals about the moisture line are
-    /// resampled.
-    pub measured_samples: usize,
-    /// Per measured moisture.
-    pub per_moisture: Vec<ParameterIntervals>,
-    /// The moisture line's intercept c0 (N).
-    pub moisture_intercept_n: Interval,
-    /// The moisture line's slope c1 (N per %).
-    pub moisture_slope_n_per_pct: Interval,
-}
 
 /// Centred deviations of `g`, scaled by `sqrt(n / (n − 1))`.
 fn deviations(g: &[f64], out: &mut Vec<f64>) {

@@ -254,7 +254,7 @@ pub struct Regeneration {
     pub mean_relative_error: f64,
     /// The bootstrap's 95 % intervals of the parameters and the moisture
     /// line (`None` when the predictor refused the set).
-    pub parameter_intervals: Option<super::bootstrap::BootstrapSummary>,
+    pub parameter_intervals: Option<BootstrapSummary>,
     /// How the parameters per moisture were solved.
     pub inverse_rule: String,
     /// Why the predictor refused the regenerated surfaces, if it did (the
@@ -278,4 +278,53 @@ pub(crate) struct Models {
     pub pb_y2: FittedModel,
     /// The reduced Box-Behnken model of Y2 (residual diagnostics).
     pub bbd_y2_reduced: FittedModel,
+}
+
+/// A point estimate with its bootstrap interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Interval {
+    /// The estimate of the regeneration itself.
+    pub estimate: f64,
+    /// Lower end (2.5 percentile), in the estimate's unit.
+    pub lower: f64,
+    /// Upper end (97.5 percentile).
+    pub upper: f64,
+}
+
+/// The bootstrap intervals of one moisture's parameters.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParameterIntervals {
+    /// Moisture content (%).
+    pub moisture_content_pct: f64,
+    /// A (N/m^3), B (N/m^3), D (Pa), E (mm).
+    pub params: [Interval; 4],
+    /// Resamples whose target had to be clamped into the surface's reach.
+    pub clamped: usize,
+}
+
+/// The bootstrap stage's result (in `regeneration.json`, `report.md` and the
+/// coefficient JSON).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BootstrapSummary {
+    /// Resamples drawn.
+    pub resamples: usize,
+    /// Of which the inverse rule refused the resampled surface.
+    pub refused: usize,
+    /// The intervals' confidence level.
+    pub level: f64,
+    /// DEM runs the bootstrap added (it resamples the runs already made).
+    pub extra_dem_runs: usize,
+    /// Packing deviations in the pool: from the Box-Behnken centre points.
+    pub centre_point_deviations: usize,
+    /// ... and from the validation replicates.
+    pub validation_replicate_deviations: usize,
+    /// Measured samples whose residuals about the moisture line are
+    /// resampled.
+    pub measured_samples: usize,
+    /// Per measured moisture.
+    pub per_moisture: Vec<ParameterIntervals>,
+    /// The moisture line's intercept c0 (N).
+    pub moisture_intercept_n: Interval,
+    /// The moisture line's slope c1 (N per %).
+    pub moisture_slope_n_per_pct: Interval,
 }
