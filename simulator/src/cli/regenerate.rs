@@ -53,6 +53,10 @@ pub struct RegenerateArgs {
     /// No progress bars or stage lines.
     #[arg(long)]
     quiet: bool,
+    /// Run every simulation on the EDEM-equivalent pellet (`--preset edem`
+    /// of `simulate`: EDEM's separation rule, the calibrated plate gap).
+    #[arg(long)]
+    edem: bool,
 }
 
 /// Finds `data/` from the working directory or the source tree.
@@ -87,7 +91,10 @@ pub fn run(a: RegenerateArgs) -> anyhow::Result<ExitCode> {
         measured: a.measured,
         material: a.material,
         seed: a.seed,
-        resolution: resolution(a.quick, a.full, a.resolution.as_deref())?,
+        resolution: Resolution {
+            edem_rules: a.edem,
+            ..resolution(a.quick, a.full, a.resolution.as_deref())?
+        },
         alpha: a.alpha,
         target_moisture_pct: a.target_moisture,
         threads: a.threads,

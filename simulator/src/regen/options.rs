@@ -109,6 +109,13 @@ pub struct Resolution {
     pub length_mm: f64,
     /// Validation replicates per moisture (different packing seeds).
     pub replicates: usize,
+    /// Run on the EDEM-equivalent construction (default: false): EDEM's
+    /// separation rule and the plate gap calibrated to the paper's EDEM
+    /// runs ([`crate::dem::CompressionConfig::edem_equivalent`]), the
+    /// travel cap grown by the gap. Not written when false, so the
+    /// default resolutions (and their campaign hashes) serialise as before.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub edem_rules: bool,
 }
 
 impl Resolution {
@@ -136,6 +143,7 @@ impl Resolution {
             timestep_fraction: 0.1,
             length_mm: 10.0,
             replicates: 3,
+            edem_rules: false,
         }
     }
 
@@ -162,6 +170,7 @@ impl Resolution {
             timestep_fraction: 0.1,
             length_mm: 10.0,
             replicates: 5,
+            edem_rules: false,
         }
     }
 
@@ -178,6 +187,7 @@ impl Resolution {
             timestep_fraction: 0.1,
             length_mm: 10.0,
             replicates: 2,
+            edem_rules: false,
         }
     }
 
@@ -189,5 +199,26 @@ impl Resolution {
             "smoke" => Some(Self::smoke()),
             _ => None,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Resolution;
+
+    #[test]
+    fn edem_rules_are_written_only_when_set() {
+        let quick = serde_json::to_string(&Resolution::quick()).unwrap();
+        assert!(!quick.contains("edem_rules"), "{quick}");
+        let edem = Resolution {
+            edem_rules: true,
+            ..Resolution::quick()
+        };
+        let text = serde_json::to_string(&edem).unwrap();
+        assert!(text.contains("\"edem_rules\":true"), "{text}");
+        let back: Resolution = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, edem);
+        let old: Resolution = serde_json::from_str(&quick).unwrap();
+        assert!(!old.edem_rules);
     }
 }
