@@ -19,10 +19,10 @@ fn fresh_run_matches(effect: EffectKind, magnitude: f64) {
     let stored = cache
         .runs
         .iter()
-        .find(|r| r.effect == Some(effect) && (r.magnitude - magnitude).abs() < 1e-12)
+        .find(|r| r.mapping() == Some(effect.into()) && (r.magnitude - magnitude).abs() < 1e-12)
         .unwrap_or_else(|| panic!("a {effect} run at magnitude {magnitude} in the cache"));
     let dir = tempfile::tempdir().unwrap();
-    let run = (stored.effect, stored.magnitude, stored.seed);
+    let run = (stored.mapping(), stored.magnitude, stored.seed);
     let c = plan_runs(dir.path(), &cache.spec, &[run], false).unwrap();
     assert_eq!(c.run_pending(1, true).unwrap(), 1);
     let fresh = collect_runs(&c).unwrap().remove(0);

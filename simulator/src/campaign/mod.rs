@@ -53,7 +53,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::dem::{CompressionConfig, CompressionResult, CompressionTest};
-use crate::effects::{run_with_effect, EffectKind};
+use crate::effects::{run_with_mapping, Mapping};
 
 pub use error::CampaignError;
 pub use slurm::{slurm_script, try_slurm_script, SlurmOptions};
@@ -93,14 +93,15 @@ impl RunSpec {
         store::hash_json(self).unwrap_or_else(|_| "unhashable".into())
     }
 
-    /// The effect of [`crate::effects`] that a factor names (the
+    /// The effect mapping of [`crate::effects`] that a factor names (the
     /// discrepancy workflow's sensitivity campaign: factor `swelling` =
-    /// magnitude 0.5), with its magnitude; the run then goes through
-    /// [`crate::effects::run_with_effect`].
-    pub fn effect(&self) -> Option<(EffectKind, f64)> {
+    /// magnitude 0.5, `bond_weakening_d` = the partial mapping on D alone),
+    /// with its magnitude; the run then goes through
+    /// [`crate::effects::run_with_mapping`].
+    pub fn effect(&self) -> Option<(Mapping, f64)> {
         self.factors
             .iter()
-            .find_map(|f| EffectKind::parse(&f.name).ok().map(|k| (k, f.actual)))
+            .find_map(|f| Mapping::parse(&f.name).ok().map(|k| (k, f.actual)))
     }
 
     fn check_id(&self) -> Result<(), CampaignError> {
@@ -602,7 +603,7 @@ fn simulate(
     cfg: CompressionConfig,
 ) -> Result<CompressionResult, Box<dyn std::error::Error + Send + Sync>> {
     Ok(match spec.effect() {
-        Some((kind, m)) => run_with_effect(&cfg, Some(kind), m, &mut ())?,
+        Some((mapping, m)) => run_with_mapping(&cfg, Some(mapping), m, &mut ())?,
         None => CompressionTest::new(cfg).and_then(|t| t.run(&mut ()))?,
     })
 }

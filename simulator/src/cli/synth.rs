@@ -82,6 +82,63 @@ pub struct SynthArgs {
     /// Campaign magnitudes (with `--build-cache`).
     #[arg(long, value_delimiter = ',')]
     pub campaign_magnitudes: Vec<f64>,
+    /// Partial mappings run besides the full ones (with `--build-cache`;
+    /// default all four: bond_softening_a, bond_softening_b,
+    /// bond_weakening_c, bond_weakening_d).
+    #[arg(long, value_delimiter = ',', value_parser = parse_mapping)]
+    pub campaign_mappings: Vec<fertibond::effects::Mapping>,
+    /// With `--build-cache`: the DEM configuration (TOML, tables `pellet`,
+    /// `bond`, `contact`, `loading`, `time`) the runs start from, instead of
+    /// the engine's default; stored in the cache, so that `diagnose --proof`
+    /// and the reruns of an augmented model use it too.
+    #[arg(long)]
+    pub base_config: Option<PathBuf>,
+    /// With `--build-cache`: keep the runs of the existing
+    /// `DIR/sensitivity.json` (same pellet, travel and base configuration)
+    /// and run only the runs the campaign adds (new mappings, seeds or
+    /// magnitudes).
+    #[arg(long, conflicts_with_all = ["refit_only", "plan_only"])]
+    pub extend: bool,
+}
+
+fn parse_mapping(s: &str) -> Result<fertibond::effects::Mapping, String> {
+    fertibond::effects::Mapping::parse(s).map_err(|e| e.to_string())
+}
+
+/// `--extend`: the runs of the cache at `path`, which must have been made
+/// with the same pellet, travel and base configuration as `spec`.
+fn kept_runs(
+    path: &std::path::Path,
+    spec: &SensitivitySpec,
+) -> anyhow::Result<Vec<fertibond::discrepancy::sensitivity::SensitivityRun>> {
+    let (old, runs, _) = SensitivityCache::read_runs(path)
+        .with_context(|| format!("--extend: reading the cache to extend, {}", path.display()))?;
+    anyhow::ensure!(
+        old.sphere_radius_mm == spec.sphere_radius_mm
+            && old.length_mm == spec.length_mm
+            && old.max_travel_mm == spec.max_travel_mm
+            && old.base == spec.base,
+        "--extend: {} was built with sphere radius {} mm, length {} mm, travel {} mm and {} \
+         base configuration; this campaign has {} mm, {} mm, {} mm and {}: its runs cannot be kept",
+        path.display(),
+        old.sphere_radius_mm,
+        old.length_mm,
+        old.max_travel_mm,
+        if old.base.is_some() {
+            "its own"
+        } else {
+            "the default"
+        },
+        spec.sphere_radius_mm,
+        spec.length_mm,
+        spec.max_travel_mm,
+        if spec.base.is_some() {
+            "its own"
+        } else {
+            "the default"
+        },
+    );
+    Ok(runs)
 }
 
 /// `--build-cache DIR`: runs (or plans) the sensitivity campaign, writes
@@ -96,6 +153,16 @@ fn build_cache(a: &SynthArgs, dir: &std::path::Path) -> anyhow::Result<ExitCode>
     }
     if !a.campaign_magnitudes.is_empty() {
         spec.magnitudes = a.campaign_magnitudes.clone();
+    }
+    if !a.campaign_mappings.is_empty() {
+        spec.mappings = a.campaign_mappings.clone();
+    }
+    if let Some(p) = &a.base_config {
+        spec.base = Some(super::simulate::base_config(
+            Some(p),
+            super::simulate::Preset::Paper,
+            std::path::Path::new(""),
+        )?);
     }
     let path = dir.join("sensitivity.json");
     let runs_dir = a
@@ -115,12 +182,19 @@ fn build_cache(a: &SynthArgs, dir: &std::path::Path) -> anyhow::Result<ExitCode>
         );
         return Ok(ExitCode::SUCCESS);
     } else {
+        let keep = if a.extend {
+            kept_runs(&path, &spec)?
+        } else {
+            Vec::new()
+        };
         eprintln!(
-            "sensitivity campaign: {} DEM runs in {}",
+            "sensitivity campaign: {} DEM runs ({} kept from {}) in {}",
             plan(&spec).len(),
+            keep.len(),
+            path.display(),
             runs_dir.display()
         );
-        run_campaign(&spec, &runs_dir, a.threads, a.force)
+        run_campaign(&spec, &runs_dir, a.threads, a.force, &keep)
             .context("running the sensitivity campaign")?
     };
     cache.write(&path)?;

@@ -173,7 +173,7 @@ pub fn run(
     let non: Vec<&Case> = cases.iter().filter(|c| c.truth == "none").collect();
     let named: Vec<&Case> = cases
         .iter()
-        .filter(|c| c.answer != "none" && c.answer != "undetermined")
+        .filter(|c| EffectKind::parse(&c.answer).is_ok())
         .collect();
     let above: Vec<&&Case> = named
         .iter()
@@ -216,7 +216,7 @@ pub fn run(
         ),
         wrong_name: frac(
             eff.iter()
-                .filter(|c| c.answer != c.truth && c.answer != "none" && c.answer != "undetermined")
+                .filter(|c| c.answer != c.truth && EffectKind::parse(&c.answer).is_ok())
                 .count(),
             eff.len(),
         ),
@@ -242,6 +242,7 @@ impl Confusion {
         let mut answers: Vec<String> = vec!["none".into()];
         answers.extend(EffectKind::ALL.iter().map(|e| e.name().to_string()));
         answers.push("undetermined".into());
+        answers.push("unexplained".into());
         let mut truths: Vec<String> = vec!["none".into()];
         for c in &self.cases {
             if !truths.contains(&c.truth) {

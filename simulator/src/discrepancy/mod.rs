@@ -13,7 +13,10 @@
 //!   scoring, decision, bootstrap, the before/after gap.
 //! - [`report`]: the report directory (`--out DIR`: markdown, residual
 //!   plot, JSON, the augmented model) and the console summary.
-//! - [`confusion`]: the confusion matrix over synthetic data.
+//! - [`confusion`]: the confusion matrix over synthetic data (in-sample:
+//!   `synth` samples the cache's own runs).
+//! - [`proof`]: the independent proof, data sets made from fresh DEM runs
+//!   on packings outside the cache.
 //!
 //! The measured data are read by [`crate::measured`], the reader that
 //! `fertibond regenerate` uses too.
@@ -23,7 +26,9 @@ use std::path::Path;
 pub mod confusion;
 pub mod diagnose;
 pub mod model;
+pub mod proof;
 pub mod report;
+pub mod rerun;
 pub mod sensitivity;
 pub mod synth;
 

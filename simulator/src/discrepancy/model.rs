@@ -141,6 +141,7 @@ impl Model {
         }
         if let Some(e) = &file.effect {
             e.law.validate()?;
+            e.mapping().validate()?;
         }
         if let Some(c) = &file.coefficients {
             // read now, so that a diagnosis does not fail at its very end
@@ -320,7 +321,7 @@ impl Model {
 
     /// `ln(Y/Y_baseline)` of an effect at moisture `w` (0 if no surface).
     pub fn effect_log_ratio(&self, e: &Effect, r: Response, w_pct: f64) -> Option<f64> {
-        let s = self.cache.surfaces(e.kind)?.surfaces[r.index()]?;
+        let s = self.cache.mapping_surfaces(e.mapping())?.surfaces[r.index()]?;
         Some(s.eval(e.law.magnitude(w_pct)))
     }
 

@@ -9,6 +9,7 @@ use fertibond_predictor::{CodedQuadratic, Term, TermCoefficient};
 
 use super::diagnose::{Diagnosis, Gap};
 use super::model::Model;
+use super::rerun::RerunReport;
 use super::sensitivity::Response;
 use super::DiscrepancyError;
 use crate::measured::MeasuredSet;
@@ -160,16 +161,55 @@ pub fn markdown(d: &Diagnosis, data_origin: &str, model: &Model) -> String {
             t.covariate, t.response, t.region, t.statistic, t.p_value
         ));
     }
+    s.push_str(
+        "\n## Nuisance baseline: offsets per response (fitted before any effect is scored)\n\n| response | offset | log s.e. |\n| --- | --- | --- |\n",
+    );
+    for o in &d.offsets {
+        s.push_str(&format!(
+            "| `{}` | {:+.2} % | {:.4} |\n",
+            o.response,
+            100.0 * o.estimate,
+            o.log_se
+        ));
+    }
     s.push_str(&format!(
-        "\n## Candidates (held-out score, BIC penalty; evidence = score(none) - score; threshold {}, tie margin {})\n\n| effect | threshold (%) | wettest magnitude | chi2 | CV chi2 | evidence |\n| --- | --- | --- | --- | --- | --- |\n",
+        "\n## Candidates (evidence against the offsets on the 2 ln scale, BIC penalty; threshold {}; slope alternative {:.1})\n\n| effect | mapping | threshold (%) | wettest magnitude | Q | -2 ln L | evidence | share of the structure | share of the max-load gap |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
         super::diagnose::EVIDENCE_THRESHOLD,
-        super::diagnose::TIE_MARGIN
+        d.slope_evidence
     ));
     for c in &d.candidates {
         s.push_str(&format!(
-            "| {} | {:.2} | {:.3} | {:.1} | {:.1} | {:.1} |\n",
-            c.effect, c.law.threshold_pct, c.wettest_magnitude, c.chi2, c.cv_chi2, c.evidence
+            "| {} | {} ({}) | {:.2} | {:.3} | {:.1} | {:.1} | {:.1} | {:.0} % | {:.0} % |\n",
+            c.effect,
+            c.mapping,
+            c.inputs,
+            c.law.threshold_pct,
+            c.wettest_magnitude,
+            c.q,
+            c.minus_2_ln_l,
+            c.evidence,
+            100.0 * c.share_explained,
+            100.0 * c.max_load_gap_share
         ));
+    }
+    s.push_str("\n## Lack of fit against the replicate noise\n\n| model | Q / df | df | p |\n| --- | --- | --- | --- |\n");
+    for l in &d.lack_of_fit {
+        s.push_str(&format!(
+            "| {} | {:.2} | {:.0} | {:.2e} |\n",
+            l.model, l.statistic, l.df, l.p_value
+        ));
+    }
+    if !d.rival_tests.is_empty() {
+        s.push_str(&format!(
+            "\n## Rival tests (parametric bootstrap from the rival's fit with its misfit; rejected at p < {})\n\n| rival | leader's advantage | p | resamples |\n| --- | --- | --- | --- |\n",
+            super::diagnose::RIVAL_ALPHA
+        ));
+        for t in &d.rival_tests {
+            s.push_str(&format!(
+                "| {} | {:.1} | {:.3} | {} |\n",
+                t.rival, t.statistic, t.p_value, t.resamples
+            ));
+        }
     }
     if let Some(p) = &d.parameters {
         s.push_str(&format!(
@@ -380,7 +420,12 @@ pub fn prepare_out(out: &Path, model_dir: &Path) -> Result<(), DiscrepancyError>
 }
 
 /// The files of the augmented model that [`write_augmented`] writes.
-const AUGMENTED_FILES: [&str; 3] = ["model.json", "sensitivity.json", "coefficients.json"];
+const AUGMENTED_FILES: [&str; 4] = [
+    "model.json",
+    "sensitivity.json",
+    "coefficients.json",
+    "dem.json",
+];
 
 /// Writes the report directory `out` (after [`prepare_out`]): the
 /// markdown report, the residual plot, the JSON summary and the augmented
@@ -391,20 +436,47 @@ pub fn write_out(
     d: &Diagnosis,
     data: &MeasuredSet,
     model: &Model,
+    rerun: Option<&RerunReport>,
 ) -> Result<Option<f64>, DiscrepancyError> {
     std::fs::create_dir_all(out).map_err(|e| DiscrepancyError::io(out, e))?;
     let write = |name: &str, text: &str| {
         let p = out.join(name);
         std::fs::write(&p, text).map_err(|e| DiscrepancyError::io(&p, e))
     };
-    write(
-        "report.md",
-        &markdown(d, &data.path.display().to_string(), model),
-    )?;
+    let mut md = markdown(d, &data.path.display().to_string(), model);
+    if let Some(r) = rerun {
+        md.push_str(&rerun_markdown(r));
+        let text = serde_json::to_string_pretty(r).unwrap_or_else(|_| "null".into());
+        write("rerun.json", &text)?;
+    }
+    write("report.md", &md)?;
+    if let Some(e) = &d.augmented {
+        let ws: Vec<f64> = data.groups().iter().map(|g| g.0).collect();
+        let pts = crate::discrepancy::rerun::augmented_points(model, e, &ws)?;
+        let text = serde_json::to_string_pretty(&pts).unwrap_or_else(|_| "null".into());
+        super::write_atomic(&out.join("model").join("dem.json"), text.as_bytes())?;
+    }
     let svg = out.join("residuals.svg");
     crate::plot::save(&svg, &residual_svg(d)).map_err(|e| DiscrepancyError::io(&svg, e))?;
     write("diagnosis.json", &json_text(d))?;
     write_augmented(d, model, out)
+}
+
+/// The report's section on the DEM reruns of the augmented model.
+pub fn rerun_markdown(r: &RerunReport) -> String {
+    let mut s = format!(
+        "\n## The named effect put back into the simulation (DEM reruns)\n\n{} runs ({:.0} s summed run time) of the model's validation packings with `{}` at each measured moisture's magnitude (the augmented DEM model: `model/dem.json`).\n\n| max-load gap (offsets fitted) | value |\n| --- | --- |\n| before, the model's runs | {:.2} % |\n| after, the DEM reruns | {:.2} % |\n| after, the surrogate's estimate | {:.2} % |\n\n| moisture (%) | magnitude | max-load ratio, reruns | max-load ratio, surrogate |\n| --- | --- | --- | --- |\n",
+        r.runs.0,
+        r.runs.1,
+        r.mapping,
+        100.0 * r.gap_before,
+        100.0 * r.gap_after,
+        100.0 * r.surrogate_gap_after
+    );
+    for (w, m, a, b) in &r.per_moisture {
+        s.push_str(&format!("| {w:.2} | {m:.3} | {a:.4} | {b:.4} |\n"));
+    }
+    s
 }
 
 /// The JSON summary as text ([`json`], pretty-printed).
@@ -417,7 +489,16 @@ pub fn json_text(d: &Diagnosis) -> String {
 pub fn summary(d: &Diagnosis) -> String {
     use std::fmt::Write;
     let mut s = String::new();
-    let _ = writeln!(s, "effect: {}  ({})", d.effect, d.reason);
+    let _ = writeln!(
+        s,
+        "effect: {}{}  ({})",
+        d.effect,
+        d.mapping
+            .as_ref()
+            .map(|m| format!(" [{m}]"))
+            .unwrap_or_default(),
+        d.reason
+    );
     if !d.tied.is_empty() {
         let _ = writeln!(
             s,
@@ -441,11 +522,29 @@ pub fn summary(d: &Diagnosis) -> String {
     if let Some(n) = &g.note {
         let _ = writeln!(s, "note: {n}");
     }
+    let offs: Vec<String> = d
+        .offsets
+        .iter()
+        .map(|o| format!("{} {:+.1} %", o.response, 100.0 * o.estimate))
+        .collect();
+    let _ = writeln!(s, "offsets (nuisance): {}", offs.join(", "));
     for c in &d.candidates {
         let _ = writeln!(
             s,
-            "  {:>15}: evidence {:8.1}  threshold {:6.2} %  wettest magnitude {:.3}",
-            c.effect, c.evidence, c.law.threshold_pct, c.wettest_magnitude
+            "  {:>15}: evidence {:8.1}  {:<17} threshold {:6.2} %  wettest magnitude {:.3}  explains {:3.0} % of the structure",
+            c.effect,
+            c.evidence,
+            c.mapping,
+            c.law.threshold_pct,
+            c.wettest_magnitude,
+            100.0 * c.share_explained
+        );
+    }
+    for t in &d.rival_tests {
+        let _ = writeln!(
+            s,
+            "  rival {:>15}: leader's advantage {:8.1}, parametric bootstrap p = {:.3}",
+            t.rival, t.statistic, t.p_value
         );
     }
     let floor = d
@@ -455,7 +554,7 @@ pub fn summary(d: &Diagnosis) -> String {
         .unwrap_or_default();
     let _ = writeln!(
         s,
-        "gap (mean relative error of max load): before {:.2} %, after {:.2} %{floor}",
+        "gap (mean relative error of max load, offsets fitted): before {:.2} %, after {:.2} %{floor}",
         100.0 * d.gap_before.mean_relative_error,
         100.0 * d.gap_after.mean_relative_error
     );

@@ -30,7 +30,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::campaign::{self, Campaign, FactorValue, RunRecord, RunSpec, RunStatus};
 use crate::dem::CompressionConfig;
-use crate::effects::EffectKind;
+use crate::effects::{EffectKind, Inputs, Mapping};
 use crate::measured::curve::curve_features;
 use crate::measured::MeasuredSample;
 
@@ -125,6 +125,15 @@ pub struct SensitivitySpec {
     pub magnitudes: Vec<f64>,
     /// Effects run (default: all).
     pub effects: Vec<EffectKind>,
+    /// Partial mappings run besides the effects' full ones (default:
+    /// [`Mapping::PARTIAL`]; none in a cache written before they existed).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub mappings: Vec<Mapping>,
+    /// The DEM configuration the runs start from (default: none, the
+    /// engine's [`CompressionConfig::default`]); the sphere radius, length,
+    /// travel and seed above are set on it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<CompressionConfig>,
 }
 
 impl Default for SensitivitySpec {
@@ -136,15 +145,18 @@ impl Default for SensitivitySpec {
             seeds: vec![1, 2],
             magnitudes: vec![1.0 / 3.0, 2.0 / 3.0, 1.0],
             effects: EffectKind::ALL.to_vec(),
+            mappings: Mapping::PARTIAL.to_vec(),
+            base: None,
         }
     }
 }
 
 impl SensitivitySpec {
-    /// The no-effect run configuration for a seed (the paper's Box-Behnken
-    /// centre point A-E on the coarse pellet).
+    /// The no-effect run configuration for a seed: [`SensitivitySpec::base`]
+    /// (default: the engine's default, the paper's Box-Behnken centre point
+    /// A-E) on the coarse pellet.
     pub fn base_config(&self, seed: u64) -> CompressionConfig {
-        let mut c = CompressionConfig::default();
+        let mut c = self.base.clone().unwrap_or_default();
         c.pellet.sphere_radius_mm = self.sphere_radius_mm;
         c.pellet.length_mm = self.length_mm;
         c.pellet.seed = seed;
@@ -159,6 +171,9 @@ impl SensitivitySpec {
 pub struct SensitivityRun {
     /// Effect (`None`: baseline).
     pub effect: Option<EffectKind>,
+    /// The inputs it scales (default: all; a partial [`Mapping`] otherwise).
+    #[serde(default, skip_serializing_if = "Inputs::is_all")]
+    pub inputs: Inputs,
     /// Magnitude (-).
     pub magnitude: f64,
     /// Packing seed.
@@ -206,13 +221,14 @@ impl SensitivityRun {
     /// with `curve` (travel mm, top-plate load N) its stored
     /// force-displacement curve (downsampled by [`store_curve`]).
     pub fn from_record(spec: &RunSpec, rec: &RunRecord, curve: &[(f64, f64)]) -> Self {
-        let (effect, magnitude) = match spec.effect() {
-            Some((k, m)) => (Some(k), m),
-            None => (None, 0.0),
+        let (effect, inputs, magnitude) = match spec.effect() {
+            Some((k, m)) => (Some(k.kind), k.inputs, m),
+            None => (None, Inputs::All, 0.0),
         };
         let peak = rec.displacement_at_peak_mm.unwrap_or(f64::NAN);
         let mut run = SensitivityRun {
             effect,
+            inputs,
             magnitude,
             seed: spec.config.pellet.seed,
             max_load_n: rec.peak_load_n.unwrap_or(f64::NAN),
@@ -225,6 +241,14 @@ impl SensitivityRun {
         };
         run.fill_curve_features();
         run
+    }
+
+    /// The mapping the run applied (`None`: a baseline run).
+    pub fn mapping(&self) -> Option<Mapping> {
+        self.effect.map(|kind| Mapping {
+            kind,
+            inputs: self.inputs,
+        })
     }
 
     /// The response value, if present.
@@ -269,12 +293,28 @@ pub struct Surface {
     pub residual_sd: f64,
     /// Number of log ratios fitted.
     pub points: usize,
+    /// Covariance of `(b1, b2)`: `(c11, c12, c22)` of
+    /// `residual_sd^2 (X^T X)^-1 points / seeds` (`X` the rows `(m, m^2)`):
+    /// the least-squares covariance, inflated by the points per packing
+    /// seed, because the runs of one seed share its packing and only the
+    /// seeds are independent. `None` in a cache written before it existed
+    /// ([`SensitivityCache::read`] refits it).
+    #[serde(default)]
+    pub cov: Option<[f64; 3]>,
 }
 
 impl Surface {
     /// `ln(Y/Y0)` at magnitude `m`.
     pub fn eval(&self, m: f64) -> f64 {
         self.b1 * m + self.b2 * m * m
+    }
+
+    /// The variance of [`Surface::eval`] at `m` from [`Surface::cov`] (0
+    /// without one).
+    pub fn eval_var(&self, m: f64) -> f64 {
+        self.cov
+            .map(|c| (m * m * c[0] + 2.0 * m * m * m * c[1] + m.powi(4) * c[2]).max(0.0))
+            .unwrap_or(0.0)
     }
 }
 
@@ -285,6 +325,9 @@ impl Surface {
 pub struct EffectSurfaces {
     /// The effect.
     pub effect: EffectKind,
+    /// The inputs it scales (default: all).
+    #[serde(default, skip_serializing_if = "Inputs::is_all")]
+    pub inputs: Inputs,
     /// One per [`Response::ALL`].
     pub surfaces: [Option<Surface>; NR],
 }
@@ -312,8 +355,9 @@ pub struct SensitivityCache {
     pub wall_time_s: f64,
 }
 
-/// Least squares through the origin of `y = b1 m + b2 m^2`.
-fn fit_surface(pts: &[(f64, f64)]) -> Option<Surface> {
+/// Least squares through the origin of `y = b1 m + b2 m^2` over points
+/// from `seeds` packing seeds, with its covariance ([`Surface::cov`]).
+fn fit_surface(pts: &[(f64, f64)], seeds: usize) -> Option<Surface> {
     let (mut s11, mut s12, mut s22, mut t1, mut t2) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for &(m, y) in pts {
         let (x1, x2) = (m, m * m);
@@ -330,7 +374,8 @@ fn fit_surface(pts: &[(f64, f64)]) -> Option<Surface> {
         ms.dedup();
         ms.len()
     };
-    let (b1, b2) = if distinct >= 2 && det.abs() > 1e-12 * (s11 * s22).max(1e-300) {
+    let quadratic = distinct >= 2 && det.abs() > 1e-12 * (s11 * s22).max(1e-300);
+    let (b1, b2) = if quadratic {
         ((t1 * s22 - t2 * s12) / det, (s11 * t2 - s12 * t1) / det)
     } else if s11 > 0.0 {
         (t1 / s11, 0.0)
@@ -342,11 +387,20 @@ fn fit_surface(pts: &[(f64, f64)]) -> Option<Surface> {
         .map(|&(m, y)| (y - b1 * m - b2 * m * m).powi(2))
         .sum();
     let dof = pts.len().saturating_sub(2).max(1) as f64;
+    let var = ss / dof;
+    let inflate = pts.len() as f64 / seeds.max(1) as f64;
+    let cov = if quadratic {
+        [s22 / det, -s12 / det, s11 / det]
+    } else {
+        [1.0 / s11, 0.0, 0.0]
+    }
+    .map(|c| c * var * inflate);
     Some(Surface {
         b1,
         b2,
-        residual_sd: (ss / dof).sqrt(),
+        residual_sd: var.sqrt(),
         points: pts.len(),
+        cov: Some(cov),
     })
 }
 
@@ -383,24 +437,31 @@ impl SensitivityCache {
                 packing_sd[r.index()] = Some(var.sqrt());
             }
         }
-        let effects = spec
-            .effects
+        let mut mappings: Vec<Mapping> = spec.effects.iter().map(|&e| e.into()).collect();
+        mappings.extend(spec.mappings.iter().copied());
+        let effects = mappings
             .iter()
-            .map(|&e| {
+            .map(|&mp| {
                 let mut surfaces = [None; NR];
                 for r in Response::ALL {
+                    let mut seeds: Vec<u64> = Vec::new();
                     let pts: Vec<(f64, f64)> = runs
                         .iter()
-                        .filter(|x| x.effect == Some(e))
+                        .filter(|x| x.mapping() == Some(mp))
                         .filter_map(|x| {
                             let b = base(x.seed)?.get(r)?;
-                            Some((x.magnitude, (x.get(r)? / b).ln()))
+                            let y = (x.get(r)? / b).ln();
+                            if !seeds.contains(&x.seed) {
+                                seeds.push(x.seed);
+                            }
+                            Some((x.magnitude, y))
                         })
                         .collect();
-                    surfaces[r.index()] = fit_surface(&pts);
+                    surfaces[r.index()] = fit_surface(&pts, seeds.len());
                 }
                 EffectSurfaces {
-                    effect: e,
+                    effect: mp.kind,
+                    inputs: mp.inputs,
                     surfaces,
                 }
             })
@@ -416,9 +477,27 @@ impl SensitivityCache {
         }
     }
 
-    /// The surfaces of an effect.
+    /// The surfaces of an effect's full mapping.
     pub fn surfaces(&self, e: EffectKind) -> Option<&EffectSurfaces> {
-        self.effects.iter().find(|s| s.effect == e)
+        self.mapping_surfaces(e.into())
+    }
+
+    /// The surfaces of a mapping.
+    pub fn mapping_surfaces(&self, m: Mapping) -> Option<&EffectSurfaces> {
+        self.effects
+            .iter()
+            .find(|s| s.effect == m.kind && s.inputs == m.inputs)
+    }
+
+    /// Every mapping with surfaces, in the cache's order.
+    pub fn mappings(&self) -> Vec<Mapping> {
+        self.effects
+            .iter()
+            .map(|s| Mapping {
+                kind: s.effect,
+                inputs: s.inputs,
+            })
+            .collect()
     }
 
     /// Reads a cache file.
@@ -438,7 +517,16 @@ impl SensitivityCache {
                 ),
             });
         }
-        Ok(c)
+        // a cache written before the surfaces carried their covariance
+        let old = c
+            .effects
+            .iter()
+            .any(|e| e.surfaces.iter().flatten().any(|s| s.cov.is_none()));
+        Ok(if old {
+            SensitivityCache::from_runs(c.spec, c.runs, c.wall_time_s)
+        } else {
+            c
+        })
     }
 
     /// Reads only the spec, runs and wall time of a cache file of any
@@ -470,14 +558,20 @@ impl SensitivityCache {
     }
 }
 
-/// One run of the campaign: the effect (`None`: the baseline), its
-/// magnitude and the packing seed.
-pub type PlannedRun = (Option<EffectKind>, f64, u64);
+/// One run of the campaign: the effect's mapping (`None`: the baseline),
+/// its magnitude and the packing seed.
+pub type PlannedRun = (Option<Mapping>, f64, u64);
 
-/// All runs of a spec (baselines first).
+/// All runs of a spec (baselines first, then the effects' full mappings,
+/// then the partial mappings).
 pub fn plan(spec: &SensitivitySpec) -> Vec<PlannedRun> {
     let mut out: Vec<PlannedRun> = spec.seeds.iter().map(|&s| (None, 0.0, s)).collect();
-    for &e in &spec.effects {
+    let mappings = spec
+        .effects
+        .iter()
+        .map(|&e| Mapping::from(e))
+        .chain(spec.mappings.iter().copied());
+    for e in mappings {
         for &m in &spec.magnitudes {
             for &s in &spec.seeds {
                 out.push((Some(e), m, s));
@@ -487,10 +581,16 @@ pub fn plan(spec: &SensitivitySpec) -> Vec<PlannedRun> {
     out
 }
 
-/// The campaign spec of one run: id `EFFECT-mMMMM-sSEED` (magnitude in
-/// thousandths; `none-sSEED` for a baseline), the effect as a factor
-/// named after it whose actual value is the magnitude, and the spec's
-/// configuration for the seed.
+/// Whether the cached run `r` is the planned run `p` (same mapping, seed
+/// and magnitude to 1e-9).
+pub fn is_planned(r: &SensitivityRun, p: &PlannedRun) -> bool {
+    r.mapping() == p.0 && r.seed == p.2 && (r.magnitude - p.1).abs() < 1e-9
+}
+
+/// The campaign spec of one run: id `MAPPING-mMMMM-sSEED` (the mapping's
+/// name, [`Mapping::name`]; magnitude in thousandths; `none-sSEED` for a
+/// baseline), the mapping as a factor named after it whose actual value is
+/// the magnitude, and the spec's configuration for the seed.
 pub fn run_spec(spec: &SensitivitySpec, (effect, magnitude, seed): PlannedRun) -> RunSpec {
     let (id, factors) = match effect {
         None => (format!("none-s{seed}"), Vec::new()),
@@ -568,17 +668,38 @@ pub fn collect_runs(c: &Campaign) -> Result<Vec<SensitivityRun>, DiscrepancyErro
 /// Runs the whole campaign in the campaign directory `dir` (planned there
 /// first; finished runs are kept, so an interrupted build resumes) on
 /// `threads` threads (0: all cores) and fits the surfaces. `force`
-/// replans a directory planned with other settings.
+/// replans a directory planned with other settings. The runs of `keep`
+/// (those of an existing cache of the same spec, `--extend`) are not run
+/// again: only the planned runs they do not hold go to the campaign.
 pub fn run_campaign(
     spec: &SensitivitySpec,
     dir: &Path,
     threads: usize,
     force: bool,
+    keep: &[SensitivityRun],
 ) -> Result<SensitivityCache, DiscrepancyError> {
     let start = std::time::Instant::now();
-    let c = plan_runs(dir, spec, &plan(spec), force)?;
-    c.run_pending(threads, false)?;
-    let runs = collect_runs(&c)?;
+    let planned = plan(spec);
+    let todo: Vec<PlannedRun> = planned
+        .iter()
+        .filter(|p| !keep.iter().any(|r| is_planned(r, p)))
+        .copied()
+        .collect();
+    let mut fresh = Vec::new();
+    if !todo.is_empty() {
+        let c = plan_runs(dir, spec, &todo, force)?;
+        c.run_pending(threads, false)?;
+        fresh = collect_runs(&c)?;
+    }
+    let runs = planned
+        .iter()
+        .filter_map(|p| {
+            keep.iter()
+                .chain(&fresh)
+                .find(|r| is_planned(r, p))
+                .cloned()
+        })
+        .collect();
     Ok(SensitivityCache::from_runs(
         spec.clone(),
         runs,
@@ -596,7 +717,7 @@ mod tests {
             .iter()
             .map(|&m| (m, -0.3 * m + 0.1 * m * m))
             .collect();
-        let s = fit_surface(&pts).unwrap();
+        let s = fit_surface(&pts, 4).unwrap();
         assert!(
             (s.b1 + 0.3).abs() < 1e-10 && (s.b2 - 0.1).abs() < 1e-10,
             "{s:?}"

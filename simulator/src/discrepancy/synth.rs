@@ -114,7 +114,7 @@ fn dem_log_ratio(
     for x in cache
         .runs
         .iter()
-        .filter(|x| x.effect == Some(e) && x.seed == seed)
+        .filter(|x| x.mapping() == Some(e.into()) && x.seed == seed)
     {
         pts.push((x.magnitude, (x.get(r)? / base).ln()));
     }
@@ -193,7 +193,7 @@ fn blended_shape(
         for x in cache
             .runs
             .iter()
-            .filter(|x| x.effect == Some(e) && x.seed == seed)
+            .filter(|x| x.mapping() == Some(e.into()) && x.seed == seed)
         {
             pts.push((x.magnitude, shape_of(x)?));
         }
@@ -280,6 +280,7 @@ pub fn generate(
     let wmax = MOISTURES[MOISTURES.len() - 1];
     let effect = spec.effect.map(|kind| Effect {
         kind,
+        inputs: crate::effects::Inputs::All,
         law: MoistureLaw {
             threshold_pct: threshold,
             rate_per_pct: spec.strength / (wmax - threshold),

@@ -72,6 +72,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::dem::{CompressionConfig, CompressionResult, CompressionTest, DemError, Progress};
 
+pub mod mapping;
+
+pub use mapping::{Inputs, Mapping};
+
 /// Largest cohesion energy density, reached at magnitude 1 (J/m^3).
 pub const COHESION_K_MAX_J_PER_M3: f64 = 1.0e7;
 /// Fraction of bond stiffness (A, B) removed at magnitude 1 (-).
@@ -99,8 +103,18 @@ pub enum EffectError {
         why: &'static str,
     },
     /// An unknown effect name.
-    #[error("unknown effect `{0}` (known: cohesion, bond_softening, bond_weakening, pre_damage, swelling, rate)")]
+    #[error("unknown effect `{0}` (known: cohesion, bond_softening, bond_weakening, pre_damage, swelling, rate; partial mappings bond_softening_a, bond_softening_b, bond_weakening_c, bond_weakening_d)")]
     Unknown(String),
+    /// A mapping onto an input the effect does not act on.
+    #[error(
+        "effect `{effect}` has no input `{inputs}` (bond_softening: a, b; bond_weakening: c, d)"
+    )]
+    BadMapping {
+        /// The effect.
+        effect: &'static str,
+        /// The input asked for.
+        inputs: &'static str,
+    },
     /// The DEM run failed.
     #[error("DEM run with effect {effect} at magnitude {magnitude}: {source}")]
     Dem {
@@ -234,11 +248,24 @@ impl MoistureLaw {
 pub struct Effect {
     /// Which effect.
     pub kind: EffectKind,
+    /// The inputs it scales (default: all, the library's mapping).
+    #[serde(default, skip_serializing_if = "Inputs::is_all")]
+    pub inputs: Inputs,
     /// Its moisture law.
     pub law: MoistureLaw,
 }
 
-fn check_magnitude(m: f64) -> Result<(), EffectError> {
+impl Effect {
+    /// Its mapping.
+    pub fn mapping(&self) -> Mapping {
+        Mapping {
+            kind: self.kind,
+            inputs: self.inputs,
+        }
+    }
+}
+
+pub(crate) fn check_magnitude(m: f64) -> Result<(), EffectError> {
     if !(m.is_finite() && (0.0..=1.0).contains(&m)) {
         return Err(EffectError::Invalid {
             name: "magnitude",
@@ -304,6 +331,18 @@ pub fn run_with_effect(
     m: f64,
     progress: &mut dyn Progress,
 ) -> Result<CompressionResult, EffectError> {
+    run_with_mapping(base, kind.map(Mapping::from), m, progress)
+}
+
+/// Runs a compression test with the mapping `mapping` at magnitude `m` on
+/// `base` ([`run_with_effect`] for a partial [`Mapping`]).
+pub fn run_with_mapping(
+    base: &CompressionConfig,
+    mapping: Option<Mapping>,
+    m: f64,
+    progress: &mut dyn Progress,
+) -> Result<CompressionResult, EffectError> {
+    let kind = mapping.map(|x| x.kind);
     let name = kind.map(|k| k.name()).unwrap_or("none");
     let dem = |source| EffectError::Dem {
         effect: name,
@@ -312,8 +351,8 @@ pub fn run_with_effect(
     };
     check_magnitude(m)?;
     let mut cfg = base.clone();
-    if let Some(k) = kind {
-        apply_to_config(k, m, &mut cfg)?;
+    if let Some(x) = mapping {
+        x.apply_to_config(m, &mut cfg)?;
     }
     let mut pellet = cfg.pellet.build().map_err(dem)?;
     if kind == Some(EffectKind::PreDamage) {

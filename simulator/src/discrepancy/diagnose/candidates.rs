@@ -1,183 +1,213 @@
-//! The candidates: each effect's law fitted and scored by cross-validation,
-//! the decision, the measurement that would separate tied candidates, and
-//! the bootstrap of the winner's parameters.
+//! The candidates: every mapping of every effect in the cache fitted
+//! ([`super::fit`]) and scored against the offsets-only baseline, the
+//! measurement that would separate tied candidates, and the bootstrap of
+//! the winner's parameters.
+//!
+//! **Evidence** of a mapping `v`: `E_v = -2 ln L_N + 2 ln L_v - 2 ln n`
+//! (BIC's penalty for the law's two parameters, `n` the residuals scored);
+//! of an effect `e` with `V_e` mappings in the cache: `E_e = max_v E_v -
+//! 2 ln V_e` (the choice among its mappings, a uniform prior over them).
+//! The slope alternative: `E_s = Q_N - Q_s - K ln n`, `K` the responses
+//! with a slope. All on the `2 ln` (likelihood-ratio) scale of Kass &
+//! Raftery (1995).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::law::{chi2_of, fit_law, pct, Residuals, Surfaces};
+use super::fit::{self, Fit, Grid, Means};
+use super::law::{pct, Residuals};
 use super::structure::Noise;
-use super::types::{Candidate, Interval, Options, Parameters, EVIDENCE_THRESHOLD, TIE_MARGIN};
+use super::types::{Interval, Options, Parameters};
 use crate::discrepancy::model::Model;
-use crate::discrepancy::sensitivity::{Response, NR};
-use crate::effects::{Effect, EffectKind, MoistureLaw};
+use crate::discrepancy::sensitivity::{Response, Surface, NR};
+use crate::effects::{Effect, EffectKind, Mapping};
 use crate::measured::MeasuredSet;
 
-/// The scored candidates, best evidence first.
+/// The mappings a diagnosis scores, with their surfaces.
+pub(super) struct Scorer {
+    /// Every mapping of the cache with its surfaces.
+    pub mappings: Vec<(Mapping, [Option<Surface>; NR])>,
+    /// The residuals scored (BIC's `n`).
+    pub n: f64,
+}
+
+/// One scored mapping.
+#[derive(Debug, Clone)]
+pub(super) struct Scored {
+    /// The mapping.
+    pub mapping: Mapping,
+    /// Its fit.
+    pub fit: Fit,
+    /// Its evidence `E_v`.
+    pub evidence: f64,
+}
+
+/// One effect: its best mapping (index into [`Scores::all`]) and `E_e`.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Ranked {
+    /// The effect.
+    pub kind: EffectKind,
+    /// Index of its best mapping in [`Scores::all`].
+    pub best: usize,
+    /// Its evidence `E_e`.
+    pub evidence: f64,
+}
+
+/// The scores of one data set.
+#[derive(Debug, Clone)]
 pub(super) struct Scores {
-    /// Each effect of the cache with its candidate.
-    pub ranked: Vec<(EffectKind, Candidate)>,
-    /// The no-effect model's score (its chi^2).
-    pub score_none: f64,
-    /// The number of residuals scored.
-    pub residuals: f64,
+    /// The offsets-only fit.
+    pub none: Fit,
+    /// Every mapping, in the scorer's order.
+    pub all: Vec<Scored>,
+    /// The effects, best evidence first.
+    pub ranked: Vec<Ranked>,
+    /// The slope alternative: its evidence, quadratic form and slopes.
+    pub slope: (f64, f64, [f64; NR]),
 }
 
 impl Scores {
-    /// The best evidence (`-inf` without candidates).
+    /// The best effect's evidence (`-inf` without candidates).
     pub fn best(&self) -> f64 {
         self.ranked
             .first()
-            .map(|c| c.1.evidence)
+            .map(|r| r.evidence)
             .unwrap_or(f64::NEG_INFINITY)
     }
 
-    /// The candidates with evidence at least [`EVIDENCE_THRESHOLD`] within
-    /// [`TIE_MARGIN`] of the best.
-    pub fn tied(&self) -> Vec<&(EffectKind, Candidate)> {
-        let best = self.best();
+    /// The evidence of effect `kind` (`-inf` if not scored).
+    pub fn of(&self, kind: EffectKind) -> f64 {
         self.ranked
             .iter()
-            .filter(|c| c.1.evidence >= EVIDENCE_THRESHOLD && best - c.1.evidence < TIE_MARGIN)
-            .collect()
+            .find(|r| r.kind == kind)
+            .map(|r| r.evidence)
+            .unwrap_or(f64::NEG_INFINITY)
+    }
+
+    /// The effect's best mapping's scored entry.
+    pub fn scored(&self, r: &Ranked) -> &Scored {
+        &self.all[r.best]
     }
 }
 
-/// The deterministic cross-validation fold of each sample.
-fn folds(res: &Residuals, opt: &Options) -> (usize, Vec<usize>) {
-    use rand::seq::SliceRandom;
-    let folds = opt.folds.clamp(2, res.obs.len().max(2));
-    let mut order: Vec<usize> = res.all.clone();
-    let mut rng = ChaCha8Rng::seed_from_u64(opt.seed);
-    order.shuffle(&mut rng);
-    let mut f = vec![0; res.obs.len()];
-    for (pos, &i) in order.iter().enumerate() {
-        f[i] = pos % folds;
-    }
-    (folds, f)
-}
-
-/// Fits and scores every effect of the model's cache (none when the noise
-/// is unknown): score = held-out chi^2 + `2 ln n`, evidence = score(none)
-/// - score.
-pub(super) fn score(res: &Residuals, noise: &Noise, model: &Model, opt: &Options) -> Scores {
-    let sig = &noise.sig;
-    let residuals: f64 = (0..NR)
-        .filter(|&k| sig[k] > 0.0)
-        .map(|k| res.st.n.iter().map(|n| n[k]).sum::<f64>())
-        .sum();
-    let (nfolds, fold_of) = folds(res, opt);
-    let none_law = MoistureLaw {
-        threshold_pct: 0.0,
-        rate_per_pct: 0.0,
-    };
-    let score_none = chi2_of(&res.st, &[None; NR], sig, &none_law);
-    let wmax = res.wmax();
-    let mut ranked: Vec<(EffectKind, Candidate)> = Vec::new();
-    if noise.known() {
-        for e in EffectKind::ALL {
-            let Some(sur) = model.cache.surfaces(e).map(|s| s.surfaces) else {
-                continue;
-            };
-            let (law, chi2) = fit_law(&res.st, &sur, sig);
-            let mut cv = 0.0;
-            for f in 0..nfolds {
-                let part = |test: bool| -> Vec<usize> {
-                    res.all
-                        .iter()
-                        .cloned()
-                        .filter(|&i| (fold_of[i] == f) == test)
-                        .collect()
-                };
-                let (l, _) = fit_law(&res.stats_of(&part(false)), &sur, sig);
-                cv += chi2_of(&res.stats_of(&part(true)), &sur, sig, &l);
-            }
-            let score = cv + 2.0 * residuals.max(1.0).ln();
-            ranked.push((
-                e,
-                Candidate {
-                    effect: e.name().into(),
-                    law,
-                    wettest_magnitude: law.magnitude(wmax),
-                    chi2,
-                    cv_chi2: cv,
-                    parameters: 2,
-                    score,
-                    evidence: score_none - score,
-                },
-            ));
+impl Scorer {
+    /// The scorer of every mapping in the model's cache; `n` residuals.
+    pub fn new(model: &Model, n: f64) -> Self {
+        let mappings = model
+            .cache
+            .mappings()
+            .into_iter()
+            .filter_map(|m| Some((m, model.cache.mapping_surfaces(m)?.surfaces)))
+            .collect();
+        Scorer {
+            mappings,
+            n: n.max(1.0),
         }
     }
-    ranked.sort_by(|a, b| b.1.evidence.total_cmp(&a.1.evidence));
-    Scores {
-        ranked,
-        score_none,
-        residuals,
+
+    /// How many mappings effect `kind` has.
+    fn count(&self, kind: EffectKind) -> usize {
+        self.mappings.iter().filter(|m| m.0.kind == kind).count()
+    }
+
+    /// Scores the mappings of `only` (every effect if empty) on `means`.
+    pub fn score(&self, means: &Means, grid: Grid, only: &[EffectKind]) -> Scores {
+        let none = fit::offsets(means);
+        let l_none = none.total();
+        let pen = 2.0 * self.n.ln();
+        let all: Vec<Scored> = self
+            .mappings
+            .iter()
+            .filter(|(m, _)| only.is_empty() || only.contains(&m.kind))
+            .map(|(m, sur)| {
+                let f = fit::fit(means, sur, grid);
+                Scored {
+                    mapping: *m,
+                    evidence: l_none - f.total() - pen,
+                    fit: f,
+                }
+            })
+            .collect();
+        let mut ranked: Vec<Ranked> = Vec::new();
+        for (i, s) in all.iter().enumerate() {
+            let e = s.evidence - 2.0 * (self.count(s.mapping.kind).max(1) as f64).ln();
+            match ranked.iter_mut().find(|r| r.kind == s.mapping.kind) {
+                Some(r) if e > r.evidence => {
+                    r.best = i;
+                    r.evidence = e;
+                }
+                Some(_) => {}
+                None => ranked.push(Ranked {
+                    kind: s.mapping.kind,
+                    best: i,
+                    evidence: e,
+                }),
+            }
+        }
+        ranked.sort_by(|a, b| b.evidence.total_cmp(&a.evidence));
+        let (q_slope, slopes) = fit::slope(means);
+        let k = (0..NR).filter(|&k| means.used(k)).count() as f64;
+        let slope = (none.q() - q_slope - k * self.n.ln(), q_slope, slopes);
+        Scores {
+            none,
+            all,
+            ranked,
+            slope,
+        }
+    }
+
+    /// The surfaces of mapping `m`.
+    pub fn surfaces(&self, m: Mapping) -> [Option<Surface>; NR] {
+        self.mappings
+            .iter()
+            .find(|x| x.0 == m)
+            .map(|x| x.1)
+            .unwrap_or([None; NR])
     }
 }
 
-/// The answer: the effect's name, `none` or `undetermined`, why, and the
-/// effect the augmented model carries (for `undetermined`, the best tied
-/// candidate).
-pub(super) fn decide(s: &Scores, noise_known: bool) -> (String, String, Option<Effect>) {
-    let best = s.best();
-    let tied = s.tied();
-    if !noise_known {
-        (
-            "none".to_string(),
-            "noise level unknown: no replicates at any moisture and no --noise-cv; no claim is made".to_string(),
-            None,
-        )
-    } else if best < EVIDENCE_THRESHOLD {
-        (
-            "none".to_string(),
-            format!(
-                "no missing effect found: best evidence {:.1} < threshold {EVIDENCE_THRESHOLD}",
-                best.max(-1e9)
-            ),
-            None,
-        )
-    } else if tied.len() > 1 {
-        (
-            "undetermined".to_string(),
-            format!(
-                "{} candidates within {TIE_MARGIN} of the best evidence {:.1}",
-                tied.len(),
-                best
-            ),
-            Some(Effect {
-                kind: tied[0].0,
-                law: tied[0].1.law,
-            }),
-        )
-    } else {
-        let (k, c) = &s.ranked[0];
-        (
-            k.name().to_string(),
-            format!(
-                "evidence {:.1} >= {EVIDENCE_THRESHOLD}, ahead of the runner-up by {:.1} >= {TIE_MARGIN}",
-                c.evidence,
-                c.evidence - s.ranked.get(1).map(|x| x.1.evidence).unwrap_or(0.0)
-            ),
-            Some(Effect { kind: *k, law: c.law }),
-        )
+/// The group means of `res` restricted to the samples `idx` with the noise
+/// `noise` (weights `n / sigma^2`; 0 where the noise is unknown).
+pub(super) fn means_of(res: &Residuals, idx: &[usize], noise: &Noise) -> Means {
+    let st = res.stats_of(idx);
+    let mut r = vec![[0.0; NR]; res.gw.len()];
+    let mut wt = vec![[0.0; NR]; res.gw.len()];
+    for g in 0..res.gw.len() {
+        for k in 0..NR {
+            let n = st.n[g][k];
+            if n > 0.0 && noise.sig[k] > 0.0 {
+                r[g][k] = st.s[g][k] / n;
+                wt[g][k] = n / (noise.sig[k] * noise.sig[k]);
+            }
+        }
+    }
+    Means {
+        w: res.gw.clone(),
+        r,
+        wt,
     }
 }
 
-/// The largest difference over the levels `gw` between the fitted
-/// predictions of response `r` of any two tied candidates.
-fn spread(tied: &[&(EffectKind, Candidate)], model: &Model, gw: &[f64], r: Response) -> f64 {
-    let surface = |e: EffectKind| model.cache.surfaces(e).and_then(|s| s.surfaces[r.index()]);
+/// The largest difference over the levels `gw` between the fitted log
+/// predictions of response `r` of any two of the scored mappings `tied`.
+fn spread(tied: &[&Scored], sc: &Scorer, gw: &[f64], r: Response) -> f64 {
+    let k = r.index();
     let mut d = 0.0_f64;
     for a in tied {
         for b in tied {
-            if let (Some(sa), Some(sb)) = (surface(a.0), surface(b.0)) {
-                let x: f64 = gw
-                    .iter()
-                    .map(|&w| (sa.eval(a.1.law.magnitude(w)) - sb.eval(b.1.law.magnitude(w))).abs())
-                    .fold(0.0, f64::max);
-                d = d.max(x);
+            let (sa, sb) = (sc.surfaces(a.mapping)[k], sc.surfaces(b.mapping)[k]);
+            if sa.is_none() || sb.is_none() {
+                continue;
             }
+            let x: f64 = gw
+                .iter()
+                .map(|&w| {
+                    let pa = fit::predict(&a.fit.parts[k], sa.as_ref(), a.fit.law.magnitude(w));
+                    let pb = fit::predict(&b.fit.parts[k], sb.as_ref(), b.fit.law.magnitude(w));
+                    (pa - pb).abs()
+                })
+                .fold(0.0, f64::max);
+            d = d.max(x);
         }
     }
     d
@@ -187,15 +217,15 @@ fn spread(tied: &[&(EffectKind, Candidate)], model: &Model, gw: &[f64], r: Respo
 /// response on which their fitted predictions differ most, else more data
 /// or the curve.
 pub(super) fn separating_measurement(
-    tied: &[&(EffectKind, Candidate)],
-    model: &Model,
+    tied: &[&Scored],
+    sc: &Scorer,
     gw: &[f64],
     data: &MeasuredSet,
 ) -> String {
     let has = |r: Response| data.samples.iter().any(|s| r.of(s).is_some());
     let mut scores: Vec<(Response, f64)> = Response::ALL
         .iter()
-        .map(|&r| (r, spread(tied, model, gw, r)))
+        .map(|&r| (r, spread(tied, sc, gw, r)))
         .collect();
     scores.sort_by(|a, b| b.1.total_cmp(&a.1));
     let missing: Vec<&(Response, f64)> = scores.iter().filter(|(r, _)| !has(*r)).collect();
@@ -206,28 +236,30 @@ pub(super) fn separating_measurement(
             r.region(),
             d * 100.0
         ),
-        _ if has(Response::PostPeakRatio) => "more replicates or more moistures above the change point: every measured response, the curve's included, is fitted alike by the tied candidates"
-            .to_string(),
+        _ if has(Response::PostPeakRatio) => {
+            let (r, d) = scores[0];
+            format!(
+                "more replicates or more moistures above the change point: every measured response, the curve's included, is fitted alike by the tied candidates (largest difference {:.1} %, in {})",
+                100.0 * d,
+                r.column()
+            )
+        }
         _ => "the post-peak curve (curve_csv): the measured responses do not separate them"
             .to_string(),
     }
 }
 
 /// The bootstrap of the named effect's parameters: samples resampled with
-/// replacement within each moisture level, the law refitted each time.
+/// replacement within each moisture level, the mapping's law refitted each
+/// time.
 pub(super) fn bootstrap(
     e: &Effect,
     res: &Residuals,
     noise: &Noise,
-    model: &Model,
+    sc: &Scorer,
     opt: &Options,
 ) -> Parameters {
-    let zero: Surfaces = [None; NR];
-    let sur = model
-        .cache
-        .surfaces(e.kind)
-        .map(|s| s.surfaces)
-        .unwrap_or(zero);
+    let sur = sc.surfaces(e.mapping());
     let wmax = res.wmax();
     let mut rng = ChaCha8Rng::seed_from_u64(opt.seed ^ 0xb007);
     let (mut t, mut r, mut m) = (Vec::new(), Vec::new(), Vec::new());
@@ -242,7 +274,7 @@ pub(super) fn bootstrap(
             }
             start += n;
         }
-        let (l, _) = fit_law(&res.stats_of(&idx), &sur, &noise.sig);
+        let l = fit::fit(&means_of(res, &idx, noise), &sur, fit::COARSE).law;
         t.push(l.threshold_pct);
         r.push(l.rate_per_pct);
         m.push(l.magnitude(wmax));

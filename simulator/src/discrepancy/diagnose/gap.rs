@@ -86,6 +86,25 @@ pub(super) fn gap(obs: &[Obs], groups: &[f64], adj: &dyn Fn(&Obs, usize) -> f64)
     g
 }
 
+/// Whether the model with gap `after` leaves the max-load gap larger than
+/// the one with gap `before`: compared on the systematic (noise-corrected)
+/// max-load gap where both have one, since the raw gap keeps the noise
+/// floor of the moisture means, which no model removes, and two models at
+/// that floor differ only by noise; on the raw gap otherwise.
+pub(super) fn worse(before: &Gap, after: &Gap) -> bool {
+    let col = Response::MaxLoad.column();
+    let sys = |g: &Gap| {
+        g.systematic_per_region
+            .iter()
+            .find(|(c, _)| c == col)
+            .map(|(_, v)| *v)
+    };
+    match (sys(before), sys(after)) {
+        (Some(b), Some(a)) => a > b,
+        _ => after.mean_relative_error > before.mean_relative_error,
+    }
+}
+
 /// The note of a named effect whose max-load gap before is under
 /// [`GAP_FLOORS`] noise floors: the data show no max-load gap to close;
 /// it names the response whose systematic gap fell most.

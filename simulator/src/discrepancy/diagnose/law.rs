@@ -1,9 +1,8 @@
-//! The residuals of a data set and the fit of a candidate's moisture law
-//! to them, on moisture-level sums (sufficient statistics).
+//! The residuals of a data set and their moisture-level sums (sufficient
+//! statistics).
 
 use crate::discrepancy::model::Model;
-use crate::discrepancy::sensitivity::{Response, Surface, NR};
-use crate::effects::MoistureLaw;
+use crate::discrepancy::sensitivity::{Response, NR};
 use crate::measured::MeasuredSet;
 
 /// The residuals of a data set against a model.
@@ -48,7 +47,7 @@ impl Residuals {
             }
         }
         let all: Vec<usize> = (0..obs.len()).collect();
-        let st = stats(&obs, &all, gw.len(), &gw);
+        let st = stats(&obs, &all, gw.len());
         Residuals {
             sizes: grp.iter().map(|g| g.1.len()).collect(),
             obs,
@@ -65,7 +64,7 @@ impl Residuals {
 
     /// The sums over the samples `idx`.
     pub fn stats_of(&self, idx: &[usize]) -> Stats {
-        stats(&self.obs, idx, self.gw.len(), &self.gw)
+        stats(&self.obs, idx, self.gw.len())
     }
 }
 
@@ -86,8 +85,6 @@ pub(super) struct Obs {
 /// Group-level sums for fitting: per group, per response (n, sum r).
 #[derive(Clone)]
 pub(super) struct Stats {
-    /// Moisture of each level (%).
-    pub w: Vec<f64>,
     /// Count per level and response.
     pub n: Vec<[f64; NR]>,
     /// Sum of the log residuals.
@@ -97,9 +94,8 @@ pub(super) struct Stats {
 }
 
 /// The sums over the samples `idx` of `obs` (levels `gw`).
-pub(super) fn stats(obs: &[Obs], idx: &[usize], groups: usize, gw: &[f64]) -> Stats {
+pub(super) fn stats(obs: &[Obs], idx: &[usize], groups: usize) -> Stats {
     let mut st = Stats {
-        w: gw.to_vec(),
         n: vec![[0.0; NR]; groups],
         s: vec![[0.0; NR]; groups],
         ss: vec![[0.0; NR]; groups],
@@ -115,76 +111,6 @@ pub(super) fn stats(obs: &[Obs], idx: &[usize], groups: usize, gw: &[f64]) -> St
         }
     }
     st
-}
-
-/// One effect's surface per response.
-pub(super) type Surfaces = [Option<Surface>; NR];
-
-/// `chi^2 = sum (r - l)^2 / sigma^2` of the law `law` through the surfaces.
-pub(super) fn chi2_of(st: &Stats, sur: &Surfaces, sig: &[f64; NR], law: &MoistureLaw) -> f64 {
-    let mut c = 0.0;
-    for g in 0..st.w.len() {
-        let m = law.magnitude(st.w[g]);
-        for k in 0..NR {
-            if st.n[g][k] == 0.0 || sig[k] <= 0.0 {
-                continue;
-            }
-            let l = sur[k].map(|s| s.eval(m)).unwrap_or(0.0);
-            // sum (r - l)^2 = ss - 2 l s + n l^2
-            c += (st.ss[g][k] - 2.0 * l * st.s[g][k] + st.n[g][k] * l * l) / (sig[k] * sig[k]);
-        }
-    }
-    c
-}
-
-fn law_of(w0: f64, mwet: f64, wmax: f64) -> MoistureLaw {
-    MoistureLaw {
-        threshold_pct: w0,
-        rate_per_pct: mwet / (wmax - w0).max(1e-6),
-    }
-}
-
-/// Fits (w0, wettest magnitude) by grid + golden section.
-pub(super) fn fit_law(st: &Stats, sur: &Surfaces, sig: &[f64; NR]) -> (MoistureLaw, f64) {
-    let wmin = st.w.iter().cloned().fold(f64::INFINITY, f64::min);
-    let wmax = st.w.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let mut best = (
-        law_of(wmin, 0.0, wmax),
-        chi2_of(st, sur, sig, &law_of(wmin, 0.0, wmax)),
-    );
-    let mut w0 = wmin - 3.0;
-    while w0 < wmax - 0.05 {
-        for j in 1..=40 {
-            let law = law_of(w0, j as f64 * 0.025, wmax);
-            let c = chi2_of(st, sur, sig, &law);
-            if c < best.1 {
-                best = (law, c);
-            }
-        }
-        w0 += 0.1;
-    }
-    // golden refinement of the wettest magnitude at the best w0
-    let w0 = best.0.threshold_pct;
-    let mw = best.0.rate_per_pct * (wmax - w0);
-    let (mut a, mut b) = ((mw - 0.025).max(0.0), (mw + 0.025).min(1.0));
-    let gr = (5f64.sqrt() - 1.0) / 2.0;
-    for _ in 0..30 {
-        let c = b - gr * (b - a);
-        let d = a + gr * (b - a);
-        if chi2_of(st, sur, sig, &law_of(w0, c, wmax)) < chi2_of(st, sur, sig, &law_of(w0, d, wmax))
-        {
-            b = d;
-        } else {
-            a = c;
-        }
-    }
-    let law = law_of(w0, 0.5 * (a + b), wmax);
-    let c = chi2_of(st, sur, sig, &law);
-    if c < best.1 {
-        (law, c)
-    } else {
-        best
-    }
 }
 
 /// The `q` quantile of `v` (sorted in place), linearly interpolated.

@@ -72,14 +72,17 @@ fn tests(res: &Residuals, noise: &Noise) -> Vec<StructureTest> {
         if sig[k] <= 0.0 {
             continue;
         }
-        // along moisture: the group means against zero
+        // along moisture: the group means against their common weighted
+        // mean (the offset is a nuisance, not structure)
         let g_used: Vec<usize> = (0..res.gw.len()).filter(|&g| st.n[g][k] > 0.0).collect();
+        let ntot: f64 = g_used.iter().map(|&g| st.n[g][k]).sum();
+        let grand = g_used.iter().map(|&g| st.s[g][k]).sum::<f64>() / ntot.max(1.0);
         let x2: f64 = g_used
             .iter()
-            .map(|&g| st.s[g][k] * st.s[g][k] / st.n[g][k])
+            .map(|&g| st.n[g][k] * (st.s[g][k] / st.n[g][k] - grand).powi(2))
             .sum::<f64>()
             / (sig[k] * sig[k]);
-        let gcount = g_used.len() as f64;
+        let gcount = (g_used.len() as f64 - 1.0).max(1.0);
         let p = if !x2.is_finite() {
             // statrs panics on a non-finite argument
             f64::NAN
@@ -157,32 +160,38 @@ pub(super) fn most_structured(tests: &[StructureTest]) -> Option<&StructureTest>
         .min_by(|a, b| a.p_value.total_cmp(&b.p_value))
 }
 
-/// The hinge `rbar_g = c max(0, w_g - w_0)` fitted to response `k`'s group
-/// means (least squares over `w_0` on a 0.05 % grid): `(w_0, c, sse)`, with
-/// 3 or more levels.
-fn hinge(means: &[(f64, f64, f64)]) -> Option<(f64, f64, f64)> {
-    let mut hinge: Option<(f64, f64, f64)> = None;
+/// The hinge `rbar_g = a + c max(0, w_g - w_0)` fitted to response `k`'s
+/// group means `(w, rbar, n)` (weighted least squares over `w_0` on a
+/// 0.05 % grid from the driest level, `a` the offset): `(w_0, c, sse,
+/// a)`, with 3 or more levels.
+fn hinge(means: &[(f64, f64, f64)]) -> Option<(f64, f64, f64, f64)> {
+    let mut hinge: Option<(f64, f64, f64, f64)> = None;
     if means.len() < 3 {
         return None;
     }
     let wlo = means[0].0;
     let whi = means[means.len() - 1].0;
-    let mut w0 = wlo - 1.0;
+    let mut w0 = wlo;
     while w0 < whi {
-        let (mut sxy, mut sxx) = (0.0, 0.0);
+        let (mut s0, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for &(w, r, n) in means {
             let x = (w - w0).max(0.0);
-            sxy += n * x * r;
+            s0 += n;
+            sx += n * x;
+            sy += n * r;
             sxx += n * x * x;
+            sxy += n * x * r;
         }
-        if sxx > 0.0 {
-            let c = sxy / sxx;
+        let vxx = sxx - sx * sx / s0;
+        if vxx > 0.0 {
+            let c = (sxy - sx * sy / s0) / vxx;
+            let a = (sy - c * sx) / s0;
             let sse: f64 = means
                 .iter()
-                .map(|&(w, r, n)| n * (r - c * (w - w0).max(0.0)).powi(2))
+                .map(|&(w, r, n)| n * (r - a - c * (w - w0).max(0.0)).powi(2))
                 .sum();
             if hinge.is_none_or(|h| sse < h.2) {
-                hinge = Some((w0, c, sse));
+                hinge = Some((w0, c, sse, a));
             }
         }
         w0 += 0.05;
@@ -219,7 +228,11 @@ pub(super) fn disagreement(res: &Residuals, noise: &Noise) -> Disagreement {
         region: most.map_or_else(|| "none".into(), |t| t.region.clone()),
         response: most.map_or_else(|| "none".into(), |t| t.response.clone()),
         change_point_pct: hinge.map(|h| h.0),
-        size: means.last().map(|m| m.1.exp() - 1.0).unwrap_or(0.0),
+        size: match (means.last(), hinge) {
+            (Some(m), Some(h)) => (m.1 - h.3).exp() - 1.0,
+            (Some(m), None) => m.1.exp() - 1.0,
+            _ => 0.0,
+        },
         slope_per_pct: hinge.map(|h| h.1),
         note: None,
         tests,
@@ -242,7 +255,7 @@ pub(super) fn explain_named(d: &mut Disagreement) {
         format!(
             "no single structure test reaches the family-wise level (smallest p = {:.2e} \
              for {} along {}, against {:.1e} = {STRUCTURE_ALPHA} / {} tests); the \
-             cross-validated evidence pools every response and clears its threshold",
+             evidence pools every response and clears its threshold",
             t.p_value,
             t.response,
             t.covariate,

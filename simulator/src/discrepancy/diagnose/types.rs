@@ -4,35 +4,79 @@ use serde::Serialize;
 
 use crate::effects::{Effect, MoistureLaw};
 
-/// Evidence to name a candidate (2 ln scale).
+/// Evidence to name a candidate (2 ln scale; "very strong", Kass &
+/// Raftery 1995).
 pub const EVIDENCE_THRESHOLD: f64 = 10.0;
-/// Margin over the runner-up to name it alone (2 ln scale).
-pub const TIE_MARGIN: f64 = 6.0;
-/// Family-wise level of the structure tests.
+/// Level of the structure tests and of the lack-of-fit tests.
 pub const STRUCTURE_ALPHA: f64 = 0.01;
+/// Level of the rival tests: a rival of the leader is rejected when its
+/// parametric bootstrap gives `p` under this.
+pub const RIVAL_ALPHA: f64 = 0.05;
+/// Most rival effects tested against the leader (the best by evidence).
+pub const MAX_RIVALS: usize = 3;
+/// Share of the systematic structure a leader that fails its lack of fit
+/// must explain to be named (else `unexplained`).
+pub const SHARE_MIN: f64 = 0.8;
 
 /// Options of a diagnosis.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Options {
-    /// Cross-validation folds (default 5).
-    pub folds: usize,
     /// Bootstrap resamples (default 200).
     pub bootstrap: usize,
-    /// Seed of folds and bootstrap (default 1).
+    /// Seed of the bootstraps (default 1).
     pub seed: u64,
     /// Relative noise level for data without replicates (-).
     pub noise_cv: Option<f64>,
+    /// Resamples of each rival test of the decision (default 99).
+    pub decision_resamples: usize,
 }
 
 impl Default for Options {
     fn default() -> Self {
         Options {
-            folds: 5,
             bootstrap: 200,
             seed: 1,
             noise_cv: None,
+            decision_resamples: 99,
         }
     }
+}
+
+/// A lack-of-fit test against the replicate noise.
+#[derive(Debug, Clone, Serialize)]
+pub struct LackOfFit {
+    /// `none` (the offsets) or the candidate's mapping.
+    pub model: String,
+    /// `Q / df`.
+    pub statistic: f64,
+    /// Its degrees of freedom.
+    pub df: f64,
+    /// p-value.
+    pub p_value: f64,
+}
+
+/// A rival test of the decision (parametric bootstrap from the rival's fit).
+#[derive(Debug, Clone, Serialize)]
+pub struct RivalTest {
+    /// `none` or the rival effect.
+    pub rival: String,
+    /// The observed statistic (the leader's evidence over the rival).
+    pub statistic: f64,
+    /// p-value.
+    pub p_value: f64,
+    /// Resamples.
+    pub resamples: usize,
+}
+
+/// A fitted per-response offset (the nuisance baseline).
+#[derive(Debug, Clone, Serialize)]
+pub struct Offset {
+    /// The response's column.
+    pub response: String,
+    /// The offset as a fraction (`exp(c) - 1`).
+    pub estimate: f64,
+    /// Its standard error on the log scale.
+    pub log_se: f64,
 }
 
 /// One structure test.
@@ -63,7 +107,8 @@ pub struct Disagreement {
     pub response: String,
     /// The change point (% moisture): disagreement grows above it.
     pub change_point_pct: Option<f64>,
-    /// Size: the mean relative residual at the wettest moisture (fraction).
+    /// Size: the mean relative residual at the wettest moisture over the
+    /// hinge's offset (fraction).
     pub size: f64,
     /// The hinge slope (relative residual per % above the change point).
     pub slope_per_pct: Option<f64>,
@@ -75,25 +120,33 @@ pub struct Disagreement {
     pub note: Option<String>,
 }
 
-/// One candidate's fit and score.
+/// One candidate's fit and score (an effect, through its best mapping).
 #[derive(Debug, Clone, Serialize)]
 pub struct Candidate {
     /// Effect name.
     pub effect: String,
+    /// Its best mapping's name (`bond_weakening_d`, ...).
+    pub mapping: String,
+    /// What that mapping scales (`C and D`, `D only`, ...).
+    pub inputs: String,
     /// Fitted law on all data.
     pub law: MoistureLaw,
     /// Magnitude at the wettest moisture of the data.
     pub wettest_magnitude: f64,
-    /// In-sample chi^2.
-    pub chi2: f64,
-    /// Held-out chi^2 (cross-validated).
-    pub cv_chi2: f64,
-    /// Parameters (2).
+    /// The quadratic form `Q` of its fit (the lack of fit).
+    pub q: f64,
+    /// `-2 ln L` (the quadratic form and the surface-error Occam term).
+    pub minus_2_ln_l: f64,
+    /// Law parameters (2).
     pub parameters: usize,
-    /// Score: `cv_chi2 + k ln n`.
-    pub score: f64,
-    /// Evidence against none: `score_none - score`.
+    /// Evidence against the offsets-only baseline (2 ln scale).
     pub evidence: f64,
+    /// Share of the systematic (noise-corrected) structure it explains,
+    /// `(Q_N - Q) / (Q_N - df_N)`.
+    pub share_explained: f64,
+    /// Share of the max-load gap (with offsets) it closes, `1 - after /
+    /// before` (negative: it widens the gap).
+    pub max_load_gap_share: f64,
 }
 
 /// The gap between model and data. As in the paper (Figure 11), the
@@ -160,6 +213,8 @@ pub struct Parameters {
 pub struct Diagnosis {
     /// A library name, `none` or `undetermined`.
     pub effect: String,
+    /// The named effect's mapping (`bond_weakening_d`, ...), if one is named.
+    pub mapping: Option<String>,
     /// Tied candidates (for `undetermined`).
     pub tied: Vec<String>,
     /// The measurement that would separate the tied candidates.
@@ -168,6 +223,15 @@ pub struct Diagnosis {
     pub reason: String,
     /// Best evidence, thresholds.
     pub evidence: serde_json::Value,
+    /// The nuisance baseline: the fitted per-response offsets.
+    pub offsets: Vec<Offset>,
+    /// Lack of fit of the offsets-only baseline and of the leader.
+    pub lack_of_fit: Vec<LackOfFit>,
+    /// The rival tests of the decision.
+    pub rival_tests: Vec<RivalTest>,
+    /// Evidence of the slope alternative (a per-response linear moisture
+    /// trend, 2 ln scale).
+    pub slope_evidence: f64,
     /// Ranked candidates.
     pub candidates: Vec<Candidate>,
     /// The named effect's parameters.
@@ -185,9 +249,14 @@ pub struct Diagnosis {
     /// [`GAP_FLOORS`] times its noise floor: the data then show no max-load
     /// gap to close, and the note names the response whose gap did close.
     pub gap_note: Option<String>,
-    /// The effect the augmented model carries.
+    /// The effect the augmented model carries (the named one; for
+    /// `undetermined` and `unexplained`, the leader).
     #[serde(skip)]
     pub augmented: Option<Effect>,
+    /// The fitted log offset per response of the augmented model (0 where
+    /// not fitted).
+    #[serde(skip)]
+    pub augmented_offsets: [f64; crate::discrepancy::sensitivity::NR],
     /// Per-sample residuals before/after of the max load (moisture, before, after).
     #[serde(skip)]
     pub residual_points: Vec<(f64, f64, f64)>,
