@@ -210,3 +210,96 @@ fn power(cases: &[ProofCase]) -> String {
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn case(
+        hidden: &str,
+        expected: &str,
+        answer: &str,
+        gaps: (f64, f64),
+        rerun: Option<(f64, f64)>,
+    ) -> ProofCase {
+        ProofCase {
+            hidden: hidden.into(),
+            expected: expected.into(),
+            law: Some("quadratic".into()),
+            strength: 1.0,
+            noise: 1.0,
+            index: 0,
+            location: None,
+            offsets: Vec::new(),
+            answer: answer.into(),
+            mapping: None,
+            tied: Vec::new(),
+            reason: String::new(),
+            evidences: Vec::new(),
+            shares: Vec::new(),
+            gap_before: gaps.0,
+            gap_after: gaps.1,
+            gap_noise_floor: 0.01,
+            carried: None,
+            rerun_gap: rerun,
+        }
+    }
+
+    /// Hand-made cases, one of each kind of outcome, counted by hand.
+    #[test]
+    fn the_summary_counts_each_outcome_once() {
+        let cases = vec![
+            case(
+                "bond_weakening_d",
+                "bond_weakening",
+                "bond_weakening",
+                (0.1, 0.02),
+                Some((0.1, 0.06)),
+            ),
+            case(
+                "bond_weakening",
+                "bond_weakening",
+                "pre_damage",
+                (0.1, 0.04),
+                Some((0.1, 0.03)),
+            ),
+            case(
+                "bond_softening_a",
+                "bond_softening",
+                "undetermined",
+                (0.1, 0.1),
+                None,
+            ),
+            case("none", "none", "none", (0.01, 0.01), None),
+            case("none", "none", "unexplained", (0.01, 0.01), None),
+            case("none", "none", "swelling", (0.01, 0.02), None),
+            case(
+                "ool:friction",
+                "out_of_library",
+                "unexplained",
+                (0.03, 0.03),
+                None,
+            ),
+            case(
+                "ool:density",
+                "out_of_library",
+                "cohesion",
+                (0.03, 0.01),
+                None,
+            ),
+        ];
+        let s = Summary::of(&cases);
+        assert_eq!((s.library, s.library_right, s.library_wrong), (3, 1, 1));
+        assert_eq!((s.none, s.none_not_named, s.none_answered_none), (3, 2, 1));
+        assert_eq!((s.out_of_library, s.ool_not_named), (2, 1));
+        // named: the two library names, swelling on a no-effect set, cohesion
+        assert_eq!(s.named, 4);
+        // surrogate halved: 0.02 <= 0.05, 0.04 <= 0.05, 0.01 <= 0.015; not 0.02 > 0.005
+        assert_eq!(s.surrogate_halved, 3);
+        // reruns: 0.06 > 0.05 not halved, 0.03 halved
+        assert_eq!((s.named_rerun, s.rerun_halved), (2, 1));
+        let t = text(&cases);
+        assert!(t.contains("right 33.3 % (1/3)"), "{t}");
+        assert!(t.contains("no library name 50.0 % (1/2)"), "{t}");
+    }
+}
