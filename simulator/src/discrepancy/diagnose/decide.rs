@@ -136,11 +136,11 @@ fn misfit(means: &Means, f: &Fit, params: f64) -> [f64; NR] {
 /// with the noise of the weights inflated by `phi`.
 fn draw(means: &Means, pred: &[[f64; NR]], phi: &[f64; NR], rng: &mut ChaCha8Rng) -> Means {
     let mut m = means.clone();
-    for g in 0..m.w.len() {
+    for ((r, wt), p) in m.r.iter_mut().zip(&m.wt).zip(pred) {
         for k in 0..NR {
-            if m.wt[g][k] > 0.0 {
+            if wt[k] > 0.0 {
                 let z: f64 = StandardNormal.sample(rng);
-                m.r[g][k] = pred[g][k] + (phi[k] / m.wt[g][k]).sqrt() * z;
+                r[k] = p[k] + (phi[k] / wt[k]).sqrt() * z;
             }
         }
     }

@@ -269,7 +269,9 @@ impl ProofDesign {
         if self.packings.is_empty() {
             return bad("packings", "[]".into(), "give at least one packing seed");
         }
-        if self.lengths_mm.is_empty() || self.lengths_mm.iter().any(|l| !(*l > 0.0)) {
+        if self.lengths_mm.is_empty()
+            || self.lengths_mm.iter().any(|l| !(l.is_finite() && *l > 0.0))
+        {
             return bad(
                 "lengths_mm",
                 format!("{:?}", self.lengths_mm),
