@@ -82,6 +82,14 @@ fn header(md: &mut String, g: &Regeneration) {
         g.measured_file,
         g.material_file
     );
+    if res.edem_rules {
+        let _ = writeln!(
+            md,
+            "Construction: the EDEM-equivalent pellet (`--edem`): EDEM's separation rule, the plate \
+             starting {} mm clear (Y1 counts from there; the travel cap grows by the gap).\n",
+            crate::dem::EDEM_PLATE_GAP_MM
+        );
+    }
     let c = &g.contact;
     let _ = writeln!(
         md,
