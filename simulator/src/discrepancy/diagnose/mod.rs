@@ -27,7 +27,7 @@
 //! shifts every response by a constant factor). An effect's law is zero at
 //! the driest level: a magnitude that does not change inside the measured
 //! range is an offset, not an effect. A linear moisture trend per response
-//! is scored as an alternative ([`candidates`]); where it beats every
+//! is scored as an alternative (`candidates.rs`); where it beats every
 //! effect, no effect is named.
 //!
 //! **Candidates.** Each mapping of each effect (`bond_weakening` on C and
@@ -35,12 +35,12 @@
 //! through its cached surface, with the surface's own uncertainty
 //! integrated out (it was fitted to other packings), and the
 //! threshold-linear law `m(w) = min(1, max(0, rate (w - w_0)))`, `w_0` at or
-//! above the driest level. Fitted on the moisture-group means ([`fit`]);
+//! above the driest level. Fitted on the moisture-group means (`fit.rs`);
 //! evidence = the log-likelihood ratio against the offsets (2 ln scale)
 //! less BIC's penalty for the law's two parameters and the choice among the
 //! effect's mappings.
 //!
-//! **Decision** ([`decide`]). The leader is judged against what misfit
+//! **Decision** (`decide.rs`). The leader is judged against what misfit
 //! alone produces: a parametric bootstrap from the baseline's fit and from
 //! each rival's fit, each with the lack of fit it leaves. The answer is a
 //! library name, `none`, `undetermined` (with the measurement that would
@@ -57,7 +57,7 @@
 //!
 //! **Gap.** With each model's fitted offsets: the baseline's (before) and
 //! the augmented model's, the named effect through the plain cached
-//! surface at its fitted law (after) ([`gap`]).
+//! surface at its fitted law (after) (`gap.rs`).
 
 use super::model::Model;
 use super::sensitivity::{Response, NR};
