@@ -25,6 +25,7 @@ use std::path::Path;
 
 pub mod confusion;
 pub mod diagnose;
+mod interp;
 pub mod model;
 pub mod proof;
 pub mod report;

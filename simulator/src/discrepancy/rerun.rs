@@ -164,18 +164,7 @@ impl Reruns {
             .filter_map(|((_, k, _), x)| Some((*k as f64 / 1000.0, x.get(r)?.ln())))
             .collect();
         pts.push((0.0, self.get("none", 0.0, seed)?.get(r)?.ln()));
-        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-        if pts.len() < 2 {
-            return None;
-        }
-        for w in pts.windows(2) {
-            if m <= w[1].0 {
-                let t = (m - w[0].0) / (w[1].0 - w[0].0).max(1e-12);
-                return Some(w[0].1 + t * (w[1].1 - w[0].1));
-            }
-        }
-        let (a, b) = (pts[pts.len() - 2], pts[pts.len() - 1]);
-        Some(b.1 + (m - b.0) * (b.1 - a.1) / (b.0 - a.0).max(1e-12))
+        super::interp::piecewise_linear(&mut pts, m)
     }
 
     /// The augmented model's ratio `mean_s Y_s(m) / mean_s Y_s(0)` of the

@@ -118,19 +118,7 @@ fn dem_log_ratio(
     {
         pts.push((x.magnitude, (x.get(r)? / base).ln()));
     }
-    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-    if pts.len() < 2 {
-        return None;
-    }
-    for w in pts.windows(2) {
-        if m <= w[1].0 {
-            let t = (m - w[0].0) / (w[1].0 - w[0].0).max(1e-12);
-            return Some(w[0].1 + t * (w[1].1 - w[0].1));
-        }
-    }
-    // beyond the last magnitude: extrapolate the last segment
-    let (a, b) = (pts[pts.len() - 2], pts[pts.len() - 1]);
-    Some(b.1 + (m - b.0) * (b.1 - a.1) / (b.0 - a.0).max(1e-12))
+    super::interp::piecewise_linear(&mut pts, m)
 }
 
 /// A normalised curve shape: the rising part `F/F_pk` at `x/x_pk` =

@@ -139,14 +139,7 @@ fn response(
     if m <= 0.0 || pts.len() < 2 {
         return (m <= 0.0).then_some(pts[0].1);
     }
-    for w in pts.windows(2) {
-        if m <= w[1].0 {
-            let t = (m - w[0].0) / (w[1].0 - w[0].0).max(1e-12);
-            return Some(w[0].1 + t * (w[1].1 - w[0].1));
-        }
-    }
-    let (a, b) = (pts[pts.len() - 2], pts[pts.len() - 1]);
-    Some(b.1 + (m - b.0) * (b.1 - a.1) / (b.0 - a.0).max(1e-12))
+    crate::discrepancy::interp::piecewise_linear(&mut pts, m)
 }
 
 /// The rows of data set `set` (see the module docs), with the law's drawn
