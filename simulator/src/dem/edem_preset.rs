@@ -18,8 +18,9 @@
 //!   as far as the default's.
 //!
 //! Everything else is the default pellet (R = 0.5 mm spheres, random dense
-//! at solid fraction 0.55, bonds formed within 1.1 x (Ri + Rj)), the
-//! best-scoring construction of the calibration. A test
+//! at solid fraction 0.55, bonds formed within 1.1 x (Ri + Rj)): of the
+//! constructions scored on the fit tables (VALIDATION.md, section 4.1),
+//! the better. A test
 //! (`tests/tests/edem_preset.rs`) holds this preset equal to
 //! `data/edem/best.toml`, and reruns one hold-out point against its
 //! committed result.
@@ -34,10 +35,15 @@ impl CompressionConfig {
     /// EDEM's separation rule and the calibrated plate gap.
     pub fn edem_equivalent() -> Self {
         let mut c = Self::default();
-        c.bond.break_beyond_contact_radius = true;
-        c.loading.initial_gap_mm = EDEM_PLATE_GAP_MM;
-        // The pellet sees the same 3 mm of travel as the default.
-        c.loading.max_travel_mm += EDEM_PLATE_GAP_MM;
+        c.apply_edem_rules();
         c
+    }
+
+    /// Puts this configuration on EDEM's rules: the separation rule on, the
+    /// plate started [`EDEM_PLATE_GAP_MM`] clear, and the travel cap grown
+    /// by the gap so that the pellet is pressed as far as before.
+    pub fn apply_edem_rules(&mut self) {
+        self.bond.break_beyond_contact_radius = true;
+        self.loading.start_clear_by(EDEM_PLATE_GAP_MM);
     }
 }

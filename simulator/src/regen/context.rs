@@ -15,7 +15,7 @@ use super::options::{RegenOptions, Resolution};
 use super::result::{Factor5, RunRow, StageTime, FACTORS};
 use super::sources::Sources;
 use crate::campaign::{self, FactorValue, RunRecord, RunSpec, RunStatus};
-use crate::dem::{CompressionConfig, EDEM_PLATE_GAP_MM};
+use crate::dem::CompressionConfig;
 use crate::fit::{FitSettings, FittedModel, ModelKind, RunData};
 use crate::measured::{ContactChoice, MaterialFile};
 
@@ -50,9 +50,7 @@ impl RunBuilder {
         c.loading.output_every_mm = r.output_every_mm;
         c.time.timestep_fraction = r.timestep_fraction;
         if r.edem_rules {
-            c.bond.break_beyond_contact_radius = true;
-            c.loading.initial_gap_mm = EDEM_PLATE_GAP_MM;
-            c.loading.max_travel_mm += EDEM_PLATE_GAP_MM;
+            c.apply_edem_rules();
         }
         c
     }

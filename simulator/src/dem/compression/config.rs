@@ -140,6 +140,16 @@ fn is_zero(x: &f64) -> bool {
     *x == 0.0
 }
 
+impl LoadingConfig {
+    /// Starts the plate `gap_mm` clear of the pellet
+    /// ([`LoadingConfig::initial_gap_mm`]), the travel cap grown by the gap so
+    /// that the pellet is pressed as far as before.
+    pub fn start_clear_by(&mut self, gap_mm: f64) {
+        self.initial_gap_mm = gap_mm;
+        self.max_travel_mm += gap_mm;
+    }
+}
+
 impl Default for LoadingConfig {
     fn default() -> Self {
         LoadingConfig {

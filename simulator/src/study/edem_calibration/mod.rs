@@ -124,8 +124,7 @@ pub fn run(opts: &CalibrationOptions) -> Result<Calibration, CalibrationError> {
     scored.sort_by(|a, b| a.1.total.total_cmp(&b.1.total));
     let (best_c, best_s, fit) = scored[0].clone();
     let mut best = best_c.config.clone();
-    best.loading.initial_gap_mm = best_s.gap_mm;
-    best.loading.max_travel_mm += best_s.gap_mm;
+    best.loading.start_clear_by(best_s.gap_mm);
     let holdout = if opts.holdout_tables.is_empty() {
         None
     } else {
