@@ -1,6 +1,7 @@
 //! Campaign bookkeeping through the library: a failing run is recorded with
 //! its error and listed in results.csv, never dropped; a result belongs to
-//! its spec (a changed spec reruns); ids are checked.
+//! its spec (a changed spec reruns); ids are checked; a run on idle cores
+//! (fewer runs than threads) gives the bits of a serial one.
 
 use fertibond::campaign::{self, Campaign, CampaignError, FactorValue, RunSpec, RunStatus};
 use fertibond::dem::CompressionConfig;
@@ -83,4 +84,34 @@ fn bad_and_duplicate_ids_are_refused() {
         Campaign::open(&tmp.path().join("nothing")),
         Err(CampaignError::NotACampaign(_))
     ));
+}
+
+#[test]
+fn fewer_runs_than_cores_run_split_with_the_serial_bits() {
+    assert_eq!(campaign::inner_threads(2, 1), 2);
+    assert_eq!(campaign::inner_threads(2, 2), 1);
+    assert_eq!(campaign::inner_threads(32, 12), 2);
+    assert_eq!(campaign::inner_threads(32, 40), 1);
+    assert_eq!(campaign::inner_threads(4, 0), 1);
+    let serial = tempfile::tempdir().unwrap();
+    let split = tempfile::tempdir().unwrap();
+    let spec = [tiny("r", 1)];
+    let a = campaign::plan(serial.path(), "t", &1, &spec).unwrap();
+    a.run_pending(1, true).unwrap();
+    let b = campaign::plan(split.path(), "t", &1, &spec).unwrap();
+    b.run_pending(2, true).unwrap();
+    let (ra, rb) = (
+        a.complete_records().unwrap()[0].1.clone(),
+        b.complete_records().unwrap()[0].1.clone(),
+    );
+    assert_eq!(ra.threads, Some(1));
+    assert_eq!(rb.threads, Some(2), "one run on a two-thread pool");
+    assert_eq!(ra.state_hash, rb.state_hash);
+    assert_eq!(ra.peak_load_n, rb.peak_load_n);
+    let curve = |d: &std::path::Path| std::fs::read(d.join("runs/r/curve.csv")).unwrap();
+    assert_eq!(curve(serial.path()), curve(split.path()));
+    assert_eq!(
+        std::fs::read(serial.path().join("results.csv")).ok(),
+        std::fs::read(split.path().join("results.csv")).ok()
+    );
 }

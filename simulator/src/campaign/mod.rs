@@ -33,8 +33,11 @@
 //!   hash is refused ([`CampaignError::SettingsChanged`]) unless `force`;
 //!   with `force` the specs are rewritten and results whose spec changed are
 //!   rerun.
-//! - Each run is serial inside (DEM `threads = 0`), and runs are spread over
-//!   a rayon pool. A run's result depends only on its spec, so the campaign
+//! - Runs are spread over a rayon pool, one per thread, each serial inside
+//!   (DEM `threads = 0`); only when there are fewer pending runs than
+//!   threads does each run use the engine's two-thread split on the idle
+//!   cores ([`inner_threads`]), which gives the same bits as the serial
+//!   step. A run's result depends only on its spec, so the campaign
 //!   is the same bit for bit whatever the thread count, the order in which
 //!   runs finish and whether it was interrupted; `results.csv` holds no
 //!   wall-clock times so that it can be compared byte for byte.
@@ -44,6 +47,7 @@
 //!   specs.
 
 mod error;
+pub mod schedule;
 mod slurm;
 pub mod store;
 
@@ -174,6 +178,11 @@ pub struct RunRecord {
     pub state_hash: Option<String>,
     /// Wall-clock time of the run (s); not part of `results.csv`.
     pub wall_time_s: f64,
+    /// Threads inside the run (1: serial; [`inner_threads`]); absent in
+    /// records of older layouts (they ran serially). Its core time is
+    /// `wall_time_s * threads`.
+    #[serde(default)]
+    pub threads: Option<usize>,
 }
 
 impl RunRecord {
@@ -437,8 +446,10 @@ impl Campaign {
             b
         };
         let dir = self.dir.clone();
+        let inner = std::sync::atomic::AtomicUsize::new(1);
         let work = |s: &RunSpec| -> Result<(), CampaignError> {
-            let rec = execute(&run_dir(&dir, &s.id), s)?;
+            let threads = inner.load(std::sync::atomic::Ordering::Relaxed);
+            let rec = execute(&run_dir(&dir, &s.id), s, threads)?;
             if rec.status == RunStatus::Failed {
                 bar.println(format!(
                     "run {} failed: {}",
@@ -459,6 +470,10 @@ impl Campaign {
                     threads,
                     why: e.to_string(),
                 })?;
+            inner.store(
+                inner_threads(pool.current_num_threads(), n),
+                std::sync::atomic::Ordering::Relaxed,
+            );
             pool.install(|| pending.par_iter().try_for_each(work))?;
         }
         #[cfg(not(feature = "parallel"))]
@@ -522,13 +537,25 @@ pub fn run_one(spec_path: &Path) -> Result<RunRecord, CampaignError> {
     if let Some(r) = finished_record(&rd, &spec) {
         return Ok(r);
     }
-    execute(&rd, &spec)
+    execute(&rd, &spec, 1)
+}
+
+/// Threads inside each run when `runs` runs share a pool of `cores`
+/// threads: one per run, unless there are fewer runs than cores, when each
+/// run gets its share of the idle cores (the engine's split uses two, so a
+/// share of two or more means two).
+pub fn inner_threads(cores: usize, runs: usize) -> usize {
+    if runs == 0 || runs >= cores {
+        1
+    } else {
+        cores / runs
+    }
 }
 
 /// Runs `spec` and stores curve and result in `rd`, result last. The curve
 /// of an earlier run is removed first, so that a run that fails leaves no
 /// curve that could pass for its own.
-fn execute(rd: &Path, spec: &RunSpec) -> Result<RunRecord, CampaignError> {
+fn execute(rd: &Path, spec: &RunSpec, threads: usize) -> Result<RunRecord, CampaignError> {
     io(std::fs::create_dir_all(rd), rd)?;
     let curve = rd.join("curve.csv");
     match std::fs::remove_file(&curve) {
@@ -539,7 +566,7 @@ fn execute(rd: &Path, spec: &RunSpec) -> Result<RunRecord, CampaignError> {
     }
     let start = Instant::now();
     let mut cfg = spec.config.clone();
-    cfg.threads = 0;
+    cfg.threads = if threads > 1 { threads } else { 0 };
     cfg.vtk_every_mm = None;
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| simulate(spec, cfg)));
     let wall = start.elapsed().as_secs_f64();
@@ -560,6 +587,7 @@ fn execute(rd: &Path, spec: &RunSpec) -> Result<RunRecord, CampaignError> {
         bonds: None,
         state_hash: None,
         wall_time_s: wall,
+        threads: Some(threads.max(1)),
     };
     match outcome {
         Ok(Ok(r)) => {

@@ -29,14 +29,14 @@ pub struct RegenerateArgs {
     #[arg(long)]
     material: Option<PathBuf>,
     /// Packing seed of the design pellet (validation uses seed+1..).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = regen::DEFAULT_SEED)]
     seed: u64,
     /// Significance level of the screening.
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = regen::DEFAULT_ALPHA)]
     alpha: f64,
     /// Moisture (%) whose measured load is the steepest-ascent target: a
     /// measured level, to 0.5 %.
-    #[arg(long, default_value_t = 12.4)]
+    #[arg(long, default_value_t = regen::DEFAULT_TARGET_MOISTURE_PCT)]
     target_moisture: f64,
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0)]

@@ -121,7 +121,9 @@ mod sources;
 mod validation;
 
 pub use error::RegenError;
-pub use options::{RegenOptions, Resolution};
+pub use options::{
+    RegenOptions, Resolution, DEFAULT_ALPHA, DEFAULT_SEED, DEFAULT_TARGET_MOISTURE_PCT,
+};
 pub use pipeline::regenerate;
 pub use result::{
     AscentStep, AscentSummary, BbdSummary, Factor5, PbSummary, Regeneration, RunRow,

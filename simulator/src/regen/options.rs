@@ -61,7 +61,36 @@ pub struct RegenOptions {
     pub plan_only: bool,
 }
 
+/// The default packing seed of the design pellet.
+pub const DEFAULT_SEED: u64 = 1;
+/// The default significance level of the screening.
+pub const DEFAULT_ALPHA: f64 = 0.05;
+/// The default steepest-ascent target moisture (%): Table 9's 12.4 % level.
+pub const DEFAULT_TARGET_MOISTURE_PCT: f64 = 12.4;
+
 impl RegenOptions {
+    /// The options of `fertibond regenerate --out OUT --data DATA_DIR` at
+    /// `resolution`, every other flag at its default (seed
+    /// [`DEFAULT_SEED`], alpha [`DEFAULT_ALPHA`], target
+    /// [`DEFAULT_TARGET_MOISTURE_PCT`], Table 9 and Tables 1-2 as the
+    /// measured data, all cores, progress shown).
+    pub fn with_defaults(out: PathBuf, data_dir: PathBuf, resolution: Resolution) -> Self {
+        RegenOptions {
+            out,
+            data_dir,
+            measured: None,
+            material: None,
+            seed: DEFAULT_SEED,
+            resolution,
+            alpha: DEFAULT_ALPHA,
+            target_moisture_pct: DEFAULT_TARGET_MOISTURE_PCT,
+            threads: 0,
+            force: false,
+            quiet: false,
+            plan_only: false,
+        }
+    }
+
     /// Refuses a significance level outside (0, 1) and zero replicates.
     pub fn check(&self) -> Result<(), RegenError> {
         if !(self.alpha > 0.0 && self.alpha < 1.0) {

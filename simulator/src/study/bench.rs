@@ -306,6 +306,20 @@ pub struct BenchResult {
     pub rate: BTreeMap<(u32, &'static str, usize), f64>,
     /// (round, structure's case name) -> LAMMPS's particle-steps/s.
     pub lammps: BTreeMap<(u32, &'static str), f64>,
+    /// round -> the machine's 1-minute load average at the round's end
+    /// (`/proc/loadavg`; absent where there is none): how busy the
+    /// machine was while the round ran, this bench included.
+    pub load: BTreeMap<u32, f64>,
+}
+
+/// The 1-minute load average of `/proc/loadavg`, where the system has one.
+pub fn load_average() -> Option<f64> {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
 }
 
 /// Times the plan, round by round, handing every timing to `row` as it is
@@ -348,6 +362,9 @@ pub fn run(plan: &BenchPlan, row: &mut dyn FnMut(&BenchRow)) -> Result<BenchResu
                     timing,
                 });
             }
+        }
+        if let Some(l) = load_average() {
+            res.load.insert(round, l);
         }
     }
     Ok(res)
@@ -457,7 +474,8 @@ impl BenchResult {
 
     /// The summary: per case and thread count the rate, and on one thread
     /// the ratio to LAMMPS (where timed), on more the speed-up over one
-    /// thread (where timed); then LAMMPS's own rates.
+    /// thread (where timed); then LAMMPS's own rates, and the machine's
+    /// load at the end of each round.
     pub fn summary(&self) -> Vec<SummaryRow> {
         let mut out = Vec::new();
         for case in &self.cases {
@@ -520,6 +538,12 @@ impl BenchResult {
                 self.lammps_rates(name),
             ));
         }
+        out.extend(Self::over_rounds(
+            "machine",
+            String::new(),
+            "load_1min_at_round_end",
+            self.load.values().copied().collect(),
+        ));
         out
     }
 }

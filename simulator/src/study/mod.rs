@@ -11,12 +11,16 @@
 //!   (`fertibond edem-calibrate`);
 //! - [`mod@bench`]: engine throughput, in rounds, and its ratio to LAMMPS
 //!   (`fertibond bench`);
+//! - [`campaign_bench`]: how well the quick regeneration's campaigns fill
+//!   the cores, and the wall time predicted for larger nodes
+//!   (`fertibond bench --campaign`);
 //! - [`lammps`]: the LAMMPS peer's structure files, and timing its deck;
 //! - [`simulate`]: one run as `fertibond simulate` makes it (the
 //!   sensitivity perturbation, the quasi-static check, the output files);
 //! - [`curve_figures`]: a run's load, breakage and energy charts (SVG).
 
 pub mod bench;
+pub mod campaign_bench;
 pub mod convergence;
 pub mod curve_figures;
 pub mod edem_calibration;

@@ -391,6 +391,7 @@ mod tests {
             bonds: None,
             state_hash: None,
             wall_time_s: 0.0,
+            threads: None,
         }
     }
 
