@@ -4,6 +4,8 @@
 use fertibond::discrepancy::diagnose::{diagnose, Options};
 use fertibond::discrepancy::model::Model;
 use fertibond::discrepancy::report;
+use fertibond::discrepancy::rerun::RerunReport;
+use fertibond::discrepancy::sensitivity::Response;
 use fertibond::discrepancy::synth::{generate, to_csv, CurveColumns, SynthSpec};
 use fertibond::effects::EffectKind;
 use fertibond::measured::MeasuredSet;
@@ -195,7 +197,7 @@ fn augmented_model_reproduces_the_diagnosis_and_regenerates_coefficients() {
     let dir = tempfile::tempdir().unwrap();
     let mut mm = m.clone();
     mm.file.coefficients = Some("../../coefficients/paper.json".into());
-    let dev = report::write_augmented(&dg, &mm, dir.path()).unwrap();
+    let refit = report::write_augmented(&dg, &mm, dir.path(), None).unwrap();
     let aug = Model::load(&dir.path().join("model")).unwrap();
     assert!(aug.file.effect.is_some());
     // the augmented model has no disagreement left that is worth an effect:
@@ -208,8 +210,49 @@ fn augmented_model_reproduces_the_diagnosis_and_regenerates_coefficients() {
         again.effect,
         again.reason
     );
-    assert!(dev.is_some());
+    let refit = refit.expect("the model names a coefficient set");
+    assert_eq!(refit.source, report::MoistureLawSource::Surrogate);
     assert!(dir.path().join("model/coefficients.json").exists());
+
+    // With DEM reruns the moisture line follows them: the model's baseline
+    // times the reruns' max-load ratio at the measured moistures (here a
+    // made-up ratio falling 2 % per % of moisture).
+    let ratio = |w: f64| 1.0 - 0.02 * (w - 7.4);
+    let ws: Vec<f64> = d.groups().iter().map(|g| g.0).collect();
+    let rerun = RerunReport {
+        mapping: "bond_weakening".into(),
+        runs: (0, 0.0),
+        gap_before: 0.1,
+        gap_after: 0.01,
+        surrogate_gap_after: 0.01,
+        per_moisture: ws.iter().map(|&w| (w, 0.5, ratio(w), 1.0)).collect(),
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let refit = report::write_augmented(&dg, &mm, dir.path(), Some(&rerun))
+        .unwrap()
+        .unwrap();
+    assert_eq!(refit.source, report::MoistureLawSource::DemReruns);
+    let p = dir.path().join("model/coefficients.json");
+    let set =
+        fertibond::export::json::from_str(&std::fs::read_to_string(&p).unwrap(), "set").unwrap();
+    // the law is inside the set's range, so the quadratic must follow it
+    // there to its stated deviation, and that deviation must be small
+    // against the loads (the baseline is a line, the ratio a line)
+    for &w in &ws {
+        let law = m.predict(Response::MaxLoad, w, None).unwrap() * ratio(w);
+        let line = set.moisture_load.eval_actual(&[w]).unwrap();
+        assert!(
+            (line - law).abs() <= refit.largest_deviation_n + 1e-9,
+            "{w} %: line {line} N, reruns' law {law} N"
+        );
+    }
+    assert!(refit.largest_deviation_n < 0.01, "{refit:?}");
+    // fewer than two finite ratios cannot make a line
+    let mut one = rerun.clone();
+    for p in one.per_moisture.iter_mut().skip(1) {
+        p.2 = f64::NAN;
+    }
+    assert!(report::write_augmented(&dg, &mm, dir.path(), Some(&one)).is_err());
 }
 
 #[test]

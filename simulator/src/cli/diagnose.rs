@@ -240,6 +240,16 @@ fn proof(a: &DiagnoseArgs, dir: &Path, model: &Model, opt: &Options) -> anyhow::
         t0.elapsed().as_secs_f64(),
         dir.join("proof.json").display()
     );
+    for (id, e) in res.failed_runs.iter().take(5) {
+        println!("  failed run {id}: {e}");
+    }
+    if !res.skipped_sets.is_empty() {
+        println!(
+            "{} data set(s) not made, no packing's runs giving their max load: {}",
+            res.skipped_sets.len(),
+            res.skipped_sets.join(", ")
+        );
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -327,8 +337,11 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
             }
             _ => None,
         };
-        if let Some(dev) = report::write_out(out, &d, &data, &model, rerun.as_ref())? {
-            println!("regenerated predictor coefficients: moisture_load refitted (largest deviation {dev:.3} N)");
+        if let Some(r) = report::write_out(out, &d, &data, &model, rerun.as_ref())? {
+            println!(
+                "regenerated predictor coefficients: moisture_load refitted to {} (largest deviation {:.3} N)",
+                r.source, r.largest_deviation_n
+            );
         }
         println!("report in {}", out.display());
     }

@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use fertibond_predictor::{CodedQuadratic, Term, TermCoefficient};
+use fertibond_predictor::{CodedQuadratic, CoefficientSet, Term, TermCoefficient};
 
 use super::diagnose::{Diagnosis, Gap};
 use super::model::Model;
@@ -279,18 +279,50 @@ pub fn json(d: &Diagnosis) -> serde_json::Value {
     v
 }
 
+/// Where the augmented coefficient set's moisture line comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MoistureLawSource {
+    /// The surrogate's augmented maximum-load law (no DEM reruns).
+    Surrogate,
+    /// The DEM reruns: the model's baseline times the reruns' max-load
+    /// ratio at each measured moisture, piecewise linear between them.
+    DemReruns,
+}
+
+impl std::fmt::Display for MoistureLawSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            MoistureLawSource::Surrogate => "the surrogate's augmented law",
+            MoistureLawSource::DemReruns => "the DEM reruns",
+        })
+    }
+}
+
+/// The regenerated moisture line of an augmented coefficient set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MoistureRefit {
+    /// The law it was fitted to.
+    pub source: MoistureLawSource,
+    /// The quadratic's largest deviation from that law over the set's
+    /// moisture range (N).
+    pub largest_deviation_n: f64,
+}
+
 /// Writes the augmented model directory `out/model` (the effect and its
 /// fitted law; the same sensitivity cache, copied) and, when the model
 /// names a coefficient set, regenerates its `moisture_load` from the
 /// augmented maximum-load law (a quadratic in coded moisture fitted by
-/// least squares at 61 points over the set's moisture range). Returns the
-/// largest deviation of that quadratic from the augmented law (N), if a set
-/// was regenerated.
+/// least squares at 61 points over the set's moisture range): with `rerun`,
+/// the law of the DEM reruns (the model's baseline times the reruns'
+/// max-load ratio, piecewise linear between the measured moistures, the
+/// last segment extended), otherwise the surrogate's. Returns the refit,
+/// if a set was regenerated.
 pub fn write_augmented(
     d: &Diagnosis,
     model: &Model,
     out: &Path,
-) -> Result<Option<f64>, DiscrepancyError> {
+    rerun: Option<&RerunReport>,
+) -> Result<Option<MoistureRefit>, DiscrepancyError> {
     let Some(e) = d.augmented else {
         return Ok(None);
     };
@@ -300,7 +332,7 @@ pub fn write_augmented(
     file.name = format!("{} + {}", model.file.name, e.kind);
     file.sensitivity = "sensitivity.json".into();
     model.cache.write(&dir.join("sensitivity.json"))?;
-    let mut dev = None;
+    let mut refit = None;
     if let Some(cpath) = &model.file.coefficients {
         let src = model.dir.join(cpath);
         let text = std::fs::read_to_string(&src).map_err(|e| DiscrepancyError::io(&src, e))?;
@@ -311,59 +343,98 @@ pub fn write_augmented(
             file: file.clone(),
             cache: model.cache.clone(),
         };
-        let factors = set.moisture_load.factors().to_vec();
-        let coding = factors
-            .first()
-            .map(|f| f.coding)
-            .ok_or_else(|| DiscrepancyError::Export("moisture_load has no factor".into()))?;
-        let (lo, hi) = (set.moisture_range_pct.min, set.moisture_range_pct.max);
-        let pts: Vec<(f64, f64)> = (0..61)
-            .filter_map(|i| {
-                let w = lo + (hi - lo) * i as f64 / 60.0;
-                let y = aug.predict(Response::MaxLoad, w, None)?;
-                Some(((w - coding.center) / coding.half_range, y))
-            })
-            .collect();
-        // normal equations of y = c0 + c1 x + c2 x^2
-        let mut a = nalgebra::Matrix3::<f64>::zeros();
-        let mut b = nalgebra::Vector3::<f64>::zeros();
-        for &(x, y) in &pts {
-            let f = nalgebra::Vector3::new(1.0, x, x * x);
-            a += f * f.transpose();
-            b += f * y;
-        }
-        let c = a
-            .lu()
-            .solve(&b)
-            .ok_or_else(|| DiscrepancyError::Export("singular moisture fit".into()))?;
-        dev = Some(
-            pts.iter()
-                .map(|&(x, y)| (c[0] + c[1] * x + c[2] * x * x - y).abs())
-                .fold(0.0, f64::max),
-        );
-        let terms = [
-            TermCoefficient {
-                term: Term::Intercept,
-                value: c[0],
-            },
-            TermCoefficient {
-                term: Term::Linear(0),
-                value: c[1],
-            },
-            TermCoefficient {
-                term: Term::Square(0),
-                value: c[2],
-            },
-        ];
-        set.moisture_load = CodedQuadratic::new(&factors, &terms)
-            .map_err(|e| DiscrepancyError::Export(format!("{e:?}")))?;
+        let surrogate = |w: f64| aug.predict(Response::MaxLoad, w, None);
+        let (source, (line, dev)) = match rerun {
+            Some(r) => {
+                let ratios: Vec<(f64, f64)> = r
+                    .per_moisture
+                    .iter()
+                    .filter(|p| p.2.is_finite())
+                    .map(|p| (p.0, p.2))
+                    .collect();
+                if ratios.len() < 2 {
+                    return Err(DiscrepancyError::Export(format!(
+                        "the DEM reruns give a max-load ratio at {} measured moisture(s); the moisture line needs two",
+                        ratios.len()
+                    )));
+                }
+                let reruns = |w: f64| {
+                    let ratio = super::interp::piecewise_linear(&mut ratios.clone(), w)?;
+                    Some(model.predict(Response::MaxLoad, w, None)? * ratio)
+                };
+                (MoistureLawSource::DemReruns, moisture_line(&set, &reruns)?)
+            }
+            None => (
+                MoistureLawSource::Surrogate,
+                moisture_line(&set, &surrogate)?,
+            ),
+        };
+        set.moisture_load = line;
         let text = crate::export::json::to_string(&set)
             .map_err(|e| DiscrepancyError::Export(e.to_string()))?;
         super::write_atomic(&dir.join("coefficients.json"), text.as_bytes())?;
         file.coefficients = Some("coefficients.json".into());
+        refit = Some(MoistureRefit {
+            source,
+            largest_deviation_n: dev,
+        });
     }
     Model::write_file(&file, &dir)?;
-    Ok(dev)
+    Ok(refit)
+}
+
+/// The least-squares quadratic in `set`'s coded moisture through `law` at
+/// 61 points over the set's moisture range, and its largest deviation from
+/// the law there (N).
+fn moisture_line(
+    set: &CoefficientSet,
+    law: &dyn Fn(f64) -> Option<f64>,
+) -> Result<(CodedQuadratic, f64), DiscrepancyError> {
+    let factors = set.moisture_load.factors().to_vec();
+    let coding = factors
+        .first()
+        .map(|f| f.coding)
+        .ok_or_else(|| DiscrepancyError::Export("moisture_load has no factor".into()))?;
+    let (lo, hi) = (set.moisture_range_pct.min, set.moisture_range_pct.max);
+    let pts: Vec<(f64, f64)> = (0..61)
+        .filter_map(|i| {
+            let w = lo + (hi - lo) * i as f64 / 60.0;
+            Some(((w - coding.center) / coding.half_range, law(w)?))
+        })
+        .collect();
+    // normal equations of y = c0 + c1 x + c2 x^2
+    let mut a = nalgebra::Matrix3::<f64>::zeros();
+    let mut b = nalgebra::Vector3::<f64>::zeros();
+    for &(x, y) in &pts {
+        let f = nalgebra::Vector3::new(1.0, x, x * x);
+        a += f * f.transpose();
+        b += f * y;
+    }
+    let c = a
+        .lu()
+        .solve(&b)
+        .ok_or_else(|| DiscrepancyError::Export("singular moisture fit".into()))?;
+    let dev = pts
+        .iter()
+        .map(|&(x, y)| (c[0] + c[1] * x + c[2] * x * x - y).abs())
+        .fold(0.0, f64::max);
+    let terms = [
+        TermCoefficient {
+            term: Term::Intercept,
+            value: c[0],
+        },
+        TermCoefficient {
+            term: Term::Linear(0),
+            value: c[1],
+        },
+        TermCoefficient {
+            term: Term::Square(0),
+            value: c[2],
+        },
+    ];
+    let q = CodedQuadratic::new(&factors, &terms)
+        .map_err(|e| DiscrepancyError::Export(format!("{e:?}")))?;
+    Ok((q, dev))
 }
 
 /// The files a diagnosis of `data` against `model` (given as the model
@@ -437,7 +508,7 @@ pub fn write_out(
     data: &MeasuredSet,
     model: &Model,
     rerun: Option<&RerunReport>,
-) -> Result<Option<f64>, DiscrepancyError> {
+) -> Result<Option<MoistureRefit>, DiscrepancyError> {
     std::fs::create_dir_all(out).map_err(|e| DiscrepancyError::io(out, e))?;
     let write = |name: &str, text: &str| {
         let p = out.join(name);
@@ -449,6 +520,13 @@ pub fn write_out(
         let text = serde_json::to_string_pretty(r).unwrap_or_else(|_| "null".into());
         write("rerun.json", &text)?;
     }
+    let refit = write_augmented(d, model, out, rerun)?;
+    if let Some(r) = &refit {
+        md.push_str(&format!(
+            "\nThe augmented coefficient set `model/coefficients.json` has its `moisture_load` refitted to {} (a quadratic in coded moisture; largest deviation {:.3} N).\n",
+            r.source, r.largest_deviation_n
+        ));
+    }
     write("report.md", &md)?;
     if let Some(e) = &d.augmented {
         let ws: Vec<f64> = data.groups().iter().map(|g| g.0).collect();
@@ -459,7 +537,7 @@ pub fn write_out(
     let svg = out.join("residuals.svg");
     crate::plot::save(&svg, &residual_svg(d)).map_err(|e| DiscrepancyError::io(&svg, e))?;
     write("diagnosis.json", &json_text(d))?;
-    write_augmented(d, model, out)
+    Ok(refit)
 }
 
 /// The report's section on the DEM reruns of the augmented model.

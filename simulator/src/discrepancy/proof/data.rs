@@ -143,13 +143,16 @@ fn response(
 }
 
 /// The rows of data set `set` (see the module docs), with the law's drawn
-/// location and the offsets (fractions) for the record.
+/// location and the offsets (fractions) for the record. Samples are drawn
+/// from the packings whose runs give the max load under the hidden effect
+/// (the no-effect run, and for an effect at least one of its magnitudes:
+/// a failed DEM run leaves its packing out); `None` when no packing does.
 pub fn generate(
     d: &ProofDesign,
     runs: &Runs,
     model: &Model,
     set: &DataSet,
-) -> (Vec<SynthRow>, Option<f64>, [f64; NR]) {
+) -> Option<(Vec<SynthRow>, Option<f64>, [f64; NR])> {
     let mut rng = ChaCha8Rng::seed_from_u64(set.seed(d.data_seed));
     let location = set.law.map(|l| {
         let (lo, hi) = l.location_range();
@@ -172,6 +175,14 @@ pub fn generate(
         }
         _ => d.packings.clone(),
     };
+    let m_probe = if set.hidden == Hidden::None { 0.0 } else { 1.0 };
+    let pool: Vec<u64> = pool
+        .into_iter()
+        .filter(|&p| response(runs, d, &set.hidden, p, Response::MaxLoad, m_probe).is_some())
+        .collect();
+    if pool.is_empty() {
+        return None;
+    }
     let range = (
         d.moistures.iter().cloned().fold(f64::INFINITY, f64::min),
         d.moistures
@@ -210,5 +221,68 @@ pub fn generate(
             });
         }
     }
-    (rows, location, offsets)
+    Some((rows, location, offsets))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::discrepancy::proof::design::OutOfLibrary;
+    use crate::discrepancy::sensitivity::{SensitivityCache, SensitivitySpec};
+
+    fn run(seed: u64, m: f64, load: f64) -> SensitivityRun {
+        SensitivityRun {
+            effect: None,
+            inputs: Default::default(),
+            magnitude: m,
+            seed,
+            max_load_n: load,
+            displacement_at_max_mm: 1.0,
+            initial_stiffness_n_per_mm: Some(100.0),
+            wall_time_s: 1.0,
+            curve: Vec::new(),
+            pre_peak_work_ratio: None,
+            post_peak_ratio: None,
+        }
+    }
+
+    /// A packing whose effect runs all failed gives no samples of that
+    /// effect; with no packing left the set is not made.
+    #[test]
+    fn packings_without_effect_runs_are_left_out() {
+        let cache = SensitivityCache::from_runs(SensitivitySpec::default(), Vec::new(), 0.0);
+        let model = Model {
+            dir: std::path::PathBuf::from("."),
+            file: crate::discrepancy::model::baseline_from_cache(&cache, "sensitivity.json"),
+            cache,
+        };
+        let d = ProofDesign::full(5001, 2, 1);
+        assert_ne!(d.length_of(5001), d.length_of(5002));
+        let hidden = Hidden::OutOfLibrary(OutOfLibrary::Friction);
+        let set = DataSet {
+            hidden,
+            law: Some(LawKind::ALL[0]),
+            strength: 1.0,
+            noise: 1.0,
+            index: 0,
+        };
+        let mut runs = Runs::new();
+        for s in [5001, 5002] {
+            runs.insert(
+                ProofDesign::run_id(&Hidden::None, 0.0, s),
+                run(s, 0.0, 100.0),
+            );
+        }
+        assert!(
+            generate(&d, &runs, &model, &set).is_none(),
+            "no effect run at all"
+        );
+        runs.insert(
+            ProofDesign::run_id(&hidden, 1.0, 5002),
+            run(5002, 1.0, 80.0),
+        );
+        let (rows, _, _) = generate(&d, &runs, &model, &set).expect("packing 5002 has one");
+        assert!(!rows.is_empty());
+        assert!(rows.iter().all(|r| r.length_mm == d.length_of(5002)));
+    }
 }

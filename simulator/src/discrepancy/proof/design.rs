@@ -22,8 +22,10 @@ pub enum OutOfLibrary {
     Restitution,
     /// Pellet density `rho <- (1 + 0.3 m) rho` (water taken up).
     Density,
-    /// Sphere radius `R <- (1 + 0.2 m) R` (coarser particles: a pellet
-    /// packed anew from larger spheres).
+    /// Sphere radius `R <- (1 - 0.2 m) R` (finer particles: a pellet packed
+    /// anew from smaller spheres; coarser ones, `1 + 0.2 m`, cannot be
+    /// packed at the default solid fraction into the 6 mm cylinder for 8
+    /// of 10 packings at m = 1).
     ParticleSize,
 }
 
@@ -58,7 +60,7 @@ impl OutOfLibrary {
             OutOfLibrary::Friction => c.contact.pellet_pellet.friction *= 1.0 - 0.6 * m,
             OutOfLibrary::Restitution => c.contact.pellet_pellet.restitution *= 1.0 - 0.6 * m,
             OutOfLibrary::Density => c.pellet.density_kg_per_m3 *= 1.0 + 0.3 * m,
-            OutOfLibrary::ParticleSize => c.pellet.sphere_radius_mm *= 1.0 + 0.2 * m,
+            OutOfLibrary::ParticleSize => c.pellet.sphere_radius_mm *= 1.0 - 0.2 * m,
         }
     }
 }

@@ -142,10 +142,24 @@ pub struct ProofResult {
     /// The failed DEM runs (id, error); their points are left out of the
     /// interpolation.
     pub failed_runs: Vec<(String, String)>,
+    /// The data sets not made because no packing's runs give the max load
+    /// under their hidden effect (every such run failed): `label #index`.
+    pub skipped_sets: Vec<String>,
     /// The grid reruns of the named effects (runs, summed run time s).
     pub rerun_runs: (usize, f64),
     /// Wall time of the diagnoses (s).
     pub diagnosis_wall_s: f64,
+}
+
+/// What [`evaluate`] found.
+#[derive(Debug, Clone)]
+pub struct Evaluated {
+    /// Every case made.
+    pub cases: Vec<ProofCase>,
+    /// The grid reruns (runs, summed run time s).
+    pub rerun_runs: (usize, f64),
+    /// The data sets not made ([`ProofResult::skipped_sets`]).
+    pub skipped_sets: Vec<String>,
 }
 
 /// Diagnoses every data set of `design` made from `runs`; then, with
@@ -159,10 +173,12 @@ pub fn evaluate(
     runs: &Runs,
     opt: &Options,
     (threads, force, rerun): (usize, bool, bool),
-) -> Result<(Vec<ProofCase>, (usize, f64)), DiscrepancyError> {
+) -> Result<Evaluated, DiscrepancyError> {
     let sets = DataSet::all(design);
-    let one = |set: &DataSet| -> Result<(ProofCase, MeasuredSet), DiscrepancyError> {
-        let (rows, location, offsets) = data::generate(design, runs, model, set);
+    let one = |set: &DataSet| -> Result<Option<(ProofCase, MeasuredSet)>, DiscrepancyError> {
+        let Some((rows, location, offsets)) = data::generate(design, runs, model, set) else {
+            return Ok(None);
+        };
         let text = to_csv(&rows, &CurveColumns::Features);
         let data = MeasuredSet::parse(&text, Path::new(&set.hidden.label()))?;
         check_inputs(&data, model)?;
@@ -200,17 +216,24 @@ pub fn evaluate(
             carried: d.augmented.map(|e| (e.mapping().name(), e.law)),
             rerun_gap: None,
         };
-        Ok((case, data))
+        Ok(Some((case, data)))
     };
+    type Done = Result<Option<(ProofCase, MeasuredSet)>, DiscrepancyError>;
     #[cfg(feature = "parallel")]
-    let done: Vec<Result<(ProofCase, MeasuredSet), DiscrepancyError>> = {
+    let done: Vec<Done> = {
         use rayon::prelude::*;
         sets.par_iter().map(one).collect()
     };
     #[cfg(not(feature = "parallel"))]
-    let done: Vec<Result<(ProofCase, MeasuredSet), DiscrepancyError>> =
-        sets.iter().map(one).collect();
-    let mut done = done.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let done: Vec<Done> = sets.iter().map(one).collect();
+    let done = done.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let skipped: Vec<String> = sets
+        .iter()
+        .zip(&done)
+        .filter(|(_, d)| d.is_none())
+        .map(|(s, _)| format!("{} #{}", s.hidden.label(), s.index))
+        .collect();
+    let mut done: Vec<(ProofCase, MeasuredSet)> = done.into_iter().flatten().collect();
     // the named effects put back into the simulation
     let mut named: Vec<Mapping> = done
         .iter()
@@ -220,7 +243,11 @@ pub fn evaluate(
     named.sort();
     named.dedup();
     if !rerun {
-        return Ok((done.into_iter().map(|x| x.0).collect(), (0, 0.0)));
+        return Ok(Evaluated {
+            cases: done.into_iter().map(|x| x.0).collect(),
+            rerun_runs: (0, 0.0),
+            skipped_sets: skipped,
+        });
     }
     let specs = rerun::grid_specs(model, &named);
     let mut rerun_cost = (0, 0.0);
@@ -257,7 +284,11 @@ pub fn evaluate(
         };
         case.rerun_gap = Some(rerun::rerun_gap(data, model, &e, &reruns));
     }
-    Ok((done.into_iter().map(|x| x.0).collect(), rerun_cost))
+    Ok(Evaluated {
+        cases: done.into_iter().map(|x| x.0).collect(),
+        rerun_runs: rerun_cost,
+        skipped_sets: skipped,
+    })
 }
 
 /// How [`run`] runs.
@@ -298,12 +329,17 @@ pub fn run(
     let (runs, failed_runs) = collect(&c)?;
     let dem_runs = (runs.len(), runs.values().map(|r| r.wall_time_s).sum());
     let t0 = std::time::Instant::now();
-    let (cases, rerun_runs) = evaluate(dir, design, model, &runs, opt, (threads, force, rerun))?;
+    let Evaluated {
+        cases,
+        rerun_runs,
+        skipped_sets,
+    } = evaluate(dir, design, model, &runs, opt, (threads, force, rerun))?;
     let res = ProofResult {
         design: design.clone(),
         cases,
         dem_runs,
         failed_runs,
+        skipped_sets,
         rerun_runs,
         diagnosis_wall_s: t0.elapsed().as_secs_f64(),
     };
