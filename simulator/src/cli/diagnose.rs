@@ -339,8 +339,10 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<ExitCode> {
         };
         if let Some(r) = report::write_out(out, &d, &data, &model, rerun.as_ref())? {
             println!(
-                "regenerated predictor coefficients: moisture_load refitted to {} (largest deviation {:.3} N)",
-                r.source, r.largest_deviation_n
+                "regenerated predictor coefficients: moisture_load refitted to {}{} (largest deviation {:.3} N)",
+                r.source,
+                report::carried_note(&d),
+                r.largest_deviation_n
             );
         }
         println!("report in {}", out.display());

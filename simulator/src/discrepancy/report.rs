@@ -437,6 +437,21 @@ fn moisture_line(
     Ok((q, dev))
 }
 
+/// What the augmented model carries when the answer names no effect: `""`
+/// for a named effect, else a note that it is the leader of an
+/// `undetermined` or `unexplained` answer (the augmented model is written
+/// for those too, so that the leader can be inspected and rerun).
+pub fn carried_note(d: &Diagnosis) -> String {
+    match d.augmented {
+        Some(e) if crate::effects::EffectKind::parse(&d.effect).is_err() => format!(
+            ", carrying the leader {} of an `{}` answer, not a named effect",
+            e.mapping().name(),
+            d.effect
+        ),
+        _ => String::new(),
+    }
+}
+
 /// The files a diagnosis of `data` against `model` (given as the model
 /// directory `model_arg`) reads, each with the option it came from: an
 /// output must not replace one of them.
@@ -523,8 +538,10 @@ pub fn write_out(
     let refit = write_augmented(d, model, out, rerun)?;
     if let Some(r) = &refit {
         md.push_str(&format!(
-            "\nThe augmented coefficient set `model/coefficients.json` has its `moisture_load` refitted to {} (a quadratic in coded moisture; largest deviation {:.3} N).\n",
-            r.source, r.largest_deviation_n
+            "\nThe augmented coefficient set `model/coefficients.json` has its `moisture_load` refitted to {}{} (a quadratic in coded moisture; largest deviation {:.3} N).\n",
+            r.source,
+            carried_note(d),
+            r.largest_deviation_n
         ));
     }
     write("report.md", &md)?;
