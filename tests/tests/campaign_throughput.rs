@@ -23,10 +23,9 @@ fn smoke_campaigns_are_timed_and_modelled() {
         assert!(names.contains(&stage), "{names:?}");
     }
     let screening = &b.stages[0];
-    assert_eq!(screening.runs, 12, "the Plackett-Burman design");
+    assert_eq!(screening.runs(), 12, "the Plackett-Burman design");
     for s in &b.stages {
-        assert_eq!(s.run_s.len(), s.runs, "{}", s.stage);
-        assert!(s.run_s.iter().all(|&t| t > 0.0), "{}", s.stage);
+        assert!(s.run_s().iter().all(|&t| t > 0.0), "{}", s.stage);
         // no schedule beats the ideal or the longest run
         assert!(s.longest_s() <= b.model_campaign_s(2) + 1e-9);
     }

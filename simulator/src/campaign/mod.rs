@@ -446,10 +446,9 @@ impl Campaign {
             b
         };
         let dir = self.dir.clone();
-        let inner = std::sync::atomic::AtomicUsize::new(1);
-        let work = |s: &RunSpec| -> Result<(), CampaignError> {
-            let threads = inner.load(std::sync::atomic::Ordering::Relaxed);
-            let rec = execute(&run_dir(&dir, &s.id), s, threads)?;
+        // `inner`: threads inside each run (`inner_threads`)
+        let work = |s: &RunSpec, inner: usize| -> Result<(), CampaignError> {
+            let rec = execute(&run_dir(&dir, &s.id), s, inner)?;
             if rec.status == RunStatus::Failed {
                 bar.println(format!(
                     "run {} failed: {}",
@@ -470,16 +469,13 @@ impl Campaign {
                     threads,
                     why: e.to_string(),
                 })?;
-            inner.store(
-                inner_threads(pool.current_num_threads(), n),
-                std::sync::atomic::Ordering::Relaxed,
-            );
-            pool.install(|| pending.par_iter().try_for_each(work))?;
+            let inner = inner_threads(pool.current_num_threads(), n);
+            pool.install(|| pending.par_iter().try_for_each(|s| work(s, inner)))?;
         }
         #[cfg(not(feature = "parallel"))]
         {
             let _ = threads;
-            pending.iter().try_for_each(work)?;
+            pending.iter().try_for_each(|s| work(s, 1))?;
         }
         bar.finish_and_clear();
         Ok(n)

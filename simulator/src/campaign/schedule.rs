@@ -14,20 +14,12 @@
 pub fn makespan(run_seconds: &[f64], cores: usize) -> f64 {
     let mut free_at = vec![0.0_f64; cores.max(1)];
     for &t in run_seconds {
-        // the core that frees first (the lowest index among equals)
-        let (k, _) = free_at
+        // the core that frees first (`min_by` keeps the first among equals)
+        let k = free_at
             .iter()
             .enumerate()
-            .fold(
-                (0, f64::INFINITY),
-                |best, (k, &f)| {
-                    if f < best.1 {
-                        (k, f)
-                    } else {
-                        best
-                    }
-                },
-            );
+            .min_by(|a, b| a.1.total_cmp(b.1))
+            .map_or(0, |(k, _)| k);
         free_at[k] += t.max(0.0);
     }
     free_at.iter().copied().fold(0.0, f64::max)

@@ -62,21 +62,30 @@ pub struct CampaignBenchPlan {
 pub struct StageThroughput {
     /// Stage name.
     pub stage: String,
-    /// Runs.
-    pub runs: usize,
     /// Measured wall time of the stage (s).
     pub wall_s: f64,
-    /// Each run's core time (s), in design order: its wall time times the
-    /// cores it held ([`crate::campaign::inner_threads`]).
-    pub run_s: Vec<f64>,
     /// Each run's wall time (s), in design order.
     pub run_wall_s: Vec<f64>,
+    /// The threads each run held ([`crate::campaign::inner_threads`]).
+    pub run_threads: Vec<usize>,
 }
 
 impl StageThroughput {
+    /// Runs.
+    pub fn runs(&self) -> usize {
+        self.run_wall_s.len()
+    }
+    /// Each run's core time (s): its wall time times the threads it held.
+    pub fn run_s(&self) -> Vec<f64> {
+        self.run_wall_s
+            .iter()
+            .zip(&self.run_threads)
+            .map(|(w, &t)| w * t as f64)
+            .collect()
+    }
     /// Summed run time (s).
     pub fn run_sum_s(&self) -> f64 {
-        self.run_s.iter().sum()
+        self.run_s().iter().sum()
     }
     /// Summed run wall time (s): below [`Self::run_sum_s`] where runs
     /// held two cores.
@@ -85,7 +94,7 @@ impl StageThroughput {
     }
     /// The longest run (s).
     pub fn longest_s(&self) -> f64 {
-        self.run_s.iter().copied().fold(0.0, f64::max)
+        self.run_s().into_iter().fold(0.0, f64::max)
     }
 }
 
@@ -103,7 +112,7 @@ pub struct CampaignBench {
 impl CampaignBench {
     /// Runs.
     pub fn runs(&self) -> usize {
-        self.stages.iter().map(|s| s.runs).sum()
+        self.stages.iter().map(StageThroughput::runs).sum()
     }
     /// Wall time of the campaigns (s).
     pub fn campaign_wall_s(&self) -> f64 {
@@ -142,7 +151,10 @@ impl CampaignBench {
     }
     /// The modelled wall time of the campaigns on `cores` cores (s).
     pub fn model_campaign_s(&self, cores: usize) -> f64 {
-        self.stages.iter().map(|s| makespan(&s.run_s, cores)).sum()
+        self.stages
+            .iter()
+            .map(|s| makespan(&s.run_s(), cores))
+            .sum()
     }
     /// The predicted wall time of the whole regeneration on `cores` cores:
     /// the modelled campaigns and the measured time outside them (s).
@@ -203,13 +215,9 @@ pub fn run(plan: &CampaignBenchPlan) -> Result<CampaignBench, CampaignBenchError
         let recs = c.complete_records()?;
         stages.push(StageThroughput {
             stage: t.stage.clone(),
-            runs: t.runs,
             wall_s: t.seconds,
-            run_s: recs
-                .iter()
-                .map(|(_, r)| r.wall_time_s * r.threads.unwrap_or(1) as f64)
-                .collect(),
             run_wall_s: recs.iter().map(|(_, r)| r.wall_time_s).collect(),
+            run_threads: recs.iter().map(|(_, r)| r.threads.unwrap_or(1)).collect(),
         });
     }
     let regeneration_wall_s = g
@@ -240,13 +248,13 @@ pub fn lines(b: &CampaignBench, model_cores: &[usize]) -> Vec<String> {
         out.push(format!(
             "campaign,{},{},{:.2},{:.2},{:.2},{:.2},{:.3},{:.2}",
             s.stage,
-            s.runs,
+            s.runs(),
             s.wall_s,
             s.run_sum_s(),
             s.longest_s(),
             ideal,
             s.wall_s / ideal,
-            makespan(&s.run_s, b.cores)
+            makespan(&s.run_s(), b.cores)
         ));
     }
     out.push(String::new());
@@ -302,17 +310,15 @@ mod tests {
             stages: vec![
                 StageThroughput {
                     stage: "a".into(),
-                    runs: 3,
                     wall_s: 5.5,
-                    run_s: vec![4.0, 3.0, 3.0],
                     run_wall_s: vec![4.0, 3.0, 3.0],
+                    run_threads: vec![1, 1, 1],
                 },
                 StageThroughput {
                     stage: "b".into(),
-                    runs: 1,
                     wall_s: 1.2,
-                    run_s: vec![2.0],
                     run_wall_s: vec![1.0],
+                    run_threads: vec![2],
                 },
             ],
             regeneration_wall_s: 7.7,
