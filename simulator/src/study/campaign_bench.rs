@@ -1,12 +1,13 @@
 //! `fertibond bench --campaign`: how well a campaign fills the cores. It
 //! runs the quick regeneration (`fertibond regenerate --quick`; another
-//! resolution on request) from scratch into a fresh directory on `cores` threads, then compares, per
-//! stage and in all, the wall time of its campaigns with the ideal
-//! `summed run time / cores` (each run's core time is its own wall time
-//! times its threads, [`crate::campaign::RunRecord::threads`]), and with
-//! the schedule model ([`crate::campaign::schedule::makespan`]) fed the
-//! same run times. The model, with the measured time outside the campaigns
-//! (fits, reports), then predicts the wall time on larger nodes, e.g. a
+//! resolution on request) from scratch into a fresh directory on `cores`
+//! threads, then compares, per stage and in all, the wall time of its
+//! campaigns with the ideal `summed run time / cores` (each run's core
+//! time is its own wall time times its threads,
+//! [`crate::campaign::RunRecord::threads`]), and with the schedule model
+//! ([`crate::campaign::schedule::makespan`]) fed the same run times. The
+//! model, with the measured time outside the campaigns (fits, reports),
+//! then predicts the wall time on larger nodes, e.g. a
 //! 32-core SLURM node running one run per core.
 //!
 //! The run times are those measured here, with every core busy: on a node
